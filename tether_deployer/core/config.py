@@ -1,0 +1,193 @@
+"""Mission configuration: one flat set of named, unit-suffixed parameters.
+
+Config files are ROS 2 parameter files (`/**: ros__parameters: {...}`), so the same file feeds
+`tether-deployer simulate --config` and `ros2 run ... --ros-args --params-file`; a plain flat
+mapping is accepted too. Every value is checked here; a bad one raises ValueError naming its key.
+Angles are in degrees only where the key says so (people write these files); everything the
+config hands to the physics is converted to SI.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from .constants import EARTH_RADIUS_M
+from .models import Tether
+from .orbit import KeplerOrbit
+
+MODELS = ("reduced", "full")
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """A mission from ejection of the final phase to release. Defaults: the paper's case."""
+
+    model: str = "full"
+    lambda_m: float = 750.0  # swing-law gain: reel rate = -lambda * alpha_dot
+    initial_amplitude_deg: float = 40.0  # start at alpha = +amplitude, alpha_dot = 0
+    initial_length_m: float = 25000.0  # unstretched deployed length l0 at the start
+    target_amplitude_deg: float = 74.5  # hold the reel and arm the release above this
+    release_after_librations: int = 0  # > 0: also arm after this many complete librations
+    capsule_mass_kg: float = 6.0
+    orbit_radius_m: float = 6645.0e3  # semi-major axis of the mother satellite's orbit
+    eccentricity: float = 0.0
+    initial_true_anomaly_deg: float = 0.0
+    tether_stiffness_n: float = 19635.0  # EA
+    tether_damping_n_s: float = 1.0e4  # C, coefficient of the strain rate
+    reel_rate_max_mps: float = 3.0
+    reel_accel_max_mps2: float = 0.05
+    reel_length_min_m: float = 100.0
+    reel_length_max_m: float = 60000.0
+    control_rate_hz: float = 10.0
+    time_limit_orbits: float = 10.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type == "str":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{f.name}: expected a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"{f.name}: must be finite, got {value}")
+            if f.type == "int" and value != int(value):
+                raise ValueError(f"{f.name}: expected a whole number, got {value}")
+        if self.model not in MODELS:
+            raise ValueError(f"model: must be one of {', '.join(MODELS)}, got {self.model!r}")
+        _check(self.lambda_m >= 0.0, "lambda_m", self.lambda_m, ">= 0")
+        _check(0.0 < self.initial_amplitude_deg < 90.0, "initial_amplitude_deg",
+               self.initial_amplitude_deg, "in (0, 90)")
+        _check(0.0 < self.target_amplitude_deg < 90.0, "target_amplitude_deg",
+               self.target_amplitude_deg, "in (0, 90)")
+        _check(self.release_after_librations >= 0, "release_after_librations",
+               self.release_after_librations, ">= 0")
+        _check(self.capsule_mass_kg > 0.0, "capsule_mass_kg", self.capsule_mass_kg, "> 0")
+        _check(self.orbit_radius_m > EARTH_RADIUS_M, "orbit_radius_m", self.orbit_radius_m,
+               f"> Earth's radius {EARTH_RADIUS_M:.0f} m")
+        _check(0.0 <= self.eccentricity < 1.0, "eccentricity", self.eccentricity, "in [0, 1)")
+        perigee = self.orbit_radius_m * (1.0 - self.eccentricity)
+        _check(self.eccentricity == 0.0 or perigee > EARTH_RADIUS_M, "eccentricity",
+               self.eccentricity, "small enough for the mother's perigee to clear the Earth")
+        _check(self.tether_stiffness_n > 0.0, "tether_stiffness_n", self.tether_stiffness_n, "> 0")
+        _check(self.tether_damping_n_s >= 0.0, "tether_damping_n_s", self.tether_damping_n_s,
+               ">= 0")
+        _check(self.reel_rate_max_mps > 0.0, "reel_rate_max_mps", self.reel_rate_max_mps, "> 0")
+        _check(self.reel_accel_max_mps2 > 0.0, "reel_accel_max_mps2", self.reel_accel_max_mps2,
+               "> 0")
+        _check(self.reel_length_min_m > 0.0, "reel_length_min_m", self.reel_length_min_m, "> 0")
+        _check(self.reel_length_max_m > self.reel_length_min_m, "reel_length_max_m",
+               self.reel_length_max_m, "> reel_length_min_m")
+        _check(self.reel_length_min_m <= self.initial_length_m <= self.reel_length_max_m,
+               "initial_length_m", self.initial_length_m,
+               "within [reel_length_min_m, reel_length_max_m] and > 0")
+        _check(self.initial_length_m < 0.1 * self.orbit_radius_m, "initial_length_m",
+               self.initial_length_m, "much shorter than the orbit radius (< 10 percent)")
+        _check(self.control_rate_hz > 0.0, "control_rate_hz", self.control_rate_hz, "> 0")
+        _check(self.time_limit_orbits > 0.0, "time_limit_orbits", self.time_limit_orbits, "> 0")
+
+    # -- SI views for the physics ----------------------------------------------------------
+    @property
+    def orbit(self) -> KeplerOrbit:
+        return KeplerOrbit(self.orbit_radius_m, self.eccentricity)
+
+    @property
+    def tether(self) -> Tether:
+        return Tether(self.tether_stiffness_n, self.tether_damping_n_s)
+
+    @property
+    def initial_amplitude_rad(self) -> float:
+        return math.radians(self.initial_amplitude_deg)
+
+    @property
+    def target_amplitude_rad(self) -> float:
+        return math.radians(self.target_amplitude_deg)
+
+    @property
+    def initial_true_anomaly_rad(self) -> float:
+        return math.radians(self.initial_true_anomaly_deg)
+
+    def replace(self, **changes) -> MissionConfig:
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _check(ok: bool, key: str, value, rule: str) -> None:
+    if not ok:
+        raise ValueError(f"{key}: must be {rule}, got {value}")
+
+
+KEYS = tuple(f.name for f in fields(MissionConfig))
+_TYPES = {f.name: f.type for f in fields(MissionConfig)}
+
+
+def coerce(key: str, value):
+    """Convert a raw value (a YAML scalar or a --set string) to the key's type, or raise."""
+    if key not in _TYPES:
+        raise ValueError(f"{key}: unknown parameter (known: {', '.join(KEYS)})")
+    kind = _TYPES[key]
+    if kind == "str":
+        return str(value)
+    if isinstance(value, bool):
+        raise ValueError(f"{key}: expected a number, got {value!r}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{key}: expected a number, got {value!r}") from None
+    if kind == "int":
+        if not (math.isfinite(number) and number == int(number)):
+            raise ValueError(f"{key}: expected a whole number, got {value!r}")
+        return int(number)
+    return number
+
+
+def parse_set(item: str) -> tuple[str, object]:
+    """'KEY=VALUE' from the command line."""
+    key, sep, raw = item.partition("=")
+    if not sep or not key.strip():
+        raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+    key = key.strip()
+    return key, coerce(key, raw.strip())
+
+
+def from_mapping(values: dict, base: MissionConfig | None = None) -> MissionConfig:
+    """A config from a flat mapping of keys to raw values, over base (default: the defaults)."""
+    changes = {str(k): coerce(str(k), v) for k, v in values.items()}
+    return (base or MissionConfig()).replace(**changes)
+
+
+def parameters_section(document) -> dict:
+    """The flat parameter mapping of a ROS 2 parameter file, or of a flat file."""
+    if not isinstance(document, dict):
+        raise ValueError("expected a mapping of parameters at the top level")
+    sections = [v["ros__parameters"] for v in document.values()
+                if isinstance(v, dict) and isinstance(v.get("ros__parameters"), dict)]
+    if not sections:
+        return document
+    merged: dict = {}
+    for section in sections:
+        merged.update(section)
+    return merged
+
+
+def load(path: str | Path, overrides: dict | None = None) -> MissionConfig:
+    """Read a config file; errors name the file and the key."""
+    import yaml
+
+    path = Path(path)
+    try:
+        document = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read config ({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML ({exc.__class__.__name__})") from None
+    try:
+        values = dict(parameters_section(document))
+        values.update(overrides or {})
+        return from_mapping(values)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None

@@ -1,0 +1,303 @@
+"""A whole mission: pump with the swing law, hold at the target amplitude, release at the vertical.
+
+The mission is integrated with an adaptive integrator step by step; events are located inside a
+step on the cubic Hermite interpolant of the two step ends, and the state at a terminal event
+(switch to hold, release) is then integrated to exactly, so that the next phase starts from an
+integrated state rather than an interpolated one.
+
+Integrators (see docs/derivation.md):
+  reduced -- DOP853 (explicit, order 8): the problem is smooth and not stiff.
+  full    -- LSODA: the tether's longitudinal mode (period ~17 s for 25 km of 0.5 mm Dyneema and
+             6 kg) is stiff against the libration (~3,100 s). An explicit method would be held to
+             steps of a few seconds by stability; LSODA switches to BDF and takes steps set by the
+             accuracy of the slow motion. The fast mode is damped (Kelvin-Voigt), and BDF damps
+             what is left of it numerically; the quasi-static stretch is what the steps follow.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import ode
+from scipy.optimize import brentq
+
+from .averaging import amplitude_estimate_rad
+from .config import MissionConfig
+from .control import braking_rate_mps, swing_law_rate_mps
+from .models import make_dynamics
+from .perigee import release_outcome
+
+RTOL = {"reduced": 1e-10, "full": 1e-9}
+ATOL = {"reduced": 1e-12, "full": 1e-10}
+
+OUTPUT_INTERVAL_S = 20.0  # grid of the full model's samples: 1/150 of a libration
+
+STATUS_RELEASED = "released"
+STATUS_TIME_LIMIT = "time_limit"
+STATUS_OVER_THE_TOP = "over_the_top"
+STATUS_REEL_LIMIT = "reel_limit"
+
+
+@dataclass
+class MissionResult:
+    """Trajectory samples (one per integrator step and event) and the mission's events."""
+
+    config: MissionConfig
+    model: str
+    status: str
+    time_s: np.ndarray
+    states: np.ndarray  # one row per sample; columns as in models (reduced 4, full 6)
+    theta_rad: np.ndarray
+    alpha_rad: np.ndarray
+    alpha_rate_rad_s: np.ndarray
+    length_m: np.ndarray
+    reel_length_m: np.ndarray
+    reel_rate_mps: np.ndarray
+    tension_n: np.ndarray
+    amplitude_rad: np.ndarray
+    turning_points: list[dict] = field(default_factory=list)
+    hold: dict | None = None
+    release: dict | None = None
+
+    def summary(self) -> dict:
+        """The summary printed by `simulate --json` (and, from the nodes, `mission --json`)."""
+        theta0 = self.theta_rad[0]
+        end_theta = self.release["theta_rad"] if self.release else self.theta_rad[-1]
+        return {
+            "model": self.model,
+            "status": self.status,
+            "turning_points": self.turning_points,
+            "librations": len(self.turning_points) // 2,
+            "hold": self.hold,
+            "release": self.release,
+            "length_min_m": float(self.length_m.min()),
+            "length_max_m": float(self.length_m.max()),
+            "reel_length_min_m": float(self.reel_length_m.min()),
+            "reel_length_max_m": float(self.reel_length_m.max()),
+            "tension_min_n": float(self.tension_n.min()),
+            "tension_max_n": float(self.tension_n.max()),
+            "amplitude_max_deg": float(np.degrees(self.amplitude_rad.max())),
+            "orbits": float((end_theta - theta0) / (2.0 * math.pi)),
+            "mission_time_s": float(self.time_s[-1] - self.time_s[0]),
+        }
+
+
+def turning_point_record(time_s: float, theta: float, alpha: float, length: float) -> dict:
+    return {"time_s": time_s, "theta_rad": theta, "alpha_deg": math.degrees(alpha),
+            "length_m": length}
+
+
+def release_record(dyn, time_s: float, y, reel_rate: float) -> dict:
+    """Everything known about a release from state y; shared by simulate and the plant."""
+    r, r_dot, theta_dot, _ = dyn.orbit.kinematics(y[0])
+    length = dyn.length(y)
+    length_rate = dyn.length_rate(y, reel_rate)
+    out = release_outcome(r, r_dot, theta_dot, y[1], y[2], length, length_rate,
+                          dyn.orbit.mu_m3_s2)
+    return {
+        "time_s": time_s,
+        "theta_rad": float(y[0]),
+        "alpha_rad": float(y[1]),
+        "alpha_rate_rad_s": float(y[2]),
+        "amplitude_deg": math.degrees(amplitude_estimate_rad(y[1], y[2], r, dyn.orbit.mu_m3_s2)),
+        "length_m": float(length),
+        "length_rate_mps": float(length_rate),
+        "orbit_radius_m": r,
+        "delta_h_m": out.delta_h_m,
+        "delta_h_two_body_m": out.delta_h_two_body_m,
+        "perigee_radius_m": out.perigee_radius_m,
+        "perigee_altitude_m": out.perigee_altitude_m,
+        "capsule_position_m": list(out.position_m),
+        "capsule_velocity_mps": list(out.velocity_mps),
+    }
+
+
+def _hermite(t0, y0, f0, t1, y1, f1, t):
+    h = t1 - t0
+    s = (t - t0) / h
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * f0
+            + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * f1)
+
+
+class _Stepper:
+    """Drives scipy's Fortran integrators with little Python overhead per step.
+
+    dop853: on_step after every accepted step (solout). lsoda: scipy cannot stop LSODA after one
+    internal step, so on_step is called on a grid of output_interval_s; LSODA keeps its own steps
+    and interpolates to the grid, so the grid costs one callback per point and nothing else.
+    """
+
+    def __init__(self, rhs, t0, y0, t_end, method, rtol, atol, output_interval_s):
+        self.rhs, self.method, self.rtol, self.atol = rhs, method, rtol, atol
+        self.t0, self.y0, self.t_end = t0, np.asarray(y0, float), t_end
+        self.output_interval_s = output_interval_s
+
+    def _solver(self, t0, y0):
+        solver = ode(self.rhs)
+        solver.set_integrator(self.method, rtol=self.rtol, atol=self.atol, nsteps=10**6)
+        solver.set_initial_value(y0, t0)
+        return solver
+
+    def run(self, on_step):
+        """Call on_step(t, y) after every step (or grid point) until it returns True or t_end."""
+        solver = self._solver(self.t0, self.y0)
+        if self.method == "dop853":
+            solver.set_solout(lambda t, y: -1 if on_step(t, y.copy()) else 0)
+            solver.integrate(self.t_end)
+            return
+        k = 1
+        while True:
+            t = min(self.t0 + k * self.output_interval_s, self.t_end)
+            solver.integrate(t)
+            if not solver.successful():
+                raise RuntimeError(f"integrator failed at t = {solver.t:.3f} s")
+            if on_step(t, solver.y.copy()) or t >= self.t_end:
+                return
+            k += 1
+
+    def state_at(self, t0, y0, t):
+        """Integrate exactly from (t0, y0) to t (used at terminal events)."""
+        if t == t0:
+            return np.asarray(y0, float)
+        solver = self._solver(t0, y0)
+        solver.integrate(t)
+        return solver.y.copy()
+
+
+def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
+    """Run the mission of cfg until release, over-the-top, a reel limit or the time limit."""
+    model = model or cfg.model
+    orbit = cfg.orbit
+    dyn = make_dynamics(model, orbit, cfg.tether, cfg.capsule_mass_kg)
+    reel = dyn.REEL
+    mu = orbit.mu_m3_s2
+    target = cfg.target_amplitude_rad
+    t_end = cfg.time_limit_orbits * orbit.period_s
+
+    phase = {"pump": True, "armed": False}
+    samples: list[tuple[float, np.ndarray, float, float]] = []  # t, y, reel rate, reel accel
+    turning_points: list[dict] = []
+    outcome = {"status": STATUS_TIME_LIMIT, "hold": None, "release": None}
+
+    def reel_rate(t, y) -> float:
+        """Swing law while pumping; in hold the reel brakes to rest at its deceleration limit."""
+        if phase["pump"]:
+            return swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps)
+        return braking_rate_mps(phase["hold_rate"], cfg.reel_accel_max_mps2, t - phase["hold_t"])
+
+    def reel_accel(t, y, rate) -> float:
+        """d(reel rate)/dt, which the reduced model's tension needs."""
+        if phase["pump"]:
+            unclamped = abs(rate) < cfg.reel_rate_max_mps
+            return -cfg.lambda_m * dyn.derivatives(y, rate)[2] if unclamped else 0.0
+        return -math.copysign(cfg.reel_accel_max_mps2, rate) if rate != 0.0 else 0.0
+
+    def rhs(t, y):
+        return dyn.derivatives(y, reel_rate(t, y))
+
+    def sample(t, y):
+        rate = reel_rate(t, y)
+        samples.append((t, y, rate, reel_accel(t, y, rate)))
+
+    def amplitude(y) -> float:
+        return amplitude_estimate_rad(y[1], y[2], orbit.radius_m(y[0]), mu)
+
+    # Event functions g(y); an event is a sign change of g from - to + inside a step.
+    def g_turn_up(y):
+        return y[2]
+
+    def g_turn_down(y):
+        return -y[2]
+
+    def g_hold(y):
+        return amplitude(y) - target if phase["pump"] else -1.0
+
+    def g_release(y):
+        return y[1] if (phase["armed"] and y[2] > 0.0) else -1.0
+
+    def g_over(y):
+        return abs(y[1]) - 0.5 * math.pi
+
+    def g_reel(y):
+        return max(cfg.reel_length_min_m - y[reel], y[reel] - cfg.reel_length_max_m)
+
+    events = [("turn", g_turn_up), ("turn", g_turn_down), ("hold", g_hold),
+              ("release", g_release), ("over", g_over), ("reel", g_reel)]
+    terminal = {"hold", "release", "over", "reel"}
+
+    y0 = np.asarray(dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad,
+                                      0.0, cfg.initial_length_m), float)
+    t_now, y_now = 0.0, y0
+    sample(t_now, y_now)
+    method = "dop853" if model == "reduced" else "lsoda"
+
+    while True:
+        stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
+                           OUTPUT_INTERVAL_S)
+        last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now))}
+        hit: dict = {}
+
+        def on_step(t, y, last=last, hit=hit, stepper=stepper):
+            f = np.asarray(rhs(t, y))
+            found = []
+            for name, g in events:
+                g0, g1 = g(last["y"]), g(y)
+                if g0 < 0.0 <= g1:
+                    def g_of_t(tt, g=g):
+                        return g(_hermite(last["t"], last["y"], last["f"], t, y, f, tt))
+                    tt = brentq(g_of_t, last["t"], t, xtol=1e-9, rtol=1e-14) if g0 != g1 else t
+                    found.append((tt, name))
+            found.sort()
+            for tt, name in found:
+                if name == "turn":
+                    yy = _hermite(last["t"], last["y"], last["f"], t, y, f, tt)
+                    turning_points.append(turning_point_record(tt, yy[0], yy[1], dyn.length(yy)))
+                    if (cfg.release_after_librations > 0
+                            and len(turning_points) >= 2 * cfg.release_after_librations):
+                        phase["armed"] = True
+                    continue
+                hit.update(t=tt, name=name, t0=last["t"], y0=last["y"])
+                return True
+            sample(t, y)
+            last.update(t=t, y=y, f=f)
+            return False
+
+        stepper.run(on_step)
+        if not hit:
+            break
+        y_hit = stepper.state_at(hit["t0"], hit["y0"], hit["t"])
+        t_now, y_now = hit["t"], y_hit
+        if hit["name"] == "hold":
+            phase.update(pump=False, armed=True, hold_t=t_now, hold_rate=reel_rate(t_now, y_now))
+            outcome["hold"] = {"time_s": t_now, "theta_rad": float(y_now[0]),
+                               "amplitude_deg": math.degrees(amplitude(y_now))}
+            sample(t_now, y_now)
+            continue
+        sample(t_now, y_now)
+        if hit["name"] == "release":
+            outcome["status"] = STATUS_RELEASED
+            outcome["release"] = release_record(dyn, t_now, y_now, reel_rate(t_now, y_now))
+        elif hit["name"] == "over":
+            outcome["status"] = STATUS_OVER_THE_TOP
+        else:
+            outcome["status"] = STATUS_REEL_LIMIT
+        break
+
+    return _result(cfg, dyn, samples, turning_points, outcome, amplitude)
+
+
+def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of):
+    t = np.array([s[0] for s in samples])
+    y = np.array([s[1] for s in samples])
+    rates = np.array([s[2] for s in samples])
+    tension = np.array([dyn.tension_n(s[1], s[2], s[3]) for s in samples])
+    lengths = np.array([dyn.length(row) for row in y])
+    return MissionResult(
+        config=cfg, model=dyn.name, status=outcome["status"], time_s=t, states=y,
+        theta_rad=y[:, 0], alpha_rad=y[:, 1], alpha_rate_rad_s=y[:, 2], length_m=lengths,
+        reel_length_m=y[:, dyn.REEL], reel_rate_mps=rates, tension_n=tension,
+        amplitude_rad=np.array([amplitude_of(row) for row in y]),
+        turning_points=turning_points, hold=outcome["hold"], release=outcome["release"])
