@@ -198,6 +198,13 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
     def rhs(t, y):
         return dyn.derivatives(y, reel_rate(t, y))
 
+    def enter_hold(t, y):
+        """Stop pumping (the reel brakes from its present rate) and arm the release."""
+        rate = reel_rate(t, y)
+        phase.update(pump=False, armed=True, hold_t=t, hold_rate=rate)
+        outcome["hold"] = {"time_s": t, "theta_rad": float(y[0]),
+                           "amplitude_deg": math.degrees(amplitude(y))}
+
     def sample(t, y):
         rate = reel_rate(t, y)
         samples.append((t, y, rate, reel_accel(t, y, rate)))
@@ -232,6 +239,8 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
                                       0.0, cfg.initial_length_m), float)
     t_now, y_now = 0.0, y0
     sample(t_now, y_now)
+    if amplitude(y_now) >= target - 1e-9:  # at the target already: no pumping, armed at once
+        enter_hold(t_now, y_now)
     method = "dop853" if model == "reduced" else "lsoda"
 
     while True:
@@ -271,9 +280,7 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
         y_hit = stepper.state_at(hit["t0"], hit["y0"], hit["t"])
         t_now, y_now = hit["t"], y_hit
         if hit["name"] == "hold":
-            phase.update(pump=False, armed=True, hold_t=t_now, hold_rate=reel_rate(t_now, y_now))
-            outcome["hold"] = {"time_s": t_now, "theta_rad": float(y_now[0]),
-                               "amplitude_deg": math.degrees(amplitude(y_now))}
+            enter_hold(t_now, y_now)
             sample(t_now, y_now)
             continue
         sample(t_now, y_now)

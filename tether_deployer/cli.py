@@ -1,0 +1,181 @@
+"""`tether-deployer` (also `python -m tether_deployer`): the mission from the command line.
+
+Commands:
+  perigee    perigee change of a release at the vertical from a free libration
+  simulate   a whole mission with the physics core alone (no ROS)
+  mission    the same mission through the ROS 2 nodes in one process
+  reproduce  the paper's figures and a table comparing the paper and this project
+
+Bad input gives one line on stderr naming what is wrong, and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+EXIT_BAD_INPUT = 2
+
+
+def _finite(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: expected a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{name}: must be finite, got {text!r}")
+        return value
+    return parse
+
+
+def to_json(obj):
+    """Plain JSON types from numpy scalars and arrays inside dicts and lists."""
+    if isinstance(obj, dict):
+        return {str(k): to_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_json(v) for v in obj]
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    return obj
+
+
+def _print_summary(summary: dict) -> None:
+    release = summary.get("release")
+    print(f"model {summary['model']}: {summary['status']} after {summary['orbits']:.3f} orbits, "
+          f"{summary['librations']} complete librations")
+    if summary.get("hold"):
+        print(f"  hold at theta {summary['hold']['theta_rad']:.4f} rad, "
+              f"amplitude {summary['hold']['amplitude_deg']:.2f} deg")
+    if release:
+        print(f"  release at theta {release['theta_rad']:.4f} rad (t = {release['time_s']:.1f} s), "
+              f"amplitude {release['amplitude_deg']:.2f} deg, length {release['length_m']:.1f} m")
+        print(f"  perigee change {release['delta_h_m'] / 1e3:.1f} km (paper's formula), "
+              f"{release['delta_h_two_body_m'] / 1e3:.1f} km (two-body); perigee altitude "
+              f"{release['perigee_altitude_m'] / 1e3:.1f} km")
+    print(f"  length {summary['length_min_m']:.1f} .. {summary['length_max_m']:.1f} m, "
+          f"tension {summary['tension_min_n']:.3f} .. {summary['tension_max_n']:.3f} N")
+    for key in ("control_steps", "messages", "wall_time_s", "real_time_factor", "rmw"):
+        if key in summary:
+            print(f"  {key}: {summary[key]}")
+
+
+def _load_config(args):
+    from .core import config
+
+    overrides = dict(config.parse_set(item) for item in args.set)
+    if args.model:
+        overrides["model"] = args.model
+    if args.config:
+        return config.load(args.config, overrides)
+    return config.from_mapping(overrides)
+
+
+def cmd_perigee(args) -> int:
+    from .core.perigee import free_libration_release
+
+    if not 0.0 < args.amplitude_deg < 90.0:
+        raise ValueError(f"--amplitude-deg: must be in (0, 90), got {args.amplitude_deg}")
+    if args.length_m <= 0.0:
+        raise ValueError(f"--length-m: must be > 0, got {args.length_m}")
+    if args.orbit_radius_m <= 0.0:
+        raise ValueError(f"--orbit-radius-m: must be > 0, got {args.orbit_radius_m}")
+    out = free_libration_release(args.length_m, math.radians(args.amplitude_deg),
+                                 args.orbit_radius_m)
+    result = {
+        "length_m": args.length_m, "amplitude_deg": args.amplitude_deg,
+        "orbit_radius_m": args.orbit_radius_m,
+        "delta_h_m": out.delta_h_m, "delta_h_two_body_m": out.delta_h_two_body_m,
+        "perigee_radius_m": out.perigee_radius_m, "perigee_altitude_m": out.perigee_altitude_m,
+        "release_speed_mps": math.hypot(*out.velocity_mps),
+    }
+    if args.json:
+        print(json.dumps(to_json(result), indent=2))
+    else:
+        print(f"perigee change {out.delta_h_m / 1e3:.2f} km (paper's formula), "
+              f"perigee altitude {out.perigee_altitude_m / 1e3:.2f} km (two-body)")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from .core.simulate import simulate
+
+    cfg = _load_config(args)
+    summary = simulate(cfg).summary()
+    if args.json:
+        print(json.dumps(to_json(summary), indent=2))
+    else:
+        _print_summary(summary)
+    return 0
+
+
+def cmd_mission(args) -> int:
+    from .nodes.runner import run_mission
+
+    cfg = _load_config(args)
+    summary = run_mission(cfg)
+    if args.json:
+        print(json.dumps(to_json(summary), indent=2))
+    else:
+        _print_summary(summary)
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from .reports.reproduce import reproduce
+
+    table = reproduce(args.out)
+    print(table)
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (and exit status 2) instead of usage plus error."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="tether-deployer", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("perigee", help="perigee change of a release from a free libration")
+    p.add_argument("--length-m", type=_finite("--length-m"), required=True)
+    p.add_argument("--amplitude-deg", type=_finite("--amplitude-deg"), required=True)
+    p.add_argument("--orbit-radius-m", type=_finite("--orbit-radius-m"), default=6645.0e3)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_perigee)
+
+    for name, func, text in (("simulate", cmd_simulate, "a mission with the physics core"),
+                             ("mission", cmd_mission, "a mission through the ROS 2 nodes")):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("--config", help="mission config (a ROS 2 parameter file)")
+        p.add_argument("--model", choices=("reduced", "full"))
+        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override one config value (repeatable)")
+        p.add_argument("--json", action="store_true")
+        p.set_defaults(func=func)
+
+    p = sub.add_parser("reproduce", help="the paper's figures and a comparison table")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=cmd_reproduce)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        print(f"tether-deployer: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Reports for people: the paper reproduction (figures and tables)."""
