@@ -116,7 +116,7 @@ THETA, ALPHA, ALPHA_RATE = 0, 1, 2
 
 
 class ReducedDynamics:
-    """Inextensible tether (l = l0) on the mother's Keplerian orbit; the paper's eq. [5] at e = 0."""
+    """Inextensible tether (l = l0) on the Keplerian orbit; the paper's eq. [5] at e = 0."""
 
     name = "reduced"
     n_states = 4

@@ -29,8 +29,8 @@ from .control import braking_rate_mps, swing_law_rate_mps
 from .models import make_dynamics
 from .perigee import release_outcome
 
-RTOL = {"reduced": 1e-10, "full": 1e-9}
-ATOL = {"reduced": 1e-12, "full": 1e-10}
+RTOL = {"reduced": 3e-13, "full": 1e-9}  # reduced: energy to 1e-10 over 10 orbits
+ATOL = {"reduced": 1e-15, "full": 1e-10}
 
 OUTPUT_INTERVAL_S = 20.0  # grid of the full model's samples: 1/150 of a libration
 
@@ -233,7 +233,6 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
 
     events = [("turn", g_turn_up), ("turn", g_turn_down), ("hold", g_hold),
               ("release", g_release), ("over", g_over), ("reel", g_reel)]
-    terminal = {"hold", "release", "over", "reel"}
 
     y0 = np.asarray(dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad,
                                       0.0, cfg.initial_length_m), float)

@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 
 from ..core import averaging
 from ..core.config import MissionConfig
-from ..core.models import paper_eq6_tension_n
+from ..core.models import ReducedDynamics, paper_eq6_tension_n
 from ..core.perigee import free_libration_release
 from ..core.simulate import simulate
 
@@ -54,11 +54,10 @@ def printed_eq6_range(result) -> tuple[float, float]:
     """Tension by the paper's printed eq. [6] along a reduced-model trajectory."""
     cfg = result.config
     omega = cfg.orbit.mean_motion_rad_s
+    dyn = ReducedDynamics(cfg.orbit, cfg.capsule_mass_kg)
     values = []
-    for row, rate in zip(result.states, result.reel_rate_mps):
-        from ..core.models import ReducedDynamics
-
-        acc = ReducedDynamics(cfg.orbit, cfg.capsule_mass_kg).derivatives(row, rate)[2]
+    for row, rate in zip(result.states, result.reel_rate_mps, strict=True):
+        acc = dyn.derivatives(row, rate)[2]
         lam = cfg.lambda_m if rate != 0.0 else 0.0
         values.append(paper_eq6_tension_n(cfg.capsule_mass_kg, omega, row[1], row[2] / omega,
                                           acc / omega**2, row[3], lam))
