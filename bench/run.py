@@ -1,0 +1,85 @@
+"""Benchmarks: `make bench` prints a table and writes it to docs/benchmarks.md.
+
+Speeds are medians of repeated runs, each beside a baseline measured in the same run (these
+machines are shared and noisy): the baseline is the plain way to do the same job, scipy's
+solve_ivp (RK45, rtol 1e-8) over the same mission span with no events.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from scipy.integrate import solve_ivp
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tether_deployer.core.config import MissionConfig  # noqa: E402
+from tether_deployer.core.control import swing_law_rate_mps  # noqa: E402
+from tether_deployer.core.models import make_dynamics  # noqa: E402
+from tether_deployer.core.simulate import simulate  # noqa: E402
+
+GOALS_MS = {"reduced": 20.0, "full": 300.0}
+
+
+def median_ms(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return 1e3 * statistics.median(times)
+
+
+def baseline(cfg: MissionConfig, model: str, t_end: float):
+    dyn = make_dynamics(model, cfg.orbit, cfg.tether, cfg.capsule_mass_kg)
+    y0 = dyn.initial_state(0.0, cfg.initial_amplitude_rad, 0.0, cfg.initial_length_m)
+
+    def rhs(_t, y):
+        return dyn.derivatives(y, swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps))
+
+    return lambda: solve_ivp(rhs, (0.0, t_end), y0, method="RK45", rtol=1e-8, atol=1e-9)
+
+
+# the default mission (2.8 orbits) and one of at least 5 orbits, as the goals ask
+MISSIONS = {"default mission": MissionConfig(), "lambda 350 m": MissionConfig(lambda_m=350.0)}
+
+
+def library_rows(repeat: int = 7) -> list[list[str]]:
+    rows = []
+    for (name, cfg), model in ((m, model) for m in MISSIONS.items()
+                               for model in ("reduced", "full")):
+        result = simulate(cfg, model)
+        orbits = result.summary()["orbits"]
+        ours = median_ms(lambda model=model, cfg=cfg: simulate(cfg, model), repeat)
+        base = median_ms(baseline(cfg, model, result.time_s[-1]), max(3, repeat // 2))
+        rows.append([f"simulate, {model} model, {name} ({orbits:.1f} orbits)",
+                     f"{ours:.1f}", f"{GOALS_MS[model]:.0f}", f"{base:.1f}",
+                     f"{base / ours:.1f}x faster", "yes" if ours <= GOALS_MS[model] else "NO"])
+    return rows
+
+
+def markdown(rows: list[list[str]]) -> str:
+    head = ["case", "median [ms]", "goal [ms]", "baseline [ms]", "vs baseline", "goal met"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    rows = library_rows()
+    table = markdown(rows)
+    print(table)
+    out = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text(
+        "# Benchmarks\n\nMade by `make bench` (`python bench/run.py`) on the project's 2-core "
+        "machine. Baseline: scipy `solve_ivp` RK45 (rtol 1e-8) over the same span, no events, "
+        "measured in the same run.\n\n" + table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
