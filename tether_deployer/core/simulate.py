@@ -245,14 +245,15 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
     while True:
         stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
                            OUTPUT_INTERVAL_S)
-        last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now))}
+        last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now)),
+                "g": [g(y_now) for _name, g in events]}
         hit: dict = {}
 
         def on_step(t, y, last=last, hit=hit, stepper=stepper):
             f = np.asarray(rhs(t, y))
             found = []
-            for name, g in events:
-                g0, g1 = g(last["y"]), g(y)
+            g_now = [g(y) for _name, g in events]
+            for (name, g), g0, g1 in zip(events, last["g"], g_now, strict=True):
                 if g0 < 0.0 <= g1:
                     def g_of_t(tt, g=g):
                         return g(_hermite(last["t"], last["y"], last["f"], t, y, f, tt))
@@ -270,7 +271,7 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
                 hit.update(t=tt, name=name, t0=last["t"], y0=last["y"])
                 return True
             sample(t, y)
-            last.update(t=t, y=y, f=f)
+            last.update(t=t, y=y, f=f, g=g_now)
             return False
 
         stepper.run(on_step)
