@@ -14,7 +14,7 @@ For e = 0 these reduce exactly to R = a, dtheta/dt = sqrt(mu / a^3) = const.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .constants import MU_EARTH_M3_S2
 
@@ -32,14 +32,10 @@ class KeplerOrbit:
             raise ValueError(f"orbit_radius_m must be finite and > 0, got {self.semi_major_axis_m}")
         if not (math.isfinite(self.eccentricity) and 0.0 <= self.eccentricity < 1.0):
             raise ValueError(f"eccentricity must be in [0, 1), got {self.eccentricity}")
-
-    @property
-    def semi_latus_rectum_m(self) -> float:
-        return self.semi_major_axis_m * (1.0 - self.eccentricity**2)
-
-    @property
-    def angular_momentum_m2_s(self) -> float:
-        return math.sqrt(self.mu_m3_s2 * self.semi_latus_rectum_m)
+        # derived once: kinematics() runs in every right-hand side evaluation
+        p = self.semi_major_axis_m * (1.0 - self.eccentricity**2)
+        object.__setattr__(self, "semi_latus_rectum_m", p)
+        object.__setattr__(self, "angular_momentum_m2_s", math.sqrt(self.mu_m3_s2 * p))
 
     @property
     def mean_motion_rad_s(self) -> float:
@@ -51,6 +47,9 @@ class KeplerOrbit:
 
     def radius_m(self, theta: float) -> float:
         return self.semi_latus_rectum_m / (1.0 + self.eccentricity * math.cos(theta))
+
+    semi_latus_rectum_m: float = field(init=False, repr=False, compare=False)
+    angular_momentum_m2_s: float = field(init=False, repr=False, compare=False)
 
     def kinematics(self, theta: float) -> tuple[float, float, float, float]:
         """(R, dR/dt, dtheta/dt, d2theta/dt2) at true anomaly theta."""
