@@ -99,28 +99,24 @@ def cmd_perigee(args) -> int:
     return 0
 
 
-def cmd_simulate(args) -> int:
-    from .core.simulate import simulate
-
-    cfg = _load_config(args)
-    summary = simulate(cfg).summary()
+def _emit_summary(args, summary: dict) -> int:
     if args.json:
         print(json.dumps(to_json(summary), indent=2))
     else:
         _print_summary(summary)
     return 0
+
+
+def cmd_simulate(args) -> int:
+    from .core.simulate import simulate
+
+    return _emit_summary(args, simulate(_load_config(args)).summary())
 
 
 def cmd_mission(args) -> int:
     from .nodes.runner import run_mission
 
-    cfg = _load_config(args)
-    summary = run_mission(cfg)
-    if args.json:
-        print(json.dumps(to_json(summary), indent=2))
-    else:
-        _print_summary(summary)
-    return 0
+    return _emit_summary(args, run_mission(_load_config(args)))
 
 
 def cmd_reproduce(args) -> int:
