@@ -55,6 +55,12 @@ def _print_summary(summary: dict) -> None:
         print(f"  perigee change {release['delta_h_m'] / 1e3:.1f} km (paper's formula), "
               f"{release['delta_h_two_body_m'] / 1e3:.1f} km (two-body); perigee altitude "
               f"{release['perigee_altitude_m'] / 1e3:.1f} km")
+        entry = release.get("entry")
+        if entry:
+            print(f"  entry interface ({entry['altitude_m'] / 1e3:.0f} km) after "
+                  f"{entry['time_from_release_s']:.0f} s: speed {entry['speed_mps']:.1f} m/s, "
+                  f"flight-path angle {math.degrees(entry['flight_path_angle_rad']):.2f} deg, "
+                  f"range {math.degrees(entry['range_angle_rad']):.1f} deg")
     print(f"  length {summary['length_min_m']:.1f} .. {summary['length_max_m']:.1f} m, "
           f"tension {summary['tension_min_n']:.3f} .. {summary['tension_max_n']:.3f} N")
     for key in ("control_steps", "messages", "wall_time_s", "real_time_factor", "rmw"):

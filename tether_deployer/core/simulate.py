@@ -26,6 +26,7 @@ from scipy.optimize import brentq
 from .averaging import amplitude_estimate_rad
 from .config import MissionConfig
 from .control import braking_rate_mps, swing_law_rate_mps
+from .entry import entry_interface
 from .models import make_dynamics
 from .perigee import release_outcome
 
@@ -96,6 +97,8 @@ def release_record(dyn, time_s: float, y, reel_rate: float) -> dict:
     length_rate = dyn.length_rate(y, reel_rate)
     out = release_outcome(r, r_dot, theta_dot, y[1], y[2], length, length_rate,
                           dyn.orbit.mu_m3_s2)
+    entry = entry_interface(np.array(out.position_m), np.array(out.velocity_mps),
+                            dyn.orbit.mu_m3_s2)
     return {
         "time_s": time_s,
         "theta_rad": float(y[0]),
@@ -111,6 +114,7 @@ def release_record(dyn, time_s: float, y, reel_rate: float) -> dict:
         "perigee_altitude_m": out.perigee_altitude_m,
         "capsule_position_m": list(out.position_m),
         "capsule_velocity_mps": list(out.velocity_mps),
+        "entry": entry.as_dict() if entry else None,
     }
 
 
