@@ -1,0 +1,293 @@
+"""The ROS 2 nodes with real rclpy (Fast DDS), in this process.
+
+Each test uses its own rclpy context on a random DDS domain (101..199, discovery on this host), so
+tests do not see each other or other ROS graphs. Missions run at control_rate_hz = 1 (or 0.5):
+dt = 1-2 s against a libration period of about 3,100 s, about 15,000 (7,500) lockstep steps.
+"""
+
+import ast
+import math
+import random
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from std_msgs.msg import Float64MultiArray
+
+from tether_deployer.core.config import MissionConfig
+from tether_deployer.core.plant import run_sampled_mission
+from tether_deployer.core.reel import MODE_HOLD
+from tether_deployer.core.simulate import simulate
+from tether_deployer.nodes.common import (
+    COMMAND_QOS,
+    COMMAND_TOPIC,
+    SEPARATION_QOS,
+    SEPARATION_TOPIC,
+    STATE_QOS,
+    STATE_TOPIC,
+    make_executor,
+)
+from tether_deployer.nodes.controller import ControllerNode
+from tether_deployer.nodes.plant import PlantNode
+from tether_deployer.nodes.release_logic import ReleaseLogicNode
+from tether_deployer.nodes.runner import run_mission
+from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
+
+ROOT = Path(__file__).resolve().parents[1]
+TIMING_KEYS = {"wall_time_s", "real_time_factor", "steps_per_s", "executor", "domain_id"}
+
+
+class Graph:
+    """An isolated context + executor with a test node, spun until a condition holds."""
+
+    def __init__(self):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=random.randint(101, 199))
+        self.executor = make_executor("events", context=self.context)
+        self.nodes = []
+        self.probe = self.add(Node("probe", context=self.context))
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def spin_until(self, predicate, timeout_s=10.0):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
+        return predicate()
+
+    def close(self):
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def graph():
+    g = Graph()
+    yield g
+    g.close()
+
+
+def state_msg(step, alpha, alpha_rate, amplitude_rad, attached=True):
+    m = TetherState()
+    m.header.stamp.sec = step
+    m.step = step
+    m.alpha_rad, m.alpha_rate_rad_s = alpha, alpha_rate
+    m.length_m = m.reel_length_m = 25000.0
+    m.true_anomaly_rad = 0.001 * step
+    m.true_anomaly_rate_rad_s = 0.00117
+    m.orbit_radius_m = 6645.0e3
+    m.amplitude_estimate_rad = amplitude_rad
+    m.capsule_attached = attached
+    return m
+
+
+# -- the whole mission -----------------------------------------------------------------------------
+def test_mission_through_the_nodes_releases_once_at_the_vertical_and_agrees_with_simulate():
+    cfg = MissionConfig(model="full", control_rate_hz=1.0)
+    separations, states = [], []
+
+    def observer(_plant, _controller, _release, context):
+        node = Node("observer", context=context)
+        node.create_subscription(Separation, SEPARATION_TOPIC, separations.append,
+                                 SEPARATION_QOS)
+        return [node]
+
+    def record(msg):
+        states.append((msg.step, msg.capsule_attached, msg.alpha_rad, msg.alpha_rate_rad_s))
+
+    got = run_mission(cfg, record_callback=record, on_nodes=observer)
+    print({k: got[k] for k in ("control_steps", "messages", "wall_time_s", "steps_per_s")})
+    assert got["status"] == "released"
+    assert got["state_resends"] == 0 and got["rejected_commands"] == 0
+    rel = got["release"]
+    # At the vertical, swinging the slowing way, above the target amplitude.
+    assert rel["alpha_rate_rad_s"] > 0.0
+    assert 0.0 <= rel["alpha_rad"] <= rel["alpha_rate_rad_s"] * 1.0  # at most one step past
+    assert rel["amplitude_deg"] >= cfg.target_amplitude_deg
+    # Exactly once: one Separation published and received; the plant reports the detachment.
+    assert got["messages_by_topic"]["separation"] == 1 and len(separations) == 1
+    sep = separations[0]
+    assert sep.true_anomaly_rad == rel["theta_rad"]
+    assert sep.perigee_altitude_m == pytest.approx(rel["perigee_altitude_m"], rel=1e-12)
+    assert sep.delta_h_m == pytest.approx(rel["delta_h_m"], rel=1e-12)
+    # The plant reports the detachment from the first state it publishes after the Separation
+    # reached it (a state or two after the one the release was decided on: those in between are
+    # superseded, the release itself is applied at its state, see docs/interfaces.md).
+    first = next(i for i, s in enumerate(states) if not s[1])
+    assert all(not s[1] for s in states[first:])
+    assert rel["step"] < states[first][0] <= rel["step"] + 5
+    # The mission agrees with the reference integrator ...
+    ref = simulate(cfg).summary()
+    assert rel["theta_rad"] == pytest.approx(ref["release"]["theta_rad"], abs=0.01)
+    assert rel["amplitude_deg"] == pytest.approx(ref["release"]["amplitude_deg"], abs=0.5)
+    assert len(got["turning_points"]) == len(ref["turning_points"])
+    # ... and is exactly the ROS-free closed loop on the same samples (lockstep is deterministic).
+    sampled = run_sampled_mission(cfg).summary()
+    assert {k: got[k] for k in sampled} == sampled
+    assert got["control_steps"] == states[-1][0] == states[first][0]
+    assert got["rmw"].startswith("rmw_")
+
+
+def test_the_same_mission_on_both_executors_and_repeatedly_in_one_process():
+    cfg = MissionConfig(model="reduced", control_rate_hz=0.5)
+    events = run_mission(cfg, executor="events")
+    single = run_mission(cfg, executor="single")
+    assert events["status"] == single["status"] == "released"
+    assert {k: v for k, v in events.items() if k not in TIMING_KEYS} == {
+        k: v for k, v in single.items() if k not in TIMING_KEYS}
+    print("steps/s events", round(events["steps_per_s"]), "single", round(single["steps_per_s"]))
+    ref = simulate(cfg).summary()
+    assert events["release"]["theta_rad"] == pytest.approx(ref["release"]["theta_rad"], abs=0.01)
+    assert events["release"]["amplitude_deg"] == pytest.approx(ref["release"]["amplitude_deg"],
+                                                               abs=0.5)
+
+
+def test_time_limit_ends_a_mission_that_never_arms():
+    cfg = MissionConfig(model="reduced", control_rate_hz=0.5, target_amplitude_deg=89.0,
+                        time_limit_orbits=0.2)
+    got = run_mission(cfg)
+    assert got["status"] == "time_limit" and got["release"] is None
+    assert got["mission_time_s"] >= 0.2 * cfg.orbit.period_s - 2.0
+
+
+# -- controller ------------------------------------------------------------------------------------
+def test_controller_refuses_bad_parameters_with_a_reason_and_keeps_running(graph):
+    controller = graph.add(ControllerNode(context=graph.context))
+    commands = []
+    graph.probe.create_subscription(ReelCommand, COMMAND_TOPIC, commands.append, COMMAND_QOS)
+    state_pub = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    client = AsyncParameterClient(graph.probe, "controller")
+    assert graph.spin_until(lambda: client.services_are_ready(), 10.0)
+
+    def set_remote(name, value):
+        future = client.set_parameters([Parameter(name, value=value)])
+        assert graph.spin_until(future.done, 10.0)
+        return future.result().results[0]
+
+    for name, value in [("lambda_m", -1.0), ("lambda_m", math.nan),
+                        ("target_amplitude_deg", 95.0), ("reel_rate_max_mps", 0.0),
+                        ("control_rate_hz", 5.0), ("lambda_m", "fast")]:
+        result = set_remote(name, value)
+        assert not result.successful, (name, value)
+        assert result.reason, (name, value)
+    assert "reel_rate_max_mps" in set_remote("reel_rate_max_mps", 0.0).reason  # MissionConfig's
+    assert controller.law.lambda_m == 750.0 and controller.law.rate_limit_mps == 3.0
+    assert set_remote("lambda_m", 500).successful  # an integer is taken as the float
+    assert controller.get_parameter("lambda_m").value == 500.0
+    # Still running, on the new gain: one command answers one state, state_step = its step.
+    assert graph.spin_until(lambda: state_pub.get_subscription_count() >= 1
+                            and controller._command_pub.get_subscription_count() >= 1)
+    state_pub.publish(state_msg(7, 0.1, 0.001, math.radians(50.0)))
+    assert graph.spin_until(lambda: len(commands) == 1)
+    assert commands[0].state_step == 7 and commands[0].mode == ReelCommand.MODE_RATE
+    assert commands[0].reel_rate_mps == pytest.approx(-0.5)
+    assert set_remote("enabled", False).successful
+    state_pub.publish(state_msg(8, 0.1, 0.001, math.radians(50.0)))
+    assert graph.spin_until(lambda: len(commands) == 2)
+    assert commands[1].mode == ReelCommand.MODE_HOLD and commands[1].sequence > commands[0].sequence
+
+
+def test_controller_ros2_control_output_publishes_the_same_rate(graph):
+    controller = graph.add(ControllerNode(context=graph.context, parameter_overrides=[
+        Parameter("ros2_control_controller_name", value="reel_velocity_controller")]))
+    arrays, commands = [], []
+    graph.probe.create_subscription(Float64MultiArray, "/reel_velocity_controller/commands",
+                                    arrays.append, COMMAND_QOS)
+    graph.probe.create_subscription(ReelCommand, COMMAND_TOPIC, commands.append, COMMAND_QOS)
+    state_pub = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    assert graph.spin_until(lambda: state_pub.get_subscription_count() >= 1
+                            and controller._command_pub.get_subscription_count() >= 1
+                            and controller._array_pub.get_subscription_count() >= 1)
+    state_pub.publish(state_msg(1, -0.2, 0.0015, math.radians(60.0)))
+    state_pub.publish(state_msg(2, 0.0, 0.0010, math.radians(80.0)))  # above the target: hold
+    assert graph.spin_until(lambda: len(arrays) == 2 and len(commands) == 2)
+    assert list(arrays[0].data) == [pytest.approx(-750.0 * 0.0015)]
+    assert commands[0].reel_rate_mps == arrays[0].data[0]
+    assert list(arrays[1].data) == [0.0] and commands[1].mode == ReelCommand.MODE_HOLD
+
+
+# -- release logic ---------------------------------------------------------------------------------
+def test_release_logic_fires_once_at_the_vertical_and_ignores_repeated_states(graph):
+    graph.add(ReleaseLogicNode(context=graph.context))
+    separations = []
+    state_pub = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    assert graph.spin_until(lambda: state_pub.get_subscription_count() >= 1)
+    target = math.radians(74.5)
+    samples = [(1, -0.30, 0.0015, target - 0.01),   # pumping, not armed
+               (2, 0.10, 0.0015, target - 0.01),    # crossing while not armed: no release
+               (3, -0.05, -0.0019, target + 0.01),  # arms (takes effect from the next sample)
+               (4, -0.001, 0.0019, target + 0.01),
+               (4, -0.001, 0.0019, target + 0.01),  # repeated state: ignored
+               (5, 0.001, 0.0019, target + 0.01),   # the release crossing
+               (6, -0.002, -0.0019, target + 0.01),
+               (7, 0.002, 0.0019, target + 0.01)]   # another crossing: already fired
+    for step, alpha, rate, amp in samples:
+        state_pub.publish(state_msg(step, alpha, rate, amp))
+    graph.spin_until(lambda: False, 0.5)
+    graph.probe.create_subscription(Separation, SEPARATION_TOPIC, separations.append,
+                                    SEPARATION_QOS)  # late joiner: transient local delivers
+    assert graph.spin_until(lambda: len(separations) == 1)
+    graph.spin_until(lambda: False, 0.3)
+    assert len(separations) == 1
+    sep = separations[0]
+    assert sep.header.stamp.sec == 5 and sep.alpha_rad == 0.001
+    assert sep.alpha_rate_rad_s == 0.0019 and sep.delta_h_m < 0.0
+    assert sep.perigee_altitude_m < 6645.0e3 - 6378137.0
+
+
+# -- plant as a reel driver (real-time mode) -------------------------------------------------------
+def test_plant_rejects_stale_commands_and_holds_on_timeout(graph):
+    plant = graph.add(PlantNode(context=graph.context, parameter_overrides=[
+        Parameter("time_mode", value="realtime"), Parameter("control_rate_hz", value=20.0),
+        Parameter("command_timeout_s", value=0.3)]))
+    states = []
+    graph.probe.create_subscription(TetherState, STATE_TOPIC,
+                                    lambda m: states.append((m.step, m.reel_rate_mps)),
+                                    STATE_QOS["realtime"])
+    pub = graph.probe.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
+    assert graph.spin_until(lambda: pub.get_subscription_count() >= 1 and len(states) > 2)
+
+    def send(sequence, rate, mode=ReelCommand.MODE_RATE):
+        c = ReelCommand()
+        c.sequence, c.reel_rate_mps, c.mode = sequence, rate, mode
+        pub.publish(c)
+
+    send(5, 1.0)
+    assert graph.spin_until(lambda: plant.sim.reel.command_mps == 1.0)
+    send(3, 2.0)  # stale
+    send(5, 2.0)  # repeated
+    assert graph.spin_until(lambda: plant.rejected_commands == 2)
+    assert plant.sim.reel.command_mps == 1.0
+    send(6, math.nan)  # invalid: hold
+    assert graph.spin_until(lambda: plant.sim.reel.mode == MODE_HOLD)
+    send(7, 0.5)
+    assert graph.spin_until(lambda: plant.sim.reel.command_mps == 0.5
+                            and plant.sim.reel.mode != MODE_HOLD)
+    # No command for command_timeout_s (wall): the reel holds.
+    assert graph.spin_until(lambda: plant.sim.reel.mode == MODE_HOLD, 3.0)
+    steps = [s[0] for s in states]
+    assert steps == sorted(steps) and len(set(steps)) == len(steps)
+    assert max(abs(s[1]) for s in states) <= 3.0
+
+
+def test_launch_file_is_valid_python_with_the_three_nodes():
+    source = (ROOT / "launch" / "mission.launch.py").read_text()
+    tree = ast.parse(source)
+    compile(tree, "mission.launch.py", "exec")
+    functions = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
+    assert "generate_launch_description" in functions
+    for executable in ("plant", "controller", "release_logic"):
+        assert f'"{executable}"' in source
+    assert "aslanov2015.yaml" in source

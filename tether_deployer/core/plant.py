@@ -1,0 +1,329 @@
+"""The plant as a sampled system: the dynamics advanced one control period at a time.
+
+PlantSimulator is what the ROS 2 plant node wraps (and what the closed loop below drives without
+ROS). Each call of step() advances the state by one control period dt with a fixed-step RK4, in
+n substeps so that substep * sqrt(EA / (m l)) <= 0.5 (the tether's longitudinal mode, the fastest
+motion of the full model) and substep <= dt. The reel (core.reel) runs on the same substeps: over
+each substep the dynamics see the constant reel rate that gives the reel's exact change of length
+over it (its mean rate), and the reel follows the last command (zero-order hold) within its rate,
+acceleration and length limits.
+
+Pure Python floats throughout (a state is a list of 4 or 6 floats): no numpy and no solve_ivp per
+step, so a step costs tens of microseconds. The adaptive reference integrator is
+core.simulate.simulate; test/test_plant.py checks this one against it.
+
+Outputs are sampled at the end of each step (all TetherState fields as plain floats, state()).
+The reduced (inextensible) model's tension depends on the reel acceleration: the sample uses the
+mean reel acceleration over the last control period (the delta of the reel rate over dt), which is
+what a tension sensor filtered at the control rate shows; the short ramps at the reel's
+acceleration limit inside the period are not resolved in the reported tension (they are in the
+motion).
+
+Release: release() computes the release record with core.simulate.release_record from the
+current state, or from an earlier sampled state still in the history (release(at_step=k)), so a
+release decided on state k gives the same result whenever it reaches the plant. After release the
+libration state is frozen (alpha, alpha_rate and length keep their release values, tension 0);
+time, the true anomaly and the reel go on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from .averaging import amplitude_estimate_rad
+from .config import MissionConfig
+from .control import ReleaseTrigger, SwingController
+from .models import make_dynamics
+from .reel import Reel, ReelLimits
+from .simulate import (
+    STATUS_OVER_THE_TOP,
+    STATUS_REEL_LIMIT,
+    STATUS_RELEASED,
+    STATUS_TIME_LIMIT,
+    MissionResult,
+    release_record,
+    turning_point_record,
+)
+
+STATUS_RUNNING = "running"
+LONGITUDINAL_STEP_LIMIT = 0.5  # substep * sqrt(EA / (m l)) must not exceed this
+
+
+class PlantSimulator:
+    """Dynamics + reel, stepped by one control period. All quantities SI, plain floats.
+
+    cfg: MissionConfig; model: "reduced" or "full" (default cfg.model); dt: control period [s]
+    (default 1 / cfg.control_rate_hz); record: keep every sample for result(); history: how many
+    past samples release(at_step=...) can go back to.
+    """
+
+    def __init__(self, cfg: MissionConfig, model: str | None = None, dt: float | None = None,
+                 record: bool = False, history: int = 256):
+        self.cfg = cfg
+        self.model = model or cfg.model
+        self.orbit = cfg.orbit
+        self.dyn = make_dynamics(self.model, self.orbit, cfg.tether, cfg.capsule_mass_kg)
+        self.dt = 1.0 / cfg.control_rate_hz if dt is None else float(dt)
+        if not (math.isfinite(self.dt) and self.dt > 0.0):
+            raise ValueError(f"dt must be finite and > 0, got {dt}")
+        self.reel = Reel(ReelLimits.from_config(cfg))
+        self._stiffness_per_mass = cfg.tether_stiffness_n / cfg.capsule_mass_kg
+        self._reel_index = self.dyn.REEL
+        self._mu = self.orbit.mu_m3_s2
+        self.t = 0.0
+        self.step_index = 0
+        self.y = [float(v) for v in self.dyn.initial_state(
+            cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0, cfg.initial_length_m)]
+        self.reel_accel_mps2 = 0.0  # mean over the last control period
+        self.attached = True
+        self.status = STATUS_RUNNING
+        self.release_info: dict | None = None
+        self.hold_info: dict | None = None
+        self.turning_points: list[dict] = []
+        self.saturated = False  # the reel saturated during the last step
+        self._frozen: tuple[float, float, float] | None = None  # alpha, alpha_rate, length
+        self._history: deque = deque(maxlen=max(1, int(history)))
+        self._record = record
+        self._samples: list[tuple] = []
+        self._update_outputs()
+        self._history.append((0, 0.0, tuple(self.y), 0.0))
+
+    # -- commands --------------------------------------------------------------------------
+    def command_rate(self, rate_mps: float) -> bool:
+        """Zero-order-hold reel rate command [m/s], positive pays out; True if clamped."""
+        return self.reel.command(rate_mps)
+
+    def command_hold(self, record: bool = True) -> None:
+        """Brake the reel to rest at its deceleration limit and hold it there.
+
+        The first recorded hold while attached is the mission's hold (MissionResult.hold);
+        record=False for holds that are not the controller's (a command timeout, say).
+        """
+        if record and self.hold_info is None and self.attached:
+            self.hold_info = {"time_s": self.t, "theta_rad": self.y[0],
+                              "amplitude_deg": math.degrees(self.amplitude_estimate_rad)}
+        self.reel.hold()
+
+    # -- stepping --------------------------------------------------------------------------
+    def substeps(self) -> int:
+        """Number of RK4 substeps for the next step (from the current stretched length)."""
+        length = max(self.length_m, 1.0)
+        omega = math.sqrt(self._stiffness_per_mass / length)
+        return max(1, math.ceil(self.dt * omega / LONGITUDINAL_STEP_LIMIT - 1e-12))
+
+    def step(self) -> None:
+        """Advance by one control period dt and sample the outputs."""
+        n = self.substeps()
+        h = self.dt / n
+        reel = self.reel
+        rate_start = reel.rate_mps
+        saturated = False
+        length_limited = False
+        y = self.y
+        if self.attached:
+            f = self.dyn.derivatives
+            ri = self._reel_index
+            for _ in range(n):
+                rs = reel.advance(h, y[ri])
+                saturated = saturated or rs.saturated
+                length_limited = length_limited or rs.length_limited
+                # Constant rate over the substep: RK4 integrates the reel length exactly.
+                y = _rk4(f, y, rs.rate_mps, h)
+        else:
+            ri = self._reel_index
+            for _ in range(n):
+                rs = reel.advance(h, y[ri])
+                saturated = saturated or rs.saturated
+                y = list(y)
+                y[0] = _rk4_theta(self.orbit, y[0], h)
+                y[ri] += rs.rate_mps * h
+        previous = self._outputs_for_turning_point()
+        self.y = y
+        self.t = (self.step_index + 1) * self.dt  # no drift from summing dt
+        self.step_index += 1
+        self.reel_accel_mps2 = (reel.rate_mps - rate_start) / self.dt
+        self.saturated = saturated
+        self._update_outputs()
+        self._history.append((self.step_index, self.t, tuple(y), reel.rate_mps))
+        if self.attached:
+            self._detect_turning_point(previous)
+            if abs(self.y[1]) >= 0.5 * math.pi and self.status == STATUS_RUNNING:
+                self.status = STATUS_OVER_THE_TOP
+            elif length_limited and self.status == STATUS_RUNNING:
+                self.status = STATUS_REEL_LIMIT
+
+    # -- release ---------------------------------------------------------------------------
+    def release(self, at_step: int | None = None) -> dict:
+        """Release the capsule at the current sample or at an earlier one still in the history.
+
+        Returns the release record (core.simulate.release_record); calling it again returns the
+        same record. A step not in the history (too old, or in the future) releases at the current
+        sample.
+        """
+        if not self.attached:
+            return self.release_info
+        sample = None
+        if at_step is not None and at_step != self.step_index:
+            for entry in self._history:
+                if entry[0] == at_step:
+                    sample = entry
+                    break
+        if sample is None:
+            sample = (self.step_index, self.t, tuple(self.y), self.reel.rate_mps)
+        step, t, y, rate = sample
+        self.release_info = release_record(self.dyn, t, list(y), rate)
+        self.release_info["step"] = int(step)
+        self.attached = False
+        self.status = STATUS_RELEASED
+        self._frozen = (y[1], y[2], self.dyn.length(y))
+        if self._record:
+            while self._samples and self._samples[-1][0] > step:
+                self._samples.pop()
+        self.turning_points = [tp for tp in self.turning_points if tp["time_s"] <= t]
+        if self.hold_info is not None and self.hold_info["time_s"] > t:
+            self.hold_info = None  # commanded after the state the release was decided on
+        self._update_outputs()
+        return self.release_info
+
+    # -- outputs ---------------------------------------------------------------------------
+    def _update_outputs(self) -> None:
+        y = self.y
+        r, _r_dot, theta_dot, _ = self.orbit.kinematics(y[0])
+        rate = self.reel.rate_mps
+        self.true_anomaly_rad = y[0]
+        self.true_anomaly_rate_rad_s = theta_dot
+        self.orbit_radius_m = r
+        self.reel_length_m = y[self._reel_index]
+        self.reel_rate_mps = rate
+        if self.attached:
+            self.alpha_rad = y[1]
+            self.alpha_rate_rad_s = y[2]
+            self.length_m = self.dyn.length(y)
+            self.length_rate_mps = self.dyn.length_rate(y, rate)
+            self.tension_n = self.dyn.tension_n(y, rate, self.reel_accel_mps2)
+        else:
+            self.alpha_rad, self.alpha_rate_rad_s, self.length_m = self._frozen
+            self.length_rate_mps = 0.0
+            self.tension_n = 0.0
+        self.amplitude_estimate_rad = amplitude_estimate_rad(
+            self.alpha_rad, self.alpha_rate_rad_s, r, self._mu)
+        if self._record and self.attached:
+            self._samples.append((self.step_index, self.t, tuple(y), rate, self.tension_n,
+                                  self.amplitude_estimate_rad, self.length_m))
+
+    def state(self) -> dict:
+        """The current sample: every TetherState field except the header, as plain values."""
+        return {
+            "step": self.step_index,
+            "alpha_rad": self.alpha_rad,
+            "alpha_rate_rad_s": self.alpha_rate_rad_s,
+            "length_m": self.length_m,
+            "length_rate_mps": self.length_rate_mps,
+            "reel_length_m": self.reel_length_m,
+            "reel_rate_mps": self.reel_rate_mps,
+            "tension_n": self.tension_n,
+            "true_anomaly_rad": self.true_anomaly_rad,
+            "true_anomaly_rate_rad_s": self.true_anomaly_rate_rad_s,
+            "orbit_radius_m": self.orbit_radius_m,
+            "amplitude_estimate_rad": self.amplitude_estimate_rad,
+            "capsule_attached": self.attached,
+        }
+
+    def capsule_position_m(self) -> tuple[float, float, float]:
+        """Capsule position relative to the mother satellite in the orbital frame [m]:
+        rho = -l (cos alpha, sin alpha, 0) (x radial outward, y along-track)."""
+        a, length = self.alpha_rad, self.length_m
+        return (-length * math.cos(a), -length * math.sin(a), 0.0)
+
+    def tension_vector_n(self) -> tuple[float, float, float]:
+        """Tether force on the capsule [N] in the orbital frame: along the tether, toward the
+        mother satellite, magnitude tension_n (zero when slack or released)."""
+        a, tension = self.alpha_rad, self.tension_n
+        return (tension * math.cos(a), tension * math.sin(a), 0.0)
+
+    def _outputs_for_turning_point(self):
+        return (self.t, self.alpha_rad, self.alpha_rate_rad_s, self.true_anomaly_rad,
+                self.length_m)
+
+    def _detect_turning_point(self, previous) -> None:
+        t0, a0, r0, th0, l0 = previous
+        r1 = self.alpha_rate_rad_s
+        if (r0 < 0.0 <= r1) or (r0 > 0.0 >= r1):
+            frac = r0 / (r0 - r1)
+            tau = frac * (self.t - t0)
+            # alpha_rate is linear in time near its zero: alpha = alpha0 + r0 tau / 2.
+            self.turning_points.append(turning_point_record(
+                t0 + tau, th0 + frac * (self.true_anomaly_rad - th0), a0 + 0.5 * r0 * tau,
+                l0 + frac * (self.length_m - l0)))
+
+    # -- the whole mission -----------------------------------------------------------------
+    def result(self) -> MissionResult:
+        """The recorded mission (record=True) as a core MissionResult, up to the release."""
+        if not self._record or not self._samples:
+            raise RuntimeError("result() needs PlantSimulator(record=True)")
+        s = self._samples
+        states = np.array([row[2] for row in s])
+        status = self.status if self.status != STATUS_RUNNING else STATUS_TIME_LIMIT
+        return MissionResult(
+            config=self.cfg, model=self.model, status=status,
+            time_s=np.array([row[1] for row in s]), states=states,
+            theta_rad=states[:, 0], alpha_rad=states[:, 1], alpha_rate_rad_s=states[:, 2],
+            length_m=np.array([row[6] for row in s]), reel_length_m=states[:, self._reel_index],
+            reel_rate_mps=np.array([row[3] for row in s]),
+            tension_n=np.array([row[4] for row in s]),
+            amplitude_rad=np.array([row[5] for row in s]),
+            turning_points=list(self.turning_points), hold=self.hold_info,
+            release=self.release_info)
+
+    @property
+    def time_limit_s(self) -> float:
+        return self.cfg.time_limit_orbits * self.orbit.period_s
+
+
+def _rk4(f, y, rate, h):
+    k1 = f(y, rate)
+    y2 = [a + 0.5 * h * b for a, b in zip(y, k1, strict=True)]
+    k2 = f(y2, rate)
+    y3 = [a + 0.5 * h * b for a, b in zip(y, k2, strict=True)]
+    k3 = f(y3, rate)
+    y4 = [a + h * b for a, b in zip(y, k3, strict=True)]
+    k4 = f(y4, rate)
+    h6 = h / 6.0
+    return [a + h6 * (b + 2.0 * (c + d) + e)
+            for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True)]
+
+
+def _rk4_theta(orbit, theta, h):
+    """The mother's true anomaly advanced by h (RK4 on dtheta/dt = h_orbit / R^2)."""
+    def f(th):
+        return orbit.kinematics(th)[2]
+    k1 = f(theta)
+    k2 = f(theta + 0.5 * h * k1)
+    k3 = f(theta + 0.5 * h * k2)
+    k4 = f(theta + h * k3)
+    return theta + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def run_sampled_mission(cfg: MissionConfig, model: str | None = None) -> MissionResult:
+    """The mission of the node suite in lockstep, without ROS: the same plant, controller and
+    release trigger on the same samples, in the same order (release decided on sample k is
+    applied at sample k; the command answering sample k is held over the next period)."""
+    plant = PlantSimulator(cfg, model, record=True)
+    controller = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps)
+    trigger = ReleaseTrigger(cfg.target_amplitude_rad, cfg.release_after_librations)
+    t_end = plant.time_limit_s
+    while True:
+        if trigger.update(plant.alpha_rad, plant.alpha_rate_rad_s, plant.amplitude_estimate_rad):
+            plant.release()
+        if plant.status != STATUS_RUNNING or plant.t >= t_end:
+            break
+        hold, rate = controller.command(plant.alpha_rate_rad_s, plant.amplitude_estimate_rad)
+        if hold:
+            plant.command_hold()
+        else:
+            plant.command_rate(rate)
+        plant.step()
+    return plant.result()

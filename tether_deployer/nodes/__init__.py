@@ -1,0 +1,11 @@
+"""ROS 2 (rclpy) nodes of tether_deployer: thin wrappers around tether_deployer.core.
+
+    plant          -- the tethered system and its reel (core.plant.PlantSimulator)
+    controller     -- the swing law with its hold latch (core.control.SwingController)
+    release_logic  -- the release trigger and the Separation event (core.control.ReleaseTrigger)
+    runner         -- all three in one process on one executor: run_mission(cfg) -> summary
+    common         -- parameters, QoS profiles and main() shared by the nodes
+
+Topics, QoS and the lockstep protocol: docs/interfaces.md. Importing this package does not
+import rclpy; importing a node module does.
+"""

@@ -1,0 +1,308 @@
+"""What the three nodes share: parameter declarations, validation, QoS profiles, main().
+
+Parameters carry the names of core.config.MissionConfig, so one ROS 2 parameter file
+(`/**: ros__parameters:`, e.g. config/aslanov2015.yaml) feeds every node and the command line.
+Each node declares only the keys it uses; undeclared keys in the file are ignored by rclpy.
+Every parameter has a ParameterDescriptor with its unit in the description and a range; values
+are checked again by MissionConfig's rules (cross-field ones included) in an on-set callback,
+which refuses a bad value with the reason and leaves the node running on its old value.
+An integer given for a floating-point parameter (`eccentricity: 0`, `ros2 param set ... 100`) is
+taken as the float it means.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable, Iterable
+
+import rclpy
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..core.config import KEYS, MissionConfig
+
+LOCKSTEP = "lockstep"
+REALTIME = "realtime"
+TIME_MODES = (LOCKSTEP, REALTIME)
+
+# -- topics -------------------------------------------------------------------------------------
+STATE_TOPIC = "tether/state"
+CAPSULE_POSITION_TOPIC = "tether/capsule_position"
+TENSION_TOPIC = "tether/tension"
+COMMAND_TOPIC = "reel/command"
+SEPARATION_TOPIC = "separation"
+CLOCK_TOPIC = "/clock"
+ORBITAL_FRAME = "orbital"
+
+# -- QoS ------------------------------------------------------------------------------------------
+# tether/state (and the capsule position / tension samples that go with it):
+#   realtime: sensor-like, BEST_EFFORT, KEEP_LAST 5, VOLATILE. A late sample is worth less than
+#             the next one; a reel controller must act on the newest state, never on a backlog.
+#   lockstep: RELIABLE, KEEP_LAST 10, VOLATILE. Each state is answered by exactly one command; a
+#             lost sample would stall the protocol until the plant's resend, so none is lost.
+# Publisher and subscriber must use the same profile: a RELIABLE subscription does not match a
+# BEST_EFFORT publisher, so every node takes time_mode and picks the profile from it.
+STATE_QOS = {
+    REALTIME: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+                         reliability=ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.VOLATILE),
+    LOCKSTEP: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE),
+}
+# reel/command and /<controller>/commands: RELIABLE, KEEP_LAST 10, VOLATILE (a command must arrive;
+# a stale one is rejected by its sequence number, so no history is kept for late joiners).
+COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+# separation: RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1: the one event of the mission, also delivered
+# to a subscriber that joins after it was published.
+SEPARATION_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                            reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /clock: BEST_EFFORT, KEEP_LAST 1, as rclpy's and rclcpp's time sources subscribe to it.
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.BEST_EFFORT,
+                       durability=DurabilityPolicy.VOLATILE)
+
+# -- parameters -----------------------------------------------------------------------------------
+_DEFAULTS = MissionConfig()
+
+# key: (description with unit, (low, high) or None, read_only)
+MISSION_SPECS: dict[str, tuple[str, tuple | None, bool]] = {
+    "model": ("dynamics model: 'reduced' (inextensible tether) or 'full' (viscoelastic)",
+              None, True),
+    "lambda_m": ("swing-law gain lambda [m]: reel rate = -lambda * alpha_dot; >= 0",
+                 (0.0, 1.0e6), False),
+    "initial_amplitude_deg": ("initial libration amplitude [deg], start at alpha = +amplitude, "
+                              "alpha_dot = 0; in (0, 90)", (0.0, 90.0), True),
+    "initial_length_m": ("initial unstretched tether length l0 [m]", (0.0, 1.0e7), True),
+    "target_amplitude_deg": ("amplitude [deg] at which the reel is held and the release armed; "
+                             "in (0, 90)", (0.0, 90.0), False),
+    "release_after_librations": ("also arm the release after this many complete librations "
+                                 "[1]; 0 = on the amplitude only", (0, 100000), False),
+    "capsule_mass_kg": ("capsule mass [kg]; > 0", (0.0, 1.0e6), True),
+    "orbit_radius_m": ("semi-major axis of the mother satellite's orbit [m]; > Earth's radius",
+                       (6.0e6, 1.0e9), True),
+    "eccentricity": ("eccentricity of the mother satellite's orbit [1]; in [0, 1)",
+                     (0.0, 1.0), True),
+    "initial_true_anomaly_deg": ("initial true anomaly of the mother satellite [deg]",
+                                 (-360.0, 360.0), True),
+    "tether_stiffness_n": ("tether axial stiffness EA [N]; > 0", (0.0, 1.0e10), True),
+    "tether_damping_n_s": ("tether strain-rate damping coefficient C [N s]; >= 0",
+                           (0.0, 1.0e10), True),
+    "reel_rate_max_mps": ("reel rate limit [m/s] (both directions); > 0", (0.0, 1000.0), False),
+    "reel_accel_max_mps2": ("reel acceleration and brake deceleration limit [m/s^2]; > 0",
+                            (0.0, 1000.0), False),
+    "reel_length_min_m": ("shortest deployed tether length the reel allows [m]; > 0",
+                          (0.0, 1.0e7), False),
+    "reel_length_max_m": ("longest deployed tether length the reel allows [m]; "
+                          "> reel_length_min_m", (0.0, 1.0e7), False),
+    "control_rate_hz": ("control rate [Hz]: plant step and controller period are "
+                        "1 / control_rate_hz of simulated time; > 0", (0.0, 10000.0), True),
+    "time_limit_orbits": ("give up after this many orbits without release [1]; > 0",
+                          (0.0, 1.0e5), True),
+}
+assert set(MISSION_SPECS) == set(KEYS), "MISSION_SPECS must describe every MissionConfig key"
+
+TIME_MODE_SPEC = ("'lockstep' (plant waits for the command answering each state; simulated "
+                  "time) or 'realtime' (plant, controller on wall timers scaled by speedup)",
+                  None, True)
+SPEEDUP_SPEC = ("real-time factor in time_mode 'realtime' [1]: simulated seconds per wall "
+                "second; > 0", (1.0e-3, 1.0e6), False)
+
+
+def _descriptor(name: str, kind: int, description: str, bounds, read_only: bool):
+    d = ParameterDescriptor(name=name, type=kind, description=description, read_only=read_only)
+    if bounds is not None and kind == ParameterType.PARAMETER_DOUBLE:
+        d.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
+                                                     to_value=float(bounds[1]), step=0.0)]
+    elif bounds is not None and kind == ParameterType.PARAMETER_INTEGER:
+        d.integer_range = [IntegerRange(from_value=int(bounds[0]), to_value=int(bounds[1]),
+                                        step=1)]
+    return d
+
+
+def _kind(value) -> int:
+    if isinstance(value, bool):
+        return ParameterType.PARAMETER_BOOL
+    if isinstance(value, int):
+        return ParameterType.PARAMETER_INTEGER
+    if isinstance(value, float):
+        return ParameterType.PARAMETER_DOUBLE
+    return ParameterType.PARAMETER_STRING
+
+
+class ParameterSet:
+    """Declares a node's parameters and validates every change.
+
+    specs: name -> (default, description, bounds or None, read_only). extra_check(values) may
+    raise ValueError for node-specific rules; MissionConfig's rules are checked on the keys of
+    MissionConfig (merged over its defaults). on_change(names) runs after a successful change.
+    """
+
+    def __init__(self, node, specs: dict, extra_check: Callable[[dict], None] | None = None):
+        self.node = node
+        self.specs = specs
+        self.extra_check = extra_check
+        self._listeners: list[Callable[[set[str]], None]] = []
+        overrides = node._parameter_overrides  # read before declaring: see _coerce
+        for name in specs:
+            if name in overrides:
+                overrides[name] = self._coerce(overrides[name])
+        declared = node.declare_parameters("", [
+            (name, default, _descriptor(name, _kind(default), desc, bounds, ro))
+            for name, (default, desc, bounds, ro) in specs.items()])
+        self.values = {p.name: p.value for p in declared}
+        self.check(self.values)  # a bad parameter file stops the node here, naming the key
+        node.add_pre_set_parameters_callback(self._pre_set)
+        node.add_on_set_parameters_callback(self._on_set)
+        node.add_post_set_parameters_callback(self._post_set)
+
+    def on_change(self, callback: Callable[[set[str]], None]) -> None:
+        self._listeners.append(callback)
+
+    def __getitem__(self, name: str):
+        return self.values[name]
+
+    def mission_config(self, **changes) -> MissionConfig:
+        """A MissionConfig of the declared mission keys over the defaults."""
+        mission = {k: v for k, v in self.values.items() if k in MISSION_SPECS}
+        mission.update(changes)
+        return _DEFAULTS.replace(**mission)
+
+    def check(self, values: dict) -> None:
+        """Raise ValueError (naming the key) unless these values make a valid set."""
+        for name, value in values.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"{name}: must be finite, got {value}")
+        mission = {k: v for k, v in values.items() if k in MISSION_SPECS}
+        _DEFAULTS.replace(**mission)  # MissionConfig.__post_init__ validates
+        if "time_mode" in values and values["time_mode"] not in TIME_MODES:
+            raise ValueError(f"time_mode: must be one of {', '.join(TIME_MODES)}, "
+                             f"got {values['time_mode']!r}")
+        if self.extra_check is not None:
+            self.extra_check(values)
+
+    def _coerce(self, parameter: Parameter) -> Parameter:
+        spec = self.specs.get(parameter.name)
+        if (spec is not None and isinstance(spec[0], float) and not isinstance(spec[0], bool)
+                and parameter.type_ == Parameter.Type.INTEGER):
+            return Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
+        return parameter
+
+    def _pre_set(self, parameters: list[Parameter]) -> list[Parameter]:
+        return [self._coerce(p) for p in parameters]
+
+    def _on_set(self, parameters: list[Parameter]) -> SetParametersResult:
+        candidate = dict(self.values)
+        for p in parameters:
+            if p.name in self.specs:
+                candidate[p.name] = p.value
+        try:
+            self.check(candidate)
+        except ValueError as exc:
+            self.node.get_logger().warning(f"parameter change refused: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, parameters: list[Parameter]) -> None:
+        changed = set()
+        for p in parameters:
+            if p.name in self.specs:
+                self.values[p.name] = p.value
+                changed.add(p.name)
+        if changed:
+            for callback in self._listeners:
+                callback(changed)
+
+
+def mission_specs(keys: Iterable[str], read_only: Iterable[str] = ()) -> dict:
+    """ParameterSet specs of these MissionConfig keys (defaults from MissionConfig)."""
+    forced = set(read_only)
+    out = {}
+    for key in keys:
+        desc, bounds, ro = MISSION_SPECS[key]
+        out[key] = (getattr(_DEFAULTS, key), desc, bounds, ro or key in forced)
+    return out
+
+
+def mission_overrides(cfg: MissionConfig, keys: Iterable[str]) -> list[Parameter]:
+    """parameter_overrides for a node from a MissionConfig (for nodes built in-process)."""
+    return [Parameter(k, value=getattr(cfg, k)) for k in keys]
+
+
+def stamp_from_ns(stamp, ns: int) -> None:
+    sec, nsec = divmod(int(ns), 1_000_000_000)
+    stamp.sec = sec
+    stamp.nanosec = nsec
+
+
+def stamp_to_ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def make_executor(kind: str = "events", context=None):
+    """'events' (rclpy.experimental EventsExecutor) or 'single' (SingleThreadedExecutor)."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f"executor must be 'events' or 'single', got {kind!r}")
+
+
+SPIN_SLICE_S = 1.0
+
+
+def spin_until(spinner, future, context, timeout_s: float | None = None) -> bool:
+    """Spin until future is done, the context shuts down or timeout_s (None: no limit) passes.
+
+    Works around a defect of rclpy 7.1's EventsExecutor: with no timeout (spin(), or
+    spin_until_future_complete(f) without timeout_sec) it never fires timers and busy-waits. So
+    it is always given a finite timeout, in slices of SPIN_SLICE_S. True if future is done.
+    """
+    import time
+
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
+    while context.ok() and not future.done():
+        left = SPIN_SLICE_S if deadline is None else min(SPIN_SLICE_S,
+                                                          deadline - time.monotonic())
+        if left <= 0.0:
+            break
+        spinner.spin_until_future_complete(future, timeout_sec=left)
+    return future.done()
+
+
+def run_node(node_class, args=None, executor: str = "events") -> int:
+    """main() of a node: init, spin until Ctrl-C or shutdown, clean up. Returns the exit code."""
+    from rclpy.task import Future
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        spinner = make_executor(executor)
+        spinner.add_node(node)
+        spin_until(spinner, Future(), rclpy.get_default_context())
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, InvalidParameterValueException, InvalidParameterTypeException) as exc:
+        print(f"{getattr(node_class, 'NODE_NAME', node_class.__name__)}: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,162 @@
+"""The whole mission through the ROS 2 nodes, in one process, on one executor.
+
+run_mission builds the plant, controller and release-logic nodes in an isolated rclpy context
+(on its own DDS domain, discovery limited to this host unless the environment says otherwise),
+spins them on one executor until the separation is done (or the time limit / over the top), and
+returns the summary of core.simulate.MissionResult.summary() built from the plant's samples, plus
+figures of the run. It can be called repeatedly in one process.
+
+Executor: rclpy.experimental.events_executor.EventsExecutor (default; measured several times
+faster than SingleThreadedExecutor on these nodes, see docs/interfaces.md).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import time
+
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+from rclpy.task import Future
+from rclpy.utilities import get_rmw_implementation_identifier
+
+from ..core.config import MissionConfig
+from ..core.plant import STATUS_RELEASED, STATUS_RUNNING
+from .common import LOCKSTEP, TIME_MODES, make_executor, mission_overrides, spin_until
+from .controller import CONTROLLER_KEYS, ControllerNode
+from .plant import PLANT_KEYS, PlantNode
+from .release_logic import RELEASE_KEYS, ReleaseLogicNode
+
+DOMAIN_RANGE = (101, 199)
+DRAIN_S = 0.1  # wall seconds spun after the end, so that messages in flight arrive
+
+
+def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = LOCKSTEP,
+                record_callback=None, *, speedup: float = 100.0, executor: str = "events",
+                domain_id: int | None = None, ros2_control_controller_name: str = "",
+                on_nodes=None, wall_timeout_s: float | None = None) -> dict:
+    """Run cfg's mission through the three nodes; the summary dict of MissionResult.summary().
+
+    cfg: the mission (every node gets its keys as parameters). model: overrides cfg.model.
+    time_mode: 'lockstep' (deterministic; agrees with core.plant.run_sampled_mission exactly) or
+    'realtime' (wall timers at speedup times real time). record_callback(TetherState) is called
+    for every state the plant publishes. executor: 'events' or 'single'. domain_id: the DDS
+    domain (default: a random one in 101..199, so concurrent runs and other ROS graphs on the
+    host do not mix). ros2_control_controller_name: passed to the controller. on_nodes(plant,
+    controller, release, context) is called once the nodes exist and may return more nodes (in
+    that context) to spin with them, e.g. an observer. wall_timeout_s: give up (status
+    'wall_timeout') after this many wall seconds. The TetherState given to record_callback is
+    reused by the plant: copy what you keep.
+
+    Added to the summary: control_steps (plant steps), messages (published by the three nodes),
+    messages_by_topic, wall_time_s, real_time_factor (simulated / wall seconds), steps_per_s,
+    rmw, executor, time_mode, domain_id, separation (the Separation message's fields, or None).
+    """
+    if time_mode not in TIME_MODES:
+        raise ValueError(f"time_mode must be one of {', '.join(TIME_MODES)}, got {time_mode!r}")
+    cfg = cfg.replace(model=model or cfg.model)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if domain_id is None:
+        domain_id = random.randint(*DOMAIN_RANGE)
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    nodes = []
+    spinner = None
+    try:
+        common = [Parameter("time_mode", value=time_mode), Parameter("speedup", value=speedup)]
+        plant = PlantNode(record=True, context=context, parameter_overrides=(
+            mission_overrides(cfg, PLANT_KEYS) + common
+            + [Parameter("lockstep_wait_subscribers", value=2)]))
+        controller = ControllerNode(context=context, parameter_overrides=(
+            mission_overrides(cfg, CONTROLLER_KEYS) + common
+            + [Parameter("ros2_control_controller_name", value=ros2_control_controller_name)]))
+        release = ReleaseLogicNode(context=context, parameter_overrides=(
+            mission_overrides(cfg, RELEASE_KEYS) + common[:1]))
+        nodes = [plant, controller, release]
+        if on_nodes is not None:
+            nodes.extend(on_nodes(plant, controller, release, context) or ())
+
+        done = Future()
+        t_end = plant.sim.time_limit_s
+
+        def on_state(msg):
+            if record_callback is not None:
+                record_callback(msg)
+            if done.done():
+                return
+            if not msg.capsule_attached:
+                done.set_result("released")  # the plant has reported the separation
+            elif plant.sim.status not in (STATUS_RUNNING, STATUS_RELEASED):
+                done.set_result(plant.sim.status)  # over the top, reel limit
+            elif plant.sim.t >= t_end:
+                done.set_result("time_limit")
+
+        def on_event(event):
+            if event == "finished" and not done.done():
+                done.set_result(event)
+
+        plant.add_state_listener(on_state)
+        plant.add_event_listener(on_event)
+        spinner = make_executor(executor, context=context)
+        for node in nodes:
+            spinner.add_node(node)
+        start = time.perf_counter()
+        spin_until(spinner, done, context, wall_timeout_s)
+        wall = time.perf_counter() - start
+        plant.halt()
+        steps = plant.sim.step_index
+        # Deliver what is in flight (the Separation to late subscribers, the last commands).
+        spin_until(spinner, Future(), context, DRAIN_S)
+    finally:
+        if spinner is not None:
+            spinner.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+    sim = plant.sim
+    result = sim.result()
+    summary = result.summary()
+    if not done.done():
+        summary["status"] = "wall_timeout"
+    elif sim.status == STATUS_RUNNING:
+        summary["status"] = "time_limit"
+    by_topic = {**plant.published, **controller.published, **release.published}
+    summary.update({
+        "control_steps": steps,
+        "messages": sum(by_topic.values()),
+        "messages_by_topic": by_topic,
+        "rejected_commands": plant.rejected_commands,
+        "state_resends": plant.resends,
+        "wall_time_s": wall,
+        "real_time_factor": sim.t / wall if wall > 0 else float("inf"),
+        "steps_per_s": steps / wall if wall > 0 else float("inf"),
+        "rmw": get_rmw_implementation_identifier(),
+        "executor": executor,
+        "time_mode": time_mode,
+        "domain_id": domain_id,
+        "separation": _separation_dict(release.separation),
+    })
+    return summary
+
+
+def _separation_dict(msg) -> dict | None:
+    if msg is None:
+        return None
+    return {
+        "stamp_s": msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+        "true_anomaly_rad": msg.true_anomaly_rad,
+        "alpha_rad": msg.alpha_rad,
+        "alpha_rate_rad_s": msg.alpha_rate_rad_s,
+        "length_m": msg.length_m,
+        "amplitude_rad": msg.amplitude_rad,
+        "delta_h_m": msg.delta_h_m,
+        "perigee_radius_m": msg.perigee_radius_m,
+        "perigee_altitude_m": msg.perigee_altitude_m,
+        "capsule_position_m": [msg.capsule_position_m.x, msg.capsule_position_m.y,
+                               msg.capsule_position_m.z],
+        "capsule_velocity_mps": [msg.capsule_velocity_mps.x, msg.capsule_velocity_mps.y,
+                                 msg.capsule_velocity_mps.z],
+    }
