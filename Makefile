@@ -1,6 +1,6 @@
 # tether_deployer: set-up, build, lint, test, demo.
 #   make test   set everything up (venv, messages, package), lint, run the tests
-#   make demo   set up, then reproduce the paper's results into out/reproduce
+#   make demo   set up, run the default mission through the ROS 2 nodes, reproduce the paper
 # Each set-up step leaves a stamp in $(VENV) and is redone only when its inputs change.
 # ROS 2 comes from PyPI wheels in $(VENV), unless a ROS 2 install is sourced (ROS_DISTRO set and
 # `python3 -c 'import rclpy'` works): then that ROS is used (see tools/ros_mode.sh).
@@ -58,7 +58,9 @@ test: setup lint
 	$(PY) -m pytest -q test
 
 demo: setup
-	$(PY) -m tether_deployer reproduce --out out/reproduce
+	$(PY) -m tether_deployer mission --config config/aslanov2015.yaml
+	$(PY) -m tether_deployer reproduce --out out/reproduce > /dev/null
+	@echo "paper reproduction (figures and table): out/reproduce/reproduction.md"
 
 bench: setup
 	$(PY) bench/run.py
