@@ -15,6 +15,7 @@ from pathlib import Path
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from tether_deployer.core.config import MissionConfig  # noqa: E402
 from tether_deployer.core.control import swing_law_rate_mps  # noqa: E402
@@ -69,15 +70,36 @@ def markdown(rows: list[list[str]]) -> str:
 
 
 def main() -> int:
-    rows = library_rows()
-    table = markdown(rows)
-    print(table)
+    import bench_ros
+
+    sections = [("Library (physics core, no ROS)", library_rows())]
+    try:
+        import bench_sweep
+    except ImportError:
+        bench_sweep = None
+    if bench_sweep is not None:
+        sections.append(("Sweeps: batch integrator against a loop of solve_ivp",
+                         bench_sweep.rows()))
+    ceiling, ceiling_value = bench_ros.ceiling_rows()
+    sections += [
+        ("ROS 2 messaging ceiling and the closed loop",
+         ceiling + bench_ros.closed_loop_rows(ceiling_value)),
+        ("Memory", bench_ros.memory_rows()),  # first of the child processes: ru_maxrss is a max
+        ("Latency for hardware in the loop", bench_ros.latency_rows()),
+        ("Growth with control rate and mission length", bench_ros.growth_rows()),
+    ]
+    profile = bench_ros.profile_text()
+    text = "".join(f"## {title}\n\n{markdown(rows)}\n" for title, rows in sections)
+    text += ("## Where the lockstep loop's time goes\n\ncProfile of `run_mission` on a "
+             "0.4-orbit default mission, sorted by own time:\n\n```\n" + profile + "\n```\n")
+    print(text)
     out = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
     out.parent.mkdir(exist_ok=True)
     out.write_text(
         "# Benchmarks\n\nMade by `make bench` (`python bench/run.py`) on the project's 2-core "
-        "machine. Baseline: scipy `solve_ivp` RK45 (rtol 1e-8) over the same span, no events, "
-        "measured in the same run.\n\n" + table)
+        "machine. Each speed stands beside a baseline measured in the same run: for the library, "
+        "scipy `solve_ivp` RK45 (rtol 1e-8) over the same span with no events; for the nodes, "
+        "the ping-pong ceiling of two bare rclpy nodes.\n\n" + text)
     return 0
 
 

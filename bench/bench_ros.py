@@ -1,0 +1,233 @@
+"""ROS 2 benchmarks: the messaging ceiling, the closed loop against it, latency across processes,
+memory and growth. Each `*_rows()` returns rows for bench/run.py's tables.
+
+All of it runs real rclpy (Fast DDS) on an isolated domain with localhost-only discovery.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import io
+import os
+import pstats
+import random
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
+
+from tether_deployer.core.config import MissionConfig
+from tether_deployer.nodes.common import make_executor, spin_until
+from tether_deployer.nodes.runner import run_mission
+from tether_deployer_msgs.msg import ReelCommand, TetherState
+
+ROOT = Path(__file__).resolve().parents[1]
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _isolated_env() -> dict:
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    return dict(os.environ, ROS_DOMAIN_ID=str(random.randint(101, 199)))
+
+
+def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.0) -> float:
+    """Two bare nodes in one process on one executor: TetherState out, ReelCommand back, the
+    next TetherState sent on the answer. The most any lockstep loop in Python can reach."""
+    context = Context()
+    rclpy.init(context=context, domain_id=random.randint(101, 199))
+    try:
+        ping = Node("ping", context=context)
+        pong = Node("pong", context=context)
+        state_pub = ping.create_publisher(TetherState, "bench/state", RELIABLE)
+        cmd_pub = pong.create_publisher(ReelCommand, "bench/command", RELIABLE)
+        state, cmd = TetherState(), ReelCommand()
+        count = {"n": 0, "t0": None}
+        done = Future()
+
+        def on_state(msg):
+            cmd.state_step = msg.step
+            cmd_pub.publish(cmd)
+
+        def on_cmd(msg):
+            now = time.perf_counter()
+            if count["t0"] is None:
+                count["t0"] = now
+            elif now - count["t0"] >= duration_s:
+                done.set_result(count["n"] / (now - count["t0"]))
+                return
+            count["n"] += 1
+            state.step = msg.state_step + 1
+            state_pub.publish(state)
+
+        pong.create_subscription(TetherState, "bench/state", on_state, RELIABLE)
+        ping.create_subscription(ReelCommand, "bench/command", on_cmd, RELIABLE)
+        spinner = make_executor(executor, context=context)
+        spinner.add_node(ping)
+        spinner.add_node(pong)
+        # wait for discovery, then start the ball rolling
+        deadline = time.monotonic() + 10.0
+        while (state_pub.get_subscription_count() < 1 or cmd_pub.get_subscription_count() < 1) \
+                and time.monotonic() < deadline:
+            spin_until(spinner, Future(), context, 0.05)
+        state_pub.publish(state)
+        spin_until(spinner, done, context, duration_s + 10.0)
+        spinner.shutdown()
+        ping.destroy_node()
+        pong.destroy_node()
+        return done.result() if done.done() else 0.0
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def ceiling_rows() -> tuple[list[list[str]], float]:
+    events = statistics.median(ping_pong_round_trips_per_s("events") for _ in range(3))
+    single = ping_pong_round_trips_per_s("single")
+    rows = [["ceiling: ping-pong round trips/s, EventsExecutor (the suite's)", f"{events:,.0f}",
+             "-", f"{single:,.0f} (SingleThreadedExecutor)", f"{events / single:.1f}x", "-"]]
+    return rows, events
+
+
+def closed_loop_rows(ceiling: float) -> list[list[str]]:
+    cfg = MissionConfig()  # default mission, 10 Hz control, through to release
+    summary = run_mission(cfg)
+    steps_s = summary["steps_per_s"]
+    ratio = steps_s / ceiling
+    return [
+        ["closed loop, default mission in one process: control steps/s",
+         f"{steps_s:,.0f}", ">= 0.5 x ceiling", f"{ceiling:,.0f} (ceiling)", f"{ratio:.2f}",
+         "yes" if ratio >= 0.5 else "NO"],
+        [f"closed loop, default mission: wall time [s] ({summary['control_steps']:,} steps, "
+         f"{summary['status']})", f"{summary['wall_time_s']:.1f}", "<= 20", "-", "-",
+         "yes" if summary["wall_time_s"] <= 20.0 else "NO"],
+    ]
+
+
+def profile_text(top: int = 12) -> str:
+    """Where the lockstep loop's time goes (cProfile, tottime), on a shortened mission."""
+    cfg = MissionConfig(time_limit_orbits=0.4)
+    profiler = cProfile.Profile()
+    profiler.enable()
+    run_mission(cfg)
+    profiler.disable()
+    out = io.StringIO()
+    stats = pstats.Stats(profiler, stream=out).sort_stats("tottime")
+    stats.print_stats(top)
+    lines = [ln for ln in out.getvalue().splitlines() if ln.strip()]
+    start = next(i for i, ln in enumerate(lines) if ln.strip().startswith("ncalls"))
+    return "\n".join(lines[start:start + top + 1])
+
+
+def memory_rows() -> list[list[str]]:
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # 0 unless a child ran
+    subprocess.run([sys.executable, "-m", "tether_deployer", "mission", "--config",
+                    str(ROOT / "config" / "aslanov2015.yaml"), "--json"], check=True,
+                   env=_isolated_env(), stdout=subprocess.DEVNULL, cwd=ROOT)
+    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
+    note = "" if peak_mb > before / 1024.0 else " (max of the children so far)"
+    return [[f"peak resident memory of `tether-deployer mission` [MB]{note}", f"{peak_mb:.0f}",
+             "<= 300", "-", "-", "yes" if peak_mb <= 300 else "NO"]]
+
+
+def growth_rows() -> list[list[str]]:
+    """Wall time against the control rate and the mission length (free libration, no release,
+    so each run covers exactly the time asked for)."""
+    free = MissionConfig(lambda_m=0.0, target_amplitude_deg=89.0)
+    rows = []
+    for rate, orbits in ((1.0, 1.0), (2.0, 1.0), (5.0, 1.0), (10.0, 1.0), (10.0, 0.5),
+                         (10.0, 2.0)):
+        s = run_mission(free.replace(control_rate_hz=rate, time_limit_orbits=orbits))
+        per_step_us = 1e6 * s["wall_time_s"] / max(1, s["control_steps"])
+        rows.append([f"growth: {rate:g} Hz, {orbits:g} orbit(s), {s['control_steps']:,} steps",
+                     f"{1e3 * s['wall_time_s']:.0f}", "linear", "-",
+                     f"{per_step_us:.0f} us/step", "-"])
+    return rows
+
+
+def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0) -> list[list[str]]:
+    """The controller as its own process in real-time mode at rate_hz; this process publishes
+    TetherState at rate_hz (a probe in place of the plant) and times each state to the first
+    ReelCommand that answers it (the command carries the state's stamp)."""
+    env = _isolated_env()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tether_deployer.nodes.controller", "--ros-args",
+         "--params-file", str(ROOT / "config" / "aslanov2015.yaml"),
+         "-p", "time_mode:=realtime", "-p", f"control_rate_hz:={rate_hz}", "-p", "speedup:=1.0"],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    context = Context()
+    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
+    sent: dict[int, float] = {}
+    latencies: list[float] = []
+    intervals: list[float] = []
+    try:
+        probe = Node("latency_probe", context=context)
+        from tether_deployer.nodes.common import COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC
+
+        state_pub = probe.create_publisher(TetherState, STATE_TOPIC, RELIABLE)
+        state = TetherState()
+        state.capsule_attached = True
+        state.length_m = state.reel_length_m = 25000.0
+        state.orbit_radius_m = 6645e3
+        state.true_anomaly_rate_rad_s = 1.1655e-3
+        last_tick = {"t": None}
+
+        def on_cmd(msg):
+            # in real time the command carries the stamp of the state it answers
+            t0 = sent.pop((msg.header.stamp.sec, msg.header.stamp.nanosec), None)
+            if t0 is not None:
+                latencies.append(time.perf_counter() - t0)
+
+        def tick():
+            now = time.perf_counter()
+            if last_tick["t"] is not None:
+                intervals.append(now - last_tick["t"])
+            last_tick["t"] = now
+            state.step += 1
+            state.alpha_rate_rad_s = 1e-3 * ((state.step % 100) - 50) / 50.0
+            state.header.stamp = probe.get_clock().now().to_msg()
+            sent[(state.header.stamp.sec, state.header.stamp.nanosec)] = time.perf_counter()
+            state_pub.publish(state)
+
+        probe.create_subscription(ReelCommand, COMMAND_TOPIC, on_cmd, COMMAND_QOS)
+        spinner = make_executor("events", context=context)
+        spinner.add_node(probe)
+        deadline = time.monotonic() + 15.0
+        while state_pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            spin_until(spinner, Future(), context, 0.1)
+        probe.create_timer(1.0 / rate_hz, tick)
+        spin_until(spinner, Future(), context, 1.0)  # warm-up
+        latencies.clear()
+        intervals.clear()
+        spin_until(spinner, Future(), context, duration_s)
+        spinner.shutdown()
+        probe.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    if not latencies:
+        return [["latency: state -> reel command across processes", "no answers", "", "", "",
+                 "NO"]]
+    lat = sorted(latencies)
+    p50 = 1e3 * lat[len(lat) // 2]
+    p99 = 1e3 * lat[int(0.99 * (len(lat) - 1))]
+    period = 1.0 / rate_hz
+    jitter = sorted(abs(i - period) for i in intervals)
+    j99 = 1e3 * jitter[int(0.99 * (len(jitter) - 1))]
+    return [
+        [f"latency state -> reel command, separate processes, {rate_hz:g} Hz real time: p50 [ms]",
+         f"{p50:.2f}", "-", "-", f"{len(lat)} samples", "-"],
+        ["latency, p99 [ms]", f"{p99:.2f}", "<= 2", "-", "-", "yes" if p99 <= 2.0 else "NO"],
+        [f"timer jitter at {rate_hz:g} Hz (probe's wall timer), p99 |dt - period| [ms]",
+         f"{j99:.2f}", "-", "-", "-", "-"],
+    ]
