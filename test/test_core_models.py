@@ -184,3 +184,23 @@ def test_viscoelastic_tension_never_negative_and_zero_when_slack():
     assert tether.tension_n(25001.0, -5.0, 25000.0, 0.0) == 0.0  # shortening fast: no push
     t = tether.tension_n(25001.0, 0.0, 25000.0, 0.0)
     assert t == pytest.approx(2e4 / 25000.0, rel=1e-12)
+
+
+def test_free_libration_goes_slack_above_65_9_deg():
+    """From the corrected tension: a taut in-plane libration needs alpha_m <= 65.9 deg. The full
+    (viscoelastic) model, which knows nothing of that formula, agrees on both sides."""
+    def free(amplitude):
+        cfg = MissionConfig(lambda_m=0.0, initial_amplitude_deg=amplitude,
+                            target_amplitude_deg=89.0, time_limit_orbits=1.0)
+        return simulate(cfg, "full").summary()
+
+    taut, slack = free(64.0), free(68.0)
+    assert taut["tension_min_n"] > 0.01
+    assert slack["tension_min_n"] == 0.0
+    # the reduced model's (inextensible) tension changes sign between the two
+    assert simulate(MissionConfig(model="reduced", lambda_m=0.0, initial_amplitude_deg=64.0,
+                                  target_amplitude_deg=89.0, time_limit_orbits=1.0)
+                    ).tension_n.min() > 0.0
+    assert simulate(MissionConfig(model="reduced", lambda_m=0.0, initial_amplitude_deg=68.0,
+                                  target_amplitude_deg=89.0, time_limit_orbits=1.0)
+                    ).tension_n.min() < 0.0

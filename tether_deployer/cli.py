@@ -5,6 +5,7 @@ Commands:
   simulate   a whole mission with the physics core alone (no ROS)
   mission    the same mission through the ROS 2 nodes in one process
   reproduce  the paper's figures and a table comparing the paper and this project
+  study      trade studies (tether length, lambda, eccentricity, stiffness, robustness)
 
 Bad input gives one line on stderr naming what is wrong, and exit status 2.
 """
@@ -125,6 +126,13 @@ def cmd_mission(args) -> int:
     return _emit_summary(args, run_mission(_load_config(args)))
 
 
+def cmd_study(args) -> int:
+    from .reports.studies import run_studies
+
+    print(run_studies(args.out))
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .reports.reproduce import reproduce
 
@@ -160,6 +168,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="override one config value (repeatable)")
         p.add_argument("--json", action="store_true")
         p.set_defaults(func=func)
+
+    p = sub.add_parser("study", help="trade studies: length, lambda, orbit, tether, robustness")
+    p.add_argument("--out", required=True, help="output folder (tables, plots)")
+    p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("reproduce", help="the paper's figures and a comparison table")
     p.add_argument("--out", required=True, help="output folder")

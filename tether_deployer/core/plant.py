@@ -307,23 +307,35 @@ def _rk4_theta(orbit, theta, h):
     return theta + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
 
 
-def run_sampled_mission(cfg: MissionConfig, model: str | None = None) -> MissionResult:
+def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure=None,
+                        delay_steps: int = 0) -> MissionResult:
     """The mission of the node suite in lockstep, without ROS: the same plant, controller and
     release trigger on the same samples, in the same order (release decided on sample k is
-    applied at sample k; the command answering sample k is held over the next period)."""
+    applied at sample k; the command answering sample k is held over the next period).
+
+    For robustness studies: measure(alpha, alpha_rate, amplitude) -> the same three as the
+    controller and the release logic see them (e.g. with sensor noise; default: exact), and
+    delay_steps control periods between a sample and the command answering it reaching the reel.
+    """
     plant = PlantSimulator(cfg, model, record=True)
     controller = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps)
     trigger = ReleaseTrigger(cfg.target_amplitude_rad, cfg.release_after_librations)
+    pending: deque = deque()
     t_end = plant.time_limit_s
     while True:
-        if trigger.update(plant.alpha_rad, plant.alpha_rate_rad_s, plant.amplitude_estimate_rad):
+        seen = (plant.alpha_rad, plant.alpha_rate_rad_s, plant.amplitude_estimate_rad)
+        if measure is not None:
+            seen = measure(*seen)
+        if trigger.update(*seen):
             plant.release()
         if plant.status != STATUS_RUNNING or plant.t >= t_end:
             break
-        hold, rate = controller.command(plant.alpha_rate_rad_s, plant.amplitude_estimate_rad)
-        if hold:
-            plant.command_hold()
-        else:
-            plant.command_rate(rate)
+        pending.append(controller.command(seen[1], seen[2]))
+        if len(pending) > delay_steps:
+            hold, rate = pending.popleft()
+            if hold:
+                plant.command_hold()
+            else:
+                plant.command_rate(rate)
         plant.step()
     return plant.result()
