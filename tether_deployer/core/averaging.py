@@ -55,17 +55,22 @@ def amplitude_from_state(alpha, alpha_prime):
     return np.arcsin(np.sqrt(np.minimum(x, 1.0)))
 
 
-def amplitude_estimate_rad(alpha: float, alpha_rate: float, orbit_radius_m: float,
-                           mu: float = MU_EARTH_M3_S2) -> float:
-    """Amplitude estimate [rad] from a measured state (scalar; what the nodes use).
+def amplitude_x(alpha: float, alpha_rate: float, orbit_radius_m: float,
+                mu: float = MU_EARTH_M3_S2) -> float:
+    """x = sin^2(alpha_m) estimated from a measured state (scalar; what the nodes use).
 
     sin^2(alpha_m) = sin^2(alpha) + alpha_dot^2 / (3 mu / R^3): the local pendulum energy with
     the gravity-gradient stiffness at the mother's radius R (on a circular orbit alpha' =
-    alpha_dot / omega and this is amplitude_from_state).
+    alpha_dot / omega and this is amplitude_from_state). Above 1 the swing would go over the top.
     """
     s = math.sin(alpha)
-    x = s * s + alpha_rate * alpha_rate * orbit_radius_m**3 / (NU2 * mu)
-    return math.asin(math.sqrt(min(x, 1.0)))
+    return s * s + alpha_rate * alpha_rate * orbit_radius_m**3 / (NU2 * mu)
+
+
+def amplitude_estimate_rad(alpha: float, alpha_rate: float, orbit_radius_m: float,
+                           mu: float = MU_EARTH_M3_S2) -> float:
+    """Amplitude estimate [rad] from a measured state: asin(sqrt(x)), capped at pi/2."""
+    return math.asin(math.sqrt(min(amplitude_x(alpha, alpha_rate, orbit_radius_m, mu), 1.0)))
 
 
 def libration_period(amplitude_rad):

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.integrate import ode
 from scipy.optimize import brentq
 
-from .averaging import amplitude_estimate_rad
+from .averaging import amplitude_estimate_rad, amplitude_x
 from .config import MissionConfig
 from .control import braking_rate_mps, swing_law_rate_mps
 from .entry import entry_interface
@@ -223,8 +223,12 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
     def g_turn_down(y):
         return -y[2]
 
+    target_x = math.sin(target) ** 2
+
     def g_hold(y):
-        return amplitude(y) - target if phase["pump"] else -1.0
+        # on x = sin^2(amplitude), smooth up to the separatrix (the capped angle is not)
+        return amplitude_x(y[1], y[2], orbit.radius_m(y[0]), mu) - target_x if phase["pump"] \
+            else -1.0
 
     def g_release(y):
         return y[1] if (phase["armed"] and y[2] > 0.0) else -1.0
@@ -262,9 +266,9 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
                     def g_of_t(tt, g=g):
                         return g(_hermite(last["t"], last["y"], last["f"], t, y, f, tt))
                     tt = brentq(g_of_t, last["t"], t, xtol=1e-9, rtol=1e-14) if g0 != g1 else t
-                    found.append((tt, name))
-            found.sort()
-            for tt, name in found:
+                    found.append((tt, name, g))
+            found.sort(key=lambda item: item[0])
+            for tt, name, g in found:
                 if name == "turn":
                     yy = _hermite(last["t"], last["y"], last["f"], t, y, f, tt)
                     turning_points.append(turning_point_record(tt, yy[0], yy[1], dyn.length(yy)))
@@ -272,7 +276,7 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
                             and len(turning_points) >= 2 * cfg.release_after_librations):
                         phase["armed"] = True
                     continue
-                hit.update(t=tt, name=name, t0=last["t"], y0=last["y"])
+                hit.update(t=tt, name=name, t0=last["t"], y0=last["y"], g=g)
                 return True
             sample(t, y)
             last.update(t=t, y=y, f=f, g=g_now)
@@ -281,8 +285,7 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
         stepper.run(on_step)
         if not hit:
             break
-        y_hit = stepper.state_at(hit["t0"], hit["y0"], hit["t"])
-        t_now, y_now = hit["t"], y_hit
+        t_now, y_now = _refine_event(stepper, hit["g"], hit["t0"], hit["y0"], hit["t"])
         if hit["name"] == "hold":
             enter_hold(t_now, y_now)
             sample(t_now, y_now)
@@ -298,6 +301,25 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
         break
 
     return _result(cfg, dyn, samples, turning_points, outcome, amplitude)
+
+
+def _refine_event(stepper, g, t0, y0, t_guess, iterations: int = 3):
+    """The event time and state from the integrated trajectory itself: Newton steps on
+    g(y(t)) = 0, the state integrated exactly from the step start each time, starting from the
+    root found on the Hermite interpolant (which is off by up to ~1e-5 rad on 100 s steps)."""
+    t, y = t_guess, stepper.state_at(t0, y0, t_guess)
+    h = 1e-3 * max(t_guess - t0, 1e-6)
+    for _ in range(iterations):
+        g_t = g(y)
+        slope = (g(stepper.state_at(t0, y0, t + h)) - g_t) / h
+        if slope == 0.0 or abs(g_t) < 1e-14:
+            break
+        t_next = min(max(t - g_t / slope, t0), t_guess + (t_guess - t0))
+        y_next = stepper.state_at(t0, y0, t_next)
+        if abs(g(y_next)) >= abs(g_t):
+            break
+        t, y = t_next, y_next
+    return t, y
 
 
 def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of):
