@@ -5,6 +5,7 @@ Commands:
   simulate   a whole mission with the physics core alone (no ROS)
   mission    the same mission through the ROS 2 nodes in one process
   reproduce  the paper's figures and a table comparing the paper and this project
+  sweep      a grid of missions (--vary KEY=START:STOP:N ...): a CSV and plots
   study      trade studies (tether length, lambda, eccentricity, stiffness, robustness)
 
 Bad input gives one line on stderr naming what is wrong, and exit status 2.
@@ -141,6 +142,21 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .reports.sweep import parse_vary, sweep
+
+    cfg = _load_config(args)
+    result = sweep(cfg, [parse_vary(item, cfg) for item in args.vary], args.out, args.model)
+    if args.json:
+        print(json.dumps(to_json(result), indent=2))
+    else:
+        counts = ", ".join(f"{n} {s}" for s, n in sorted(result["statuses"].items()))
+        print(f"sweep: {result['missions']} missions, {result['model']} model, "
+              f"{result['wall_time_s']:.2f} s: {counts}")
+        print(f"  wrote {result['csv']} and {len(result['plots'])} plots")
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error (and exit status 2) instead of usage plus error."""
 
@@ -172,6 +188,19 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("study", help="trade studies: length, lambda, orbit, tether, robustness")
     p.add_argument("--out", required=True, help="output folder (tables, plots)")
     p.set_defaults(func=cmd_study)
+
+    p = sub.add_parser("sweep", help="a grid of missions: a CSV and plots")
+    p.add_argument("--config", help="mission config (a ROS 2 parameter file)")
+    p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:N",
+                   help="vary a config value over N values from START to STOP (repeatable: "
+                        "the full grid)")
+    p.add_argument("--model", choices=("reduced", "full"), default="reduced",
+                   help="reduced (default): all missions at once by the batch integrator")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one config value (repeatable)")
+    p.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("reproduce", help="the paper's figures and a comparison table")
     p.add_argument("--out", required=True, help="output folder")

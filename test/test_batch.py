@@ -1,0 +1,225 @@
+"""The batch integrator: the same missions as simulate(cfg, "reduced"), many at once."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from tether_deployer.core import batch, control, models, perigee
+from tether_deployer.core.averaging import amplitude_estimate_rad
+from tether_deployer.core.config import MissionConfig
+from tether_deployer.core.orbit import KeplerOrbit
+from tether_deployer.core.simulate import simulate
+
+TOL_RAD = 1e-6
+
+
+def test_vectorised_functions_match_the_scalar_core():
+    rng = np.random.default_rng(3)
+    n = 200
+    orbit = KeplerOrbit(7000e3, 0.05)
+    theta = rng.uniform(-7.0, 7.0, n)
+    alpha = rng.uniform(-1.5, 1.5, n)
+    rate = rng.uniform(-4e-3, 4e-3, n)
+    length = rng.uniform(5e3, 30e3, n)
+    reel = rng.uniform(-3.0, 3.0, n)
+    e, p, h = (np.full(n, v) for v in (orbit.eccentricity, orbit.semi_latus_rectum_m,
+                                        orbit.angular_momentum_m2_s))
+    kin = np.array(batch.kepler_kinematics(theta, e, p, h))
+    assert kin.T == pytest.approx(np.array([orbit.kinematics(t) for t in theta]), rel=1e-13)
+    r, r_dot, theta_dot, theta_ddot = kin
+    n2 = orbit.mu_m3_s2 / r**3
+    acc = batch.libration_acceleration(alpha, rate, length, reel, theta_dot, theta_ddot, n2)
+    assert acc == pytest.approx([models.libration_acceleration(orbit, *args)[0] for args in
+                                 zip(theta, alpha, rate, length, reel, strict=True)], rel=1e-11)
+    circular = KeplerOrbit(7000e3)
+    acc0 = batch.libration_acceleration(alpha, rate, length, reel, circular.mean_motion_rad_s,
+                                        None, circular.mean_motion_rad_s**2)
+    assert acc0 == pytest.approx([models.libration_acceleration(circular, 0.0, *args)[0] for args
+                                  in zip(alpha, rate, length, reel, strict=True)], rel=1e-11)
+    # swing law with and without the clamp (lambda 750 m: |rate| > 1e-3 rad/s is clamped at 0.8)
+    law = batch.swing_law_rate(rate, 750.0, 0.8)
+    assert np.any(np.abs(law) == 0.8) and np.any(np.abs(law) < 0.8)
+    assert law.tolist() == [control.swing_law_rate_mps(a, 750.0, 0.8) for a in rate]
+    elapsed = rng.uniform(-10.0, 80.0, n)  # stops after |reel| / 0.05 <= 60 s
+    brake = batch.braking_rate(reel, 0.05, elapsed)
+    assert np.any(brake == 0.0) and np.any(brake != 0.0)
+    assert brake.tolist() == pytest.approx([control.braking_rate_mps(u, 0.05, t)
+                                            for u, t in zip(reel, elapsed, strict=True)], abs=1e-15)
+    amp = batch.amplitude_rad(batch.amplitude_x(alpha, rate, r, orbit.mu_m3_s2))
+    assert np.any(amp == 0.5 * math.pi)  # capped above the separatrix, as the scalar one
+    assert amp == pytest.approx([amplitude_estimate_rad(a, ad, rr, orbit.mu_m3_s2) for a, ad, rr
+                                 in zip(alpha, rate, r, strict=True)], rel=1e-12)
+    dh, perigee_r = batch.release_outcome(r, r_dot, theta_dot, alpha, rate, length, reel,
+                                          orbit.mu_m3_s2)
+    scalar = [perigee.release_outcome(*args, orbit.mu_m3_s2) for args in
+              zip(r, r_dot, theta_dot, alpha, rate, length, reel, strict=True)]
+    assert dh == pytest.approx([o.delta_h_m for o in scalar], rel=1e-9)
+    assert perigee_r == pytest.approx([o.perigee_radius_m for o in scalar], rel=1e-12)
+
+
+# Missions whose events simulate locates to its integration's accuracy (no hold inside a step):
+# the free libration armed from the start, arming after N librations while pumping (eccentric),
+# and the time limit.
+EXACT = {
+    "free libration, held from the start": MissionConfig(
+        lambda_m=0.0, target_amplitude_deg=40.0, initial_length_m=30e3),
+    "free libration, eccentric": MissionConfig(
+        lambda_m=0.0, target_amplitude_deg=35.0, initial_amplitude_deg=35.0, eccentricity=0.03,
+        orbit_radius_m=7000e3, initial_true_anomaly_deg=40.0),
+    "armed after 2 librations, eccentric": MissionConfig(
+        target_amplitude_deg=89.0, release_after_librations=2, eccentricity=0.03,
+        orbit_radius_m=7000e3, lambda_m=400.0),
+    "time limit": MissionConfig(time_limit_orbits=0.5),
+}
+
+
+@pytest.fixture(scope="module")
+def exact():
+    cfgs = list(EXACT.values())
+    return batch.simulate_batch(cfgs, workers=1), [simulate(c, "reduced") for c in cfgs]
+
+
+@pytest.mark.parametrize("i, name", list(enumerate(EXACT)))
+def test_batch_matches_simulate(exact, i, name):
+    result, sims = exact
+    sim = sims[i].summary()
+    assert result.status[i] == sim["status"], name
+    assert result.turning_points[i] == len(sim["turning_points"])
+    assert result.orbits[i] == pytest.approx(sim["orbits"], abs=TOL_RAD)
+    if sim["release"] is None:
+        assert math.isnan(result.release_theta_rad[i])
+        return
+    rel = sim["release"]
+    assert abs(result.release_theta_rad[i] - rel["theta_rad"]) < TOL_RAD
+    assert abs(math.radians(result.release_amplitude_deg[i] - rel["amplitude_deg"])) < TOL_RAD
+    assert result.release_time_s[i] == pytest.approx(rel["time_s"], abs=1e-3)
+    assert result.release_length_m[i] == pytest.approx(rel["length_m"], abs=1e-3)
+    assert result.delta_h_m[i] == pytest.approx(rel["delta_h_m"], abs=0.01)
+    assert result.perigee_altitude_m[i] == pytest.approx(rel["perigee_altitude_m"], abs=0.01)
+
+
+def test_statuses_cover_the_cases(exact):
+    assert set(exact[0].status) == {"released", "time_limit"}
+
+
+def reference(cfg: MissionConfig, rtol: float = 1e-12) -> dict:
+    """A mission with a hold by solve_ivp DOP853 and terminal events: pump until the amplitude
+    estimate reaches the target, then brake until the release crossing or over the top."""
+    orbit = cfg.orbit
+    dyn = models.ReducedDynamics(orbit, cfg.capsule_mass_kg)
+
+    def amplitude(y):
+        return amplitude_estimate_rad(y[1], y[2], orbit.radius_m(y[0]), orbit.mu_m3_s2)
+
+    def hold(_t, y):
+        return amplitude(y) - cfg.target_amplitude_rad
+
+    def crossing(_t, y):
+        return y[1]
+
+    def over(_t, y):
+        return abs(y[1]) - 0.5 * math.pi
+
+    for fn in (hold, crossing, over):
+        fn.terminal, fn.direction = True, 1.0
+    kw = {"method": "DOP853", "rtol": rtol, "atol": rtol * 1e-2}
+    t_end = cfg.time_limit_orbits * orbit.period_s
+    y0 = [cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0, cfg.initial_length_m]
+    sol = solve_ivp(lambda _t, y: dyn.derivatives(y, control.swing_law_rate_mps(
+        y[2], cfg.lambda_m, cfg.reel_rate_max_mps)), (0.0, t_end), y0, events=hold, **kw)
+    t_hold, y_hold = sol.t_events[0][0], sol.y_events[0][0]
+    rate = control.swing_law_rate_mps(y_hold[2], cfg.lambda_m, cfg.reel_rate_max_mps)
+    sol = solve_ivp(lambda t, y: dyn.derivatives(y, control.braking_rate_mps(
+        rate, cfg.reel_accel_max_mps2, t - t_hold)), (t_hold, t_end), y_hold,
+        events=[crossing, over], **kw)
+    released = sol.t_events[0].size > 0
+    y = sol.y_events[0 if released else 1][0]
+    return {"status": "released" if released else "over_the_top", "hold_theta": y_hold[0],
+            "end_theta": y[0], "amplitude": amplitude(y)}
+
+
+# Missions with a hold (and a switch of the law inside a step): checked against a tight DOP853
+# reference and against simulate, whose terminal events are Newton-refined on the integrated
+# trajectory.
+HOLDS = {
+    "the paper's mission": MissionConfig(),
+    "eccentric": MissionConfig(eccentricity=0.02, initial_true_anomaly_deg=30.0, lambda_m=600.0),
+    "rate limit reached": MissionConfig(reel_rate_max_mps=0.8),
+    "over the top": MissionConfig(target_amplitude_deg=89.99),
+}
+
+
+@pytest.fixture(scope="module")
+def holds():
+    cfgs = list(HOLDS.values())
+    return (batch.simulate_batch(cfgs, workers=1), [simulate(c, "reduced") for c in cfgs],
+            [reference(c) for c in cfgs])
+
+
+@pytest.mark.parametrize("i, name", list(enumerate(HOLDS)))
+def test_hold_missions_match_a_tight_reference(holds, i, name):
+    result, sims, refs = holds
+    cfg = result.configs[i]
+    sim = sims[i].summary()
+    ref = refs[i]
+    assert result.status[i] == sim["status"] == ref["status"], name
+    assert result.hold_amplitude_deg[i] == pytest.approx(cfg.target_amplitude_deg, abs=1e-6)
+    assert abs(result.hold_theta_rad[i] - ref["hold_theta"]) < TOL_RAD
+    assert abs(result.end_theta_rad[i] - ref["end_theta"]) < TOL_RAD
+    assert result.turning_points[i] == len(sim["turning_points"])
+    assert abs(result.end_theta_rad[i] - sims[i].theta_rad[-1]) < TOL_RAD
+    if ref["status"] == "released":
+        assert result.release_theta_rad[i] == result.end_theta_rad[i]
+        assert abs(math.radians(result.release_amplitude_deg[i]) - ref["amplitude"]) < TOL_RAD
+        assert abs(math.radians(result.release_amplitude_deg[i]
+                                - sim["release"]["amplitude_deg"])) < TOL_RAD
+
+
+def test_the_rate_limit_is_reached(holds):
+    """The clamped mission really runs into the limit (otherwise the case tests nothing)."""
+    result, sims, _ = holds
+    i = list(HOLDS).index("rate limit reached")
+    assert np.max(np.abs(sims[i].reel_rate_mps)) == pytest.approx(0.8)
+    assert result.orbits[i] > result.orbits[0]  # pumps more slowly than the paper's mission
+
+
+def test_parts_and_processes_give_the_same_results(monkeypatch):
+    cfgs = batch.missions(MissionConfig(), {"lambda_m": [300, 400, 500, 600, 700, 750],
+                                            "initial_amplitude_deg": [50, 45, 40, 35, 30, 25]})
+    one = batch.simulate_batch(cfgs, workers=1)
+    two = batch.simulate_batch(cfgs, workers=2)
+    monkeypatch.setattr(batch, "CHUNK_MISSIONS", 4)  # two parts, one after the other
+    parts = batch.simulate_batch(cfgs, workers=1)
+    for other in (two, parts):
+        assert other.configs == cfgs
+        assert other.status.tolist() == one.status.tolist()
+        assert other.release_theta_rad == pytest.approx(one.release_theta_rad, abs=1e-12)
+    # a mission alone gives what it gives among others (frozen once released, own clock)
+    alone = batch.simulate_batch(cfgs[3:4])
+    assert alone.release_theta_rad[0] == pytest.approx(one.release_theta_rad[3], abs=1e-12)
+    assert len(set(one.release_theta_rad.round(3))) == 6
+
+
+@pytest.mark.parametrize("columns, names", [
+    ({"bogus_key": [1.0]}, "bogus_key"),
+    ({"lambda_m": [300.0, -1.0]}, "lambda_m"),
+    ({"initial_amplitude_deg": ["forty"]}, "initial_amplitude_deg"),
+    ({"release_after_librations": [1.5]}, "release_after_librations"),
+    ({"initial_length_m": [70000.0]}, "initial_length_m"),
+    ({"lambda_m": 300.0}, "lambda_m"),
+    ({"lambda_m": [300.0, 400.0], "initial_amplitude_deg": [30.0]}, "lengths"),
+])
+def test_bad_keys_and_values_are_refused_naming_them(columns, names):
+    with pytest.raises(ValueError, match=names):
+        batch.simulate_batch(MissionConfig(), columns)
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="step_s"):
+        batch.simulate_batch([MissionConfig()], step_s=0.0)
+    with pytest.raises(ValueError, match="mission 1"):
+        batch.simulate_batch([MissionConfig(), {"lambda_m": 3.0}])
+    with pytest.raises(ValueError, match="no missions"):
+        batch.simulate_batch([])
