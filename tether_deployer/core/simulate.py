@@ -171,8 +171,14 @@ class _Stepper:
         return solver.y.copy()
 
 
-def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
-    """Run the mission of cfg until release, over-the-top, a reel limit or the time limit."""
+def simulate(cfg: MissionConfig, model: str | None = None,
+             output_interval_s: float = OUTPUT_INTERVAL_S) -> MissionResult:
+    """Run the mission of cfg until release, over-the-top, a reel limit or the time limit.
+
+    output_interval_s: the full model's sample grid (the reduced model samples every step).
+    The default 20 s finds every event exactly but samples the tension too coarsely to catch the
+    peak of a slack tether snapping taut (a ~17 s longitudinal mode): use 1 to 2 s for that.
+    """
     model = model or cfg.model
     orbit = cfg.orbit
     dyn = make_dynamics(model, orbit, cfg.tether, cfg.capsule_mass_kg)
@@ -252,7 +258,7 @@ def simulate(cfg: MissionConfig, model: str | None = None) -> MissionResult:
 
     while True:
         stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
-                           OUTPUT_INTERVAL_S)
+                           output_interval_s)
         last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now)),
                 "g": [g(y_now) for _name, g in events]}
         hit: dict = {}

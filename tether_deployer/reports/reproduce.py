@@ -132,16 +132,26 @@ def markdown(table: list[dict]) -> str:
 
 
 def figures(runs: dict, out: Path) -> list[Path]:
+    """Figs. 2-4 of the reduced and the full model's runs (envelope from the reduced one)."""
+    return mission_figures({f"{model} model": runs[model] for model in ("reduced", "full")}, out)
+
+
+def mission_figures(runs: dict, out: Path) -> list[Path]:
+    """The paper's Figs. 2-4 (alpha, tether length, tension against the true anomaly) of one or
+    more MissionResults (label -> result) as PNG files in out: fig2_alpha.png, fig3_length.png,
+    fig4_tension.png. Fig. 2 has the amplitude envelope of the averaged theory (exact law) of
+    the first run, from its start to its hold; each release is a dotted line."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    red = runs["reduced"]
-    cfg = red.config
+    out = Path(out)
+    first = next(iter(runs.values()))
+    cfg = first.config
     eps = cfg.lambda_m / (cfg.initial_length_m + cfg.lambda_m * cfg.initial_amplitude_rad)
-    hold_theta = red.hold["theta_rad"] if red.hold else red.theta_rad[-1]
-    grid = np.linspace(red.theta_rad[0], hold_theta, 300)
+    hold_theta = first.hold["theta_rad"] if first.hold else first.theta_rad[-1]
+    grid = np.linspace(first.theta_rad[0], hold_theta, 300)
     envelope = np.degrees(averaging.amplitude_history(grid, cfg.initial_amplitude_rad, eps))
     paths = []
     panels = [("fig2_alpha.png", "alpha [deg]", lambda r: np.degrees(r.alpha_rad)),
@@ -149,11 +159,10 @@ def figures(runs: dict, out: Path) -> list[Path]:
               ("fig4_tension.png", "tension [N]", lambda r: r.tension_n)]
     for name, label, value in panels:
         fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
-        for model, style in (("reduced", "-"), ("full", "--")):
-            r = runs[model]
-            ax.plot(r.theta_rad, value(r), style, label=f"{model} model")
+        for i, (run_label, r) in enumerate(runs.items()):
+            ax.plot(r.theta_rad, value(r), ("-", "--", "-.", ":")[i % 4], label=run_label)
             if r.release:
-                ax.axvline(r.release["theta_rad"], color="k" if model == "reduced" else "grey",
+                ax.axvline(r.release["theta_rad"], color="k" if i == 0 else "grey",
                            lw=0.8, ls=":")
         if name.startswith("fig2"):
             ax.plot(grid, envelope, "r-", lw=0.8, label="averaged theory (exact)")
@@ -175,7 +184,9 @@ def reproduce(out_dir: str | Path) -> str:
     """Write the figures and the table (markdown and JSON) into out_dir; return the markdown."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = {model: simulate(CONTROLLED, model) for model in ("reduced", "full")}
+    # 1 s samples for the full model, so that Fig. 4 shows the peaks of the snaps
+    runs = {"reduced": simulate(CONTROLLED, "reduced"),
+            "full": simulate(CONTROLLED, "full", output_interval_s=1.0)}
     table = build_table(runs)
     figures(runs, out)
     text = markdown(table)
