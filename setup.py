@@ -29,6 +29,7 @@ setup(
             "plant = tether_deployer.nodes.plant:main",
             "controller = tether_deployer.nodes.controller:main",
             "release_logic = tether_deployer.nodes.release_logic:main",
+            "recorder = tether_deployer.nodes.recorder:main",
         ],
     },
 )

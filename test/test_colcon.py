@@ -8,7 +8,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 SCRIPT = REPO / "tools" / "colcon_check.sh"
 VENV = Path(sys.prefix)
-SCRIPTS = ["tether-deployer", "plant", "controller", "release_logic"]
+SCRIPTS = ["tether-deployer", "plant", "controller", "release_logic", "recorder"]
 
 
 def test_colcon_builds_both_packages(tmp_path):

@@ -7,6 +7,11 @@ Commands:
   reproduce  the paper's figures and a table comparing the paper and this project
   sweep      a grid of missions (--vary KEY=START:STOP:N ...): a CSV and plots
   study      trade studies (tether length, lambda, eccentricity, stiffness, robustness)
+  faults     the fault campaign through the ROS 2 nodes: the table of docs/reliability.md
+  report     a recorded mission's summary from its bag (mission --bag DIR records one)
+  plot       the paper's Figs. 2-4 from a bag
+  replay     publish a bag's state stream again, on its timing (--rate X)
+  bag        bag recover DIR: complete a bag whose recorder was killed
 
 Bad input gives one line on stderr naming what is wrong, and exit status 2.
 """
@@ -65,7 +70,7 @@ def _print_summary(summary: dict) -> None:
                   f"range {math.degrees(entry['range_angle_rad']):.1f} deg")
     print(f"  length {summary['length_min_m']:.1f} .. {summary['length_max_m']:.1f} m, "
           f"tension {summary['tension_min_n']:.3f} .. {summary['tension_max_n']:.3f} N")
-    for key in ("control_steps", "messages", "wall_time_s", "real_time_factor", "rmw"):
+    for key in ("control_steps", "messages", "wall_time_s", "real_time_factor", "rmw", "bag"):
         if key in summary:
             print(f"  {key}: {summary[key]}")
 
@@ -122,9 +127,77 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_mission(args) -> int:
-    from .nodes.runner import run_mission
+    from .progress import Progress
 
-    return _emit_summary(args, run_mission(_load_config(args)))
+    cfg = _load_config(args)
+    with Progress(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as bar:
+        kwargs = {}
+        if bar.enabled:  # by simulated time against the time limit
+            kwargs["record_callback"] = lambda m: bar.update(m.header.stamp.sec
+                                                             + 1e-9 * m.header.stamp.nanosec)
+        if args.bag:
+            from .nodes.recorder import run_recorded_mission
+
+            summary = run_recorded_mission(cfg, args.bag, args.storage, **kwargs)
+        else:
+            from .nodes.runner import run_mission
+
+            summary = run_mission(cfg, **kwargs)
+    return _emit_summary(args, summary)
+
+
+def cmd_report(args) -> int:
+    from .bag.mission import report
+
+    return _emit_summary(args, report(args.bag))
+
+
+def cmd_plot(args) -> int:
+    from pathlib import Path
+
+    from .bag.mission import mission_result
+    from .reports.reproduce import mission_figures
+
+    result, _extras = mission_result(args.bag)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for path in mission_figures({f"{result.model} model, bag {Path(args.bag).name}": result},
+                                out):
+        print(path)
+    return 0
+
+
+def cmd_replay(args) -> int:
+    from .bag.reader import Bag
+    from .nodes.replay import replay
+    from .progress import Progress
+
+    with Bag(args.bag) as bag:
+        duration = (bag.end_ns - bag.start_ns) * 1e-9
+    with Progress(duration, "replay") as bar:
+        counts = replay(args.bag, args.rate, clock=args.clock,
+                        wait_subscribers=args.wait_subscribers, progress=bar)
+    print(json.dumps(counts) if args.json else
+          "replayed " + ", ".join(f"{n} on {t}" for t, n in counts.items()))
+    return 0
+
+
+def cmd_bag(args) -> int:
+    from .bag.recover import recover
+
+    result = recover(args.dir)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"bag {args.dir}: {result['status']}, {result['messages']} messages")
+    return 0
+
+
+def cmd_faults(args) -> int:
+    from .nodes.faults import main as faults_main
+
+    return faults_main((["--out", args.out] if args.out else [])
+                       + (["--only", *args.only] if args.only else []))
 
 
 def cmd_study(args) -> int:
@@ -135,9 +208,11 @@ def cmd_study(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from .reports.reproduce import reproduce
+    from .progress import Progress
+    from .reports.reproduce import REPRODUCE_STAGES, reproduce
 
-    table = reproduce(args.out)
+    with Progress(REPRODUCE_STAGES, "reproduce") as bar:
+        table = reproduce(args.out, progress=bar.update)
     print(table)
     return 0
 
@@ -183,6 +258,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="override one config value (repeatable)")
         p.add_argument("--json", action="store_true")
+        if name == "mission":
+            p.add_argument("--bag", metavar="DIR", help="record every topic into this new "
+                           "rosbag2 bag folder (docs/bags.md)")
+            p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
+                           help="bag storage (default mcap)")
         p.set_defaults(func=func)
 
     p = sub.add_parser("study", help="trade studies: length, lambda, orbit, tether, robustness")
@@ -201,6 +281,38 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("faults", help="the fault campaign: faults tried, outcomes (markdown)")
+    p.add_argument("--out", help="write the report here (e.g. docs/reliability.md)")
+    p.add_argument("--only", nargs="*", help="scenario names (default: all)")
+    p.set_defaults(func=cmd_faults)
+
+    p = sub.add_parser("report", help="a recorded mission's summary, from its bag alone")
+    p.add_argument("bag", help="bag folder (tether-deployer mission --bag, or the recorder)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("plot", help="the paper's Figs. 2-4 of a recorded mission (PNG)")
+    p.add_argument("bag", help="bag folder")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=cmd_plot)
+
+    p = sub.add_parser("replay", help="publish a bag's state stream again, on its timing")
+    p.add_argument("bag", help="bag folder")
+    p.add_argument("--rate", type=_finite("--rate"), default=1.0,
+                   help="speed-up factor (default 1: the recorded timing)")
+    p.add_argument("--clock", action="store_true", help="also publish the recorded /clock")
+    p.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
+                   help="first wait (up to 10 s) for N subscribers of tether/state")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("bag", help="bag tools: recover")
+    bag_sub = p.add_subparsers(dest="bag_command", required=True)
+    q = bag_sub.add_parser("recover", help="complete a bag whose recorder was killed")
+    q.add_argument("dir", help="bag folder")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_bag)
 
     p = sub.add_parser("reproduce", help="the paper's figures and a comparison table")
     p.add_argument("--out", required=True, help="output folder")

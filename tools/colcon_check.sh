@@ -63,7 +63,7 @@ grep -E '^(Summary|Finished)' "$ws/colcon_build.log" || true
 fail=0
 need() { if [ ! -e "$1" ]; then echo "colcon_check: MISSING $1" >&2; fail=1; fi; }
 needx() { if [ ! -x "$1" ]; then echo "colcon_check: MISSING (executable) $1" >&2; fail=1; fi; }
-for s in tether-deployer plant controller release_logic; do
+for s in tether-deployer plant controller release_logic recorder; do
     needx install/tether_deployer/lib/tether_deployer/$s
 done
 need install/tether_deployer/share/ament_index/resource_index/packages/tether_deployer

@@ -180,15 +180,25 @@ def mission_figures(runs: dict, out: Path) -> list[Path]:
     return paths
 
 
-def reproduce(out_dir: str | Path) -> str:
-    """Write the figures and the table (markdown and JSON) into out_dir; return the markdown."""
+REPRODUCE_STAGES = 4  # progress(stage) is called after each: two runs, the table, the figures
+
+
+def reproduce(out_dir: str | Path, progress=None) -> str:
+    """Write the figures and the table (markdown and JSON) into out_dir; return the markdown.
+
+    progress(stages_done): called after each of the REPRODUCE_STAGES stages (a progress bar)."""
+    step = progress or (lambda _done: None)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     # 1 s samples for the full model, so that Fig. 4 shows the peaks of the snaps
-    runs = {"reduced": simulate(CONTROLLED, "reduced"),
-            "full": simulate(CONTROLLED, "full", output_interval_s=1.0)}
+    runs = {"reduced": simulate(CONTROLLED, "reduced")}
+    step(1)
+    runs["full"] = simulate(CONTROLLED, "full", output_interval_s=1.0)
+    step(2)
     table = build_table(runs)
+    step(3)
     figures(runs, out)
+    step(4)
     text = markdown(table)
     (out / "reproduction.md").write_text(
         "# Reproduction of Aslanov (IAC-15-C1.7.9), Section IV\n\n"

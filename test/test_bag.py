@@ -1,0 +1,388 @@
+"""rosbag2 bags of real missions: recording, reading back, crash recovery, report, plot, replay.
+
+Real nodes, real bags: the missions run through the ROS 2 nodes (Fast DDS) at 0.5 Hz (about
+7,500 lockstep steps), each on its own random DDS domain (101..199, discovery on this host).
+The bags are read back with rosbags, with the `mcap` library (an independent MCAP reader), and
+decoded with rclpy.
+"""
+
+import json
+import os
+import random
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message, serialize_message
+
+from tether_deployer import cli
+from tether_deployer.bag import RECORDING_FILE, Bag, recover
+from tether_deployer.bag.mission import report
+from tether_deployer.core.config import MissionConfig
+from tether_deployer.nodes.common import COMMAND_QOS, COMMAND_TOPIC, STATE_QOS, make_executor
+from tether_deployer.nodes.recorder import run_recorded_mission
+from tether_deployer.progress import Progress
+from tether_deployer_msgs.msg import ReelCommand, TetherState
+
+ROOT = Path(__file__).resolve().parents[1]
+CFG = MissionConfig(control_rate_hz=0.5)
+STATE_FIELDS = [name for name in TetherState.get_fields_and_field_types() if name != "header"]
+# the keys of core.simulate.MissionResult.summary(), plus the runner's that a bag gives too
+SUMMARY_KEYS = ("model", "status", "turning_points", "librations", "hold", "release",
+                "length_min_m", "length_max_m", "reel_length_min_m", "reel_length_max_m",
+                "tension_min_n", "tension_max_n", "amplitude_max_deg", "orbits",
+                "mission_time_s", "control_steps", "separation")
+
+
+def _copy_state(msg) -> dict:
+    out = {name: getattr(msg, name) for name in STATE_FIELDS}
+    out["stamp"] = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+    return out
+
+
+@pytest.fixture(scope="module")
+def mission_bag(tmp_path_factory):
+    """A recorded mission (MCAP): (bag path, the mission's summary, the published states)."""
+    path = tmp_path_factory.mktemp("bags") / "mission"
+    published = []
+    summary = run_recorded_mission(CFG, path, "mcap",
+                                   record_callback=lambda m: published.append(_copy_state(m)))
+    return path, summary, published
+
+
+def test_bag_holds_every_published_message(mission_bag):
+    path, summary, published = mission_bag
+    assert summary["status"] == "released"
+    with Bag(path) as bag:
+        assert bag.version == 8 and bag.storage == "mcap"
+        counts = {name: n for name, (_t, n) in bag.topics.items()}
+        by_topic = summary["messages_by_topic"]
+        assert counts["/tether/state"] == by_topic["state"] + summary["state_resends"]
+        for topic, key in (("/tether/capsule_position", "capsule_position"),
+                           ("/tether/tension", "tension"), ("/clock", "clock"),
+                           ("/reel/command", "command"), ("/separation", "separation")):
+            assert counts[topic] == by_topic[key], topic
+        assert summary["recorded"]["/tether/state"] == counts["/tether/state"]
+        states = [(data, msg) for (_topic, _type, _t, data), (_t2, _t3, msg) in zip(
+            bag.raw(["/tether/state"]), bag.messages(["/tether/state"]), strict=True)]
+    first = {}
+    for data, msg in states:
+        first.setdefault(msg.step, (data, msg))
+    assert len(first) == len(published)
+    for sample in published:
+        data, msg = first[sample["step"]]
+        ros = deserialize_message(data, TetherState)  # rclpy decodes the bag's bytes
+        # the same message as rclpy serializes it (the padding bytes may differ: Fast-CDR
+        # leaves them as they were in its buffer)
+        assert deserialize_message(serialize_message(ros), TetherState) == ros
+        assert len(serialize_message(ros)) == len(data)
+        for name in STATE_FIELDS:
+            assert getattr(ros, name) == sample[name], name
+            assert getattr(msg, name) == sample[name], name  # rosbags decodes them the same
+        assert (ros.header.stamp.sec, ros.header.stamp.nanosec) == sample["stamp"]
+
+
+def test_type_hashes_and_definitions_are_rosidls(mission_bag):
+    """Metadata hashes equal the RIHS01 hashes rosidl generated (share/<pkg>/msg/<T>.json)."""
+    path, _summary, _published = mission_bag
+    prefix = Path(sys.prefix) / "share"
+    checked = 0
+    with Bag(path) as bag:
+        for conn in bag.connections():
+            pkg, _msg, name = conn.msgtype.split("/")
+            assert conn.msgdef.data.strip(), conn.msgtype  # definition embedded
+            description = prefix / pkg / "msg" / f"{name}.json"
+            if description.exists():
+                hashes = json.loads(description.read_text())["type_hashes"]
+                expected = next(h["hash_string"] for h in hashes
+                                if h["type_name"] == conn.msgtype)
+                assert bag.hashes[conn.topic] == expected == conn.digest, conn.msgtype
+                checked += 1
+    assert checked >= 5
+
+
+def test_mcap_library_reads_it(mission_bag):
+    """The `mcap` library (Foxglove's reader) reads the file with its summary, and the ros2
+    profile, schemas and channels are there; rclpy decodes the messages."""
+    from mcap.reader import make_reader
+
+    path, summary, published = mission_bag
+    with open(path / f"{path.name}.mcap", "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == "ros2"
+        info = reader.get_summary()
+        topics = {c.topic: c for c in info.channels.values()}
+        assert info.schemas[topics["/tether/state"].schema_id].encoding == "ros2msg"
+        steps = [deserialize_message(m.data, TetherState).step
+                 for _s, _c, m in reader.iter_messages(topics=["/tether/state"])]
+    assert sorted(set(steps)) == [s["step"] for s in published]
+
+
+def test_report_equals_the_missions_summary(mission_bag, capsys):
+    path, summary, _published = mission_bag
+    rep = report(path)
+    for key in SUMMARY_KEYS:
+        assert cli.to_json(rep[key]) == cli.to_json(summary[key]), key
+    assert cli.main(["report", str(path), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert cli.to_json(printed["release"]) == cli.to_json(summary["release"])
+
+
+def test_sqlite3_bag_and_its_report(tmp_path):
+    summary = run_recorded_mission(CFG.replace(model="reduced"), tmp_path / "b", "sqlite3")
+    with Bag(tmp_path / "b") as bag:
+        assert bag.storage == "sqlite3" and bag.version == 8
+    rep = report(tmp_path / "b")
+    for key in SUMMARY_KEYS:
+        assert cli.to_json(rep[key]) == cli.to_json(summary[key]), key
+
+
+def _png_size(path: Path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def test_plot_writes_the_papers_figures(mission_bag, tmp_path, capsys):
+    path, _summary, _published = mission_bag
+    assert cli.main(["plot", str(path), "--out", str(tmp_path)]) == 0
+    for name in ("fig2_alpha.png", "fig3_length.png", "fig4_tension.png"):
+        png = tmp_path / name
+        assert _png_size(png) == (800, 450)  # figsize 8 x 4.5 in at 100 dpi
+        assert png.stat().st_size > 20_000
+
+
+def _run_cli(*args, env=None, timeout=60):
+    return subprocess.run([sys.executable, "-m", "tether_deployer", *args], capture_output=True,
+                          text=True, timeout=timeout, cwd=ROOT, env=env)
+
+
+def test_missing_corrupt_or_unclosed_bag_is_one_line_and_exit_2(mission_bag, tmp_path, capsys):
+    missing = tmp_path / "nothing"
+    proc = _run_cli("report", str(missing))
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and str(missing) in proc.stderr
+    corrupt = tmp_path / "corrupt"
+    shutil.copytree(mission_bag[0], corrupt)
+    mcap = corrupt / f"{mission_bag[0].name}.mcap"
+    mcap.write_bytes(b"this is not an mcap file" * 100)
+    (corrupt / f"{mission_bag[0].name}.mcap").rename(corrupt / "corrupt.mcap")
+    (corrupt / "metadata.yaml").write_text((corrupt / "metadata.yaml").read_text()
+                                           .replace(f"{mission_bag[0].name}.mcap", "corrupt.mcap"))
+    unclosed = tmp_path / "unclosed"
+    unclosed.mkdir()
+    (unclosed / RECORDING_FILE).write_text("storage: mcap\n")
+    garbage = tmp_path / "garbage"
+    garbage.mkdir()
+    (garbage / "metadata.yaml").write_text(": not yaml [")
+    for bag in (corrupt, unclosed, garbage, missing):
+        for command in (["report", str(bag)], ["plot", str(bag), "--out", str(tmp_path / "p")],
+                        ["replay", str(bag)]):
+            assert cli.main(command) == 2, (command, bag)
+            err = capsys.readouterr().err
+            assert err.count("\n") == 1 and str(bag) in err, err
+    assert cli.main(["bag", "recover", str(missing)]) == 2
+    assert "recover" in _run_cli("report", str(unclosed)).stderr
+
+
+# -- crash safety -------------------------------------------------------------------------------
+def _domain_env(domain: int) -> dict:
+    return {**os.environ, "ROS_DOMAIN_ID": str(domain),
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_sigkilled_recorder_loses_at_most_a_second(tmp_path, storage):
+    """A real recorder process, SIGKILLed while 400 states/s arrive; `bag recover` completes the
+    bag, which holds every state up to at most about 1 s before the kill (flush every 0.5 s)."""
+    domain = random.randint(100, 200)
+    path = tmp_path / "crash"
+    recorder = subprocess.Popen(
+        [sys.executable, "-m", "tether_deployer.nodes.recorder", "--ros-args",
+         "-p", f"bag:={path}", "-p", f"storage:={storage}", "-p", "flush_interval_s:=0.5"],
+        env=_domain_env(domain), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = Node("crash_publisher", context=context)
+    try:
+        pub = node.create_publisher(TetherState, "tether/state", STATE_QOS["lockstep"])
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 1:
+            assert time.monotonic() < deadline and recorder.poll() is None, "no recorder"
+            time.sleep(0.05)
+        time.sleep(0.3)  # matched both ways
+        msg = TetherState()
+        sent = []  # wall time of each step
+        start = time.monotonic()
+        kill_at = start + 2.2
+        killed = None
+        step = 0
+        while time.monotonic() < kill_at + 0.5:
+            msg.step = step
+            msg.alpha_rad = step * 1e-3
+            pub.publish(msg)
+            sent.append(time.monotonic())
+            step += 1
+            if killed is None and time.monotonic() >= kill_at:
+                recorder.send_signal(signal.SIGKILL)
+                killed = time.monotonic()
+            time.sleep(0.0025)
+        recorder.wait(10)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert recorder.returncode == -signal.SIGKILL
+    assert not (path / "metadata.yaml").exists() and (path / RECORDING_FILE).exists()
+    assert cli.main(["bag", "recover", str(path)]) == 0
+    assert recover(path)["status"] == "complete"  # now closed: nothing more to do
+    with Bag(path) as bag:
+        steps = [m.step for _topic, _t, m in bag.messages(["/tether/state"])]
+    assert steps == list(range(len(steps))), "a gap: messages lost before the crash"
+    sent_before_kill = sum(1 for t in sent if t < killed)
+    lost_s = killed - sent[steps[-1]]
+    print(f"{storage}: {len(steps)} of {sent_before_kill} states before the kill kept, "
+          f"last one {lost_s:.2f} s before it")
+    assert len(steps) > 0.4 * sent_before_kill
+    assert lost_s <= 1.0
+
+
+def test_cli_mission_bag_report_agrees_with_what_it_printed(tmp_path, capsys):
+    bag = tmp_path / "cli"
+    proc = _run_cli("mission", "--set", "control_rate_hz=0.5", "--bag", str(bag), "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert "\r" not in proc.stderr  # no progress bar: stderr is not a terminal
+    printed = json.loads(proc.stdout)
+    assert printed["bag"] == str(bag)
+    assert cli.main(["report", str(bag), "--json"]) == 0
+    reported = json.loads(capsys.readouterr().out)
+    for key in SUMMARY_KEYS:
+        assert reported[key] == printed[key], key
+    again = _run_cli("mission", "--set", "control_rate_hz=0.5", "--bag", str(bag))
+    assert again.returncode == 2 and again.stderr.count("\n") == 1  # exists: not overwritten
+    assert "exists" in again.stderr
+
+
+def test_sigkilled_mission_leaves_a_closed_bag(tmp_path):
+    """`mission --bag` writes in a child process, which closes the bag when the mission process
+    dies: the bag is complete, and ends at most about 1 s before the kill."""
+    bag = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "tether_deployer", "mission", "--bag",
+                             str(bag)], cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30.0
+        while not (bag / RECORDING_FILE).exists():
+            assert time.monotonic() < deadline and proc.poll() is None
+            time.sleep(0.05)
+        time.sleep(2.5)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGKILL)
+        killed_ns = time.time_ns()
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    deadline = time.monotonic() + 20.0
+    while not (bag / "metadata.yaml").exists():
+        assert time.monotonic() < deadline, "the writer process did not close the bag"
+        time.sleep(0.05)
+    time.sleep(0.2)
+    with Bag(bag) as b:
+        stamped = [(t, m.step) for _topic, t, m in b.messages(["/tether/state"])]
+    steps = [s for _t, s in stamped]
+    assert steps[0] == 0 and sorted(set(steps)) == list(range(steps[-1] + 1))
+    lost_s = (killed_ns - stamped[-1][0]) * 1e-9
+    print(f"mission killed: {len(set(steps))} states kept, the last {lost_s:.2f} s before it")
+    assert len(steps) > 1000 and lost_s <= 1.0
+
+
+# -- replay -------------------------------------------------------------------------------------
+def test_replay_into_a_controller(mission_bag):
+    """`tether-deployer replay` feeds the recorded states to a real controller node, whose reel
+    commands answer them: rate = -lambda alpha_rate (clamped) for every pumping command."""
+    from tether_deployer.nodes.common import mission_overrides
+    from tether_deployer.nodes.controller import CONTROLLER_KEYS, ControllerNode
+
+    path, _summary, published = mission_bag
+    states = {s["step"]: s for s in published}
+    domain = random.randint(100, 200)
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    executor = make_executor("events", context=context)
+    controller = ControllerNode(context=context,
+                                parameter_overrides=mission_overrides(CFG, CONTROLLER_KEYS))
+    probe = Node("probe", context=context)
+    commands = []
+    probe.create_subscription(ReelCommand, COMMAND_TOPIC,
+                              lambda m: commands.append((m.state_step, m.mode, m.reel_rate_mps)),
+                              COMMAND_QOS)
+    for node in (controller, probe):
+        executor.add_node(node)
+    proc = subprocess.Popen([sys.executable, "-m", "tether_deployer", "replay", str(path),
+                             "--rate", "0.5", "--wait-subscribers", "1", "--json"],
+                            env=_domain_env(domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        while proc.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        out, err = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        executor.shutdown()
+        for node in (controller, probe):
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert proc.returncode == 0, err
+    replayed = json.loads(out)
+    assert replayed["/tether/state"] >= len(published)
+    rate_commands = [c for c in commands if c[1] == ReelCommand.MODE_RATE]
+    print(f"replay: {replayed['/tether/state']} states, {len(commands)} commands answered them "
+          f"({len(rate_commands)} pumping)")
+    assert len(commands) > 0.5 * len(published) and len(rate_commands) > 1000
+    for step, _mode, rate in rate_commands:
+        expected = -CFG.lambda_m * states[step]["alpha_rate_rad_s"]
+        expected = max(-CFG.reel_rate_max_mps, min(CFG.reel_rate_max_mps, expected))
+        assert rate == pytest.approx(expected, rel=1e-12, abs=1e-15), step
+
+
+# -- progress -----------------------------------------------------------------------------------
+class _Stream:
+    def __init__(self, tty):
+        self.tty, self.text = tty, ""
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, text):
+        self.text += text
+
+    def flush(self):
+        pass
+
+
+def test_progress_bar_only_on_a_terminal():
+    for tty in (True, False):
+        stream = _Stream(tty)
+        with Progress(100.0, "mission", stream=stream, min_interval_s=0.0) as bar:
+            for t in range(0, 101, 10):
+                bar.update(t)
+        if tty:
+            assert "\rmission [" in stream.text and "100.0%" in stream.text
+            assert stream.text.endswith("\n")
+        else:
+            assert stream.text == ""

@@ -1,0 +1,202 @@
+"""A mission rebuilt from its bag: core.simulate.MissionResult, and its summary (`report`).
+
+The bag holds what the plant published (tether/state, one TetherState per plant step), the
+separation, the reel commands and, in custom_data, the mission configuration. The plant's own
+record (core.plant.PlantSimulator.result()) is made of the same samples: the state vector of
+step k is (true anomaly, alpha, alpha_rate, reel length) for the reduced model and (true
+anomaly, alpha, alpha_rate, length, length rate, reel length) for the full one, every value a
+float64 field of TetherState; its time is k dt exactly as the plant computes it. So the result
+below is the plant's, value for value:
+  samples     every attached state up to the release step (a repeated state counted once);
+  release     core.simulate.release_record of the release step's state (lockstep: the step of
+              the Separation's stamp; realtime: the last attached state);
+  hold        the first MODE_HOLD command's state (lockstep: its state_step);
+  turning     the plant's own detector (PlantSimulator._detect_turning_point) over the samples.
+summary() of it is then the mission's summary: for a lockstep mission it equals what the
+mission printed (test/test_bag.py checks it).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from ..core.config import MissionConfig
+from ..core.models import make_dynamics
+from ..core.plant import PlantSimulator
+from ..core.simulate import (
+    STATUS_OVER_THE_TOP,
+    STATUS_REEL_LIMIT,
+    STATUS_RELEASED,
+    STATUS_TIME_LIMIT,
+    MissionResult,
+    release_record,
+)
+from .reader import Bag
+
+CONFIG_KEY = "tether_deployer/mission_config"
+TIME_MODE_KEY = "tether_deployer/time_mode"
+STATE_TYPE = "tether_deployer_msgs/msg/TetherState"
+SEPARATION_TYPE = "tether_deployer_msgs/msg/Separation"
+COMMAND_TYPE = "tether_deployer_msgs/msg/ReelCommand"
+MODE_HOLD = 1
+STATUS_INCOMPLETE = "incomplete"  # the bag ends before any end of the mission
+
+
+def _ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def load_config(bag: Bag) -> MissionConfig:
+    text = bag.custom_data.get(CONFIG_KEY)
+    if not text:
+        raise ValueError(f"bag {bag.path}: no mission configuration (custom_data "
+                         f"{CONFIG_KEY}); was it recorded by tether_deployer's recorder?")
+    try:
+        return MissionConfig(**json.loads(text))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"bag {bag.path}: bad mission configuration: {exc}") from None
+
+
+def mission_result(path) -> tuple[MissionResult, dict]:
+    """(MissionResult, extras) of the mission in the bag at path. extras: 'config',
+    'time_mode', 'states' (distinct steps recorded), 'missing_steps', 'separation' (dict or
+    None), 'control_steps' (the last step recorded)."""
+    with Bag(path) as bag:
+        cfg = load_config(bag)
+        time_mode = bag.custom_data.get(TIME_MODE_KEY, "lockstep")
+        topics_by_type: dict[str, list[str]] = {}
+        for name, (msgtype, _count) in bag.topics.items():
+            topics_by_type.setdefault(msgtype, []).append(name)
+        states: dict[int, object] = {}
+        separation = None
+        hold_command = None
+        for topic, _t, msg in bag.messages(
+                [n for t in (STATE_TYPE, SEPARATION_TYPE, COMMAND_TYPE)
+                 for n in topics_by_type.get(t, [])]):
+            msgtype = bag.topics[topic][0]
+            if msgtype == STATE_TYPE:
+                states.setdefault(int(msg.step), msg)
+            elif msgtype == SEPARATION_TYPE and separation is None:
+                separation = msg
+            elif msgtype == COMMAND_TYPE and hold_command is None and msg.mode == MODE_HOLD:
+                hold_command = msg
+        if not states:
+            raise ValueError(f"bag {bag.path}: no {STATE_TYPE} messages")
+    return _build(cfg, time_mode, states, separation, hold_command)
+
+
+def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, hold_command):
+    dt = 1.0 / cfg.control_rate_hz
+    dyn = make_dynamics(cfg.model, cfg.orbit, cfg.tether, cfg.capsule_mass_kg)
+    steps = sorted(states)
+    attached = [k for k in steps if states[k].capsule_attached]
+    release_step = None
+    if separation is not None and attached:
+        release_step = attached[-1]
+        if time_mode == "lockstep":  # the plant releases at the state the stamp names
+            ns = _ns(separation.header.stamp)
+            k = round(ns * 1e-9 / dt)
+            if abs(round(k * dt * 1e9) - ns) <= 1000 and k in states:
+                release_step = k
+    kept = [k for k in attached if release_step is None or k <= release_step]
+
+    def t_of(k: int) -> float:
+        return k * dt if k else 0.0
+
+    def y_of(m) -> list[float]:
+        if cfg.model == "reduced":
+            return [m.true_anomaly_rad, m.alpha_rad, m.alpha_rate_rad_s, m.reel_length_m]
+        return [m.true_anomaly_rad, m.alpha_rad, m.alpha_rate_rad_s, m.length_m,
+                m.length_rate_mps, m.reel_length_m]
+
+    rows = [states[k] for k in kept]
+    y = np.array([y_of(m) for m in rows])
+    turning: list[dict] = []
+    probe = SimpleNamespace(turning_points=turning)
+    previous = None
+    for k, m in zip(kept, rows, strict=True):
+        probe.t, probe.alpha_rate_rad_s = t_of(k), m.alpha_rate_rad_s
+        probe.true_anomaly_rad, probe.length_m = m.true_anomaly_rad, m.length_m
+        if previous is not None:
+            PlantSimulator._detect_turning_point(probe, previous)  # the plant's own detector
+        previous = (probe.t, m.alpha_rad, m.alpha_rate_rad_s, m.true_anomaly_rad, m.length_m)
+
+    release = None
+    if release_step is not None:
+        m = states[release_step]
+        release = release_record(dyn, t_of(release_step), y_of(m), m.reel_rate_mps)
+        release["step"] = int(release_step)
+        turning = [tp for tp in turning if tp["time_s"] <= release["time_s"]]
+
+    hold = None
+    if hold_command is not None:
+        k = int(hold_command.state_step) if time_mode == "lockstep" else None
+        if k is None:  # realtime: the state the command was computed from, by its stamp
+            ns = _ns(hold_command.header.stamp)
+            k = next((s for s in kept if _ns(states[s].header.stamp) == ns), None)
+        if k in states and states[k].capsule_attached and (release_step is None
+                                                            or k <= release_step):
+            m = states[k]
+            hold = {"time_s": t_of(k), "theta_rad": m.true_anomaly_rad,
+                    "amplitude_deg": math.degrees(m.amplitude_estimate_rad)}
+
+    last = rows[-1]
+    if release is not None:
+        status = STATUS_RELEASED
+    elif abs(last.alpha_rad) >= 0.5 * math.pi:
+        status = STATUS_OVER_THE_TOP
+    elif t_of(kept[-1]) >= cfg.time_limit_orbits * cfg.orbit.period_s:
+        status = STATUS_TIME_LIMIT
+    elif not (cfg.reel_length_min_m < last.reel_length_m < cfg.reel_length_max_m):
+        status = STATUS_REEL_LIMIT
+    else:
+        status = STATUS_INCOMPLETE
+    reel = dyn.REEL
+    result = MissionResult(
+        config=cfg, model=cfg.model, status=status,
+        time_s=np.array([t_of(k) for k in kept]), states=y,
+        theta_rad=y[:, 0], alpha_rad=y[:, 1], alpha_rate_rad_s=y[:, 2],
+        length_m=np.array([m.length_m for m in rows]), reel_length_m=y[:, reel],
+        reel_rate_mps=np.array([m.reel_rate_mps for m in rows]),
+        tension_n=np.array([m.tension_n for m in rows]),
+        amplitude_rad=np.array([m.amplitude_estimate_rad for m in rows]),
+        turning_points=turning, hold=hold, release=release)
+    extras = {
+        "config": cfg, "time_mode": time_mode, "states": len(steps),
+        "missing_steps": steps[-1] + 1 - len(steps), "control_steps": steps[-1],
+        "separation": _separation_dict(separation),
+    }
+    return result, extras
+
+
+def _separation_dict(msg) -> dict | None:
+    if msg is None:
+        return None
+    p, v = msg.capsule_position_m, msg.capsule_velocity_mps
+    return {"stamp_s": msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+            "true_anomaly_rad": msg.true_anomaly_rad, "alpha_rad": msg.alpha_rad,
+            "alpha_rate_rad_s": msg.alpha_rate_rad_s, "length_m": msg.length_m,
+            "amplitude_rad": msg.amplitude_rad, "delta_h_m": msg.delta_h_m,
+            "perigee_radius_m": msg.perigee_radius_m,
+            "perigee_altitude_m": msg.perigee_altitude_m,
+            "capsule_position_m": [p.x, p.y, p.z], "capsule_velocity_mps": [v.x, v.y, v.z]}
+
+
+def report(path) -> dict:
+    """The summary of `simulate --json` / `mission --json` (MissionResult.summary()) from the
+    bag alone, plus control_steps, separation, 'bag' (the path) and 'recording' (time mode, distinct
+    states recorded, missing steps)."""
+    result, extras = mission_result(path)
+    summary = result.summary()
+    summary.update({
+        "control_steps": extras["control_steps"],
+        "separation": extras["separation"],
+        "bag": str(path),
+        "recording": {"time_mode": extras["time_mode"], "states": extras["states"],
+                      "missing_steps": extras["missing_steps"]},
+    })
+    return summary
