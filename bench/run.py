@@ -70,6 +70,7 @@ def markdown(rows: list[list[str]]) -> str:
 
 
 def main() -> int:
+    import bench_bag
     import bench_ros
 
     sections = [("Library (physics core, no ROS)", library_rows())]
@@ -84,6 +85,7 @@ def main() -> int:
     sections += [
         ("ROS 2 messaging ceiling and the closed loop",
          ceiling + bench_ros.closed_loop_rows(ceiling_value)),
+        ("Recording", bench_bag.rows()),
         ("Memory", bench_ros.memory_rows()),  # first of the child processes: ru_maxrss is a max
         ("Latency for hardware in the loop", bench_ros.latency_rows()),
         ("Growth with control rate and mission length", bench_ros.growth_rows()),
