@@ -71,16 +71,24 @@ class ReleaseTrigger:
     turning_points: int = 0
     _last: tuple[float, float] | None = field(default=None, repr=False)
 
-    def update(self, alpha: float, alpha_rate: float, amplitude_rad: float) -> bool:
-        """Feed one state sample; True exactly once, on the sample where the release fires."""
-        if self.fired or not (math.isfinite(alpha) and math.isfinite(alpha_rate)):
+    def update(self, alpha: float, alpha_rate: float, amplitude_rad: float,
+               allow_fire: bool = True) -> bool:
+        """Feed one state sample; True exactly once, on the sample where the release fires.
+
+        allow_fire=False: the sample counts (turning points, arming) but a crossing on it does
+        not fire (an interlock is open: not permitted by the operator, stale data, a gap). A
+        non-finite sample is ignored.
+        """
+        if self.fired or not (math.isfinite(alpha) and math.isfinite(alpha_rate)
+                              and math.isfinite(amplitude_rad)):
             return False
         fire = False
         if self._last is not None:
             last_alpha, last_rate = self._last
             if (last_rate > 0.0) != (alpha_rate > 0.0):
                 self.turning_points += 1
-            if self.armed and is_release_crossing(last_alpha, alpha, alpha_rate):
+            if (allow_fire and self.armed and alpha_rate > 0.0
+                    and is_release_crossing(last_alpha, alpha, alpha_rate)):
                 fire = True
         # Arming takes effect from the next sample, so a crossing in this very sample never fires
         # on the strength of an amplitude it only just reached.

@@ -4,6 +4,9 @@
     controller     -- the swing law with its hold latch (core.control.SwingController)
     release_logic  -- the release trigger and the Separation event (core.control.ReleaseTrigger)
     runner         -- all three in one process on one executor: run_mission(cfg) -> summary
+    fault_relay    -- test / HIL tool: tether/state passed on with drops, delays, duplicates,
+                      reordering or NaN injected
+    faults         -- the fault campaign (python -m tether_deployer.nodes.faults --out FILE)
     common         -- parameters, QoS profiles and main() shared by the nodes
 
 Topics, QoS and the lockstep protocol: docs/interfaces.md. Importing this package does not

@@ -17,6 +17,7 @@ import sys
 from collections.abc import Callable, Iterable
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -42,6 +43,7 @@ TENSION_TOPIC = "tether/tension"
 COMMAND_TOPIC = "reel/command"
 SEPARATION_TOPIC = "separation"
 CLOCK_TOPIC = "/clock"
+DIAGNOSTICS_TOPIC = "/diagnostics"
 ORBITAL_FRAME = "orbital"
 
 # -- QoS ------------------------------------------------------------------------------------------
@@ -74,6 +76,12 @@ SEPARATION_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
+
+# /diagnostics: RELIABLE, KEEP_LAST 10, VOLATILE (diagnostic_updater's default; a status is
+# superseded by the next one, published every diagnostics_period_s of wall time).
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
 
 # -- parameters -----------------------------------------------------------------------------------
 _DEFAULTS = MissionConfig()
@@ -120,6 +128,15 @@ TIME_MODE_SPEC = ("'lockstep' (plant waits for the command answering each state;
                   None, True)
 SPEEDUP_SPEC = ("real-time factor in time_mode 'realtime' [1]: simulated seconds per wall "
                 "second; > 0", (1.0e-3, 1.0e6), False)
+
+
+AUTOSTART_SPEC = ("lifecycle: configure and activate the node by itself at start (false: wait "
+                  "for an operator's configure / activate transitions)", None, True)
+DIAGNOSTICS_PERIOD_SPEC = ("publish diagnostic_msgs/DiagnosticArray on /diagnostics every this "
+                           "many seconds [s, wall clock]", (1.0e-2, 3600.0), False)
+STATE_TIMEOUT_PERIODS_SPEC = ("realtime: a tether/state whose stamp is older than this many "
+                              "control periods behind /clock (simulated time) is stale [1]",
+                              (1.0, 1.0e6), False)
 
 
 def _descriptor(name: str, kind: int, description: str, bounds, read_only: bool):
@@ -242,6 +259,131 @@ def mission_overrides(cfg: MissionConfig, keys: Iterable[str]) -> list[Parameter
     return [Parameter(k, value=getattr(cfg, k)) for k in keys]
 
 
+# -- validation of received messages -------------------------------------------------------------
+# (field, low, high): the physically possible range of each TetherState number. A sample outside
+# it, or not finite, is refused by every node that receives it (counted, logged, in diagnostics).
+STATE_BOUNDS = (
+    ("alpha_rad", -math.pi, math.pi),
+    ("alpha_rate_rad_s", -0.1, 0.1),          # libration rates are ~1e-3 rad/s
+    ("length_m", 0.0, 1.0e7),
+    ("length_rate_mps", -1.0e3, 1.0e3),
+    ("reel_length_m", 0.0, 1.0e7),
+    ("reel_rate_mps", -1.0e3, 1.0e3),
+    ("tension_n", 0.0, 1.0e7),
+    ("true_anomaly_rad", -1.0e9, 1.0e9),
+    ("true_anomaly_rate_rad_s", 0.0, 0.01),
+    ("orbit_radius_m", 6.0e6, 1.0e9),
+    ("amplitude_estimate_rad", 0.0, math.pi),
+)
+
+
+def check_state(m) -> str | None:
+    """None if this TetherState is finite and physically possible, else the reason (one line)."""
+    # Fast path (every state, every node): STATE_BOUNDS written out; False for any NaN.
+    if (-3.141592653589793 <= m.alpha_rad <= 3.141592653589793
+            and -0.1 <= m.alpha_rate_rad_s <= 0.1 and 0.0 <= m.length_m <= 1.0e7
+            and -1.0e3 <= m.length_rate_mps <= 1.0e3 and 0.0 <= m.reel_length_m <= 1.0e7
+            and -1.0e3 <= m.reel_rate_mps <= 1.0e3 and 0.0 <= m.tension_n <= 1.0e7
+            and -1.0e9 <= m.true_anomaly_rad <= 1.0e9
+            and 0.0 <= m.true_anomaly_rate_rad_s <= 0.01
+            and 6.0e6 <= m.orbit_radius_m <= 1.0e9
+            and 0.0 <= m.amplitude_estimate_rad <= 3.141592653589793):
+        return None
+    return _state_fault(m)
+
+
+def _state_fault(msg) -> str | None:
+    for name, low, high in STATE_BOUNDS:
+        value = getattr(msg, name)
+        if not low <= value <= high:  # False for NaN too
+            if not math.isfinite(value):
+                return f"{name} not finite ({value})"
+            return f"{name} = {value:g} outside [{low:g}, {high:g}]"
+    return None
+
+
+def check_finite(msg, names: Iterable[str]) -> str | None:
+    """None if these float fields of msg are all finite, else the reason."""
+    for name in names:
+        value = getattr(msg, name)
+        if not math.isfinite(value):
+            return f"{name} not finite ({value})"
+    return None
+
+
+# -- diagnostics ----------------------------------------------------------------------------------
+OK, WARN, ERROR = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR)
+
+
+def diagnostic_status(name: str, level: int, message: str, values: dict,
+                      hardware_id: str = "tether_deployer") -> DiagnosticStatus:
+    s = DiagnosticStatus()
+    s.level = bytes([level]) if isinstance(level, int) else level
+    s.name = name
+    s.message = message
+    s.hardware_id = hardware_id
+    s.values = [KeyValue(key=str(k), value=_text(v)) for k, v in values.items()]
+    return s
+
+
+def _text(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v).lower() if isinstance(v, bool) else str(v)
+
+
+class Diagnostics:
+    """Publishes node.diagnostics() (a list of DiagnosticStatus) on /diagnostics every
+    diagnostics_period_s of wall time, and at once on publish(). Costs nothing per step."""
+
+    def __init__(self, node, period_s: float):
+        self.node = node
+        self.published = 0
+        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self._timer = node.create_timer(period_s, self.publish)
+
+    def publish(self) -> None:
+        msg = DiagnosticArray()
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.status = list(self.node.diagnostics())
+        self._pub.publish(msg)
+        self.published += 1
+
+    def set_period(self, period_s: float) -> None:
+        self._timer.cancel()
+        self.node.destroy_timer(self._timer)
+        self._timer = self.node.create_timer(period_s, self.publish)
+
+
+class Throttle:
+    """Log at most once per period_s of wall time per key (a fault repeated every step does not
+    flood the log); the count of suppressed messages goes with the next one."""
+
+    def __init__(self, logger, period_s: float = 2.0):
+        self.logger = logger
+        self.period_s = period_s
+        self._last: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
+
+    def warning(self, key: str, text: str) -> None:
+        import time
+
+        now = time.monotonic()
+        if now - self._last.get(key, -1.0e9) < self.period_s:
+            self._suppressed[key] = self._suppressed.get(key, 0) + 1
+            return
+        n = self._suppressed.pop(key, 0)
+        self._last[key] = now
+        self.logger.warning(text + (f" (and {n} more since the last report)" if n else ""))
+
+
+def autostart(node) -> None:
+    """Lifecycle nodes: configure and activate now if the parameter autostart is true."""
+    if node.params["autostart"]:
+        node.trigger_configure()
+        node.trigger_activate()
+
+
 def stamp_from_ns(stamp, ns: int) -> None:
     sec, nsec = divmod(int(ns), 1_000_000_000)
     stamp.sec = sec
@@ -301,6 +443,10 @@ def run_node(node_class, args=None, executor: str = "events") -> int:
     except (ValueError, InvalidParameterValueException, InvalidParameterTypeException) as exc:
         print(f"{getattr(node_class, 'NODE_NAME', node_class.__name__)}: {exc}", file=sys.stderr)
         return 1
+    except Exception:
+        if rclpy.ok():
+            raise
+        # Ctrl-C shut the context down while a callback was publishing: a clean stop.
     finally:
         if node is not None:
             node.destroy_node()

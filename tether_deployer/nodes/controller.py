@@ -6,10 +6,24 @@ target_amplitude_deg on (the latch), while `enabled` is false, and once the caps
 lambda_m, target_amplitude_deg, reel_rate_max_mps and enabled can be changed at run time; a bad
 value is refused with its reason and the node goes on with the old one.
 
+A lifecycle (managed) node: it commands only while active. With autostart (default true) it
+configures and activates itself at start; with autostart false an operator brings it up
+(configure, activate). Deactivating it publishes one MODE_HOLD (and the plant's watchdog holds
+the reel anyway when the commands stop).
+
 time_mode 'lockstep': every state is answered by one command with state_step = the state's step
 (a repeated state is answered again, with a new sequence number). time_mode 'realtime': a timer
-at control_rate_hz * speedup (wall clock) commands from the newest state; a state older than
-state_timeout_s (wall clock) gives MODE_HOLD.
+at control_rate_hz * speedup (wall clock) commands from the newest valid state.
+
+Every state is checked (common.check_state: finite, physically possible). The controller holds
+(MODE_HOLD), logs why and reports it in its diagnostics when: the state is not finite or out of
+range (lockstep: that state is answered with a hold; realtime: hold until a valid one arrives);
+realtime: no valid state for state_timeout_s (wall), or the newest is older than
+state_timeout_periods control periods behind /clock (simulated time). A state older than the
+newest (out of order) or repeated is refused in realtime (it does not refresh the data, so only
+repeats make it stale); in lockstep a resent state (same step) is answered again, as the
+protocol asks, and an older one with a hold. After a state timeout any step is accepted again
+(a restarted plant starts at step 0).
 
 Optional ros2_control output: with ros2_control_controller_name set (e.g.
 "reel_velocity_controller"), the same reel rate [m/s] (0 in hold) also goes out as
@@ -22,23 +36,37 @@ from __future__ import annotations
 import math
 import time
 
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 from ..core.control import SwingController
 from .common import (
+    AUTOSTART_SPEC,
+    CLOCK_QOS,
+    CLOCK_TOPIC,
     COMMAND_QOS,
     COMMAND_TOPIC,
+    DIAGNOSTICS_PERIOD_SPEC,
     LOCKSTEP,
+    OK,
     SPEEDUP_SPEC,
     STATE_QOS,
+    STATE_TIMEOUT_PERIODS_SPEC,
     STATE_TOPIC,
     TIME_MODE_SPEC,
+    WARN,
+    Diagnostics,
     ParameterSet,
+    Throttle,
+    autostart,
+    check_state,
+    diagnostic_status,
     mission_specs,
     run_node,
+    stamp_to_ns,
 )
 
 CONTROLLER_KEYS = ("lambda_m", "target_amplitude_deg", "reel_rate_max_mps", "control_rate_hz")
@@ -57,17 +85,21 @@ def controller_specs() -> dict:
         "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
         "speedup": (1.0, *SPEEDUP_SPEC),
         "enabled": (True, "pump with the swing law; false holds the reel", None, False),
-        "state_timeout_s": (1.0, "realtime: command MODE_HOLD when the newest tether/state is "
-                                 "older than this [s, wall clock]", (1.0e-3, 3600.0), False),
+        "state_timeout_s": (1.0, "realtime: command MODE_HOLD when no valid tether/state "
+                                 "arrived for this long [s, wall clock]", (1.0e-3, 3600.0),
+                            False),
+        "state_timeout_periods": (3.0, *STATE_TIMEOUT_PERIODS_SPEC),
         "ros2_control_controller_name": ("", "also publish the reel rate [m/s] as "
                                              "std_msgs/Float64MultiArray on /<name>/commands "
                                              "(ros2_control forward_command_controller); "
                                              "empty = off", None, True),
+        "autostart": (True, *AUTOSTART_SPEC),
+        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
     })
     return specs
 
 
-class ControllerNode(Node):
+class ControllerNode(LifecycleNode):
     NODE_NAME = "controller"
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
@@ -80,10 +112,19 @@ class ControllerNode(Node):
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP
         self.published = {"command": 0, "ros2_control": 0}
+        self.active = False
+        self.rejected = {"invalid": 0, "out_of_order": 0, "repeated": 0}
+        self.stale_holds = 0  # realtime: ticks answered with a hold for stale / invalid data
+        self.hold_reason = ""  # why the controller holds for safety now ("" = it does not)
+        self.last_reject_reason = ""
         self._sequence = 0
         self._latest: TetherState | None = None
         self._latest_wall = 0.0
+        self._latest_invalid = ""
+        self._last_step: int | None = None
+        self._clock_ns: int | None = None
         self._announced_hold = False
+        self._throttle = Throttle(self.get_logger())
         self._command = ReelCommand()
         self._command_pub = self.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
         name = self.params["ros2_control_controller_name"].strip("/")
@@ -97,8 +138,62 @@ class ControllerNode(Node):
                                  STATE_QOS[self.time_mode])
         self._timer = None
         if not self.lockstep:
+            self.create_subscription(Clock, CLOCK_TOPIC, self._on_clock, CLOCK_QOS)
             self._timer = self.create_timer(self._period_wall(), self._tick)
+        self.diagnostics_pub = Diagnostics(self, self.params["diagnostics_period_s"])
+        autostart(self)
 
+    # -- lifecycle -------------------------------------------------------------------------------
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._latest = None
+        self._latest_invalid = ""
+        self._last_step = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = True
+        self.get_logger().info("controller active")
+        self.diagnostics_pub.publish()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._deactivate("deactivated")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.active:
+            self._deactivate("shut down")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        return self.on_configure(state)
+
+    def _deactivate(self, why: str) -> None:
+        self.active = False
+        self._publish(self._latest, 0, True, 0.0)  # one hold; the plant's watchdog holds anyway
+        self.get_logger().info(f"controller {why}: reel held")
+        self.diagnostics_pub.publish()
+
+    # -- diagnostics -----------------------------------------------------------------------------
+    def diagnostics(self) -> list:
+        if not self.active:
+            level, text = WARN, "inactive: not commanding"
+        elif self.hold_reason:
+            level, text = WARN, f"holding: {self.hold_reason}"
+        elif self.law.holding:
+            level, text = OK, "target amplitude reached: holding the reel"
+        else:
+            level, text = OK, "pumping" if self.law.enabled else "disabled: holding the reel"
+        return [diagnostic_status(f"{self.get_name()}: control", level, text, {
+            "active": self.active, "latched_hold": self.law.holding,
+            "enabled": self.law.enabled, "commands": self.published["command"],
+            "rejected_invalid": self.rejected["invalid"],
+            "rejected_out_of_order": self.rejected["out_of_order"],
+            "rejected_repeated": self.rejected["repeated"],
+            "stale_holds": self.stale_holds, "last_reject_reason": self.last_reject_reason,
+            "last_step": self._last_step if self._last_step is not None else ""})]
+
+    # -- parameters ------------------------------------------------------------------------------
     def _period_wall(self) -> float:
         return 1.0 / (self.params["control_rate_hz"] * self.params["speedup"])
 
@@ -112,22 +207,85 @@ class ControllerNode(Node):
             self._timer.cancel()
             self.destroy_timer(self._timer)
             self._timer = self.create_timer(self._period_wall(), self._tick)
+        if "diagnostics_period_s" in changed:
+            self.diagnostics_pub.set_period(self.params["diagnostics_period_s"])
+
+    # -- input ---------------------------------------------------------------------------------
+    def _reject(self, kind: str, msg: TetherState, reason: str) -> None:
+        self.rejected[kind] += 1
+        self.last_reject_reason = f"step {msg.step}: {reason}"
+        self._throttle.warning(kind, f"tether/state refused, {self.last_reject_reason}")
+
+    def _on_clock(self, msg: Clock) -> None:
+        self._clock_ns = stamp_to_ns(msg.clock)
 
     def _on_state(self, msg: TetherState) -> None:
+        if not self.active:
+            return
+        reason = check_state(msg)
         if self.lockstep:
-            self._answer(msg, msg.step)
-        else:
-            self._latest = msg
-            self._latest_wall = time.monotonic()
+            if reason is not None:
+                self._reject("invalid", msg, reason)
+                self._hold(msg, msg.step, f"invalid state: {reason}")
+            elif self._last_step is not None and msg.step < self._last_step:
+                self._reject("out_of_order", msg, f"older than step {self._last_step}")
+                self._hold(msg, msg.step, "state out of order")
+            else:
+                self._last_step = msg.step
+                self.hold_reason = ""
+                self._answer(msg, msg.step)
+            return
+        if reason is not None:
+            self._reject("invalid", msg, reason)
+            self._latest_invalid = reason
+            return
+        now = time.monotonic()
+        if (self._last_step is not None and msg.step <= self._last_step
+                and now - self._latest_wall <= self.params["state_timeout_s"]):
+            kind = "repeated" if msg.step == self._last_step else "out_of_order"
+            self._reject(kind, msg, f"not newer than step {self._last_step}")
+            return
+        self._latest = msg
+        self._latest_wall = now
+        self._latest_invalid = ""
+        self._last_step = msg.step
+
+    def _stale_reason(self, state: TetherState) -> str:
+        age_wall = time.monotonic() - self._latest_wall
+        if age_wall > self.params["state_timeout_s"]:
+            return f"no valid state for {age_wall:.2f} s (wall)"
+        if self._clock_ns is not None:
+            periods = (self._clock_ns - stamp_to_ns(state.header.stamp)) * 1e-9 * self.params[
+                "control_rate_hz"]
+            if periods > self.params["state_timeout_periods"]:
+                return f"state {periods:.1f} control periods old (simulated time)"
+        return ""
 
     def _tick(self) -> None:
+        if not self.active:
+            return
         state = self._latest
         if state is None:
             return  # nothing measured yet: the reel driver holds on its own timeout
-        if time.monotonic() - self._latest_wall > self.params["state_timeout_s"]:
-            self._publish(state, 0, True, 0.0)
+        if self._latest_invalid:
+            self._hold(state, 0, f"invalid state: {self._latest_invalid}")
             return
+        stale = self._stale_reason(state)
+        if stale:
+            self._hold(state, 0, f"stale state: {stale}")
+            return
+        if self.hold_reason:
+            self.get_logger().info(f"valid states again at step {state.step}: commanding")
+            self.hold_reason = ""
         self._answer(state, 0)
+
+    # -- output --------------------------------------------------------------------------------
+    def _hold(self, state: TetherState, state_step: int, reason: str) -> None:
+        if reason.split(":")[0] != self.hold_reason.split(":")[0]:
+            self.get_logger().warning(f"holding the reel: {reason}")
+        self.hold_reason = reason
+        self.stale_holds += 1
+        self._publish(state, state_step, True, 0.0)
 
     def _answer(self, state: TetherState, state_step: int) -> None:
         if state.capsule_attached:
@@ -141,9 +299,11 @@ class ControllerNode(Node):
                 "target: holding the reel")
         self._publish(state, state_step, hold, rate)
 
-    def _publish(self, state: TetherState, state_step: int, hold: bool, rate: float) -> None:
+    def _publish(self, state: TetherState | None, state_step: int, hold: bool,
+                 rate: float) -> None:
         c = self._command
-        c.header.stamp = state.header.stamp
+        if state is not None:
+            c.header.stamp = state.header.stamp
         self._sequence += 1
         c.sequence = self._sequence
         c.state_step = state_step

@@ -10,8 +10,21 @@ time_mode 'lockstep': state k is published, the plant waits for the ReelCommand 
 state_step == k, holds it over one control period, steps and publishes state k + 1. A Separation
 is applied at the state it was decided on (its stamp), whenever it arrives, so the mission is
 deterministic. time_mode 'realtime': the plant steps on a wall timer of period dt / speedup and
-applies commands on arrival (zero-order hold); no valid command for command_timeout_s (wall
-clock) holds the reel.
+applies commands on arrival (zero-order hold).
+
+Reel watchdog (both modes): no valid reel command for command_timeout_periods control periods
+holds the reel (brake, as MODE_HOLD) until valid commands return. realtime: counted in plant
+steps since the last valid command (simulated time), and at least command_timeout_s of wall time.
+lockstep: a state not answered within lockstep_resend_s (wall) is published again, up to
+lockstep_resends times; then the plant steps without an answer (the last command held) and counts
+a missed step; command_timeout_periods missed steps in a row hold the reel. So a given fault
+pattern gives the same simulated mission however slow the answers are.
+
+Every received message is checked and never stops the node: a ReelCommand with a stale or
+repeated sequence is rejected; one with a non-finite rate or an unknown mode holds the reel; a
+rate beyond the reel's limit is clamped (counted, reported). A Separation with non-finite
+numbers, alpha_rate <= 0 or a stamp in the future is refused. Diagnostics on /diagnostics (reel
+saturation, watchdog trips, slack tether, rejected messages, release) every diagnostics_period_s.
 """
 
 from __future__ import annotations
@@ -33,7 +46,9 @@ from .common import (
     CLOCK_TOPIC,
     COMMAND_QOS,
     COMMAND_TOPIC,
+    DIAGNOSTICS_PERIOD_SPEC,
     LOCKSTEP,
+    OK,
     ORBITAL_FRAME,
     SEPARATION_QOS,
     SEPARATION_TOPIC,
@@ -42,7 +57,12 @@ from .common import (
     STATE_TOPIC,
     TENSION_TOPIC,
     TIME_MODE_SPEC,
+    WARN,
+    Diagnostics,
     ParameterSet,
+    Throttle,
+    check_finite,
+    diagnostic_status,
     mission_specs,
     run_node,
     stamp_from_ns,
@@ -62,8 +82,16 @@ def plant_specs() -> dict:
     specs.update({
         "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
         "speedup": (1.0, *SPEEDUP_SPEC),
-        "command_timeout_s": (0.5, "realtime: hold the reel when no valid reel/command arrived "
-                                   "for this long [s, wall clock]", (1.0e-3, 3600.0), False),
+        "command_timeout_periods": (3.0, "reel watchdog: hold the reel after this many control "
+                                         "periods without a valid reel/command (simulated "
+                                         "time: plant steps) [1]", (1.0, 1.0e6), False),
+        "command_timeout_s": (0.0, "realtime: and at least this long without a valid command "
+                                   "[s, wall clock]; 0 = the periods alone", (0.0, 3600.0),
+                              False),
+        "lockstep_resends": (2, "lockstep: publish an unanswered state again this many times, "
+                                "then step without an answer (a missed step) [1]",
+                             (0, 1000000), False),
+        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
         "lockstep_resend_s": (0.5, "lockstep: publish the current state again when no command "
                                    "answered it for this long [s, wall clock]",
                               (1.0e-3, 3600.0), False),
@@ -88,7 +116,19 @@ class PlantNode(Node):
         self.sim = PlantSimulator(self.params.mission_config(), record=record)
         self._t_end = self.sim.time_limit_s
         self.published = {"state": 0, "capsule_position": 0, "tension": 0, "clock": 0}
-        self.rejected_commands = 0
+        self.rejected_commands = 0  # stale / repeated sequence, or not answering the awaited state
+        self.invalid_commands = 0  # non-finite rate or unknown mode: held
+        self.clamped_commands = 0  # beyond the reel's rate limit: clamped
+        self.rejected_separations = 0
+        self.watchdog_trips = 0
+        self.watchdog_holding = False
+        self.missed_steps = 0  # lockstep: steps taken without an answer
+        self.saturated_steps = 0
+        self.slack_steps = 0
+        self.slack_episodes: list[dict] = []  # start of each slack episode (alpha, rate, t)
+        self._slack = False
+        self._unanswered = 0  # steps since the last valid command (realtime), missed in a row
+        self._resent = 0  # lockstep: resends of the current state
         self.resends = 0
         self.finished = False
         self._state_listeners = []
@@ -98,7 +138,7 @@ class PlantNode(Node):
         self._started = False
         self._published_wall = 0.0
         self._last_command_wall = time.monotonic()
-        self._timed_out = False
+        self._throttle = Throttle(self.get_logger())
 
         state_qos = STATE_QOS[self.time_mode]
         self._state_pub = self.create_publisher(TetherState, STATE_TOPIC, state_qos)
@@ -124,6 +164,7 @@ class PlantNode(Node):
         else:
             self._timer = self.create_timer(self.sim.dt / self.params["speedup"],
                                             self._realtime_tick)
+        self.diagnostics_pub = Diagnostics(self, self.params["diagnostics_period_s"])
         self.get_logger().info(
             f"plant: model {self.sim.model}, dt {self.sim.dt:g} s, {self.time_mode}"
             + ("" if self.lockstep else f", speedup {self.params['speedup']:g}"))
@@ -137,12 +178,53 @@ class PlantNode(Node):
         """Stop stepping (the plant still answers nothing more; used at the end of a run)."""
         self.finished = True
 
+    # -- diagnostics -----------------------------------------------------------------------------
+    def diagnostics(self) -> list:
+        s = self.sim
+        name = self.get_name()
+        if self.watchdog_holding:
+            level, text = WARN, "watchdog: no valid reel command, reel held"
+        elif s.saturated:
+            level, text = WARN, "reel saturated (rate, acceleration or length limit)"
+        else:
+            level, text = OK, "reel holding" if s.reel.holding else "reel following commands"
+        reel = diagnostic_status(f"{name}: reel", level, text, {
+            "step": s.step_index, "reel_rate_mps": s.reel_rate_mps,
+            "reel_length_m": s.reel_length_m, "holding": s.reel.holding,
+            "saturated_now": s.saturated, "saturated_steps": self.saturated_steps,
+            "clamped_commands": self.clamped_commands, "watchdog_trips": self.watchdog_trips,
+            "watchdog_holding": self.watchdog_holding, "missed_steps": self.missed_steps,
+            "command_timeout_periods": self.params["command_timeout_periods"]})
+        first = self.slack_episodes[0] if self.slack_episodes else None
+        tether = diagnostic_status(
+            f"{name}: tether", WARN if self._slack else OK,
+            "tether slack" if self._slack else ("taut" if s.attached else "capsule released"), {
+                "tension_n": s.tension_n, "slack_now": self._slack,
+                "slack_steps": self.slack_steps, "slack_episodes": len(self.slack_episodes),
+                "first_slack_alpha_deg": (first["alpha_deg"] if first else ""),
+                "capsule_attached": s.attached, "status": s.status})
+        bad = self.rejected_commands + self.invalid_commands + self.rejected_separations
+        inputs = diagnostic_status(
+            f"{name}: inputs", WARN if self.invalid_commands or self.rejected_separations else OK,
+            f"{bad} messages refused" if bad else "all messages valid", {
+                "rejected_commands": self.rejected_commands,
+                "invalid_commands": self.invalid_commands,
+                "rejected_separations": self.rejected_separations,
+                "state_resends": self.resends})
+        release = diagnostic_status(
+            f"{name}: release", OK, "attached" if s.attached else "capsule released", {
+                "released": not s.attached,
+                "release_step": s.release_info["step"] if s.release_info else ""})
+        return [reel, tether, inputs, release]
+
     def add_event_listener(self, callback) -> None:
         """callback(event) on 'released' and 'finished' (time limit or over the top)."""
         self._event_listeners.append(callback)
 
     # -- parameters ------------------------------------------------------------------------------
     def _on_params(self, changed: set[str]) -> None:
+        if "diagnostics_period_s" in changed:
+            self.diagnostics_pub.set_period(self.params["diagnostics_period_s"])
         if changed & REEL_KEYS:
             self.sim.reel.limits = ReelLimits.from_config(self.params.mission_config())
         if "speedup" in changed and not self.lockstep:
@@ -188,6 +270,21 @@ class PlantNode(Node):
         self.published["capsule_position"] += 1
         self.published["tension"] += 1
         self._published_wall = time.monotonic()
+        if s.saturated:
+            self.saturated_steps += 1
+        if s.attached and s.tension_n <= 0.0:
+            self.slack_steps += 1
+            if not self._slack:
+                self._slack = True
+                episode = {"step": s.step_index, "time_s": s.t,
+                           "alpha_deg": math.degrees(s.alpha_rad),
+                           "alpha_rate_rad_s": s.alpha_rate_rad_s}
+                self.slack_episodes.append(episode)
+                self._throttle.warning("slack", (
+                    f"tether slack at step {s.step_index}: alpha {episode['alpha_deg']:.1f} "
+                    f"deg, alpha_rate {s.alpha_rate_rad_s:.2e} rad/s"))
+        elif self._slack:
+            self._slack = False
         for callback in self._state_listeners:
             callback(m)
 
@@ -218,12 +315,43 @@ class PlantNode(Node):
             return
         if (self._awaiting
                 and time.monotonic() - self._published_wall > self.params["lockstep_resend_s"]):
-            self.resends += 1
-            self._state_pub.publish(self._state_msg)
-            self._published_wall = time.monotonic()
+            if self._resent < self.params["lockstep_resends"]:
+                self._resent += 1
+                self.resends += 1
+                self._state_pub.publish(self._state_msg)
+                self._published_wall = time.monotonic()
+                return
+            # No answer after the resends: step anyway (the last command held), a missed step.
+            self.missed_steps += 1
+            self._unanswered += 1
+            self._watchdog_check()
+            self._step_and_publish()
+
+    def _watchdog_check(self) -> None:
+        if (not self.watchdog_holding
+                and self._unanswered >= self.params["command_timeout_periods"]
+                and (self.lockstep or time.monotonic() - self._last_command_wall
+                     >= self.params["command_timeout_s"])):
+            self.watchdog_holding = True
+            self.watchdog_trips += 1
+            self._last_sequence = 0  # a restarted controller may start its sequence again
+            self.sim.command_hold(record=False)
+            self.get_logger().warning(
+                f"watchdog: no valid reel command for {self._unanswered} control periods at "
+                f"step {self.sim.step_index}: holding the reel")
+            self.diagnostics_pub.publish()
+
+    def _command_valid(self) -> None:
+        self._unanswered = 0
+        self._last_command_wall = time.monotonic()
+        if self.watchdog_holding:
+            self.watchdog_holding = False
+            self.get_logger().info(f"reel commands resumed at step {self.sim.step_index}")
+            self.diagnostics_pub.publish()
 
     def _step_and_publish(self) -> None:
         self._awaiting = False
+        self._resent = 0
         if self._done():
             return
         self.sim.step()
@@ -234,13 +362,8 @@ class PlantNode(Node):
     def _realtime_tick(self) -> None:
         if self.finished:
             return
-        if (not self._timed_out and time.monotonic() - self._last_command_wall
-                > self.params["command_timeout_s"]):
-            self._timed_out = True
-            self._last_sequence = 0  # a restarted controller may start its sequence again
-            self.sim.command_hold(record=False)
-            self.get_logger().warning("no valid reel command for "
-                                      f"{self.params['command_timeout_s']:g} s: holding the reel")
+        self._watchdog_check()
+        self._unanswered += 1  # reset by the next valid command
         if self._done():
             return
         self.sim.step()
@@ -255,30 +378,46 @@ class PlantNode(Node):
             return
         if self.lockstep and not (self._awaiting and msg.state_step == self.sim.step_index):
             self.rejected_commands += 1  # answers a state already stepped past (or a resend)
+            if msg.mode == ReelCommand.MODE_HOLD and self.sim.attached:
+                # A hold is always safe: a deactivated controller's last word. Applied now
+                # (the next valid answer overrides it), the step still waits for its answer.
+                self._last_sequence = msg.sequence
+                self.sim.command_hold(record=False)
             return
         self._last_sequence = msg.sequence
         if msg.mode == ReelCommand.MODE_HOLD:
             self.sim.command_hold()
         elif msg.mode == ReelCommand.MODE_RATE and math.isfinite(msg.reel_rate_mps):
-            self.sim.command_rate(msg.reel_rate_mps)
+            if self.sim.command_rate(msg.reel_rate_mps):
+                self.clamped_commands += 1
+                self._throttle.warning("clamp", (
+                    f"reel command {msg.reel_rate_mps:g} m/s beyond the reel's limit "
+                    f"{self.sim.reel.limits.rate_max_mps:g} m/s: clamped"))
         else:
-            self.get_logger().warning(f"invalid reel command (mode {msg.mode}, rate "
-                                      f"{msg.reel_rate_mps}): holding the reel")
+            self.invalid_commands += 1
+            self._throttle.warning("invalid", f"invalid reel command (mode {msg.mode}, rate "
+                                              f"{msg.reel_rate_mps}): holding the reel")
             self.sim.command_hold(record=False)
+        self._command_valid()
         if self.lockstep:
             self._step_and_publish()
-        else:
-            self._last_command_wall = time.monotonic()
-            if self._timed_out:
-                self._timed_out = False
-                self.get_logger().info("reel commands resumed")
 
     def _on_separation(self, msg: Separation) -> None:
         if not self.sim.attached:
             return
+        reason = check_finite(msg, SEPARATION_FLOATS)
+        ns = stamp_to_ns(msg.header.stamp)
+        if reason is None and not msg.alpha_rate_rad_s > 0.0:
+            reason = f"alpha_rate_rad_s = {msg.alpha_rate_rad_s:g} <= 0 (the wrong swing)"
+        if reason is None and ns > round((self.sim.t + self.sim.dt) * 1e9):
+            reason = f"stamp {ns * 1e-9:.3f} s is in the future (t = {self.sim.t:.3f} s)"
+        if reason is not None:
+            self.rejected_separations += 1
+            self.get_logger().error(f"separation refused: {reason}")
+            self.diagnostics_pub.publish()
+            return
         at_step = None
         if self.lockstep:
-            ns = stamp_to_ns(msg.header.stamp)
             k = round(ns * 1e-9 / self.sim.dt)
             if abs(round(k * self.sim.dt * 1e9) - ns) <= 1000:
                 at_step = k
@@ -289,6 +428,11 @@ class PlantNode(Node):
             f"amplitude {record['amplitude_deg']:.2f} deg, perigee altitude "
             f"{record['perigee_altitude_m'] / 1e3:.1f} km")
         self._notify("released")
+        self.diagnostics_pub.publish()
+
+
+SEPARATION_FLOATS = ("true_anomaly_rad", "alpha_rad", "alpha_rate_rad_s", "length_m",
+                     "amplitude_rad", "delta_h_m", "perigee_radius_m", "perigee_altitude_m")
 
 
 def main(args=None) -> int:

@@ -24,8 +24,16 @@ from rclpy.utilities import get_rmw_implementation_identifier
 
 from ..core.config import MissionConfig
 from ..core.plant import STATUS_RELEASED, STATUS_RUNNING
-from .common import LOCKSTEP, TIME_MODES, make_executor, mission_overrides, spin_until
+from .common import (
+    LOCKSTEP,
+    STATE_TOPIC,
+    TIME_MODES,
+    make_executor,
+    mission_overrides,
+    spin_until,
+)
 from .controller import CONTROLLER_KEYS, ControllerNode
+from .fault_relay import FaultRelayNode
 from .plant import PLANT_KEYS, PlantNode
 from .release_logic import RELEASE_KEYS, ReleaseLogicNode
 
@@ -36,45 +44,63 @@ DRAIN_S = 0.1  # wall seconds spun after the end, so that messages in flight arr
 def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = LOCKSTEP,
                 record_callback=None, *, speedup: float = 100.0, executor: str = "events",
                 domain_id: int | None = None, ros2_control_controller_name: str = "",
-                on_nodes=None, wall_timeout_s: float | None = None) -> dict:
+                on_nodes=None, wall_timeout_s: float | None = None,
+                fault_relay: dict | None = None, plant_parameters: dict | None = None,
+                controller_parameters: dict | None = None,
+                release_parameters: dict | None = None) -> dict:
     """Run cfg's mission through the three nodes; the summary dict of MissionResult.summary().
 
     cfg: the mission (every node gets its keys as parameters). model: overrides cfg.model.
     time_mode: 'lockstep' (deterministic; agrees with core.plant.run_sampled_mission exactly) or
     'realtime' (wall timers at speedup times real time). record_callback(TetherState) is called
     for every state the plant publishes. executor: 'events' or 'single'. domain_id: the DDS
-    domain (default: a random one in 101..199, so concurrent runs and other ROS graphs on the
-    host do not mix). ros2_control_controller_name: passed to the controller. on_nodes(plant,
-    controller, release, context) is called once the nodes exist and may return more nodes (in
-    that context) to spin with them, e.g. an observer. wall_timeout_s: give up (status
-    'wall_timeout') after this many wall seconds. The TetherState given to record_callback is
-    reused by the plant: copy what you keep.
+    domain (default: a random one in 101..199 on which no other node is seen, so concurrent
+    runs and other ROS graphs on the host do not mix). ros2_control_controller_name: passed to
+    the controller. on_nodes(plant, controller, release, context) is called once the nodes
+    exist and may return more nodes (in that context) to spin with them, e.g. an observer.
+    wall_timeout_s: give up (status 'wall_timeout') after this many wall seconds. The
+    TetherState given to record_callback is reused by the plant: copy what you keep.
+    fault_relay: parameters of a nodes.fault_relay.FaultRelayNode put between the plant and the
+    controller / release logic (their tether/state remapped to its output), e.g.
+    {"drop_probability": 0.2}; None: none. plant_parameters, controller_parameters,
+    release_parameters: more parameters of one node (name -> value), e.g.
+    {"command_timeout_periods": 5.0}.
 
     Added to the summary: control_steps (plant steps), messages (published by the three nodes),
     messages_by_topic, wall_time_s, real_time_factor (simulated / wall seconds), steps_per_s,
-    rmw, executor, time_mode, domain_id, separation (the Separation message's fields, or None).
+    rmw, executor, time_mode, domain_id, separation (the Separation message's fields, or None),
+    faults (what the plant, controller, release logic and relay refused, clamped or injected,
+    and the slack episodes).
     """
     if time_mode not in TIME_MODES:
         raise ValueError(f"time_mode must be one of {', '.join(TIME_MODES)}, got {time_mode!r}")
     cfg = cfg.replace(model=model or cfg.model)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if domain_id is None:
-        domain_id = random.randint(*DOMAIN_RANGE)
+        domain_id = free_domain()
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     nodes = []
     spinner = None
     try:
         common = [Parameter("time_mode", value=time_mode), Parameter("speedup", value=speedup)]
+        remap = None
+        relay = None
+        if fault_relay is not None:
+            relay = FaultRelayNode(context=context, parameter_overrides=common[:1] + _params(
+                fault_relay))
+            remap = ["--ros-args", "-r", f"{STATE_TOPIC}:={relay.params['out_topic']}"]
         plant = PlantNode(record=True, context=context, parameter_overrides=(
             mission_overrides(cfg, PLANT_KEYS) + common
-            + [Parameter("lockstep_wait_subscribers", value=2)]))
-        controller = ControllerNode(context=context, parameter_overrides=(
+            + [Parameter("lockstep_wait_subscribers", value=1 if relay else 2)]
+            + _params(plant_parameters)))
+        controller = ControllerNode(context=context, cli_args=remap, parameter_overrides=(
             mission_overrides(cfg, CONTROLLER_KEYS) + common
-            + [Parameter("ros2_control_controller_name", value=ros2_control_controller_name)]))
-        release = ReleaseLogicNode(context=context, parameter_overrides=(
-            mission_overrides(cfg, RELEASE_KEYS) + common[:1]))
-        nodes = [plant, controller, release]
+            + [Parameter("ros2_control_controller_name", value=ros2_control_controller_name)]
+            + _params(controller_parameters)))
+        release = ReleaseLogicNode(context=context, cli_args=remap, parameter_overrides=(
+            mission_overrides(cfg, RELEASE_KEYS) + common[:1] + _params(release_parameters)))
+        nodes = [plant, controller, release] + ([relay] if relay else [])
         if on_nodes is not None:
             nodes.extend(on_nodes(plant, controller, release, context) or ())
 
@@ -107,6 +133,9 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         wall = time.perf_counter() - start
         plant.halt()
         steps = plant.sim.step_index
+        for node in (plant, controller, release, relay):  # the final diagnostics of each
+            if node is not None:
+                node.diagnostics_pub.publish()
         # Deliver what is in flight (the Separation to late subscribers, the last commands).
         spin_until(spinner, Future(), context, DRAIN_S)
     finally:
@@ -138,8 +167,50 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         "time_mode": time_mode,
         "domain_id": domain_id,
         "separation": _separation_dict(release.separation),
+        "faults": {
+            "watchdog_trips": plant.watchdog_trips, "missed_steps": plant.missed_steps,
+            "invalid_commands": plant.invalid_commands,
+            "clamped_commands": plant.clamped_commands,
+            "rejected_separations": plant.rejected_separations,
+            "saturated_steps": plant.saturated_steps, "slack_steps": plant.slack_steps,
+            "slack_episodes": list(plant.slack_episodes),
+            "controller_rejected": dict(controller.rejected),
+            "controller_safety_holds": controller.stale_holds,
+            "release_rejected": dict(release.rejected),
+            "release_interlocked_crossings": release.interlocked_crossings,
+            "relay": dict(relay.counts) if relay is not None else None,
+        },
     })
     return summary
+
+
+def free_domain(tries: int = 10, listen_s: float = 0.3) -> int:
+    """A random DDS domain in DOMAIN_RANGE on which no other node is seen (within listen_s):
+    other runs on this host (tests, helpers) pick from the same range."""
+    from rclpy.node import Node
+
+    domain = random.randint(*DOMAIN_RANGE)
+    for _ in range(tries):
+        context = Context()
+        rclpy.init(context=context, domain_id=domain)
+        try:
+            probe = Node("domain_probe", context=context)
+            spinner = make_executor("events", context=context)
+            spinner.add_node(probe)
+            spin_until(spinner, Future(), context, listen_s)
+            others = set(probe.get_node_names()) - {"domain_probe"}
+            spinner.shutdown()
+            probe.destroy_node()
+        finally:
+            rclpy.try_shutdown(context=context)
+        if not others:
+            return domain
+        domain = random.randint(*DOMAIN_RANGE)
+    return domain
+
+
+def _params(values: dict | None) -> list[Parameter]:
+    return [Parameter(k, value=v) for k, v in (values or {}).items()]
 
 
 def _separation_dict(msg) -> dict | None:

@@ -1,0 +1,397 @@
+"""Fault tolerance of the nodes, in this process: the fault campaign's in-process scenarios
+(tether_deployer.nodes.faults, the rows of docs/reliability.md) and the checks of every node on
+bad input, its diagnostics, the lifecycle transitions and the operator's release services.
+
+Real rclpy (Fast DDS) on a random isolated domain per test; short missions at 0.5 Hz.
+"""
+
+import math
+import time
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from tether_deployer.core.reel import MODE_HOLD
+from tether_deployer.nodes import faults
+from tether_deployer.nodes.common import (
+    CLOCK_QOS,
+    COMMAND_QOS,
+    COMMAND_TOPIC,
+    DIAGNOSTICS_QOS,
+    SEPARATION_QOS,
+    SEPARATION_TOPIC,
+    STATE_QOS,
+    STATE_TOPIC,
+    make_executor,
+)
+from tether_deployer.nodes.controller import ControllerNode
+from tether_deployer.nodes.plant import PlantNode
+from tether_deployer.nodes.release_logic import ReleaseLogicNode
+from tether_deployer.nodes.runner import free_domain, run_mission
+from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
+
+
+# -- the fault campaign (in-process rows of docs/reliability.md) ----------------------------------
+@pytest.mark.parametrize("scenario", [
+    faults.nominal_lockstep, faults.nominal_realtime, faults.drop_states, faults.delay_states,
+    faults.duplicate_reorder_states, faults.duplicate_states_lockstep, faults.nan_burst,
+    faults.nan_burst_at_the_crossing, faults.lockstep_watchdog, faults.reel_clamp,
+    faults.slack_tether, faults.determinism], ids=lambda f: f.__name__)
+def test_fault_scenario(scenario):
+    row = scenario()
+    print(f"{row.name}: {row.outcome} ({row.wall_s:.1f} s)")
+    assert row.ok, (row.failed(), row.outcome)
+
+
+def test_the_same_config_gives_the_same_state_stream_in_lockstep():
+    streams = []
+    for _ in range(2):
+        states = []
+        run_mission(faults.short_config(model="reduced"),
+                    record_callback=lambda m, s=states: s.append(faults.state_tuple(m)))
+        streams.append(states)
+    assert len(streams[0]) > 1000
+    assert streams[0] == streams[1]
+
+
+# -- single nodes on bad input ------------------------------------------------------------------
+class Graph:
+    def __init__(self):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=free_domain())
+        self.executor = make_executor("events", context=self.context)
+        self.nodes = []
+        self.probe = self.add(Node("probe", context=self.context))
+        self.diagnostics = []
+        self.probe.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append,
+                                       DIAGNOSTICS_QOS)
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def spin_until(self, predicate, timeout_s=10.0):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return predicate()
+
+    def call(self, client, request, timeout_s=10.0):
+        assert self.spin_until(lambda: client.service_is_ready(), timeout_s)
+        future = client.call_async(request)
+        assert self.spin_until(future.done, timeout_s)
+        return future.result()
+
+    def status(self, name):
+        """The newest DiagnosticStatus of this name as (level, message, values dict)."""
+        for array in reversed(self.diagnostics):
+            for s in array.status:
+                if s.name == name:
+                    return s.level, s.message, {kv.key: kv.value for kv in s.values}
+        return None
+
+    def close(self):
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def graph():
+    g = Graph()
+    yield g
+    g.close()
+
+
+AMP_50 = math.radians(50.0)
+
+
+def state_msg(step, alpha=0.1, alpha_rate=0.001, amplitude_rad=AMP_50,
+              attached=True, stamp_s=None):
+    m = TetherState()
+    m.header.stamp.sec = step if stamp_s is None else stamp_s
+    m.step = step
+    m.alpha_rad, m.alpha_rate_rad_s = alpha, alpha_rate
+    m.length_m = m.reel_length_m = 25000.0
+    m.tension_n = 1.0
+    m.true_anomaly_rad = 0.001 * step
+    m.true_anomaly_rate_rad_s = 0.00117
+    m.orbit_radius_m = 6645.0e3
+    m.amplitude_estimate_rad = amplitude_rad
+    m.capsule_attached = attached
+    return m
+
+
+def test_plant_clamps_refuses_bad_commands_and_separations_and_reports_them(graph):
+    plant = graph.add(PlantNode(context=graph.context, parameter_overrides=[
+        Parameter("time_mode", value="realtime"), Parameter("control_rate_hz", value=20.0),
+        Parameter("diagnostics_period_s", value=0.1)]))
+    cmd = graph.probe.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
+    sep = graph.probe.create_publisher(Separation, SEPARATION_TOPIC, SEPARATION_QOS)
+    assert graph.spin_until(lambda: cmd.get_subscription_count() >= 1
+                            and sep.get_subscription_count() >= 1)
+    seq = iter(range(1, 1000))
+
+    def send(rate, mode=ReelCommand.MODE_RATE):
+        c = ReelCommand()
+        c.sequence, c.reel_rate_mps, c.mode = next(seq), rate, mode
+        cmd.publish(c)
+
+    send(10.0)  # beyond the reel's 3 m/s: clamped and reported
+    assert graph.spin_until(lambda: plant.clamped_commands == 1)
+    assert plant.sim.reel.command_mps == 3.0
+    send(1.0, mode=7)  # unknown mode: hold
+    assert graph.spin_until(lambda: plant.invalid_commands == 1)
+    assert plant.sim.reel.mode == MODE_HOLD
+    send(math.inf)
+    assert graph.spin_until(lambda: plant.invalid_commands == 2)
+    send(0.5)
+    assert graph.spin_until(lambda: plant.sim.reel.mode != MODE_HOLD)
+
+    def separation(**fields):
+        s = Separation()
+        s.header.stamp.sec = 0
+        s.alpha_rate_rad_s = 0.001
+        for k, v in fields.items():
+            setattr(s, k, v)
+        return s
+
+    future = separation()
+    future.header.stamp.sec = 10**6
+    # (KEEP_LAST 1: one at a time.) NaN, the wrong swing, a stamp in the future: refused.
+    for i, bad in enumerate([separation(alpha_rad=math.nan),
+                             separation(alpha_rate_rad_s=-0.0019), future], 1):
+        sep.publish(bad)
+        assert graph.spin_until(lambda i=i: plant.rejected_separations == i)
+    assert plant.sim.attached
+    # The watchdog: no command for 3 control periods (0.15 s at 20 Hz) holds the reel ...
+    assert graph.spin_until(lambda: plant.watchdog_holding, 3.0)
+    assert plant.sim.reel.mode == MODE_HOLD and plant.watchdog_trips == 1
+    # ... and a command (sequence restarted at 1, as after a controller restart) resumes it.
+    seq = iter(range(1, 1000))
+    send(0.25)
+    assert graph.spin_until(lambda: not plant.watchdog_holding
+                            and plant.sim.reel.command_mps == 0.25)
+    # All of it on /diagnostics.
+    assert graph.spin_until(lambda: (graph.status("plant: inputs") or (0, 0, {}))[2].get(
+        "rejected_separations") == "3", 3.0)
+    _level, _msg, reel = graph.status("plant: reel")
+    assert reel["clamped_commands"] == "1" and reel["watchdog_trips"] == "1"
+    assert graph.status("plant: inputs")[2]["invalid_commands"] == "2"
+
+
+def test_controller_holds_on_invalid_stale_and_out_of_order_states_and_says_why(graph):
+    controller = graph.add(ControllerNode(context=graph.context, parameter_overrides=[
+        Parameter("time_mode", value="realtime"), Parameter("control_rate_hz", value=20.0),
+        Parameter("state_timeout_s", value=0.3), Parameter("diagnostics_period_s", value=0.1)]))
+    commands = []
+    graph.probe.create_subscription(ReelCommand, COMMAND_TOPIC, commands.append, COMMAND_QOS)
+    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["realtime"])
+    clock = graph.probe.create_publisher(Clock, "/clock", CLOCK_QOS)
+    assert graph.spin_until(lambda: states.get_subscription_count() >= 1
+                            and clock.get_subscription_count() >= 1
+                            and controller._command_pub.get_subscription_count() >= 1)
+
+    def publish_and_expect(msg, mode):
+        states.publish(msg)
+        n = len(commands)
+        assert graph.spin_until(lambda: len(commands) > n + 2 and commands[-1].mode == mode,
+                                3.0), (msg.step, controller.hold_reason)
+
+    publish_and_expect(state_msg(1), ReelCommand.MODE_RATE)
+    publish_and_expect(state_msg(2, alpha=math.nan), ReelCommand.MODE_HOLD)
+    assert "alpha_rad not finite" in controller.hold_reason
+    publish_and_expect(state_msg(3), ReelCommand.MODE_RATE)
+    assert controller.hold_reason == ""
+    publish_and_expect(state_msg(4, alpha_rate=5.0), ReelCommand.MODE_HOLD)
+    assert "alpha_rate_rad_s = 5 outside" in controller.hold_reason
+    publish_and_expect(state_msg(5), ReelCommand.MODE_RATE)
+    states.publish(state_msg(5))  # repeated
+    states.publish(state_msg(4))  # out of order
+    assert graph.spin_until(lambda: controller.rejected["repeated"] == 1
+                            and controller.rejected["out_of_order"] == 1)
+    # No new valid state: stale after state_timeout_s (wall).
+    assert graph.spin_until(lambda: commands[-1].mode == ReelCommand.MODE_HOLD, 3.0)
+    assert "no valid state" in controller.hold_reason
+    # Fresh by wall time but 10 s behind /clock (3 periods = 0.15 s at 20 Hz): stale.
+    c = Clock()
+    c.clock.sec = 16
+    clock.publish(c)
+    assert graph.spin_until(lambda: controller._clock_ns is not None)
+    publish_and_expect(state_msg(6), ReelCommand.MODE_HOLD)
+    assert "control periods old" in controller.hold_reason
+    # Said on /diagnostics too.
+    assert graph.spin_until(lambda: (graph.status("controller: control") or (0, ""))[1]
+                            .startswith("holding: stale state"), 3.0)
+    values = graph.status("controller: control")[2]
+    assert values["rejected_invalid"] == "2" and values["rejected_repeated"] == "1"
+
+
+def test_controller_is_a_lifecycle_node_and_deactivating_it_holds_the_reel(graph):
+    controller = graph.add(ControllerNode(context=graph.context, parameter_overrides=[
+        Parameter("autostart", value=False)]))
+    commands = []
+    graph.probe.create_subscription(ReelCommand, COMMAND_TOPIC, commands.append, COMMAND_QOS)
+    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    change = graph.probe.create_client(ChangeState, "/controller/change_state")
+    assert graph.spin_until(lambda: states.get_subscription_count() >= 1
+                            and controller._command_pub.get_subscription_count() >= 1)
+
+    def transition(tid):
+        request = ChangeState.Request()
+        request.transition.id = tid
+        return graph.call(change, request).success
+
+    states.publish(state_msg(1))
+    graph.spin_until(lambda: False, 0.3)
+    assert commands == []  # unconfigured: silent
+    assert transition(Transition.TRANSITION_CONFIGURE)
+    assert transition(Transition.TRANSITION_ACTIVATE)
+    states.publish(state_msg(2))
+    assert graph.spin_until(lambda: len(commands) == 1)
+    assert commands[0].mode == ReelCommand.MODE_RATE and commands[0].state_step == 2
+    assert transition(Transition.TRANSITION_DEACTIVATE)
+    assert graph.spin_until(lambda: len(commands) == 2)
+    assert commands[1].mode == ReelCommand.MODE_HOLD  # one hold on deactivate
+    states.publish(state_msg(3))
+    graph.spin_until(lambda: False, 0.3)
+    assert len(commands) == 2  # inactive: silent again
+    assert transition(Transition.TRANSITION_ACTIVATE)
+    states.publish(state_msg(4))
+    assert graph.spin_until(lambda: len(commands) == 3 and commands[2].state_step == 4)
+
+
+TARGET = math.radians(74.5)
+
+
+def crossing(step0, armed_amp=TARGET + 0.01):
+    """Two states: just before the vertical, then just past it, swinging the releasing way."""
+    return [state_msg(step0, -0.001, 0.0019, armed_amp), state_msg(step0 + 1, 0.001, 0.0019,
+                                                                   armed_amp)]
+
+
+def test_release_logic_interlocks_and_operator_services(graph):
+    release = graph.add(ReleaseLogicNode(context=graph.context))
+    separations = []
+    graph.probe.create_subscription(Separation, SEPARATION_TOPIC, separations.append,
+                                    SEPARATION_QOS)
+    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    clients = {n: graph.probe.create_client(Trigger, f"/release_logic/{n}")
+               for n in ("arm", "disarm", "abort")}
+    assert graph.spin_until(lambda: states.get_subscription_count() >= 1)
+
+    def feed(msgs):
+        for m in msgs:
+            states.publish(m)
+        n = release.interlocked_crossings
+        graph.spin_until(lambda: release._last_step == msgs[-1].step, 3.0)
+        return release.interlocked_crossings - n
+
+    # Not armed yet (amplitude below the target): a crossing does not fire.
+    feed(crossing(1, armed_amp=TARGET - 0.01))
+    # Armed, but disarmed by the operator: the crossing is not taken, and reported.
+    assert graph.call(clients["disarm"], Trigger.Request()).success
+    assert feed([state_msg(3, -0.05, -0.0019, TARGET + 0.01)] + crossing(4)) == 1
+    # Wrong sign of the rate, NaN at the crossing, a gap of 5 steps: no release either.
+    assert graph.call(clients["arm"], Trigger.Request()).success
+    feed([state_msg(6, -0.001, -0.0019, TARGET + 0.01), state_msg(7, 0.001, -0.0019,
+                                                                  TARGET + 0.01)])
+    feed([state_msg(8, -0.001, 0.0019, TARGET + 0.01), state_msg(9, math.nan, 0.0019,
+                                                                 TARGET + 0.01)])
+    assert feed([state_msg(10, -0.001, 0.0019, TARGET + 0.01),
+                 state_msg(15, 0.001, 0.0019, TARGET + 0.01)]) == 1
+    graph.spin_until(lambda: False, 0.3)
+    assert separations == [] and not release.fired
+    # Armed and permitted: the next good crossing fires, once.
+    feed(crossing(16))
+    assert graph.spin_until(lambda: len(separations) == 1)
+    assert separations[0].header.stamp.sec == 17 and separations[0].alpha_rate_rad_s > 0
+    feed(crossing(18))
+    assert not graph.call(clients["arm"], Trigger.Request()).success  # already fired
+    graph.spin_until(lambda: False, 0.3)
+    assert len(separations) == 1
+    assert graph.spin_until(lambda: (graph.status("release_logic: release") or (0, ""))[1]
+                            == "fired", 3.0)
+
+
+def test_release_abort_latches_no_release(graph):
+    release = graph.add(ReleaseLogicNode(context=graph.context))
+    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    abort = graph.probe.create_client(Trigger, "/release_logic/abort")
+    arm = graph.probe.create_client(Trigger, "/release_logic/arm")
+    assert graph.spin_until(lambda: states.get_subscription_count() >= 1)
+    assert graph.call(abort, Trigger.Request()).success
+    reply = graph.call(arm, Trigger.Request())
+    assert not reply.success and "aborted" in reply.message
+    for m in [state_msg(1, -0.05, -0.0019, TARGET + 0.01)] + crossing(2) + crossing(4):
+        states.publish(m)
+    assert graph.spin_until(lambda: release._last_step == 5)
+    assert not release.fired and release.interlocked_crossings == 2
+
+
+def test_a_restarted_release_logic_never_fires_again(graph):
+    # Recovered from the plant's state: the capsule is already gone.
+    first = graph.add(ReleaseLogicNode(context=graph.context, node_name="release_a"))
+    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    assert graph.spin_until(lambda: states.get_subscription_count() >= 1)
+    states.publish(state_msg(1, attached=False))
+    assert graph.spin_until(lambda: first.fired)
+    assert "capsule_attached" in first.recovered
+    # Recovered from the transient-local separation published before it started.
+    sep_pub = graph.probe.create_publisher(Separation, SEPARATION_TOPIC, SEPARATION_QOS)
+    s = Separation()
+    s.alpha_rate_rad_s = 0.0019
+    sep_pub.publish(s)
+    second = graph.add(ReleaseLogicNode(context=graph.context, node_name="release_b"))
+    assert graph.spin_until(lambda: second.fired)
+    assert second.recovered == "separation event"
+    for m in [state_msg(10, -0.05, -0.0019, TARGET + 0.01)] + crossing(11):
+        states.publish(m)
+    graph.spin_until(lambda: False, 0.3)
+    assert first.separation is None and second.separation is None
+
+
+def test_every_node_publishes_diagnostics_during_a_mission():
+    arrays = []
+
+    def observer(_plant, _controller, _release, context):
+        node = Node("diag_observer", context=context)
+        node.create_subscription(DiagnosticArray, "/diagnostics", arrays.append,
+                                 DIAGNOSTICS_QOS)
+        return [node]
+
+    got = run_mission(faults.short_config(), on_nodes=observer)
+    assert got["status"] == "released"
+    names = {s.name for a in arrays for s in a.status}
+    assert {"plant: reel", "plant: tether", "plant: inputs", "plant: release",
+            "controller: control", "release_logic: release"} <= names
+    final = {s.name: s for a in arrays for s in a.status}
+    assert final["release_logic: release"].message == "fired"
+    assert final["plant: release"].message == "capsule released"
+    # Modest rate: 1 Hz of wall time plus events, not one per step.
+    assert len(arrays) < 60
+
+
+def test_state_check_names_every_field_outside_its_bounds():
+    from tether_deployer.nodes.common import STATE_BOUNDS, check_state
+
+    assert check_state(state_msg(1)) is None
+    for name, low, high in STATE_BOUNDS:
+        for bad in (low - abs(low) * 1e-6 - 1e-9, high + abs(high) * 1e-6 + 1e-9, math.nan,
+                    math.inf):
+            m = state_msg(1)
+            setattr(m, name, bad)
+            reason = check_state(m)
+            assert reason is not None and reason.startswith(name), (name, bad, reason)

@@ -1,0 +1,132 @@
+"""Fault relay: a test / HIL tool that passes tether/state on with faults injected.
+
+Put it between the plant and its consumers by remapping them (`-r tether/state:=tether/state_
+faulty` on the controller and the release logic; the relay reads `in_topic`, default
+tether/state, and writes `out_topic`, default tether/state_faulty). Parameters (all read-only,
+the fault pattern is fixed for a run; seeded, so a run is reproducible in lockstep):
+
+- drop_probability: each state is lost with this probability;
+- delay_messages: each state is passed on only after this many newer ones have arrived (at a
+  constant plant rate: a delay of that many control periods); 0 = none;
+- duplicate_probability: a passed state is sent twice;
+- reorder_probability: a passed state is held back and sent after the next one;
+- nan_from_step, nan_steps: states with from <= step < from + steps get NaN in alpha, alpha_rate
+  and the amplitude estimate (a burst of bad sensor data); nan_steps 0 = none;
+- seed: of the random choices.
+
+Counts of what it did are in `counts` and on /diagnostics. This is not a mock of anything: the
+real nodes run on the far side of it. Run alone: python -m tether_deployer.nodes.fault_relay.
+"""
+
+from __future__ import annotations
+
+import random
+from collections import deque
+
+from rclpy.node import Node
+
+from tether_deployer_msgs.msg import TetherState
+
+from .common import (
+    DIAGNOSTICS_PERIOD_SPEC,
+    LOCKSTEP,
+    OK,
+    STATE_QOS,
+    STATE_TOPIC,
+    TIME_MODE_SPEC,
+    WARN,
+    Diagnostics,
+    ParameterSet,
+    diagnostic_status,
+    run_node,
+)
+
+FAULTY_STATE_TOPIC = "tether/state_faulty"
+_P = (0.0, 1.0)
+
+
+def relay_specs() -> dict:
+    return {
+        "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
+        "in_topic": (STATE_TOPIC, "TetherState topic read", None, True),
+        "out_topic": (FAULTY_STATE_TOPIC, "TetherState topic written", None, True),
+        "drop_probability": (0.0, "probability that a state is lost [1]", _P, True),
+        "delay_messages": (0, "pass each state on after this many newer ones [1]",
+                           (0, 10000), True),
+        "duplicate_probability": (0.0, "probability that a state is sent twice [1]", _P, True),
+        "reorder_probability": (0.0, "probability that a state is sent after the next one [1]",
+                                _P, True),
+        "nan_from_step": (0, "first step of the NaN burst [1]", (0, 10**12), True),
+        "nan_steps": (0, "length of the NaN burst [steps]; 0 = none", (0, 10**12), True),
+        "seed": (1, "seed of the random faults", (0, 2**31 - 1), True),
+        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
+    }
+
+
+class FaultRelayNode(Node):
+    NODE_NAME = "fault_relay"
+
+    def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.params = ParameterSet(self, relay_specs())
+        p = self.params
+        self._rng = random.Random(p["seed"])
+        self._delayed: deque = deque()
+        self._held: TetherState | None = None
+        self.counts = {"received": 0, "sent": 0, "dropped": 0, "duplicated": 0, "reordered": 0,
+                       "nan": 0}
+        qos = STATE_QOS[p["time_mode"]]
+        self._pub = self.create_publisher(TetherState, p["out_topic"], qos)
+        self.create_subscription(TetherState, p["in_topic"], self._on_state, qos)
+        self.diagnostics_pub = Diagnostics(self, p["diagnostics_period_s"])
+        self.get_logger().info(
+            f"fault relay {p['in_topic']} -> {p['out_topic']}: drop {p['drop_probability']:g}, "
+            f"delay {p['delay_messages']}, duplicate {p['duplicate_probability']:g}, reorder "
+            f"{p['reorder_probability']:g}, NaN steps {p['nan_from_step']}.."
+            f"{p['nan_from_step'] + p['nan_steps']}")
+
+    def diagnostics(self) -> list:
+        faults = sum(v for k, v in self.counts.items() if k not in ("received", "sent"))
+        return [diagnostic_status(f"{self.get_name()}: faults", WARN if faults else OK,
+                                  f"{faults} faults injected", dict(self.counts))]
+
+    def _on_state(self, msg: TetherState) -> None:
+        p = self.params
+        self.counts["received"] += 1
+        if p["nan_steps"] and p["nan_from_step"] <= msg.step < p["nan_from_step"] + p["nan_steps"]:
+            msg.alpha_rad = msg.alpha_rate_rad_s = msg.amplitude_estimate_rad = float("nan")
+            self.counts["nan"] += 1
+        # Random draws in a fixed order per message, so a seed gives one fault pattern.
+        drop = self._rng.random() < p["drop_probability"]
+        duplicate = self._rng.random() < p["duplicate_probability"]
+        reorder = self._rng.random() < p["reorder_probability"]
+        if drop:
+            self.counts["dropped"] += 1
+            return
+        self._delayed.append((msg, duplicate, reorder))
+        if len(self._delayed) <= p["delay_messages"]:
+            return
+        msg, duplicate, reorder = self._delayed.popleft()
+        if reorder and self._held is None:
+            self._held = msg
+            self.counts["reordered"] += 1
+            return
+        self._send(msg)
+        if duplicate:
+            self.counts["duplicated"] += 1
+            self._send(msg)
+        if self._held is not None:
+            held, self._held = self._held, None
+            self._send(held)
+
+    def _send(self, msg: TetherState) -> None:
+        self._pub.publish(msg)
+        self.counts["sent"] += 1
+
+
+def main(args=None) -> int:
+    return run_node(FaultRelayNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
