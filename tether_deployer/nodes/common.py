@@ -449,6 +449,10 @@ def run_node(node_class, args=None, executor: str = "events") -> int:
         # Ctrl-C shut the context down while a callback was publishing: a clean stop.
     finally:
         if node is not None:
-            node.destroy_node()
+            try:
+                node.destroy_node()
+            except Exception:  # noqa: BLE001 - a handle already gone at Ctrl-C is a clean stop
+                if rclpy.ok():
+                    raise
         rclpy.try_shutdown()
     return 0

@@ -12,8 +12,11 @@ configures and activates itself at start; with autostart false an operator bring
 the reel anyway when the commands stop).
 
 time_mode 'lockstep': every state is answered by one command with state_step = the state's step
-(a repeated state is answered again, with a new sequence number). time_mode 'realtime': a timer
-at control_rate_hz * speedup (wall clock) commands from the newest valid state.
+(a repeated state is answered again, with a new sequence number). time_mode 'realtime': each
+new valid state is answered on arrival (`answer_on_state`, default true: the lowest latency for
+hardware in the loop), and a timer at control_rate_hz * speedup (wall clock) fills the periods
+in which no state came (from the newest valid one) and holds the reel when the states go stale;
+with answer_on_state false the timer alone commands, from the newest valid state.
 
 Every state is checked (common.check_state: finite, physically possible). The controller holds
 (MODE_HOLD), logs why and reports it in its diagnostics when: the state is not finite or out of
@@ -89,6 +92,9 @@ def controller_specs() -> dict:
                                  "arrived for this long [s, wall clock]", (1.0e-3, 3600.0),
                             False),
         "state_timeout_periods": (3.0, *STATE_TIMEOUT_PERIODS_SPEC),
+        "answer_on_state": (True, "realtime: answer each new valid state at once (lowest "
+                                  "latency for hardware in the loop); false: command from the "
+                                  "newest state on the timer only", None, True),
         "ros2_control_controller_name": ("", "also publish the reel rate [m/s] as "
                                              "std_msgs/Float64MultiArray on /<name>/commands "
                                              "(ros2_control forward_command_controller); "
@@ -120,6 +126,7 @@ class ControllerNode(LifecycleNode):
         self._sequence = 0
         self._latest: TetherState | None = None
         self._latest_wall = 0.0
+        self._last_command_wall = 0.0
         self._latest_invalid = ""
         self._last_step: int | None = None
         self._clock_ns: int | None = None
@@ -249,6 +256,8 @@ class ControllerNode(LifecycleNode):
         self._latest_wall = now
         self._latest_invalid = ""
         self._last_step = msg.step
+        if self.params["answer_on_state"]:
+            self._command_from(msg)
 
     def _stale_reason(self, state: TetherState) -> str:
         age_wall = time.monotonic() - self._latest_wall
@@ -270,6 +279,13 @@ class ControllerNode(LifecycleNode):
         if self._latest_invalid:
             self._hold(state, 0, f"invalid state: {self._latest_invalid}")
             return
+        if (self.params["answer_on_state"] and not self._stale_reason(state)
+                and time.monotonic() - self._last_command_wall < 0.9 * self._period_wall()):
+            return  # answered on arrival within this period: the timer only fills the gaps
+        self._command_from(state)
+
+    def _command_from(self, state: TetherState) -> None:
+        """Realtime: the command for the newest valid state, or a hold if it is stale."""
         stale = self._stale_reason(state)
         if stale:
             self._hold(state, 0, f"stale state: {stale}")
@@ -310,6 +326,7 @@ class ControllerNode(LifecycleNode):
         c.mode = ReelCommand.MODE_HOLD if hold else ReelCommand.MODE_RATE
         c.reel_rate_mps = 0.0 if hold else rate
         self._command_pub.publish(c)
+        self._last_command_wall = time.monotonic()
         self.published["command"] += 1
         if self._array_pub is not None:
             self._array.data[0] = c.reel_rate_mps

@@ -330,13 +330,14 @@ class ProcessMission:
         return "\n".join(p.read_text() for p in self.logs[name])
 
     def stop(self) -> dict[str, int | None]:
+        """SIGINT to every process still running; their exit codes (None: had to be killed)."""
         codes = {}
         for p in self.procs.values():
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
         for name, p in self.procs.items():
             try:
-                codes[name] = p.wait(timeout=10)
+                codes[name] = p.wait(timeout=30)  # a loaded CI machine is slow to tear down
             except subprocess.TimeoutExpired:
                 p.kill()
                 codes[name] = None
@@ -455,7 +456,8 @@ def kill_controller(workdir: Path | None = None) -> Row:
         row.check("commands resumed logged", "reel commands resumed" in plant_log)
         _process_release_checks(row, w)
         row.check("clean exit (SIGINT)", all(c == 0 for c in codes.values()))
-        row.outcome = (f"killed when the watcher saw step {killed_at}; plant watchdog tripped at "
+        row.outcome = (_exit_codes_text(codes)
+                       + f"killed when the watcher saw step {killed_at}; plant watchdog tripped at "
                        f"step {after[0] if after else None}, commands resumed after the "
                        "restart; " + _process_release_text(w))
     return row
@@ -495,10 +497,16 @@ def kill_release_logic(workdir: Path | None = None) -> Row:
                   "will not fire" in m.log("release_logic"))
         _process_release_checks(row, w)
         row.check("clean exit (SIGINT)", all(c == 0 for c in codes.values()))
-        row.outcome = _process_release_text(w) + "; after restart: " + (
+        row.outcome = _exit_codes_text(codes) + _process_release_text(w) + "; after restart: " + (
             "recovered, did not fire" if "will not fire" in m.log("release_logic")
             else "NOT recovered")
     return row
+
+
+def _exit_codes_text(codes: dict) -> str:
+    """Empty when every process exited 0 on SIGINT, else which did not, first in the outcome."""
+    bad = {name: code for name, code in codes.items() if code != 0}
+    return f"EXIT CODES {bad}; " if bad else ""
 
 
 def _process_release_checks(row: Row, w: Watcher) -> None:

@@ -98,6 +98,9 @@ def plant_specs() -> dict:
         "lockstep_wait_subscribers": (1, "lockstep: publish the first state once tether/state "
                                          "has this many subscribers [1]", (0, 1000), True),
         "publish_clock": (True, "publish /clock with the simulated time", None, True),
+        "aux_every_steps": (1, "publish tether/capsule_position, tether/tension and /clock on "
+                               "every N-th step only (and on the first, and once detached); "
+                               "tether/state goes out every step [1]", (1, 1000000), True),
     })
     return specs
 
@@ -142,6 +145,7 @@ class PlantNode(Node):
 
         state_qos = STATE_QOS[self.time_mode]
         self._state_pub = self.create_publisher(TetherState, STATE_TOPIC, state_qos)
+        self._aux_every = self.params["aux_every_steps"]
         self._position_pub = self.create_publisher(PointStamped, CAPSULE_POSITION_TOPIC,
                                                    state_qos)
         self._tension_pub = self.create_publisher(Vector3Stamped, TENSION_TOPIC, state_qos)
@@ -253,7 +257,16 @@ class PlantNode(Node):
         m.amplitude_estimate_rad = s.amplitude_estimate_rad
         m.capsule_attached = s.attached
         self._state_pub.publish(m)
+        self.published["state"] += 1
+        if s.step_index % self._aux_every == 0 or not s.attached:
+            self._publish_aux(s, m)
+        self._published_wall = time.monotonic()
+        self._watch(s)
+        for callback in self._state_listeners:
+            callback(m)
 
+    def _publish_aux(self, s, m: TetherState) -> None:
+        """The viewer topics and /clock, which the control loop itself does not need."""
         p = self._position_msg
         p.header.stamp = m.header.stamp
         p.point.x, p.point.y, p.point.z = s.capsule_position_m()
@@ -266,10 +279,11 @@ class PlantNode(Node):
             self._clock_msg.clock = m.header.stamp
             self._clock_pub.publish(self._clock_msg)
             self.published["clock"] += 1
-        self.published["state"] += 1
         self.published["capsule_position"] += 1
         self.published["tension"] += 1
-        self._published_wall = time.monotonic()
+
+    def _watch(self, s) -> None:
+        """Saturation and slack bookkeeping, for the diagnostics."""
         if s.saturated:
             self.saturated_steps += 1
         if s.attached and s.tension_n <= 0.0:
@@ -285,8 +299,6 @@ class PlantNode(Node):
                     f"deg, alpha_rate {s.alpha_rate_rad_s:.2e} rad/s"))
         elif self._slack:
             self._slack = False
-        for callback in self._state_listeners:
-            callback(m)
 
     def _done(self) -> bool:
         """True once the time limit or over-the-top ends the mission (logged once)."""

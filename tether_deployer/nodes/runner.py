@@ -90,9 +90,13 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
             relay = FaultRelayNode(context=context, parameter_overrides=common[:1] + _params(
                 fault_relay))
             remap = ["--ros-args", "-r", f"{STATE_TOPIC}:={relay.params['out_topic']}"]
+        # In lockstep the viewer topics (capsule position, tension) and /clock go out once per
+        # simulated second: the loop runs ~850x real time and they are not part of it.
+        aux_every = max(1, round(cfg.control_rate_hz)) if time_mode == LOCKSTEP else 1
         plant = PlantNode(record=True, context=context, parameter_overrides=(
             mission_overrides(cfg, PLANT_KEYS) + common
-            + [Parameter("lockstep_wait_subscribers", value=1 if relay else 2)]
+            + [Parameter("lockstep_wait_subscribers", value=1 if relay else 2),
+               Parameter("aux_every_steps", value=aux_every)]
             + _params(plant_parameters)))
         controller = ControllerNode(context=context, cli_args=remap, parameter_overrides=(
             mission_overrides(cfg, CONTROLLER_KEYS) + common
