@@ -19,6 +19,7 @@ from .models import Tether
 from .orbit import KeplerOrbit
 
 MODELS = ("reduced", "full")
+DEPLOYMENTS = ("none", "static")
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,15 @@ class MissionConfig:
     reel_length_max_m: float = 60000.0
     control_rate_hz: float = 10.0
     time_limit_orbits: float = 10.0
+    # Deployment before the final phase (core.deployment; simulate only so far). With "static"
+    # the mission starts at deploy_start_length_m on the vertical and initial_length_m is the
+    # length the deployment brings the tether to before the swing law takes over.
+    deployment: str = "none"
+    deploy_start_length_m: float = 500.0
+    deploy_rate_gain: float = 0.3  # dl0/dt = gain * omega * l0 in the exponential stage
+    deploy_approach_gain: float = 0.5  # dl0/dt = gain * omega * (L - l0) near the end
+    handover_length_m: float = 50.0  # hand over to the swing law this close to L
+    handover_s: float = 600.0  # blend window of the hand-over
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -57,6 +67,21 @@ class MissionConfig:
                 raise ValueError(f"{f.name}: expected a whole number, got {value}")
         if self.model not in MODELS:
             raise ValueError(f"model: must be one of {', '.join(MODELS)}, got {self.model!r}")
+        if self.deployment not in DEPLOYMENTS:
+            raise ValueError(f"deployment: must be one of {', '.join(DEPLOYMENTS)}, "
+                             f"got {self.deployment!r}")
+        if self.deployment == "static":
+            _check(self.reel_length_min_m <= self.deploy_start_length_m < self.initial_length_m,
+                   "deploy_start_length_m", self.deploy_start_length_m,
+                   "within [reel_length_min_m, initial_length_m)")
+            _check(0.0 < self.deploy_rate_gain <= 0.75, "deploy_rate_gain", self.deploy_rate_gain,
+                   "in (0, 0.75] (sin 2 alpha_e = -4/3 gain)")
+            _check(self.deploy_approach_gain > 0.0, "deploy_approach_gain",
+                   self.deploy_approach_gain, "> 0")
+            span = self.initial_length_m - self.deploy_start_length_m
+            _check(0.0 < self.handover_length_m < span, "handover_length_m",
+                   self.handover_length_m, "> 0 and shorter than the deployment")
+            _check(self.handover_s >= 0.0, "handover_s", self.handover_s, ">= 0")
         _check(self.lambda_m >= 0.0, "lambda_m", self.lambda_m, ">= 0")
         _check(0.0 < self.initial_amplitude_deg < 90.0, "initial_amplitude_deg",
                self.initial_amplitude_deg, "in (0, 90)")

@@ -26,6 +26,7 @@ from scipy.optimize import brentq
 from .averaging import amplitude_estimate_rad, amplitude_x
 from .config import MissionConfig
 from .control import braking_rate_mps, swing_law_rate_mps
+from .deployment import handover_weight, static_deployment_rate_mps
 from .entry import entry_interface
 from .models import make_dynamics
 from .perigee import release_outcome
@@ -61,6 +62,7 @@ class MissionResult:
     turning_points: list[dict] = field(default_factory=list)
     hold: dict | None = None
     release: dict | None = None
+    deployed: dict | None = None  # end of a deployment phase (hand-over to the swing law)
 
     def summary(self) -> dict:
         """The summary printed by `simulate --json` (and, from the nodes, `mission --json`)."""
@@ -73,6 +75,7 @@ class MissionResult:
             "librations": len(self.turning_points) // 2,
             "hold": self.hold,
             "release": self.release,
+            "deployed": self.deployed,
             "length_min_m": float(self.length_m.min()),
             "length_max_m": float(self.length_m.max()),
             "reel_length_min_m": float(self.reel_length_m.min()),
@@ -187,19 +190,42 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     target = cfg.target_amplitude_rad
     t_end = cfg.time_limit_orbits * orbit.period_s
 
-    phase = {"pump": True, "armed": False}
+    deploying = cfg.deployment == "static"
+    # deploy: the deployment law; pump: the swing law (blended in from handover_t on); neither:
+    # hold. tp_offset: turning points before the final phase do not count as its librations.
+    phase = {"deploy": deploying, "pump": not deploying, "armed": False, "handover_t": None,
+             "tp_offset": 0}
+    omega = orbit.mean_motion_rad_s
     samples: list[tuple[float, np.ndarray, float, float]] = []  # t, y, reel rate, reel accel
     turning_points: list[dict] = []
-    outcome = {"status": STATUS_TIME_LIMIT, "hold": None, "release": None}
+    outcome = {"status": STATUS_TIME_LIMIT, "hold": None, "release": None, "deployed": None}
+
+    def deploy_rate(y) -> float:
+        return static_deployment_rate_mps(y[reel], cfg.initial_length_m, omega,
+                                          cfg.deploy_rate_gain, cfg.deploy_approach_gain,
+                                          cfg.reel_rate_max_mps)
 
     def reel_rate(t, y) -> float:
-        """Swing law while pumping; in hold the reel brakes to rest at its deceleration limit."""
+        """Deployment law, then the swing law (blended in over the hand-over window); in hold
+        the reel brakes to rest at its deceleration limit."""
+        if phase["deploy"]:
+            return deploy_rate(y)
         if phase["pump"]:
-            return swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps)
+            law = swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps)
+            if phase["handover_t"] is None:
+                return law
+            w = handover_weight(t - phase["handover_t"], cfg.handover_s)
+            return law if w >= 1.0 else (1.0 - w) * deploy_rate(y) + w * law
         return braking_rate_mps(phase["hold_rate"], cfg.reel_accel_max_mps2, t - phase["hold_t"])
 
     def reel_accel(t, y, rate) -> float:
         """d(reel rate)/dt, which the reduced model's tension needs."""
+        if phase["deploy"] or (phase["pump"] and phase["handover_t"] is not None
+                               and t - phase["handover_t"] < cfg.handover_s):
+            h = 1e-3  # along the trajectory, by a forward difference
+            f = dyn.derivatives(y, rate)
+            ahead = [yi + h * fi for yi, fi in zip(y, f, strict=True)]
+            return (reel_rate(t + h, ahead) - rate) / h
         if phase["pump"]:
             unclamped = abs(rate) < cfg.reel_rate_max_mps
             return -cfg.lambda_m * dyn.derivatives(y, rate)[2] if unclamped else 0.0
@@ -245,14 +271,22 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     def g_reel(y):
         return max(cfg.reel_length_min_m - y[reel], y[reel] - cfg.reel_length_max_m)
 
-    events = [("turn", g_turn_up), ("turn", g_turn_down), ("hold", g_hold),
-              ("release", g_release), ("over", g_over), ("reel", g_reel)]
+    def g_deployed(y):
+        return y[reel] - (cfg.initial_length_m - cfg.handover_length_m) if phase["deploy"] \
+            else -1.0
 
-    y0 = np.asarray(dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad,
-                                      0.0, cfg.initial_length_m), float)
-    t_now, y_now = 0.0, y0
+    events = [("turn", g_turn_up), ("turn", g_turn_down), ("hold", g_hold),
+              ("release", g_release), ("over", g_over), ("reel", g_reel),
+              ("deployed", g_deployed)]
+
+    if deploying:  # ejected onto the local vertical, at rest in the frame
+        y0 = dyn.initial_state(cfg.initial_true_anomaly_rad, 0.0, 0.0, cfg.deploy_start_length_m)
+    else:
+        y0 = dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0,
+                               cfg.initial_length_m)
+    t_now, y_now = 0.0, np.asarray(y0, float)
     sample(t_now, y_now)
-    if amplitude(y_now) >= target - 1e-9:  # at the target already: no pumping, armed at once
+    if not deploying and amplitude(y_now) >= target - 1e-9:  # at the target: armed at once
         enter_hold(t_now, y_now)
     method = "dop853" if model == "reduced" else "lsoda"
 
@@ -278,8 +312,9 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                 if name == "turn":
                     yy = _hermite(last["t"], last["y"], last["f"], t, y, f, tt)
                     turning_points.append(turning_point_record(tt, yy[0], yy[1], dyn.length(yy)))
-                    if (cfg.release_after_librations > 0
-                            and len(turning_points) >= 2 * cfg.release_after_librations):
+                    if (cfg.release_after_librations > 0 and not phase["deploy"]
+                            and len(turning_points) - phase["tp_offset"]
+                            >= 2 * cfg.release_after_librations):
                         phase["armed"] = True
                     continue
                 hit.update(t=tt, name=name, t0=last["t"], y0=last["y"], g=g)
@@ -294,6 +329,14 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         t_now, y_now = _refine_event(stepper, hit["g"], hit["t0"], hit["y0"], hit["t"])
         if hit["name"] == "hold":
             enter_hold(t_now, y_now)
+            sample(t_now, y_now)
+            continue
+        if hit["name"] == "deployed":
+            phase.update(deploy=False, pump=True, handover_t=t_now,
+                         tp_offset=len(turning_points))
+            outcome["deployed"] = {"time_s": t_now, "theta_rad": float(y_now[0]),
+                                   "amplitude_deg": math.degrees(amplitude(y_now)),
+                                   "reel_length_m": float(y_now[reel])}
             sample(t_now, y_now)
             continue
         sample(t_now, y_now)
@@ -339,4 +382,5 @@ def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of):
         theta_rad=y[:, 0], alpha_rad=y[:, 1], alpha_rate_rad_s=y[:, 2], length_m=lengths,
         reel_length_m=y[:, dyn.REEL], reel_rate_mps=rates, tension_n=tension,
         amplitude_rad=np.array([amplitude_of(row) for row in y]),
-        turning_points=turning_points, hold=outcome["hold"], release=outcome["release"])
+        turning_points=turning_points, hold=outcome["hold"], release=outcome["release"],
+        deployed=outcome["deployed"])

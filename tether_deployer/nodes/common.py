@@ -120,6 +120,16 @@ MISSION_SPECS: dict[str, tuple[str, tuple | None, bool]] = {
                         "1 / control_rate_hz of simulated time; > 0", (0.0, 10000.0), True),
     "time_limit_orbits": ("give up after this many orbits without release [1]; > 0",
                           (0.0, 1.0e5), True),
+    # Deployment phases (core.deployment) run in core.simulate only so far: the plant declares
+    # `deployment` to refuse anything but 'none' rather than ignore it.
+    "deployment": ("deployment before the final phase: only 'none' in the nodes so far "
+                   "('static' runs in tether-deployer simulate)", None, True),
+    "deploy_start_length_m": ("static deployment: start length [m]", (0.0, 1.0e7), True),
+    "deploy_rate_gain": ("static deployment: dl0/dt = gain * omega * l0 [1]", (0.0, 0.75), True),
+    "deploy_approach_gain": ("static deployment: dl0/dt = gain * omega * (L - l0) [1]",
+                             (0.0, 1.0e3), True),
+    "handover_length_m": ("hand over to the swing law this close to L [m]", (0.0, 1.0e7), True),
+    "handover_s": ("blend window of the hand-over [s]", (0.0, 1.0e6), True),
 }
 assert set(MISSION_SPECS) == set(KEYS), "MISSION_SPECS must describe every MissionConfig key"
 

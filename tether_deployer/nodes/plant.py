@@ -72,7 +72,14 @@ from .common import (
 PLANT_KEYS = ("model", "initial_amplitude_deg", "initial_length_m", "capsule_mass_kg",
               "orbit_radius_m", "eccentricity", "initial_true_anomaly_deg", "tether_stiffness_n",
               "tether_damping_n_s", "reel_rate_max_mps", "reel_accel_max_mps2",
-              "reel_length_min_m", "reel_length_max_m", "control_rate_hz", "time_limit_orbits")
+              "reel_length_min_m", "reel_length_max_m", "control_rate_hz", "time_limit_orbits",
+              "deployment")
+def _nodes_deploy_nothing(values: dict) -> None:
+    if values.get("deployment", "none") != "none":
+        raise ValueError(f"deployment: the nodes run only 'none' so far (got "
+                         f"{values['deployment']!r}); 'static' runs in tether-deployer simulate")
+
+
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
 LOCKSTEP_POLL_S = 0.02  # wall period of the lockstep start / resend check
 
@@ -112,7 +119,7 @@ class PlantNode(Node):
 
     def __init__(self, *, record: bool = False, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, plant_specs())
+        self.params = ParameterSet(self, plant_specs(), extra_check=_nodes_deploy_nothing)
         self.params.on_change(self._on_params)
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP
