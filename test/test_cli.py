@@ -82,3 +82,17 @@ def test_config_files_load_and_match_the_defaults():
     assert config.load("config/aslanov2015.yaml") == config.MissionConfig()
     yes2 = config.load("config/yes2.yaml")
     assert yes2.lambda_m == 0.0 and yes2.initial_length_m == 30000.0
+
+
+def test_mission_through_the_nodes_refuses_a_deployment_phase():
+    """The nodes do not run deployment phases yet: refused by name, not silently ignored.
+    (A real process: rclpy's logging wants real file descriptors, which capsys replaces.)"""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "tether_deployer", "mission", "--config",
+                           "config/static_then_swing.yaml"], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("tether-deployer:")]
+    assert len(errors) == 1 and "deployment" in errors[0]

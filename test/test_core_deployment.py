@@ -59,3 +59,10 @@ def test_static_then_swing_config_loads_and_bad_gains_are_refused():
         MissionConfig(deployment="static", deploy_rate_gain=0.9)
     with pytest.raises(ValueError, match="deployment"):
         MissionConfig(deployment="dynamic")
+
+
+def test_batch_refuses_a_deployment_rather_than_ignore_it():
+    from tether_deployer.core.batch import simulate_batch
+
+    with pytest.raises(ValueError, match="deployment"):
+        simulate_batch([MissionConfig(**STATIC)])

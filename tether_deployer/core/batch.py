@@ -696,6 +696,9 @@ def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
     for i, cfg in enumerate(configs):
         if not isinstance(cfg, MissionConfig):
             raise ValueError(f"configs: mission {i} is not a MissionConfig ({type(cfg).__name__})")
+        if cfg.deployment != "none":
+            raise ValueError(f"deployment: mission {i} has {cfg.deployment!r}; the batch "
+                             "integrator runs the final phase only (use simulate)")
     if not (math.isfinite(step_s) and step_s > 0.0):
         raise ValueError(f"step_s: must be finite and > 0, got {step_s}")
     if workers is None:
