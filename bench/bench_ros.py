@@ -11,7 +11,6 @@ import io
 import os
 import pstats
 import random
-import resource
 import statistics
 import subprocess
 import sys
@@ -126,13 +125,17 @@ def profile_text(top: int = 12) -> str:
 
 
 def memory_rows() -> list[list[str]]:
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # 0 unless a child ran
-    subprocess.run([sys.executable, "-m", "tether_deployer", "mission", "--config",
-                    str(ROOT / "config" / "aslanov2015.yaml"), "--json"], check=True,
-                   env=_isolated_env(), stdout=subprocess.DEVNULL, cwd=ROOT)
-    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
-    note = "" if peak_mb > before / 1024.0 else " (max of the children so far)"
-    return [[f"peak resident memory of `tether-deployer mission` [MB]{note}", f"{peak_mb:.0f}",
+    """Peak resident memory of `tether-deployer mission`: its ru_maxrss, read by a fresh
+    intermediate process whose only child it is (this process has had other children)."""
+    probe = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, "
+             "stdout=subprocess.DEVNULL); "
+             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+    out = subprocess.run([sys.executable, "-c", probe, sys.executable, "-m", "tether_deployer",
+                          "mission", "--config", str(ROOT / "config" / "aslanov2015.yaml"),
+                          "--json"], check=True, env=_isolated_env(), capture_output=True,
+                         text=True, cwd=ROOT)
+    peak_mb = int(out.stdout.split()[-1]) / 1024.0
+    return [["peak resident memory of `tether-deployer mission` [MB]", f"{peak_mb:.0f}",
              "<= 300", "-", "-", "yes" if peak_mb <= 300 else "NO"]]
 
 

@@ -36,6 +36,10 @@ class KeplerOrbit:
         p = self.semi_major_axis_m * (1.0 - self.eccentricity**2)
         object.__setattr__(self, "semi_latus_rectum_m", p)
         object.__setattr__(self, "angular_momentum_m2_s", math.sqrt(self.mu_m3_s2 * p))
+        a = self.semi_major_axis_m
+        circular = ((a, 0.0, math.sqrt(self.mu_m3_s2 / a**3), 0.0) if self.eccentricity == 0.0
+                    else None)
+        object.__setattr__(self, "_circular", circular)
 
     @property
     def mean_motion_rad_s(self) -> float:
@@ -50,9 +54,12 @@ class KeplerOrbit:
 
     semi_latus_rectum_m: float = field(init=False, repr=False, compare=False)
     angular_momentum_m2_s: float = field(init=False, repr=False, compare=False)
+    _circular: tuple | None = field(init=False, repr=False, compare=False)
 
     def kinematics(self, theta: float) -> tuple[float, float, float, float]:
         """(R, dR/dt, dtheta/dt, d2theta/dt2) at true anomaly theta."""
+        if self._circular is not None:  # e = 0: exactly R = a, theta_dot = n (a fast path)
+            return self._circular
         e = self.eccentricity
         p = self.semi_latus_rectum_m
         h = self.angular_momentum_m2_s
