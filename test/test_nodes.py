@@ -7,13 +7,9 @@ dt = 1-2 s against a libration period of about 3,100 s, about 15,000 (7,500) loc
 
 import ast
 import math
-import random
-import time
 from pathlib import Path
 
 import pytest
-import rclpy
-from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -30,7 +26,6 @@ from tether_deployer.nodes.common import (
     SEPARATION_TOPIC,
     STATE_QOS,
     STATE_TOPIC,
-    make_executor,
 )
 from tether_deployer.nodes.controller import ControllerNode
 from tether_deployer.nodes.plant import PlantNode
@@ -40,43 +35,6 @@ from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMING_KEYS = {"wall_time_s", "real_time_factor", "steps_per_s", "executor", "domain_id"}
-
-
-class Graph:
-    """An isolated context + executor with a test node, spun until a condition holds."""
-
-    def __init__(self):
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=random.randint(101, 199))
-        self.executor = make_executor("events", context=self.context)
-        self.nodes = []
-        self.probe = self.add(Node("probe", context=self.context))
-
-    def add(self, node):
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def spin_until(self, predicate, timeout_s=10.0):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            self.executor.spin_once(timeout_sec=0.02)
-        return predicate()
-
-    def close(self):
-        self.executor.shutdown()
-        for node in self.nodes:
-            node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
-
-@pytest.fixture
-def graph():
-    g = Graph()
-    yield g
-    g.close()
 
 
 def state_msg(step, alpha, alpha_rate, amplitude_rad, attached=True):

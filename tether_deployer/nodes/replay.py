@@ -17,6 +17,7 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..bag.reader import Bag
+from .common import CLOCK_QOS
 
 STATE_TYPES = {"tether_deployer_msgs/msg/TetherState", "geometry_msgs/msg/PointStamped",
                "geometry_msgs/msg/Vector3Stamped"}
@@ -24,9 +25,6 @@ CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 REPLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                       reliability=ReliabilityPolicy.BEST_EFFORT,
-                       durability=DurabilityPolicy.VOLATILE)
 
 
 def _message_class(msgtype: str):
