@@ -14,6 +14,7 @@ from lifecycle_msgs.srv import ChangeState
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from samples import state_msg
 from std_srvs.srv import Trigger
 
 from tether_deployer.core.reel import MODE_HOLD
@@ -59,23 +60,6 @@ def test_the_same_config_gives_the_same_state_stream_in_lockstep():
 
 
 # -- single nodes on bad input ------------------------------------------------------------------
-AMP_50 = math.radians(50.0)
-
-
-def state_msg(step, alpha=0.1, alpha_rate=0.001, amplitude_rad=AMP_50,
-              attached=True, stamp_s=None):
-    m = TetherState()
-    m.header.stamp.sec = step if stamp_s is None else stamp_s
-    m.step = step
-    m.alpha_rad, m.alpha_rate_rad_s = alpha, alpha_rate
-    m.length_m = m.reel_length_m = 25000.0
-    m.tension_n = 1.0
-    m.true_anomaly_rad = 0.001 * step
-    m.true_anomaly_rate_rad_s = 0.00117
-    m.orbit_radius_m = 6645.0e3
-    m.amplitude_estimate_rad = amplitude_rad
-    m.capsule_attached = attached
-    return m
 
 
 def test_plant_clamps_refuses_bad_commands_and_separations_and_reports_them(graph):

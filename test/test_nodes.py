@@ -13,6 +13,7 @@ import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from samples import state_msg
 from std_msgs.msg import Float64MultiArray
 
 from tether_deployer.core.config import MissionConfig
@@ -37,18 +38,6 @@ ROOT = Path(__file__).resolve().parents[1]
 TIMING_KEYS = {"wall_time_s", "real_time_factor", "steps_per_s", "executor", "domain_id"}
 
 
-def state_msg(step, alpha, alpha_rate, amplitude_rad, attached=True):
-    m = TetherState()
-    m.header.stamp.sec = step
-    m.step = step
-    m.alpha_rad, m.alpha_rate_rad_s = alpha, alpha_rate
-    m.length_m = m.reel_length_m = 25000.0
-    m.true_anomaly_rad = 0.001 * step
-    m.true_anomaly_rate_rad_s = 0.00117
-    m.orbit_radius_m = 6645.0e3
-    m.amplitude_estimate_rad = amplitude_rad
-    m.capsule_attached = attached
-    return m
 
 
 # -- the whole mission -----------------------------------------------------------------------------
