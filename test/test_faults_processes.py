@@ -13,5 +13,7 @@ from tether_deployer.nodes import faults
 def test_a_killed_node_restarts_and_the_mission_releases_once(scenario, tmp_path):
     row = scenario(tmp_path)
     print(f"{row.name}: {row.outcome} ({row.wall_s:.1f} s)")
-    logs = "\n".join(f"--- {p.name}\n{p.read_text()}" for p in sorted(tmp_path.glob("*.log")))
-    assert row.ok, (row.failed(), row.outcome, logs)
+    if not row.ok:  # every node's whole log, in the captured output (an assertion truncates)
+        for log in sorted(tmp_path.glob("*.log")):
+            print(f"--- {log.name}\n{log.read_text()}")
+    assert row.ok, (row.failed(), row.outcome)

@@ -438,16 +438,34 @@ def spin_until(spinner, future, context, timeout_s: float | None = None) -> bool
 
 
 def run_node(node_class, args=None, executor: str = "events") -> int:
-    """main() of a node: init, spin until Ctrl-C or shutdown, clean up. Returns the exit code."""
+    """main() of a node: init, spin until Ctrl-C (SIGINT) / SIGTERM or shutdown, clean up.
+    Returns the exit code.
+
+    The signals only set a flag (a future the spin waits on) instead of rclpy's default
+    KeyboardInterrupt: raised inside a callback while the EventsExecutor converts its argument,
+    that surfaces as pybind11's "Unable to convert call argument" RuntimeError and an exit
+    code 1 (seen about once in five SIGINTs in test_faults_processes). The spin then ends at
+    its next slice, within SPIN_SLICE_S.
+    """
+    import signal
+
+    from rclpy.signals import SignalHandlerOptions
     from rclpy.task import Future
 
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = Future()
+
+    def on_signal(_signum, _frame):
+        if not stop.done():
+            stop.set_result(True)
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
     try:
         node = node_class()
         spinner = make_executor(executor)
         spinner.add_node(node)
-        spin_until(spinner, Future(), rclpy.get_default_context())
+        spin_until(spinner, stop, rclpy.get_default_context())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, InvalidParameterValueException, InvalidParameterTypeException) as exc:
@@ -465,4 +483,6 @@ def run_node(node_class, args=None, executor: str = "events") -> int:
                 if rclpy.ok():
                     raise
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return 0
