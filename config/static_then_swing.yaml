@@ -1,7 +1,8 @@
 # A static deployment from 500 m on the local vertical to 25 km (core/deployment.py: the
 # exponential law dl0/dt = 0.3 omega l0, then an exponential approach), handed over to the swing
 # law (lambda 750 m) within 600 s, then the paper's final phase to 74.5 deg and the release.
-# Runs with `tether-deployer simulate` (the nodes do not run deployment phases yet).
+# Runs with `tether-deployer simulate --config ...` and through the nodes with
+# `tether-deployer mission --config ... [--bag DIR]`.
 /**:
   ros__parameters:
     model: full

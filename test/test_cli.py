@@ -84,15 +84,16 @@ def test_config_files_load_and_match_the_defaults():
     assert yes2.lambda_m == 0.0 and yes2.initial_length_m == 30000.0
 
 
-def test_mission_through_the_nodes_refuses_a_deployment_phase():
-    """The nodes do not run deployment phases yet: refused by name, not silently ignored.
+def test_mission_through_the_nodes_refuses_a_brake_deployment_without_tension():
+    """A dynamic deployment needs the full model (the brake acts through the tension): the
+    reduced one is refused by name, in one line, before any node starts.
     (A real process: rclpy's logging wants real file descriptors, which capsys replaces.)"""
     import subprocess
     import sys
 
     proc = subprocess.run([sys.executable, "-m", "tether_deployer", "mission", "--config",
-                           "config/static_then_swing.yaml"], capture_output=True, text=True,
-                          timeout=60)
+                           "config/dynamic_then_swing.yaml", "--set", "model=reduced"],
+                          capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("tether-deployer:")]
-    assert len(errors) == 1 and "deployment" in errors[0]
+    assert len(errors) == 1 and "model" in errors[0] and "dynamic" in errors[0]

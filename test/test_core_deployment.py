@@ -1,4 +1,4 @@
-"""Static deployment before the final phase and its hand-over to the swing law."""
+"""Static and dynamic deployment before the final phase and the hand-over to the swing law."""
 
 import math
 
@@ -58,7 +58,7 @@ def test_static_then_swing_config_loads_and_bad_gains_are_refused():
     with pytest.raises(ValueError, match="deploy_rate_gain"):
         MissionConfig(deployment="static", deploy_rate_gain=0.9)
     with pytest.raises(ValueError, match="deployment"):
-        MissionConfig(deployment="dynamic")
+        MissionConfig(deployment="sideways")
 
 
 def test_batch_refuses_a_deployment_rather_than_ignore_it():
@@ -66,3 +66,123 @@ def test_batch_refuses_a_deployment_rather_than_ignore_it():
 
     with pytest.raises(ValueError, match="deployment"):
         simulate_batch([MissionConfig(**STATIC)])
+
+
+# -- dynamic (YES2-like) deployment: a brake-driven reel --------------------------------------
+DYNAMIC = dict(deployment="dynamic", deploy_start_length_m=500.0, time_limit_orbits=40.0)
+
+
+def _full(**tether):
+    from tether_deployer.core.models import FullDynamics, Tether
+
+    cfg = MissionConfig()
+    return FullDynamics(cfg.orbit, Tether(**tether), cfg.capsule_mass_kg)
+
+
+def test_brake_payout_keeps_the_tension_at_the_brake_force_or_sticks():
+    dyn = _full(stiffness_n=19635.0, damping_n_s=1.0e4)
+    y = [0.0, 0.1, 1e-4, 10000.3, 2.0, 10000.0]  # stretched 0.3 m, moving out at 2 m/s
+    for force in (0.05, 0.3, 0.6):
+        rate = dyn.brake_payout_rate_mps(y, force)
+        assert rate > 0.0
+        assert dyn.tension_n(y, rate, 0.0) == pytest.approx(force, rel=1e-9)
+    # a brake stronger than the tension the tether has when the spool stands still: it sticks
+    assert dyn.brake_payout_rate_mps(y, dyn.tension_n(y, 0.0, 0.0) + 0.01) == 0.0
+    assert dyn.brake_payout_rate_mps([0.0, 0.0, 0.0, 9999.0, 2.0, 10000.0], 0.0) == 0.0  # slack
+
+
+def test_brake_driven_full_model_tends_to_the_inextensible_constant_tension_deployment():
+    """Independent reference: an inextensible tether pulled off against a constant brake force
+    F has T = F exactly, so l_ddot = l ((alpha_dot + w)^2 + w^2 (3 cos^2 alpha - 1)) - F / m
+    (circular orbit, written out here). The full model with a brake converges to it as the
+    tether stiffens (error ~ stretch F / EA)."""
+    from scipy.integrate import solve_ivp
+
+    cfg = MissionConfig()
+    w2 = cfg.orbit.mean_motion_rad_s ** 2
+    w = math.sqrt(w2)
+    m, force, t_end = cfg.capsule_mass_kg, 0.08, 2000.0
+    y0 = [0.0, 0.0, 0.0, 3400.0, 1.0]  # theta, alpha, alpha_dot, l, l_dot
+
+    def inextensible(_t, y):
+        _th, a, ad, length, ld = y
+        add = -2.0 * ld / length * (ad + w) - 3.0 * w2 * math.sin(a) * math.cos(a)
+        ldd = length * ((ad + w) ** 2 + w2 * (3.0 * math.cos(a) ** 2 - 1.0)) - force / m
+        return [w, ad, add, ld, ldd]
+
+    ref = solve_ivp(inextensible, (0.0, t_end), y0, rtol=1e-11, atol=1e-12).y[:, -1]
+    errors = []
+    for stiffness in (2.0e4, 2.0e5, 2.0e6):
+        dyn = _full(stiffness_n=stiffness, damping_n_s=stiffness * 0.05)
+        stretch = force / stiffness * y0[3]
+        start = [0.0, 0.0, 0.0, y0[3] + stretch, y0[4], y0[3]]
+        # the spool starts at the rate that keeps T = F (consistent start)
+        sol = solve_ivp(lambda _t, y, dyn=dyn: dyn.derivatives(
+            y, dyn.brake_payout_rate_mps(y, force)), (0.0, t_end), start, method="LSODA",
+            rtol=1e-10, atol=1e-10)
+        errors.append((abs(sol.y[1, -1] - ref[1]), abs(sol.y[3, -1] - ref[3])))
+    assert ref[3] > 5000.0  # the gravity gradient pulled out some 2 km against the brake
+    assert errors[-1][0] < 1e-5 and errors[-1][1] < 0.05
+    assert errors[0][1] > errors[1][1] > errors[2][1]  # converges as EA grows
+
+
+@pytest.fixture(scope="module")
+def dynamic():
+    return simulate(MissionConfig(**DYNAMIC), output_interval_s=10.0)
+
+
+def test_dynamic_deployment_follows_the_brake_and_swings_ahead(dynamic):
+    s = dynamic.summary()
+    cfg = dynamic.config
+    stage1, deployed = s["stage1"], s["deployed"]
+    assert stage1["reel_length_m"] == pytest.approx(cfg.deploy_stage1_length_m
+                                                    - cfg.handover_length_m, abs=1e-6)
+    brake = (dynamic.time_s > stage1["time_s"]) & (dynamic.time_s < deployed["time_s"])
+    # the speed profile is the brake's: up to the cruise speed, far above the motor's 3 m/s
+    assert dynamic.reel_rate_mps[brake].max() == pytest.approx(cfg.deploy_speed_max_mps, rel=0.02)
+    assert dynamic.tension_n[brake].min() >= cfg.brake_force_min_n - 1e-6
+    assert dynamic.tension_n[brake].max() <= cfg.brake_force_max_n + 1e-6
+    # the fast stage carries the tether well ahead of the vertical (Coriolis, alpha < 0)
+    assert math.degrees(dynamic.alpha_rad[brake].min()) < -25.0
+    # the first stage stays near the vertical (within the exponential law's Coriolis angle and
+    # its approach transient)
+    first = dynamic.time_s < stage1["time_s"]
+    assert np.max(np.abs(np.degrees(dynamic.alpha_rad[first]))) < 25.0
+    assert s["status"] == "released" and s["release"]["amplitude_deg"] >= 74.5
+
+
+def test_dynamic_hand_over_has_no_jump_in_the_reel_rate(dynamic):
+    d = dynamic.deployed
+    window = (dynamic.time_s >= d["time_s"] - 200.0) & (dynamic.time_s <= d["time_s"] + 900.0)
+    rates, times = dynamic.reel_rate_mps[window], dynamic.time_s[window]
+    jumps = np.abs(np.diff(rates)) / np.maximum(np.diff(times), 1e-9)
+    assert np.max(jumps) < 0.02  # m/s^2: the brake's and the motor's scale, no step
+    assert d["reel_rate_mps"] > 0.0
+
+
+def test_sampled_dynamic_mission_agrees_with_simulate(dynamic):
+    """The node suite's loop without ROS (10 Hz RK4 plant, MissionSequencer) against the
+    adaptive reference: the same release to 0.01 rad and 0.5 deg."""
+    from tether_deployer.core.plant import run_sampled_mission
+
+    sampled = run_sampled_mission(dynamic.config).summary()
+    ref = dynamic.summary()
+    assert sampled["status"] == "released"
+    assert sampled["release"]["theta_rad"] == pytest.approx(ref["release"]["theta_rad"], abs=0.01)
+    assert sampled["release"]["amplitude_deg"] == pytest.approx(ref["release"]["amplitude_deg"],
+                                                                abs=0.5)
+
+
+def test_dynamic_deployment_refuses_what_it_cannot_model():
+    with pytest.raises(ValueError, match="model"):
+        MissionConfig(model="reduced", **DYNAMIC)
+    with pytest.raises(ValueError, match="tether_damping_n_s"):
+        MissionConfig(tether_damping_n_s=0.0, **DYNAMIC)
+    with pytest.raises(ValueError, match="release_after_librations"):
+        MissionConfig(release_after_librations=2, **DYNAMIC)
+    with pytest.raises(ValueError, match="deploy_stage1_length_m"):
+        MissionConfig(deploy_stage1_length_m=24990.0, **DYNAMIC)
+    with pytest.raises(ValueError, match="brake_force_max_n"):
+        MissionConfig(brake_force_max_n=0.001, **DYNAMIC)
+    with pytest.raises(ValueError, match="model"):
+        simulate(MissionConfig(**DYNAMIC), "reduced")

@@ -31,6 +31,7 @@ EXPECTED_FIELDS = {
         "header": "std_msgs/Header",
         "mode": "uint8",
         "reel_rate_mps": "double",
+        "brake_force_n": "double",
         "sequence": "uint64",
         "state_step": "uint64",
     },
@@ -78,6 +79,7 @@ def reel_command() -> ReelCommand:
         header=header(42, 7, "reel"),
         mode=ReelCommand.MODE_HOLD,
         reel_rate_mps=-3.5,
+        brake_force_n=0.25,
         sequence=2**64 - 2,
         state_step=987_654_321,
     )
@@ -124,7 +126,13 @@ def test_fields_and_types(msg_type):
 def test_reel_command_constants():
     assert ReelCommand.MODE_RATE == 0
     assert ReelCommand.MODE_HOLD == 1
+    assert ReelCommand.MODE_BRAKE == 2
     assert ReelCommand().mode == ReelCommand.MODE_RATE
+    # the core's reel modes are the message's
+    from tether_deployer.core import reel
+
+    assert (reel.MODE_RATE, reel.MODE_HOLD, reel.MODE_BRAKE) == (
+        ReelCommand.MODE_RATE, ReelCommand.MODE_HOLD, ReelCommand.MODE_BRAKE)
 
 
 @pytest.mark.parametrize("make", SAMPLES, ids=lambda f: f.__name__)

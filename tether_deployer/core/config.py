@@ -19,7 +19,7 @@ from .models import Tether
 from .orbit import KeplerOrbit
 
 MODELS = ("reduced", "full")
-DEPLOYMENTS = ("none", "static")
+DEPLOYMENTS = ("none", "static", "dynamic")
 
 
 @dataclass(frozen=True)
@@ -44,15 +44,22 @@ class MissionConfig:
     reel_length_max_m: float = 60000.0
     control_rate_hz: float = 10.0
     time_limit_orbits: float = 10.0
-    # Deployment before the final phase (core.deployment; simulate only so far). With "static"
-    # the mission starts at deploy_start_length_m on the vertical and initial_length_m is the
-    # length the deployment brings the tether to before the swing law takes over.
+    # Deployment before the final phase (core.deployment). With "static" or "dynamic" the
+    # mission starts at deploy_start_length_m on the vertical and initial_length_m is the length
+    # the deployment brings the tether to before the swing law takes over.
     deployment: str = "none"
     deploy_start_length_m: float = 500.0
     deploy_rate_gain: float = 0.3  # dl0/dt = gain * omega * l0 in the exponential stage
     deploy_approach_gain: float = 0.5  # dl0/dt = gain * omega * (L - l0) near the end
     handover_length_m: float = 50.0  # hand over to the swing law this close to L
     handover_s: float = 600.0  # blend window of the hand-over
+    # dynamic (YES2-like): the static law to stage 1, then payout against a friction brake
+    deploy_stage1_length_m: float = 3400.0  # YES2 held its first stage 3.4 km below Foton
+    deploy_speed_max_mps: float = 8.0  # brake stage: cruise speed of the speed reference
+    deploy_accel_mps2: float = 0.005  # brake stage: speed-up and slow-down of the reference
+    deploy_brake_gain_per_s: float = 0.05  # brake stage: speed feedback k [1/s]
+    brake_force_min_n: float = 0.01  # the brake's least friction (it cannot push)
+    brake_force_max_n: float = 5.0  # the brake's greatest friction
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -70,10 +77,13 @@ class MissionConfig:
         if self.deployment not in DEPLOYMENTS:
             raise ValueError(f"deployment: must be one of {', '.join(DEPLOYMENTS)}, "
                              f"got {self.deployment!r}")
-        if self.deployment == "static":
+        if self.deployment != "none":
             _check(self.reel_length_min_m <= self.deploy_start_length_m < self.initial_length_m,
                    "deploy_start_length_m", self.deploy_start_length_m,
                    "within [reel_length_min_m, initial_length_m)")
+            _check(self.release_after_librations == 0, "release_after_librations",
+                   self.release_after_librations, "0 with a deployment (the release logic "
+                   "would count the deployment's librations)")
             _check(0.0 < self.deploy_rate_gain <= 0.75, "deploy_rate_gain", self.deploy_rate_gain,
                    "in (0, 0.75] (sin 2 alpha_e = -4/3 gain)")
             _check(self.deploy_approach_gain > 0.0, "deploy_approach_gain",
@@ -82,6 +92,23 @@ class MissionConfig:
             _check(0.0 < self.handover_length_m < span, "handover_length_m",
                    self.handover_length_m, "> 0 and shorter than the deployment")
             _check(self.handover_s >= 0.0, "handover_s", self.handover_s, ">= 0")
+        if self.deployment == "dynamic":
+            _check(self.model == "full", "model", self.model, "'full' with deployment: dynamic "
+                   "(the brake acts through the tether's tension)")
+            _check(self.tether_damping_n_s > 0.0, "tether_damping_n_s", self.tether_damping_n_s,
+                   "> 0 with deployment: dynamic (the brake's payout rate comes from the "
+                   "strain rate)")
+            _check(self.deploy_start_length_m + self.handover_length_m
+                   < self.deploy_stage1_length_m
+                   < self.initial_length_m - self.handover_length_m, "deploy_stage1_length_m",
+                   self.deploy_stage1_length_m, "between deploy_start_length_m and "
+                   "initial_length_m, more than handover_length_m from both")
+            for key in ("deploy_speed_max_mps", "deploy_accel_mps2", "deploy_brake_gain_per_s"):
+                _check(getattr(self, key) > 0.0, key, getattr(self, key), "> 0")
+            _check(self.brake_force_min_n >= 0.0, "brake_force_min_n", self.brake_force_min_n,
+                   ">= 0")
+            _check(self.brake_force_max_n > self.brake_force_min_n, "brake_force_max_n",
+                   self.brake_force_max_n, "> brake_force_min_n")
         _check(self.lambda_m >= 0.0, "lambda_m", self.lambda_m, ">= 0")
         _check(0.0 < self.initial_amplitude_deg < 90.0, "initial_amplitude_deg",
                self.initial_amplitude_deg, "in (0, 90)")

@@ -179,6 +179,24 @@ class FullDynamics:
     def reel_length(self, y) -> float:
         return y[5]
 
+    def brake_payout_rate_mps(self, y, brake_force_n: float) -> float:
+        """dl0/dt of a massless spool held by a friction brake of force brake_force_n [N].
+
+        The tether slips off the spool while its tension would exceed the brake force, at the
+        payout rate that keeps T = F_b; otherwise it sticks (0). With the Kelvin-Voigt law
+        T = EA e + C (l_dot l0 - l l0_dot) / l0^2, T = F_b gives
+            l0_dot = (l0 / l) (l_dot - (F_b - EA e) l0 / C),       e = (l - l0) / l0,
+        so the strain relaxes to F_b / EA with the time constant C / EA. A slack tether pulls
+        nothing off the spool. Needs C > 0 (with C = 0 the payout is a constraint, not a rate).
+        """
+        length, length_rate, reel_length = y[3], y[4], y[5]
+        damping = self.tether.damping_n_s
+        if length <= reel_length or damping <= 0.0:
+            return 0.0
+        strain = (length - reel_length) / reel_length
+        excess = brake_force_n - self.tether.stiffness_n * strain
+        return max(0.0, reel_length / length * (length_rate - excess * reel_length / damping))
+
     def tension_n(self, y, reel_rate: float, reel_accel: float) -> float:
         return self.tether.tension_n(y[3], y[4], y[5], reel_rate)
 

@@ -35,9 +35,10 @@ import numpy as np
 
 from .averaging import amplitude_estimate_rad
 from .config import MissionConfig
-from .control import ReleaseTrigger, SwingController
+from .control import ReleaseTrigger
+from .deployment import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
 from .models import make_dynamics
-from .reel import Reel, ReelLimits
+from .reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from .simulate import (
     STATUS_OVER_THE_TOP,
     STATUS_REEL_LIMIT,
@@ -75,8 +76,15 @@ class PlantSimulator:
         self._mu = self.orbit.mu_m3_s2
         self.t = 0.0
         self.step_index = 0
+        if cfg.deployment == "dynamic" and self.model != "full":
+            raise ValueError(f"model: deployment 'dynamic' needs the full model, got "
+                             f"{self.model!r}")
+        if cfg.deployment == "none":
+            start = (cfg.initial_amplitude_rad, cfg.initial_length_m)
+        else:  # ejected onto the local vertical, at rest in the frame
+            start = (0.0, cfg.deploy_start_length_m)
         self.y = [float(v) for v in self.dyn.initial_state(
-            cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0, cfg.initial_length_m)]
+            cfg.initial_true_anomaly_rad, start[0], 0.0, start[1])]
         self.reel_accel_mps2 = 0.0  # mean over the last control period
         self.attached = True
         self.status = STATUS_RUNNING
@@ -95,6 +103,13 @@ class PlantSimulator:
     def command_rate(self, rate_mps: float) -> bool:
         """Zero-order-hold reel rate command [m/s], positive pays out; True if clamped."""
         return self.reel.command(rate_mps)
+
+    def command_brake(self, force_n: float) -> None:
+        """Idle the motor and let the tether slip off against a friction brake of force_n [N]
+        (full model only: the payout rate comes from the tension)."""
+        if self.model != "full":
+            raise ValueError("command_brake: the brake needs the full model")
+        self.reel.brake(force_n)
 
     def command_hold(self, record: bool = True) -> None:
         """Brake the reel to rest at its deceleration limit and hold it there.
@@ -123,7 +138,20 @@ class PlantSimulator:
         saturated = False
         length_limited = False
         y = self.y
-        if self.attached:
+        if self.attached and reel.braking:
+            # Payout against the brake: the rate is a function of the state, in every stage.
+            dyn, force = self.dyn, reel.brake_force_n
+            ri = self._reel_index
+
+            def f(state, _rate):
+                return dyn.derivatives(state, dyn.brake_payout_rate_mps(state, force))
+            for _ in range(n):
+                y = _rk4(f, y, 0.0, h)
+            if y[ri] >= reel.limits.length_max_m:  # the tether ran out: end stop
+                y[ri] = reel.limits.length_max_m
+                length_limited = saturated = True
+            reel.rate_mps = dyn.brake_payout_rate_mps(y, force)
+        elif self.attached:
             f = self.dyn.derivatives
             ri = self._reel_index
             for _ in range(n):
@@ -135,6 +163,8 @@ class PlantSimulator:
         else:
             ri = self._reel_index
             for _ in range(n):
+                if reel.braking:  # nothing pulls on the tether any more
+                    reel.hold()
                 rs = reel.advance(h, y[ri])
                 saturated = saturated or rs.saturated
                 y = list(y)
@@ -307,6 +337,16 @@ def _rk4_theta(orbit, theta, h):
     return theta + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
 
 
+def apply_command(plant: PlantSimulator, command: Command) -> None:
+    """Hand a core.deployment.Command to the plant's reel."""
+    if command.mode == MODE_HOLD:
+        plant.command_hold()
+    elif command.mode == MODE_BRAKE:
+        plant.command_brake(command.brake_force_n)
+    else:
+        plant.command_rate(command.reel_rate_mps)
+
+
 def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure=None,
                         delay_steps: int = 0) -> MissionResult:
     """The mission of the node suite in lockstep, without ROS: the same plant, controller and
@@ -318,7 +358,7 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
     delay_steps control periods between a sample and the command answering it reaching the reel.
     """
     plant = PlantSimulator(cfg, model, record=True)
-    controller = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps)
+    controller = MissionSequencer(cfg)
     trigger = ReleaseTrigger(cfg.target_amplitude_rad, cfg.release_after_librations)
     pending: deque = deque()
     t_end = plant.time_limit_s
@@ -330,12 +370,13 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
             plant.release()
         if plant.status != STATUS_RUNNING or plant.t >= t_end:
             break
-        pending.append(controller.command(seen[1], seen[2]))
+        pending.append(controller.command(
+            plant.t, plant.reel_length_m, plant.reel_rate_mps, seen[0], seen[1], plant.length_m,
+            plant.length_rate_mps, plant.true_anomaly_rate_rad_s, plant.orbit_radius_m, seen[2]))
         if len(pending) > delay_steps:
-            hold, rate = pending.popleft()
-            if hold:
-                plant.command_hold()
-            else:
-                plant.command_rate(rate)
+            apply_command(plant, pending.popleft())
         plant.step()
-    return plant.result()
+    result = plant.result()
+    result.stage1 = controller.record(PHASE_BRAKE)
+    result.deployed = controller.record(PHASE_HANDOVER)
+    return result

@@ -25,8 +25,9 @@ from dataclasses import dataclass
 
 from .control import braking_rate_mps
 
-MODE_RATE = 0  # follow the commanded rate (same values as ReelCommand.MODE_RATE / MODE_HOLD)
+MODE_RATE = 0  # follow the commanded rate (the values of ReelCommand.MODE_RATE, _HOLD, _BRAKE)
 MODE_HOLD = 1  # brake to zero at the deceleration limit and stay at zero
+MODE_BRAKE = 2  # passive: the tether slips off against a friction brake of a commanded force
 
 
 @dataclass(frozen=True)
@@ -87,7 +88,7 @@ class Reel:
     """Reel state: its rate, the held command and the mode. See the module docstring."""
 
     __slots__ = ("limits", "rate_mps", "mode", "command_mps", "hold_rate_mps", "hold_elapsed_s",
-                 "command_rate_limited")
+                 "command_rate_limited", "brake_force_n")
 
     def __init__(self, limits: ReelLimits, rate_mps: float = 0.0):
         self.limits = limits
@@ -97,12 +98,14 @@ class Reel:
         self.hold_rate_mps = 0.0
         self.hold_elapsed_s = 0.0
         self.command_rate_limited = False
+        self.brake_force_n = 0.0
 
     def copy(self) -> Reel:
         other = Reel(self.limits, self.rate_mps)
         other.mode, other.command_mps = self.mode, self.command_mps
         other.hold_rate_mps, other.hold_elapsed_s = self.hold_rate_mps, self.hold_elapsed_s
         other.command_rate_limited = self.command_rate_limited
+        other.brake_force_n = self.brake_force_n
         return other
 
     def command(self, rate_mps: float) -> bool:
@@ -128,12 +131,30 @@ class Reel:
         self.command_mps = 0.0
         self.command_rate_limited = False
 
+    def brake(self, force_n: float) -> None:
+        """Let the tether slip off against a friction brake of force_n [N] (MODE_BRAKE): the
+        motor is idle, the payout rate comes from the tension (FullDynamics.brake_payout_rate_mps,
+        integrated by the plant). A non-finite or negative force is refused (ValueError)."""
+        if not (math.isfinite(force_n) and force_n >= 0.0):
+            raise ValueError(f"brake force must be finite and >= 0, got {force_n}")
+        self.mode = MODE_BRAKE
+        self.brake_force_n = float(force_n)
+        self.command_mps = 0.0
+        self.command_rate_limited = False
+
+    @property
+    def braking(self) -> bool:
+        return self.mode == MODE_BRAKE
+
     @property
     def holding(self) -> bool:
         return self.mode == MODE_HOLD
 
     def advance(self, h: float, length_m: float) -> ReelStep:
-        """Run the reel for h seconds from reel length length_m; updates the reel's rate."""
+        """Run the reel for h seconds from reel length length_m; updates the reel's rate.
+        Rate and hold modes only: in MODE_BRAKE the plant integrates the payout itself."""
+        if self.mode == MODE_BRAKE:
+            raise RuntimeError("Reel.advance: in MODE_BRAKE the payout is state-dependent")
         lim = self.limits
         a = lim.accel_max_mps2
         v0 = self.rate_mps

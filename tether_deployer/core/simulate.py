@@ -26,7 +26,12 @@ from scipy.optimize import brentq
 from .averaging import amplitude_estimate_rad, amplitude_x
 from .config import MissionConfig
 from .control import braking_rate_mps, swing_law_rate_mps
-from .deployment import handover_weight, static_deployment_rate_mps
+from .deployment import (
+    brake_force_n,
+    handover_weight,
+    reference_speed_mps,
+    static_deployment_rate_mps,
+)
 from .entry import entry_interface
 from .models import make_dynamics
 from .perigee import release_outcome
@@ -63,6 +68,7 @@ class MissionResult:
     hold: dict | None = None
     release: dict | None = None
     deployed: dict | None = None  # end of a deployment phase (hand-over to the swing law)
+    stage1: dict | None = None  # dynamic deployment: end of the first stage (brake stage on)
 
     def summary(self) -> dict:
         """The summary printed by `simulate --json` (and, from the nodes, `mission --json`)."""
@@ -76,6 +82,7 @@ class MissionResult:
             "hold": self.hold,
             "release": self.release,
             "deployed": self.deployed,
+            "stage1": self.stage1,
             "length_min_m": float(self.length_m.min()),
             "length_max_m": float(self.length_m.max()),
             "reel_length_min_m": float(self.reel_length_m.min()),
@@ -190,37 +197,61 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     target = cfg.target_amplitude_rad
     t_end = cfg.time_limit_orbits * orbit.period_s
 
-    deploying = cfg.deployment == "static"
-    # deploy: the deployment law; pump: the swing law (blended in from handover_t on); neither:
-    # hold. tp_offset: turning points before the final phase do not count as its librations.
-    phase = {"deploy": deploying, "pump": not deploying, "armed": False, "handover_t": None,
-             "tp_offset": 0}
+    if cfg.deployment == "dynamic" and model != "full":
+        raise ValueError(f"model: deployment 'dynamic' needs the full model (the brake acts "
+                         f"through the tether's tension), got {model!r}")
+    deploying = cfg.deployment != "none"
+    static_target = (cfg.deploy_stage1_length_m if cfg.deployment == "dynamic"
+                     else cfg.initial_length_m)
+    # stage: "static" (the static law), "brake" (dynamic stage 2) or None once deployed; pump:
+    # the swing law (blended in from handover_t on); neither: hold. tp_offset: turning points
+    # before the final phase do not count as its librations.
+    phase = {"stage": "static" if deploying else None, "pump": not deploying, "armed": False,
+             "handover_t": None, "handover_rate": 0.0, "brake_start": None, "tp_offset": 0}
     omega = orbit.mean_motion_rad_s
     samples: list[tuple[float, np.ndarray, float, float]] = []  # t, y, reel rate, reel accel
     turning_points: list[dict] = []
-    outcome = {"status": STATUS_TIME_LIMIT, "hold": None, "release": None, "deployed": None}
+    outcome = {"status": STATUS_TIME_LIMIT, "hold": None, "release": None, "deployed": None,
+               "stage1": None}
 
-    def deploy_rate(y) -> float:
-        return static_deployment_rate_mps(y[reel], cfg.initial_length_m, omega,
-                                          cfg.deploy_rate_gain, cfg.deploy_approach_gain,
-                                          cfg.reel_rate_max_mps)
+    def static_rate(y) -> float:
+        return static_deployment_rate_mps(y[reel], static_target, omega, cfg.deploy_rate_gain,
+                                          cfg.deploy_approach_gain, cfg.reel_rate_max_mps)
+
+    def brake_force(y) -> float:
+        r, _r_dot, theta_dot, _ = orbit.kinematics(y[0])
+        reference = reference_speed_mps(y[reel], *phase["brake_start"], cfg.initial_length_m,
+                                        cfg.deploy_speed_max_mps, cfg.deploy_accel_mps2)
+        return brake_force_n(cfg.capsule_mass_kg, mu / r**3, theta_dot, y[1], y[2], y[3], y[4],
+                             reference, cfg.deploy_brake_gain_per_s, cfg.brake_force_min_n,
+                             cfg.brake_force_max_n)
+
+    def deploy_rate(t, y) -> float:
+        """What the deployment alone would command during the hand-over: the static law, or
+        the brake stage's stopping profile continued by the motor."""
+        if cfg.deployment == "static":
+            return static_rate(y)
+        return braking_rate_mps(phase["handover_rate"], cfg.deploy_accel_mps2,
+                                t - phase["handover_t"])
 
     def reel_rate(t, y) -> float:
         """Deployment law, then the swing law (blended in over the hand-over window); in hold
         the reel brakes to rest at its deceleration limit."""
-        if phase["deploy"]:
-            return deploy_rate(y)
+        if phase["stage"] == "static":
+            return static_rate(y)
+        if phase["stage"] == "brake":
+            return dyn.brake_payout_rate_mps(y, brake_force(y))
         if phase["pump"]:
             law = swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps)
             if phase["handover_t"] is None:
                 return law
             w = handover_weight(t - phase["handover_t"], cfg.handover_s)
-            return law if w >= 1.0 else (1.0 - w) * deploy_rate(y) + w * law
+            return law if w >= 1.0 else (1.0 - w) * deploy_rate(t, y) + w * law
         return braking_rate_mps(phase["hold_rate"], cfg.reel_accel_max_mps2, t - phase["hold_t"])
 
     def reel_accel(t, y, rate) -> float:
         """d(reel rate)/dt, which the reduced model's tension needs."""
-        if phase["deploy"] or (phase["pump"] and phase["handover_t"] is not None
+        if phase["stage"] or (phase["pump"] and phase["handover_t"] is not None
                                and t - phase["handover_t"] < cfg.handover_s):
             h = 1e-3  # along the trajectory, by a forward difference
             f = dyn.derivatives(y, rate)
@@ -272,8 +303,10 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         return max(cfg.reel_length_min_m - y[reel], y[reel] - cfg.reel_length_max_m)
 
     def g_deployed(y):
-        return y[reel] - (cfg.initial_length_m - cfg.handover_length_m) if phase["deploy"] \
-            else -1.0
+        if phase["stage"] is None:
+            return -1.0
+        end = static_target if phase["stage"] == "static" else cfg.initial_length_m
+        return y[reel] - (end - cfg.handover_length_m)
 
     events = [("turn", g_turn_up), ("turn", g_turn_down), ("hold", g_hold),
               ("release", g_release), ("over", g_over), ("reel", g_reel),
@@ -312,7 +345,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                 if name == "turn":
                     yy = _hermite(last["t"], last["y"], last["f"], t, y, f, tt)
                     turning_points.append(turning_point_record(tt, yy[0], yy[1], dyn.length(yy)))
-                    if (cfg.release_after_librations > 0 and not phase["deploy"]
+                    if (cfg.release_after_librations > 0 and not phase["stage"]
                             and len(turning_points) - phase["tp_offset"]
                             >= 2 * cfg.release_after_librations):
                         phase["armed"] = True
@@ -332,11 +365,18 @@ def simulate(cfg: MissionConfig, model: str | None = None,
             sample(t_now, y_now)
             continue
         if hit["name"] == "deployed":
-            phase.update(deploy=False, pump=True, handover_t=t_now,
-                         tp_offset=len(turning_points))
-            outcome["deployed"] = {"time_s": t_now, "theta_rad": float(y_now[0]),
-                                   "amplitude_deg": math.degrees(amplitude(y_now)),
-                                   "reel_length_m": float(y_now[reel])}
+            rate = reel_rate(t_now, y_now)
+            record = {"time_s": t_now, "theta_rad": float(y_now[0]),
+                      "alpha_deg": math.degrees(y_now[1]),
+                      "amplitude_deg": math.degrees(amplitude(y_now)),
+                      "reel_length_m": float(y_now[reel]), "reel_rate_mps": rate}
+            if phase["stage"] == "static" and cfg.deployment == "dynamic":
+                phase.update(stage="brake", brake_start=(float(y_now[reel]), max(0.0, rate)))
+                outcome["stage1"] = record
+            else:
+                phase.update(stage=None, pump=True, handover_t=t_now, handover_rate=rate,
+                             tp_offset=len(turning_points))
+                outcome["deployed"] = record
             sample(t_now, y_now)
             continue
         sample(t_now, y_now)
@@ -383,4 +423,4 @@ def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of):
         reel_length_m=y[:, dyn.REEL], reel_rate_mps=rates, tension_n=tension,
         amplitude_rad=np.array([amplitude_of(row) for row in y]),
         turning_points=turning_points, hold=outcome["hold"], release=outcome["release"],
-        deployed=outcome["deployed"])
+        deployed=outcome["deployed"], stage1=outcome["stage1"])

@@ -120,18 +120,36 @@ MISSION_SPECS: dict[str, tuple[str, tuple | None, bool]] = {
                         "1 / control_rate_hz of simulated time; > 0", (0.0, 10000.0), True),
     "time_limit_orbits": ("give up after this many orbits without release [1]; > 0",
                           (0.0, 1.0e5), True),
-    # Deployment phases (core.deployment) run in core.simulate only so far: the plant declares
-    # `deployment` to refuse anything but 'none' rather than ignore it.
-    "deployment": ("deployment before the final phase: only 'none' in the nodes so far "
-                   "('static' runs in tether-deployer simulate)", None, True),
-    "deploy_start_length_m": ("static deployment: start length [m]", (0.0, 1.0e7), True),
+    # Deployment phases (core.deployment): the plant starts the tether at deploy_start_length_m
+    # on the vertical, the controller runs the phases (core.deployment.MissionSequencer).
+    "deployment": ("deployment before the final phase: 'none', 'static' or 'dynamic' "
+                   "(YES2-like: the static law to stage 1, then payout against the brake)",
+                   None, True),
+    "deploy_start_length_m": ("deployment: start length [m] on the local vertical",
+                              (0.0, 1.0e7), True),
     "deploy_rate_gain": ("static deployment: dl0/dt = gain * omega * l0 [1]", (0.0, 0.75), True),
     "deploy_approach_gain": ("static deployment: dl0/dt = gain * omega * (L - l0) [1]",
                              (0.0, 1.0e3), True),
     "handover_length_m": ("hand over to the swing law this close to L [m]", (0.0, 1.0e7), True),
     "handover_s": ("blend window of the hand-over [s]", (0.0, 1.0e6), True),
+    "deploy_stage1_length_m": ("dynamic deployment: length of the first (static) stage [m]",
+                               (0.0, 1.0e7), True),
+    "deploy_speed_max_mps": ("dynamic deployment: cruise speed of the brake stage [m/s]",
+                             (0.0, 1000.0), True),
+    "deploy_accel_mps2": ("dynamic deployment: speed-up and slow-down of the brake stage's "
+                          "speed reference [m/s^2]", (0.0, 100.0), True),
+    "deploy_brake_gain_per_s": ("dynamic deployment: speed feedback gain of the brake [1/s]",
+                                (0.0, 100.0), True),
+    "brake_force_min_n": ("least friction force of the reel's brake [N]", (0.0, 1.0e4), True),
+    "brake_force_max_n": ("greatest friction force of the reel's brake [N]", (0.0, 1.0e4),
+                          True),
 }
 assert set(MISSION_SPECS) == set(KEYS), "MISSION_SPECS must describe every MissionConfig key"
+# What the plant (start of the tether) and the controller (the phases) need of a deployment.
+DEPLOYMENT_KEYS = ("deployment", "deploy_start_length_m", "deploy_rate_gain",
+                   "deploy_approach_gain", "handover_length_m", "handover_s",
+                   "deploy_stage1_length_m", "deploy_speed_max_mps", "deploy_accel_mps2",
+                   "deploy_brake_gain_per_s", "brake_force_min_n", "brake_force_max_n")
 
 TIME_MODE_SPEC = ("'lockstep' (plant waits for the command answering each state; simulated "
                   "time) or 'realtime' (plant, controller on wall timers scaled by speedup)",

@@ -1,4 +1,11 @@
-"""Controller node: the swing law with its hold latch (core.control.SwingController).
+"""Controller node: the deployment phases, the hand-over and the swing law with its hold latch
+(core.deployment.MissionSequencer over core.control.SwingController).
+
+With deployment 'static' or 'dynamic' the controller first deploys (the static law in MODE_RATE;
+dynamic: then MODE_BRAKE with brake_force_n from the brake law), hands over to the swing law
+without a jump in the commanded rate, and then acts as below; phase changes go by the measured
+reel length, so a restarted controller picks up the phase the tether is in. The phase is in the
+diagnostics.
 
 Subscribes tether/state, publishes reel/command (ReelCommand): reel_rate = -lambda_m * alpha_rate,
 clamped to reel_rate_max_mps; MODE_HOLD from the first state whose amplitude estimate reaches
@@ -46,12 +53,15 @@ from std_msgs.msg import Float64MultiArray
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 from ..core.control import SwingController
+from ..core.deployment import Command, MissionSequencer
+from ..core.reel import MODE_BRAKE, MODE_HOLD
 from .common import (
     AUTOSTART_SPEC,
     CLOCK_QOS,
     CLOCK_TOPIC,
     COMMAND_QOS,
     COMMAND_TOPIC,
+    DEPLOYMENT_KEYS,
     DIAGNOSTICS_PERIOD_SPEC,
     LOCKSTEP,
     OK,
@@ -72,7 +82,11 @@ from .common import (
     stamp_to_ns,
 )
 
-CONTROLLER_KEYS = ("lambda_m", "target_amplitude_deg", "reel_rate_max_mps", "control_rate_hz")
+CONTROLLER_KEYS = ("lambda_m", "target_amplitude_deg", "reel_rate_max_mps", "control_rate_hz",
+                   # what the deployment phases need: the orbit (omega, n2), the capsule's mass
+                   # (the brake's feed-forward), the final length
+                   "model", "capsule_mass_kg", "orbit_radius_m", "eccentricity",
+                   "initial_length_m", "tether_damping_n_s") + DEPLOYMENT_KEYS
 
 
 def _check_name(values: dict) -> None:
@@ -115,6 +129,7 @@ class ControllerNode(LifecycleNode):
         cfg = self.params.mission_config()
         self.law = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,
                                    enabled=self.params["enabled"])
+        self.sequencer = MissionSequencer(cfg, swing=self.law)
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP
         self.published = {"command": 0, "ros2_control": 0}
@@ -198,6 +213,7 @@ class ControllerNode(LifecycleNode):
             "rejected_out_of_order": self.rejected["out_of_order"],
             "rejected_repeated": self.rejected["repeated"],
             "stale_holds": self.stale_holds, "last_reject_reason": self.last_reject_reason,
+            "phase": self.sequencer.phase,
             "last_step": self._last_step if self._last_step is not None else ""})]
 
     # -- parameters ------------------------------------------------------------------------------
@@ -305,26 +321,40 @@ class ControllerNode(LifecycleNode):
 
     def _answer(self, state: TetherState, state_step: int) -> None:
         if state.capsule_attached:
-            hold, rate = self.law.command(state.alpha_rate_rad_s, state.amplitude_estimate_rad)
+            phase = self.sequencer.phase
+            command = self.sequencer.command(
+                stamp_to_ns(state.header.stamp) * 1e-9, state.reel_length_m, state.reel_rate_mps,
+                state.alpha_rad, state.alpha_rate_rad_s, state.length_m, state.length_rate_mps,
+                state.true_anomaly_rate_rad_s, state.orbit_radius_m,
+                state.amplitude_estimate_rad)
+            if self.sequencer.phase != phase:
+                self.get_logger().info(f"step {state.step}: {phase} -> {self.sequencer.phase} "
+                                       f"at reel length {state.reel_length_m:.1f} m")
         else:
-            hold, rate = True, 0.0
+            command = Command(MODE_HOLD)
         if self.law.holding and not self._announced_hold:
             self._announced_hold = True
             self.get_logger().info(
                 f"amplitude {math.degrees(state.amplitude_estimate_rad):.2f} deg reached the "
                 "target: holding the reel")
-        self._publish(state, state_step, hold, rate)
+        self._publish(state, state_step, command.mode == MODE_HOLD, command.reel_rate_mps,
+                      command.brake_force_n if command.mode == MODE_BRAKE else None)
 
     def _publish(self, state: TetherState | None, state_step: int, hold: bool,
-                 rate: float) -> None:
+                 rate: float, brake_force_n: float | None = None) -> None:
+        """One ReelCommand: hold, or the rate (MODE_RATE), or with brake_force_n MODE_BRAKE."""
         c = self._command
         if state is not None:
             c.header.stamp = state.header.stamp
         self._sequence += 1
         c.sequence = self._sequence
         c.state_step = state_step
-        c.mode = ReelCommand.MODE_HOLD if hold else ReelCommand.MODE_RATE
-        c.reel_rate_mps = 0.0 if hold else rate
+        if hold:
+            c.mode, c.reel_rate_mps, c.brake_force_n = ReelCommand.MODE_HOLD, 0.0, 0.0
+        elif brake_force_n is not None:
+            c.mode, c.reel_rate_mps, c.brake_force_n = ReelCommand.MODE_BRAKE, 0.0, brake_force_n
+        else:
+            c.mode, c.reel_rate_mps, c.brake_force_n = ReelCommand.MODE_RATE, rate, 0.0
         self._command_pub.publish(c)
         self._last_command_wall = time.monotonic()
         self.published["command"] += 1

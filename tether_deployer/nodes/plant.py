@@ -21,10 +21,14 @@ a missed step; command_timeout_periods missed steps in a row hold the reel. So a
 pattern gives the same simulated mission however slow the answers are.
 
 Every received message is checked and never stops the node: a ReelCommand with a stale or
-repeated sequence is rejected; one with a non-finite rate or an unknown mode holds the reel; a
-rate beyond the reel's limit is clamped (counted, reported). A Separation with non-finite
-numbers, alpha_rate <= 0 or a stamp in the future is refused. Diagnostics on /diagnostics (reel
-saturation, watchdog trips, slack tether, rejected messages, release) every diagnostics_period_s.
+repeated sequence is rejected; one with a non-finite rate, a brake force that is not finite and
+>= 0 (or MODE_BRAKE with the reduced model, which has no tension to slip against) or an unknown
+mode holds the reel; a rate beyond the reel's limit is clamped (counted, reported). MODE_BRAKE
+idles the motor and lets the tether slip off against the commanded brake force (core.reel).
+With a deployment (cfg.deployment) the tether starts at deploy_start_length_m on the vertical.
+A Separation with non-finite numbers, alpha_rate <= 0 or a stamp in the future is refused.
+Diagnostics on /diagnostics (reel saturation, watchdog trips, slack tether, rejected messages,
+release) every diagnostics_period_s.
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ from .common import (
     CLOCK_TOPIC,
     COMMAND_QOS,
     COMMAND_TOPIC,
+    DEPLOYMENT_KEYS,
     DIAGNOSTICS_PERIOD_SPEC,
     LOCKSTEP,
     OK,
@@ -72,12 +77,8 @@ from .common import (
 PLANT_KEYS = ("model", "initial_amplitude_deg", "initial_length_m", "capsule_mass_kg",
               "orbit_radius_m", "eccentricity", "initial_true_anomaly_deg", "tether_stiffness_n",
               "tether_damping_n_s", "reel_rate_max_mps", "reel_accel_max_mps2",
-              "reel_length_min_m", "reel_length_max_m", "control_rate_hz", "time_limit_orbits",
-              "deployment")
-def _nodes_deploy_nothing(values: dict) -> None:
-    if values.get("deployment", "none") != "none":
-        raise ValueError(f"deployment: the nodes run only 'none' so far (got "
-                         f"{values['deployment']!r}); 'static' runs in tether-deployer simulate")
+              "reel_length_min_m", "reel_length_max_m", "control_rate_hz",
+              "time_limit_orbits") + DEPLOYMENT_KEYS
 
 
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
@@ -119,7 +120,7 @@ class PlantNode(Node):
 
     def __init__(self, *, record: bool = False, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, plant_specs(), extra_check=_nodes_deploy_nothing)
+        self.params = ParameterSet(self, plant_specs())
         self.params.on_change(self._on_params)
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP
@@ -412,10 +413,14 @@ class PlantNode(Node):
                 self._throttle.warning("clamp", (
                     f"reel command {msg.reel_rate_mps:g} m/s beyond the reel's limit "
                     f"{self.sim.reel.limits.rate_max_mps:g} m/s: clamped"))
+        elif (msg.mode == ReelCommand.MODE_BRAKE and self.sim.model == "full"
+              and math.isfinite(msg.brake_force_n) and msg.brake_force_n >= 0.0):
+            self.sim.command_brake(msg.brake_force_n)
         else:
             self.invalid_commands += 1
-            self._throttle.warning("invalid", f"invalid reel command (mode {msg.mode}, rate "
-                                              f"{msg.reel_rate_mps}): holding the reel")
+            self._throttle.warning("invalid", (
+                f"invalid reel command (mode {msg.mode}, reel_rate_mps {msg.reel_rate_mps}, "
+                f"brake_force_n {msg.brake_force_n}, model {self.sim.model}): holding the reel"))
             self.sim.command_hold(record=False)
         self._command_valid()
         if self.lockstep:

@@ -23,6 +23,7 @@ from rclpy.task import Future
 from rclpy.utilities import get_rmw_implementation_identifier
 
 from ..core.config import MissionConfig
+from ..core.deployment import PHASE_BRAKE, PHASE_HANDOVER
 from ..core.plant import STATUS_RELEASED, STATUS_RUNNING
 from .common import (
     LOCKSTEP,
@@ -151,6 +152,8 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
 
     sim = plant.sim
     result = sim.result()
+    result.stage1 = controller.sequencer.record(PHASE_BRAKE)  # the phases are the controller's
+    result.deployed = controller.sequencer.record(PHASE_HANDOVER)
     summary = result.summary()
     if not done.done():
         summary["status"] = "wall_timeout"

@@ -1,0 +1,95 @@
+"""Whole missions through the ROS 2 nodes: a static or a dynamic (brake-driven) deployment,
+the hand-over to the swing law and the release, recorded in a bag and read back.
+
+The two mission configs run as they are, except at 1 Hz control (about 60,000 and 124,000
+lockstep steps) to keep the suite short. References: core.plant.run_sampled_mission (the same
+loop without ROS: lockstep must agree exactly) and core.simulate.simulate (the adaptive
+integrator with located events: the same release to 0.02 rad and 0.1 deg).
+"""
+
+import math
+
+import pytest
+
+from tether_deployer import cli
+from tether_deployer.bag import Bag
+from tether_deployer.bag.mission import report
+from tether_deployer.core.config import load
+from tether_deployer.core.plant import run_sampled_mission
+from tether_deployer.core.simulate import simulate
+from tether_deployer.nodes.recorder import run_recorded_mission
+from tether_deployer_msgs.msg import ReelCommand
+
+CONFIGS = {"static": "config/static_then_swing.yaml", "dynamic": "config/dynamic_then_swing.yaml"}
+
+
+@pytest.fixture(scope="module", params=sorted(CONFIGS))
+def recorded(request, tmp_path_factory):
+    cfg = load(CONFIGS[request.param]).replace(control_rate_hz=1.0)
+    path = tmp_path_factory.mktemp("deploy") / request.param
+    summary = run_recorded_mission(cfg, path, "mcap")
+    with Bag(path) as bag:
+        states = {msg.step: msg for _t, _s, msg in bag.messages(["/tether/state"])}
+        commands = [msg for _t, _s, msg in bag.messages(["/reel/command"])]
+    return request.param, cfg, path, summary, states, commands
+
+
+def test_mission_runs_end_to_end_and_agrees_with_the_core(recorded):
+    kind, cfg, _path, summary, _states, _commands = recorded
+    assert summary["status"] == "released"
+    sampled = run_sampled_mission(cfg).summary()
+    for key in ("stage1", "deployed"):
+        assert summary[key] == sampled[key], key
+    assert summary["release"]["theta_rad"] == sampled["release"]["theta_rad"]  # lockstep: exact
+    ref = simulate(cfg).summary()
+    assert summary["release"]["theta_rad"] == pytest.approx(ref["release"]["theta_rad"],
+                                                            abs=0.02)
+    assert summary["release"]["amplitude_deg"] == pytest.approx(
+        ref["release"]["amplitude_deg"], abs=0.1)
+    assert summary["release"]["amplitude_deg"] >= cfg.target_amplitude_deg
+    assert abs(summary["release"]["alpha_rad"]) < 0.01
+    assert summary["release"]["alpha_rate_rad_s"] > 0.0
+    assert (summary["stage1"] is not None) == (kind == "dynamic")
+    assert summary["deployed"]["reel_length_m"] >= cfg.initial_length_m - cfg.handover_length_m
+
+
+def test_the_bag_shows_the_phases_and_a_hand_over_without_a_jump(recorded):
+    kind, cfg, path, summary, states, commands = recorded
+    modes = [c.mode for c in commands]
+    if kind == "dynamic":
+        # rate (stage 1), then brake (stage 2), then rate again: one block of MODE_BRAKE
+        first, last = modes.index(ReelCommand.MODE_BRAKE), len(modes) - 1 - modes[::-1].index(
+            ReelCommand.MODE_BRAKE)
+        assert set(modes[:first]) == {ReelCommand.MODE_RATE}
+        assert set(modes[first:last + 1]) == {ReelCommand.MODE_BRAKE}
+        brake = commands[first:last + 1]
+        assert all(cfg.brake_force_min_n <= c.brake_force_n <= cfg.brake_force_max_n
+                   for c in brake)
+        # the length and speed come from the brake: far beyond the motor's rate limit
+        fastest = max(states[c.state_step].reel_rate_mps for c in brake)
+        assert fastest == pytest.approx(cfg.deploy_speed_max_mps, rel=0.03)
+        assert fastest > 2.0 * cfg.reel_rate_max_mps
+        assert min(states[c.state_step].alpha_rad for c in brake) < math.radians(-25.0)
+        handover = commands[last + 1]
+        # no jump: the motor takes over at the rate the brake let the tether run out
+        expected = states[handover.state_step].reel_rate_mps
+    else:
+        assert ReelCommand.MODE_BRAKE not in modes
+        step = next(s for s, m in sorted(states.items())
+                    if m.reel_length_m >= cfg.initial_length_m - cfg.handover_length_m)
+        index = next(i for i, c in enumerate(commands) if c.state_step == step)
+        handover = commands[index]
+        # no jump: the blend starts from the deployment law's own command
+        expected = commands[index - 1].reel_rate_mps
+    assert handover.mode == ReelCommand.MODE_RATE
+    assert handover.reel_rate_mps == pytest.approx(expected, abs=1e-4)
+    # and the commanded rate then changes smoothly, by less than the reel's acceleration limit
+    dt = 1.0 / cfg.control_rate_hz
+    window = [c.reel_rate_mps for c in commands
+              if handover.state_step <= c.state_step < handover.state_step + 600]
+    steps = [abs(b - a) for a, b in zip(window, window[1:], strict=False)]
+    assert max(steps) < cfg.reel_accel_max_mps2 * dt
+    # the bag reads back to the mission's summary
+    rep = report(path)
+    for key in ("status", "release", "hold", "turning_points", "orbits"):
+        assert cli.to_json(rep[key]) == cli.to_json(summary[key]), key
