@@ -121,9 +121,10 @@ def test_brake_driven_full_model_tends_to_the_inextensible_constant_tension_depl
             y, dyn.brake_payout_rate_mps(y, force)), (0.0, t_end), start, method="LSODA",
             rtol=1e-10, atol=1e-10)
         errors.append((abs(sol.y[1, -1] - ref[1]), abs(sol.y[3, -1] - ref[3])))
-    assert ref[3] > 5000.0  # the gravity gradient pulled out some 2 km against the brake
-    assert errors[-1][0] < 1e-5 and errors[-1][1] < 0.05
-    assert errors[0][1] > errors[1][1] > errors[2][1]  # converges as EA grows
+    assert ref[3] > 8000.0  # the gravity gradient pulled out 5.5 km against the brake
+    assert errors[-1][0] < 1e-6 and errors[-1][1] < 0.01
+    for coarse, fine in zip(errors, errors[1:], strict=False):  # first order in F / EA
+        assert 8.0 < coarse[0] / fine[0] < 12.0 and 8.0 < coarse[1] / fine[1] < 12.0
 
 
 @pytest.fixture(scope="module")
@@ -171,6 +172,19 @@ def test_sampled_dynamic_mission_agrees_with_simulate(dynamic):
     assert sampled["release"]["theta_rad"] == pytest.approx(ref["release"]["theta_rad"], abs=0.01)
     assert sampled["release"]["amplitude_deg"] == pytest.approx(ref["release"]["amplitude_deg"],
                                                                 abs=0.5)
+
+
+def test_reel_brake_mode_refuses_bad_forces_and_the_reduced_model():
+    from tether_deployer.core.plant import PlantSimulator
+    from tether_deployer.core.reel import Reel, ReelLimits
+
+    reel = Reel(ReelLimits(3.0, 0.05, 100.0, 60000.0))
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ValueError, match="brake force"):
+            reel.brake(bad)
+    assert not reel.braking
+    with pytest.raises(ValueError, match="full model"):
+        PlantSimulator(MissionConfig(model="reduced")).command_brake(0.1)
 
 
 def test_dynamic_deployment_refuses_what_it_cannot_model():

@@ -206,9 +206,10 @@ def test_plant_rejects_stale_commands_and_holds_on_timeout(graph):
     pub = graph.probe.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
     assert graph.spin_until(lambda: pub.get_subscription_count() >= 1 and len(states) > 2)
 
-    def send(sequence, rate, mode=ReelCommand.MODE_RATE):
+    def send(sequence, rate, mode=ReelCommand.MODE_RATE, brake_force_n=0.0):
         c = ReelCommand()
         c.sequence, c.reel_rate_mps, c.mode = sequence, rate, mode
+        c.brake_force_n = brake_force_n
         pub.publish(c)
 
     send(5, 1.0)
@@ -220,6 +221,18 @@ def test_plant_rejects_stale_commands_and_holds_on_timeout(graph):
     send(6, math.nan)  # invalid: hold
     assert graph.spin_until(lambda: plant.sim.reel.mode == MODE_HOLD)
     send(7, 0.5)
+    assert graph.spin_until(lambda: plant.sim.reel.command_mps == 0.5
+                            and plant.sim.reel.mode != MODE_HOLD)
+    # MODE_BRAKE: the motor idles, the tether slips off against the brake force
+    send(8, 0.0, ReelCommand.MODE_BRAKE, 0.2)
+    assert graph.spin_until(lambda: plant.sim.reel.braking and plant.sim.reel.brake_force_n == 0.2)
+    invalid = plant.invalid_commands
+    send(9, 0.0, ReelCommand.MODE_BRAKE, -1.0)  # a brake cannot push: refused, hold
+    assert graph.spin_until(lambda: plant.sim.reel.mode == MODE_HOLD
+                            and plant.invalid_commands == invalid + 1)
+    send(10, 0.0, ReelCommand.MODE_BRAKE, math.inf)
+    assert graph.spin_until(lambda: plant.invalid_commands == invalid + 2)
+    send(11, 0.5)
     assert graph.spin_until(lambda: plant.sim.reel.command_mps == 0.5
                             and plant.sim.reel.mode != MODE_HOLD)
     # No command for command_timeout_s (wall): the reel holds.

@@ -39,3 +39,19 @@ def test_swing_law_saves_about_5_km_of_tether_against_yes2():
     _text, data = length_for_perigee_change(-330e3)
     saved = data["free_40_deg_m"] - data["swing_lambda_750_m"]["release_m"]
     assert 4e3 < saved < 6e3  # the paper: about 5 km
+
+
+def test_deployment_study_compares_the_three_configs(tmp_path):
+    from tether_deployer.reports.studies import deployment_study
+
+    text, data = deployment_study(tmp_path)
+    assert (tmp_path / "deployment.png").stat().st_size > 10_000
+    none, static, dynamic = (data[name] for name in data)
+    assert none["deployed"] is None and static["stage1"] is None and dynamic["stage1"]
+    # the brake stage pays out far beyond the motor's limit and swings the tether ahead
+    assert dynamic["fastest_mps"] > 2.0 * 3.0 and dynamic["ahead_deg"] > 25.0
+    # it leaves a larger swing than the static law, so the final phase is shorter
+    assert dynamic["deployed"]["amplitude_deg"] > 3.0 * static["deployed"]["amplitude_deg"]
+    assert dynamic["orbits"] < static["orbits"]
+    for case in data.values():
+        assert case["release"]["amplitude_deg"] >= 74.5 and "|" in text

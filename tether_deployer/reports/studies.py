@@ -5,8 +5,9 @@
    amplitude.
 3. What the mother's eccentricity and the tether's stiffness and damping change.
 4. Robustness: reel rate limits, sensor noise on alpha and its rate, a 1 s command delay.
+5. The deployment before the final phase: none, static, dynamic (YES2-like, brake-driven).
 
-Studies 1 to 3 use the reference integrator (core.simulate); study 4 the sampled closed loop of
+Studies 1 to 3 and 5 use the reference integrator (core.simulate); study 4 the sampled closed loop of
 the node suite without ROS (core.plant.run_sampled_mission), at 1 Hz control.
 """
 
@@ -19,7 +20,7 @@ from pathlib import Path
 
 from scipy.optimize import brentq
 
-from ..core.config import MissionConfig
+from ..core.config import MissionConfig, load
 from ..core.perigee import free_libration_release
 from ..core.plant import run_sampled_mission
 from ..core.simulate import simulate
@@ -180,6 +181,77 @@ def robustness_study(seed: int = 1) -> tuple[str, dict]:
     return text, {k: {"orbits": v["orbits"], "release": v["release"]} for k, v in data.items()}
 
 
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
+DEPLOYMENTS = (("none: the final phase from 40 deg at 25 km", "aslanov2015.yaml"),
+               ("static, from 500 m", "static_then_swing.yaml"),
+               ("dynamic (YES2-like), from 500 m", "dynamic_then_swing.yaml"))
+
+
+def deployment_study(out: Path) -> tuple[str, dict]:
+    """Study 5: the three deployments of config/ before the same final phase (full model)."""
+    rows, data = [], {}
+    dynamic = None
+    for name, file in DEPLOYMENTS:
+        result = simulate(load(CONFIG_DIR / file), "full", output_interval_s=10.0)
+        s = result.summary()
+        d = s["deployed"]
+        before = result.time_s <= d["time_s"] if d else None
+        ahead = -math.degrees(result.alpha_rad[before].min()) if d else None
+        speed = result.reel_rate_mps[before].max() if d else None
+        data[name] = {"orbits": s["orbits"], "deployed": d, "stage1": s["stage1"],
+                      "release": s["release"], "ahead_deg": ahead, "fastest_mps": speed}
+        rows.append([name, f"{d['time_s'] / 3600.0:.2f}" if d else "0",
+                     f"{d['amplitude_deg']:.1f}" if d else "40.0",
+                     f"{ahead:.1f}" if d else "-", f"{speed:.2f}" if d else "-",
+                     f"{s['orbits']:.2f}", _release(s, "amplitude_deg", 1, 2),
+                     _release(s, "delta_h_two_body_m", KM, 1)])
+        if file.startswith("dynamic"):
+            dynamic = result
+    _plot_deployment(dynamic, out)
+    text = ("## 5. The deployment before the final phase (full model, lambda 750 m, to 25 km)\n"
+            "\n" + _table(["case", "deployed after [h]", "amplitude at hand-over [deg]",
+                           "furthest ahead of the vertical while deploying [deg]",
+                           "fastest payout [m/s]", "orbits to release (all)",
+                           "amplitude at release [deg]", "dh two-body [km]"], rows)
+            + "\nThe static law holds the tether near its Coriolis angle (-11.8 deg for "
+              "c = 0.3, after a start-up overshoot; the motor's 3 m/s limit caps the "
+              "exponential stage late) and brings it back to the vertical, so the swing law "
+              "starts from almost nothing and needs most of the orbits. The dynamic "
+              "deployment's brake stage, at up to 8 m/s with the motor idle, carries the "
+              "tether far ahead of the vertical (YES2 planned a swing of about 45 deg); the "
+              "brake's slow-down at the end swings it back, and the final phase starts from a "
+              "larger swing and is shorter (`deployment.png`: stage 1 to 3.4 km, the brake "
+              "stage, the hand-over, the pumping). The release itself is the same in all "
+              "three: the target amplitude sets it.\n")
+    return text, data
+
+
+def _plot_deployment(result, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    hours = result.time_s / 3600.0
+    fig, axes = plt.subplots(4, 1, figsize=(9, 9), dpi=100, sharex=True)
+    series = ((result.reel_length_m * KM, "tether length l0 [km]"),
+              (result.reel_rate_mps, "payout rate [m/s]"),
+              (result.alpha_rad * 180.0 / math.pi, "alpha [deg]"),
+              (result.tension_n, "tension [N]"))
+    for ax, (values, label) in zip(axes, series, strict=True):
+        ax.plot(hours, values, lw=0.8)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(True, alpha=0.3)
+        for event, style in ((result.stage1, "g--"), (result.deployed, "r--")):
+            if event:
+                ax.axvline(event["time_s"] / 3600.0, color=style[0], ls="--", lw=0.8)
+    axes[-1].set_xlabel("time [h] (green: brake stage on; red: hand-over to the swing law)")
+    fig.suptitle("config/dynamic_then_swing.yaml (core.simulate, full model)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / "deployment.png")
+    plt.close(fig)
+
+
 def run_studies(out_dir: str | Path) -> str:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -187,7 +259,8 @@ def run_studies(out_dir: str | Path) -> str:
     for name, fn in (("length", length_for_perigee_change),
                      ("lambda_amplitude", lambda: lambda_and_amplitude_study(out)),
                      ("orbit_tether", orbit_and_tether_study),
-                     ("robustness", robustness_study)):
+                     ("robustness", robustness_study),
+                     ("deployment", lambda: deployment_study(out))):
         text, values = fn()
         parts.append(text)
         data[name] = values
