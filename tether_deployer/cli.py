@@ -53,6 +53,12 @@ def _print_summary(summary: dict) -> None:
     release = summary.get("release")
     print(f"model {summary['model']}: {summary['status']} after {summary['orbits']:.3f} orbits, "
           f"{summary['librations']} complete librations")
+    for key, what in (("stage1", "brake stage from"),
+                      ("deployed", "hand-over to the swing law at")):
+        event = summary.get(key)
+        if event:
+            print(f"  {what} t = {event['time_s']:.1f} s, reel length "
+                  f"{event['reel_length_m']:.1f} m, payout {event['reel_rate_mps']:.3f} m/s")
     if summary.get("hold"):
         print(f"  hold at theta {summary['hold']['theta_rad']:.4f} rad, "
               f"amplitude {summary['hold']['amplitude_deg']:.2f} deg")

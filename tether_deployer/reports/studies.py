@@ -7,8 +7,8 @@
 4. Robustness: reel rate limits, sensor noise on alpha and its rate, a 1 s command delay.
 5. The deployment before the final phase: none, static, dynamic (YES2-like, brake-driven).
 
-Studies 1 to 3 and 5 use the reference integrator (core.simulate); study 4 the sampled closed loop of
-the node suite without ROS (core.plant.run_sampled_mission), at 1 Hz control.
+Studies 1 to 3 and 5 use the reference integrator (core.simulate); study 4 the sampled closed
+loop of the node suite without ROS (core.plant.run_sampled_mission), at 1 Hz control.
 """
 
 from __future__ import annotations
