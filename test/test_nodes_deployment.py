@@ -91,5 +91,5 @@ def test_the_bag_shows_the_phases_and_a_hand_over_without_a_jump(recorded):
     assert max(steps) < cfg.reel_accel_max_mps2 * dt
     # the bag reads back to the mission's summary
     rep = report(path)
-    for key in ("status", "release", "hold", "turning_points", "orbits"):
+    for key in ("status", "release", "hold", "turning_points", "orbits", "stage1", "deployed"):
         assert cli.to_json(rep[key]) == cli.to_json(summary[key]), key

@@ -11,7 +11,10 @@ below is the plant's, value for value:
   release     core.simulate.release_record of the release step's state (lockstep: the step of
               the Separation's stamp; realtime: the last attached state);
   hold        the first MODE_HOLD command's state (lockstep: its state_step);
-  turning     the plant's own detector (PlantSimulator._detect_turning_point) over the samples.
+  turning     the plant's own detector (PlantSimulator._detect_turning_point) over the samples;
+  stage1, deployed  a deployment's phase changes, from the controller's own sequencer
+              (core.deployment.MissionSequencer) run over the samples: what the controller
+              decided on them (a controller restarted mid-deployment may have switched later).
 summary() of it is then the mission's summary: for a lockstep mission it equals what the
 mission printed (test/test_bag.py checks it).
 """
@@ -25,6 +28,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..core.config import MissionConfig
+from ..core.deployment import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
 from ..core.models import make_dynamics
 from ..core.plant import PlantSimulator
 from ..core.simulate import (
@@ -165,6 +169,15 @@ def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, hold_co
         tension_n=np.array([m.tension_n for m in rows]),
         amplitude_rad=np.array([m.amplitude_estimate_rad for m in rows]),
         turning_points=turning, hold=hold, release=release)
+    if cfg.deployment != "none":
+        sequencer = MissionSequencer(cfg)
+        for k, m in zip(kept, rows, strict=True):
+            sequencer.command(t_of(k), m.reel_length_m, m.reel_rate_mps, m.alpha_rad,
+                              m.alpha_rate_rad_s, m.length_m, m.length_rate_mps,
+                              m.true_anomaly_rate_rad_s, m.orbit_radius_m,
+                              m.amplitude_estimate_rad)
+        result.stage1 = sequencer.record(PHASE_BRAKE)
+        result.deployed = sequencer.record(PHASE_HANDOVER)
     extras = {
         "config": cfg, "time_mode": time_mode, "states": len(steps),
         "missing_steps": steps[-1] + 1 - len(steps), "control_steps": steps[-1],
