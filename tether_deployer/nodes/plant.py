@@ -80,6 +80,8 @@ def _nodes_deploy_nothing(values: dict) -> None:
                          f"{values['deployment']!r}); 'static' runs in tether-deployer simulate")
 
 
+_MODE_HOLD = ReelCommand.MODE_HOLD
+_MODE_RATE = ReelCommand.MODE_RATE
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
 LOCKSTEP_POLL_S = 0.02  # wall period of the lockstep start / resend check
 
@@ -164,6 +166,7 @@ class PlantNode(Node):
 
         self._state_msg = TetherState()
         self._state_msg.header.frame_id = ORBITAL_FRAME
+        self._state_stamp = self._state_msg.header.stamp  # the same object, stamped in place
         self._position_msg = PointStamped()
         self._position_msg.header.frame_id = ORBITAL_FRAME
         self._tension_msg = Vector3Stamped()
@@ -247,9 +250,8 @@ class PlantNode(Node):
     # -- publishing ------------------------------------------------------------------------------
     def _publish(self) -> None:
         s = self.sim
-        ns = int(s.t * 1e9 + 0.5)
         m = self._state_msg
-        stamp_from_ns(m.header.stamp, ns)
+        stamp_from_ns(self._state_stamp, int(s.t * 1e9 + 0.5))
         m.step = s.step_index
         m.alpha_rad = s.alpha_rad
         m.alpha_rate_rad_s = s.alpha_rate_rad_s
@@ -273,21 +275,27 @@ class PlantNode(Node):
             callback(m)
 
     def _publish_aux(self, s, m: TetherState) -> None:
-        """The viewer topics and /clock, which the control loop itself does not need."""
-        p = self._position_msg
-        p.header.stamp = m.header.stamp
-        p.point.x, p.point.y, p.point.z = s.capsule_position_m()
-        self._position_pub.publish(p)
-        f = self._tension_msg
-        f.header.stamp = m.header.stamp
-        f.vector.x, f.vector.y, f.vector.z = s.tension_vector_n()
-        self._tension_pub.publish(f)
-        if self._clock_pub is not None:
+        """The viewer topics and /clock, which the control loop itself does not need.
+
+        Each goes out only while it has a subscriber: a volatile topic nobody is matched to
+        would drop the sample anyway, and building and serializing it for nobody cost a few per
+        cent of the lockstep loop (counted in `published` only when sent)."""
+        if self._position_pub.get_subscription_count():
+            p = self._position_msg
+            p.header.stamp = m.header.stamp
+            p.point.x, p.point.y, p.point.z = s.capsule_position_m()
+            self._position_pub.publish(p)
+            self.published["capsule_position"] += 1
+        if self._tension_pub.get_subscription_count():
+            f = self._tension_msg
+            f.header.stamp = m.header.stamp
+            f.vector.x, f.vector.y, f.vector.z = s.tension_vector_n()
+            self._tension_pub.publish(f)
+            self.published["tension"] += 1
+        if self._clock_pub is not None and self._clock_pub.get_subscription_count():
             self._clock_msg.clock = m.header.stamp
             self._clock_pub.publish(self._clock_msg)
             self.published["clock"] += 1
-        self.published["capsule_position"] += 1
-        self.published["tension"] += 1
 
     def _watch(self, s) -> None:
         """Saturation and slack bookkeeping, for the diagnostics."""
@@ -390,33 +398,37 @@ class PlantNode(Node):
 
     # -- subscriptions -----------------------------------------------------------------------------
     def _on_command(self, msg: ReelCommand) -> None:
-        if msg.sequence <= self._last_sequence:
+        sequence = msg.sequence
+        mode = msg.mode
+        sim = self.sim
+        if sequence <= self._last_sequence:
             self.rejected_commands += 1
-            self.get_logger().debug(f"reel command {msg.sequence} rejected: stale or repeated "
+            self.get_logger().debug(f"reel command {sequence} rejected: stale or repeated "
                                     f"(last {self._last_sequence})")
             return
-        if self.lockstep and not (self._awaiting and msg.state_step == self.sim.step_index):
+        if self.lockstep and not (self._awaiting and msg.state_step == sim.step_index):
             self.rejected_commands += 1  # answers a state already stepped past (or a resend)
-            if msg.mode == ReelCommand.MODE_HOLD and self.sim.attached:
+            if mode == _MODE_HOLD and sim.attached:
                 # A hold is always safe: a deactivated controller's last word. Applied now
                 # (the next valid answer overrides it), the step still waits for its answer.
-                self._last_sequence = msg.sequence
-                self.sim.command_hold(record=False)
+                self._last_sequence = sequence
+                sim.command_hold(record=False)
             return
-        self._last_sequence = msg.sequence
-        if msg.mode == ReelCommand.MODE_HOLD:
-            self.sim.command_hold()
-        elif msg.mode == ReelCommand.MODE_RATE and math.isfinite(msg.reel_rate_mps):
-            if self.sim.command_rate(msg.reel_rate_mps):
+        self._last_sequence = sequence
+        rate = msg.reel_rate_mps
+        if mode == _MODE_RATE and math.isfinite(rate):
+            if sim.command_rate(rate):
                 self.clamped_commands += 1
                 self._throttle.warning("clamp", (
-                    f"reel command {msg.reel_rate_mps:g} m/s beyond the reel's limit "
-                    f"{self.sim.reel.limits.rate_max_mps:g} m/s: clamped"))
+                    f"reel command {rate:g} m/s beyond the reel's limit "
+                    f"{sim.reel.limits.rate_max_mps:g} m/s: clamped"))
+        elif mode == _MODE_HOLD:
+            sim.command_hold()
         else:
             self.invalid_commands += 1
-            self._throttle.warning("invalid", f"invalid reel command (mode {msg.mode}, rate "
-                                              f"{msg.reel_rate_mps}): holding the reel")
-            self.sim.command_hold(record=False)
+            self._throttle.warning("invalid", f"invalid reel command (mode {mode}, rate "
+                                              f"{rate}): holding the reel")
+            sim.command_hold(record=False)
         self._command_valid()
         if self.lockstep:
             self._step_and_publish()
