@@ -154,19 +154,58 @@ def growth_rows() -> list[list[str]]:
     return rows
 
 
-def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0) -> list[list[str]]:
-    """The controller as its own process in real-time mode at rate_hz; this process publishes
-    TetherState at rate_hz (a probe in place of the plant) and times each state to the first
-    ReelCommand that answers it (the command carries the state's stamp)."""
+def bare_answerer() -> None:
+    """The latency baseline: a bare rclpy process that answers each TetherState with a
+    ReelCommand carrying its stamp, with the controller's topics, QoS and executor and nothing
+    else (`python bench/bench_ros.py answerer`; ROS_DOMAIN_ID from the environment)."""
+    from tether_deployer.nodes.common import (
+        COMMAND_QOS,
+        COMMAND_TOPIC,
+        REALTIME,
+        STATE_QOS,
+        STATE_TOPIC,
+    )
+
+    rclpy.init()
+    try:
+        node = Node("bare_answerer")
+        pub = node.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
+        cmd = ReelCommand()
+        cmd.mode = ReelCommand.MODE_RATE
+
+        def on_state(msg):
+            cmd.header.stamp = msg.header.stamp
+            cmd.sequence += 1
+            cmd.reel_rate_mps = -1e3 * msg.alpha_rate_rad_s
+            pub.publish(cmd)
+
+        node.create_subscription(TetherState, STATE_TOPIC, on_state, STATE_QOS[REALTIME])
+        spinner = make_executor("events")
+        spinner.add_node(node)
+        spin_until(spinner, Future(), rclpy.get_default_context())
+    except KeyboardInterrupt:
+        pass
+    finally:
+        rclpy.try_shutdown()
+
+
+SUITE_CONTROLLER = [sys.executable, "-m", "tether_deployer.nodes.controller", "--ros-args",
+                    "--params-file", str(ROOT / "config" / "aslanov2015.yaml"),
+                    "-p", "time_mode:=realtime", "-p", "speedup:=1.0"]
+BARE_ANSWERER = [sys.executable, str(Path(__file__).resolve()), "answerer"]
+
+
+def latency_probe(command: list[str], rate_hz: float = 100.0,
+                  duration_s: float = 8.0) -> dict:
+    """Run command (the answering process) and time, from this process, each TetherState
+    published at rate_hz on a wall timer to the first ReelCommand that answers it (the command
+    carries the state's stamp). Returns the latencies and the timer's intervals [s]."""
     env = _isolated_env()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "tether_deployer.nodes.controller", "--ros-args",
-         "--params-file", str(ROOT / "config" / "aslanov2015.yaml"),
-         "-p", "time_mode:=realtime", "-p", f"control_rate_hz:={rate_hz}", "-p", "speedup:=1.0"],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, cwd=ROOT)
     context = Context()
     rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
-    sent: dict[int, float] = {}
+    sent: dict[tuple[int, int], float] = {}
     latencies: list[float] = []
     intervals: list[float] = []
     try:
@@ -218,19 +257,64 @@ def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0) -> list[list[s
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
-    if not latencies:
+    return {"latencies": latencies, "intervals": intervals, "period": 1.0 / rate_hz}
+
+
+def _percentile(values: list[float], q: float) -> float:
+    v = sorted(values)
+    return v[int(q * (len(v) - 1))]
+
+
+def latency_runs(rate_hz: float = 100.0, duration_s: float = 8.0, rounds: int = 2,
+                 suite: list[str] | None = None) -> dict[str, list[dict]]:
+    """latency_probe of the bare answerer and of the suite's controller (realtime), alternated
+    `rounds` times in this run."""
+    suite = (suite or SUITE_CONTROLLER) + ["-p", f"control_rate_hz:={rate_hz}"]
+    runs: dict[str, list[dict]] = {"bare": [], "suite": []}
+    for _ in range(rounds):
+        runs["bare"].append(latency_probe(BARE_ANSWERER, rate_hz, duration_s))
+        runs["suite"].append(latency_probe(suite, rate_hz, duration_s))
+    return runs
+
+
+def latency_stat(runs: list[dict], key: str, q: float) -> tuple[float, float, float]:
+    """(median, min, max) over the runs of each run's q-quantile [ms] of the latencies
+    (key 'latencies') or of the timer's |interval - period| (key 'intervals')."""
+    values = []
+    for r in runs:
+        data = r[key] if key == "latencies" else [abs(i - r["period"]) for i in r[key]]
+        values.append(1e3 * _percentile(data, q))
+    return statistics.median(values), min(values), max(values)
+
+
+def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0,
+                 rounds: int = 3) -> list[list[str]]:
+    """The controller as its own process in real-time mode at rate_hz, beside the same-run
+    baseline (bare_answerer: what rclpy and this machine allow), alternated `rounds` times;
+    this process publishes TetherState at rate_hz (a probe in place of the plant). Figures:
+    the median over the rounds of each round's percentile, [min..max] over the rounds."""
+    runs = latency_runs(rate_hz, duration_s, rounds)
+    if not all(r["latencies"] for rs in runs.values() for r in rs):
         return [["latency: state -> reel command across processes", "no answers", "", "", "",
                  "NO"]]
-    lat = sorted(latencies)
-    p50 = 1e3 * lat[len(lat) // 2]
-    p99 = 1e3 * lat[int(0.99 * (len(lat) - 1))]
-    period = 1.0 / rate_hz
-    jitter = sorted(abs(i - period) for i in intervals)
-    j99 = 1e3 * jitter[int(0.99 * (len(jitter) - 1))]
+
+    def fmt(stat: tuple[float, float, float]) -> str:
+        return f"{stat[0]:.2f} [{stat[1]:.2f}..{stat[2]:.2f}]"
+
+    s50, b50 = (latency_stat(runs[k], "latencies", 0.5) for k in ("suite", "bare"))
+    s99, b99 = (latency_stat(runs[k], "latencies", 0.99) for k in ("suite", "bare"))
+    sj, bj = (latency_stat(runs[k], "intervals", 0.99) for k in ("suite", "bare"))
+    n = sum(len(r["latencies"]) for r in runs["suite"])
     return [
-        [f"latency state -> reel command, separate processes, {rate_hz:g} Hz real time: p50 [ms]",
-         f"{p50:.2f}", "-", "-", f"{len(lat)} samples", "-"],
-        ["latency, p99 [ms]", f"{p99:.2f}", "<= 2", "-", "-", "yes" if p99 <= 2.0 else "NO"],
-        [f"timer jitter at {rate_hz:g} Hz (probe's wall timer), p99 |dt - period| [ms]",
-         f"{j99:.2f}", "-", "-", "-", "-"],
+        [f"latency state -> reel command, separate processes, {rate_hz:g} Hz real time: p50 "
+         f"[ms] (median of {rounds} rounds [range])", fmt(s50), "-",
+         f"{fmt(b50)} (bare answerer)", f"{n} samples", "-"],
+        ["latency, p99 [ms]", fmt(s99), "<= 2", f"{fmt(b99)} (bare answerer)",
+         f"{s99[0] - b99[0]:+.2f} ms", "yes" if s99[0] <= 2.0 else "NO"],
+        [f"timer jitter at {rate_hz:g} Hz (the probe's wall timer), p99 |dt - period| [ms]",
+         fmt(sj), "-", f"{fmt(bj)} (with the bare answerer)", "-", "-"],
     ]
+
+
+if __name__ == "__main__" and sys.argv[1:] == ["answerer"]:
+    bare_answerer()
