@@ -37,14 +37,20 @@ def _isolated_env() -> dict:
     return dict(os.environ, ROS_DOMAIN_ID=str(random.randint(101, 199)))
 
 
-def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.0) -> float:
+def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.0,
+                                extra_state_subscribers: int = 0) -> float:
     """Two bare nodes in one process on one executor: TetherState out, ReelCommand back, the
-    next TetherState sent on the answer. The most any lockstep loop in Python can reach."""
+    next TetherState sent on the answer. The most any lockstep loop in Python can reach.
+    extra_state_subscribers: more bare nodes that take every TetherState and do nothing (1: the
+    mission's topology, where the controller and the release logic both take every state)."""
     context = Context()
     rclpy.init(context=context, domain_id=random.randint(101, 199))
     try:
         ping = Node("ping", context=context)
         pong = Node("pong", context=context)
+        others = [Node(f"listener{i}", context=context) for i in range(extra_state_subscribers)]
+        for other in others:
+            other.create_subscription(TetherState, "bench/state", lambda _msg: None, RELIABLE)
         state_pub = ping.create_publisher(TetherState, "bench/state", RELIABLE)
         cmd_pub = pong.create_publisher(ReelCommand, "bench/command", RELIABLE)
         state, cmd = TetherState(), ReelCommand()
@@ -69,28 +75,35 @@ def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.
         pong.create_subscription(TetherState, "bench/state", on_state, RELIABLE)
         ping.create_subscription(ReelCommand, "bench/command", on_cmd, RELIABLE)
         spinner = make_executor(executor, context=context)
-        spinner.add_node(ping)
-        spinner.add_node(pong)
+        for node in [ping, pong, *others]:
+            spinner.add_node(node)
         # wait for discovery, then start the ball rolling
         deadline = time.monotonic() + 10.0
-        while (state_pub.get_subscription_count() < 1 or cmd_pub.get_subscription_count() < 1) \
-                and time.monotonic() < deadline:
+        while (state_pub.get_subscription_count() < 1 + len(others)
+               or cmd_pub.get_subscription_count() < 1) and time.monotonic() < deadline:
             spin_until(spinner, Future(), context, 0.05)
         state_pub.publish(state)
         spin_until(spinner, done, context, duration_s + 10.0)
         spinner.shutdown()
-        ping.destroy_node()
-        pong.destroy_node()
+        for node in [ping, pong, *others]:
+            node.destroy_node()
         return done.result() if done.done() else 0.0
     finally:
         rclpy.try_shutdown(context=context)
 
 
 def ceiling_rows() -> tuple[list[list[str]], float]:
-    events = statistics.median(ping_pong_round_trips_per_s("events") for _ in range(3))
+    events, floor = [], []
+    for _ in range(3):  # alternated, so both see the same machine
+        events.append(ping_pong_round_trips_per_s("events"))
+        floor.append(ping_pong_round_trips_per_s("events", extra_state_subscribers=1))
+    events, floor = statistics.median(events), statistics.median(floor)
     single = ping_pong_round_trips_per_s("single")
     rows = [["ceiling: ping-pong round trips/s, EventsExecutor (the suite's)", f"{events:,.0f}",
-             "-", f"{single:,.0f} (SingleThreadedExecutor)", f"{events / single:.1f}x", "-"]]
+             "-", f"{single:,.0f} (SingleThreadedExecutor)", f"{events / single:.1f}x", "-"],
+            ["for scale: the same with a second bare node taking every TetherState (the "
+             "mission's topology, no work in any callback): round trips/s", f"{floor:,.0f}",
+             "-", f"{events:,.0f} (ceiling)", f"{floor / events:.2f}", "-"]]
     return rows, events
 
 

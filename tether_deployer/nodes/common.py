@@ -12,6 +12,7 @@ taken as the float it means.
 
 from __future__ import annotations
 
+import gc
 import math
 import sys
 from collections.abc import Callable, Iterable
@@ -445,6 +446,11 @@ def run_node(node_class, args=None, executor: str = "events") -> int:
     node = None
     try:
         node = node_class()
+        # Everything built so far (rclpy, numpy, the node) lives as long as the process: a full
+        # collection of it takes about 10 ms here, a pause in the answer path of a real-time
+        # node. Frozen, the collector looks only at what the callbacks allocate.
+        gc.collect()
+        gc.freeze()
         spinner = make_executor(executor)
         spinner.add_node(node)
         spin_until(spinner, Future(), rclpy.get_default_context())
