@@ -12,6 +12,7 @@ faster than SingleThreadedExecutor on these nodes, see docs/interfaces.md).
 
 from __future__ import annotations
 
+import gc
 import os
 import random
 import time
@@ -132,9 +133,16 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         spinner = make_executor(executor, context=context)
         for node in nodes:
             spinner.add_node(node)
-        start = time.perf_counter()
-        spin_until(spinner, done, context, wall_timeout_s)
-        wall = time.perf_counter() - start
+        # What exists now lives through the run: the cyclic collector need not walk it again
+        # and again (a full collection of it took up to ~0.1 s here, a pause in the loop).
+        # Unfrozen after the run, so the nodes destroyed below are collected as usual.
+        gc.freeze()
+        try:
+            start = time.perf_counter()
+            spin_until(spinner, done, context, wall_timeout_s)
+            wall = time.perf_counter() - start
+        finally:
+            gc.unfreeze()
         plant.halt()
         steps = plant.sim.step_index
         for node in (plant, controller, release, relay):  # the final diagnostics of each
