@@ -290,6 +290,20 @@ def latency_runs(rate_hz: float = 100.0, duration_s: float = 8.0, rounds: int = 
     return runs
 
 
+def sleep_loop_intervals(rate_hz: float = 100.0, duration_s: float = 4.0) -> list[float]:
+    """The machine's own timer baseline: a plain Python loop sleeping to absolute deadlines at
+    rate_hz, no ROS; its intervals [s]."""
+    ticks = []
+    deadline = time.perf_counter()
+    for _ in range(int(rate_hz * duration_s)):
+        deadline += 1.0 / rate_hz
+        wait = deadline - time.perf_counter()
+        if wait > 0.0:
+            time.sleep(wait)
+        ticks.append(time.perf_counter())
+    return [b - a for a, b in zip(ticks[:-1], ticks[1:], strict=True)]
+
+
 def latency_stat(runs: list[dict], key: str, q: float) -> tuple[float, float, float]:
     """(median, min, max) over the runs of each run's q-quantile [ms] of the latencies
     (key 'latencies') or of the timer's |interval - period| (key 'intervals')."""
@@ -317,6 +331,8 @@ def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0,
     s50, b50 = (latency_stat(runs[k], "latencies", 0.5) for k in ("suite", "bare"))
     s99, b99 = (latency_stat(runs[k], "latencies", 0.99) for k in ("suite", "bare"))
     sj, bj = (latency_stat(runs[k], "intervals", 0.99) for k in ("suite", "bare"))
+    sleep = latency_stat([{"intervals": sleep_loop_intervals(rate_hz), "period": 1.0 / rate_hz}
+                          for _ in range(rounds)], "intervals", 0.99)
     n = sum(len(r["latencies"]) for r in runs["suite"])
     return [
         [f"latency state -> reel command, separate processes, {rate_hz:g} Hz real time: p50 "
@@ -326,6 +342,8 @@ def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0,
          f"{s99[0] - b99[0]:+.2f} ms", "yes" if s99[0] <= 2.0 else "NO"],
         [f"timer jitter at {rate_hz:g} Hz (the probe's wall timer), p99 |dt - period| [ms]",
          fmt(sj), "-", f"{fmt(bj)} (with the bare answerer)", "-", "-"],
+        [f"for scale: a plain Python sleep loop at {rate_hz:g} Hz (no ROS), p99 |dt - period| "
+         "[ms]", fmt(sleep), "-", "-", "-", "-"],
     ]
 
 
