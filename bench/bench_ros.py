@@ -107,18 +107,30 @@ def ceiling_rows() -> tuple[list[list[str]], float]:
     return rows, events
 
 
-def closed_loop_rows(ceiling: float) -> list[list[str]]:
-    cfg = MissionConfig()  # default mission, 10 Hz control, through to release
-    summary = run_mission(cfg)
-    steps_s = summary["steps_per_s"]
-    ratio = steps_s / ceiling
+def closed_loop_rows(repeat: int = 3) -> list[list[str]]:
+    """The default mission (10 Hz control, through to release) `repeat` times, each right after
+    a ceiling measured for it (ping_pong_round_trips_per_s): the ratio of each pair, so that the
+    load of this shared machine at the time weighs on both alike. Medians [ranges]."""
+    cfg = MissionConfig()
+    ceilings, rates, ratios, walls = [], [], [], []
+    summary = {}
+    for _ in range(repeat):
+        ceilings.append(ping_pong_round_trips_per_s("events"))
+        summary = run_mission(cfg)
+        rates.append(summary["steps_per_s"])
+        ratios.append(summary["steps_per_s"] / ceilings[-1])
+        walls.append(summary["wall_time_s"])
+    ratio = statistics.median(ratios)
+    wall = statistics.median(walls)
     return [
-        ["closed loop, default mission in one process: control steps/s",
-         f"{steps_s:,.0f}", ">= 0.5 x ceiling", f"{ceiling:,.0f} (ceiling)", f"{ratio:.2f}",
+        [f"closed loop, default mission in one process: control steps/s (median of {repeat} "
+         f"[{min(rates):,.0f}..{max(rates):,.0f}])", f"{statistics.median(rates):,.0f}",
+         ">= 0.5 x ceiling", f"{statistics.median(ceilings):,.0f} (ceiling before each run)",
+         f"{ratio:.2f} [{min(ratios):.2f}..{max(ratios):.2f}]",
          "yes" if ratio >= 0.5 else "NO"],
         [f"closed loop, default mission: wall time [s] ({summary['control_steps']:,} steps, "
-         f"{summary['status']})", f"{summary['wall_time_s']:.1f}", "<= 20", "-", "-",
-         "yes" if summary["wall_time_s"] <= 20.0 else "NO"],
+         f"{summary['status']}; median of {repeat} [{min(walls):.1f}..{max(walls):.1f}])",
+         f"{wall:.1f}", "<= 20", "-", "-", "yes" if wall <= 20.0 else "NO"],
     ]
 
 

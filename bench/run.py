@@ -81,10 +81,10 @@ def main() -> int:
     if bench_sweep is not None:
         sections.append(("Sweeps: batch integrator against a loop of solve_ivp",
                          bench_sweep.rows()))
-    ceiling, ceiling_value = bench_ros.ceiling_rows()
+    ceiling, _ceiling_value = bench_ros.ceiling_rows()
     sections += [
         ("ROS 2 messaging ceiling and the closed loop",
-         ceiling + bench_ros.closed_loop_rows(ceiling_value)),
+         ceiling + bench_ros.closed_loop_rows()),
         ("Recording", bench_bag.rows()),
         ("Memory", bench_ros.memory_rows()),  # first of the child processes: ru_maxrss is a max
         ("Latency for hardware in the loop", bench_ros.latency_rows()),
@@ -101,7 +101,9 @@ def main() -> int:
         "# Benchmarks\n\nMade by `make bench` (`python bench/run.py`) on the project's 2-core "
         "machine. Each speed stands beside a baseline measured in the same run: for the library, "
         "scipy `solve_ivp` RK45 (rtol 1e-8) over the same span with no events; for the nodes, "
-        "the ping-pong ceiling of two bare rclpy nodes.\n\n" + text)
+        "the ping-pong ceiling of two bare rclpy nodes (measured again right before each "
+        "closed-loop run); for the latency, a bare rclpy process answering with the "
+        "controller's topics, QoS and executor, alternated with the controller.\n\n" + text)
     return 0
 
 
