@@ -80,8 +80,6 @@ def _nodes_deploy_nothing(values: dict) -> None:
                          f"{values['deployment']!r}); 'static' runs in tether-deployer simulate")
 
 
-_MODE_HOLD = ReelCommand.MODE_HOLD
-_MODE_RATE = ReelCommand.MODE_RATE
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
 LOCKSTEP_POLL_S = 0.02  # wall period of the lockstep start / resend check
 
@@ -398,37 +396,33 @@ class PlantNode(Node):
 
     # -- subscriptions -----------------------------------------------------------------------------
     def _on_command(self, msg: ReelCommand) -> None:
-        sequence = msg.sequence
-        mode = msg.mode
-        sim = self.sim
-        if sequence <= self._last_sequence:
+        if msg.sequence <= self._last_sequence:
             self.rejected_commands += 1
-            self.get_logger().debug(f"reel command {sequence} rejected: stale or repeated "
+            self.get_logger().debug(f"reel command {msg.sequence} rejected: stale or repeated "
                                     f"(last {self._last_sequence})")
             return
-        if self.lockstep and not (self._awaiting and msg.state_step == sim.step_index):
+        if self.lockstep and not (self._awaiting and msg.state_step == self.sim.step_index):
             self.rejected_commands += 1  # answers a state already stepped past (or a resend)
-            if mode == _MODE_HOLD and sim.attached:
+            if msg.mode == ReelCommand.MODE_HOLD and self.sim.attached:
                 # A hold is always safe: a deactivated controller's last word. Applied now
                 # (the next valid answer overrides it), the step still waits for its answer.
-                self._last_sequence = sequence
-                sim.command_hold(record=False)
+                self._last_sequence = msg.sequence
+                self.sim.command_hold(record=False)
             return
-        self._last_sequence = sequence
-        rate = msg.reel_rate_mps
-        if mode == _MODE_RATE and math.isfinite(rate):
-            if sim.command_rate(rate):
+        self._last_sequence = msg.sequence
+        if msg.mode == ReelCommand.MODE_HOLD:
+            self.sim.command_hold()
+        elif msg.mode == ReelCommand.MODE_RATE and math.isfinite(msg.reel_rate_mps):
+            if self.sim.command_rate(msg.reel_rate_mps):
                 self.clamped_commands += 1
                 self._throttle.warning("clamp", (
-                    f"reel command {rate:g} m/s beyond the reel's limit "
-                    f"{sim.reel.limits.rate_max_mps:g} m/s: clamped"))
-        elif mode == _MODE_HOLD:
-            sim.command_hold()
+                    f"reel command {msg.reel_rate_mps:g} m/s beyond the reel's limit "
+                    f"{self.sim.reel.limits.rate_max_mps:g} m/s: clamped"))
         else:
             self.invalid_commands += 1
-            self._throttle.warning("invalid", f"invalid reel command (mode {mode}, rate "
-                                              f"{rate}): holding the reel")
-            sim.command_hold(record=False)
+            self._throttle.warning("invalid", f"invalid reel command (mode {msg.mode}, rate "
+                                              f"{msg.reel_rate_mps}): holding the reel")
+            self.sim.command_hold(record=False)
         self._command_valid()
         if self.lockstep:
             self._step_and_publish()
