@@ -179,45 +179,10 @@ def growth_rows() -> list[list[str]]:
     return rows
 
 
-def bare_answerer() -> None:
-    """The latency baseline: a bare rclpy process that answers each TetherState with a
-    ReelCommand carrying its stamp, with the controller's topics, QoS and executor and nothing
-    else (`python bench/bench_ros.py answerer`; ROS_DOMAIN_ID from the environment)."""
-    from tether_deployer.nodes.common import (
-        COMMAND_QOS,
-        COMMAND_TOPIC,
-        REALTIME,
-        STATE_QOS,
-        STATE_TOPIC,
-    )
-
-    rclpy.init()
-    try:
-        node = Node("bare_answerer")
-        pub = node.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
-        cmd = ReelCommand()
-        cmd.mode = ReelCommand.MODE_RATE
-
-        def on_state(msg):
-            cmd.header.stamp = msg.header.stamp
-            cmd.sequence += 1
-            cmd.reel_rate_mps = -1e3 * msg.alpha_rate_rad_s
-            pub.publish(cmd)
-
-        node.create_subscription(TetherState, STATE_TOPIC, on_state, STATE_QOS[REALTIME])
-        spinner = make_executor("events")
-        spinner.add_node(node)
-        spin_until(spinner, Future(), rclpy.get_default_context())
-    except KeyboardInterrupt:
-        pass
-    finally:
-        rclpy.try_shutdown()
-
-
 SUITE_CONTROLLER = [sys.executable, "-m", "tether_deployer.nodes.controller", "--ros-args",
                     "--params-file", str(ROOT / "config" / "aslanov2015.yaml"),
                     "-p", "time_mode:=realtime", "-p", "speedup:=1.0"]
-BARE_ANSWERER = [sys.executable, str(Path(__file__).resolve()), "answerer"]
+BARE_ANSWERER = [sys.executable, str(Path(__file__).resolve().parent / "bare_answerer.py")]
 
 
 def latency_probe(command: list[str], rate_hz: float = 100.0,
@@ -296,9 +261,10 @@ def latency_runs(rate_hz: float = 100.0, duration_s: float = 8.0, rounds: int = 
     `rounds` times in this run."""
     suite = (suite or SUITE_CONTROLLER) + ["-p", f"control_rate_hz:={rate_hz}"]
     runs: dict[str, list[dict]] = {"bare": [], "suite": []}
-    for _ in range(rounds):
-        runs["bare"].append(latency_probe(BARE_ANSWERER, rate_hz, duration_s))
-        runs["suite"].append(latency_probe(suite, rate_hz, duration_s))
+    for i in range(rounds):  # the order alternates too
+        for kind in (("bare", "suite") if i % 2 == 0 else ("suite", "bare")):
+            command = BARE_ANSWERER if kind == "bare" else suite
+            runs[kind].append(latency_probe(command, rate_hz, duration_s))
     return runs
 
 
@@ -329,9 +295,9 @@ def latency_stat(runs: list[dict], key: str, q: float) -> tuple[float, float, fl
 def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0,
                  rounds: int = 3) -> list[list[str]]:
     """The controller as its own process in real-time mode at rate_hz, beside the same-run
-    baseline (bare_answerer: what rclpy and this machine allow), alternated `rounds` times;
-    this process publishes TetherState at rate_hz (a probe in place of the plant). Figures:
-    the median over the rounds of each round's percentile, [min..max] over the rounds."""
+    baseline (bench/bare_answerer.py: what rclpy and this machine allow), alternated `rounds`
+    times; this process publishes TetherState at rate_hz (a probe in place of the plant).
+    Figures: the median over the rounds of each round's percentile, [min..max] over them."""
     runs = latency_runs(rate_hz, duration_s, rounds)
     if not all(r["latencies"] for rs in runs.values() for r in rs):
         return [["latency: state -> reel command across processes", "no answers", "", "", "",
@@ -357,7 +323,3 @@ def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0,
         [f"for scale: a plain Python sleep loop at {rate_hz:g} Hz (no ROS), p99 |dt - period| "
          "[ms]", fmt(sleep), "-", "-", "-", "-"],
     ]
-
-
-if __name__ == "__main__" and sys.argv[1:] == ["answerer"]:
-    bare_answerer()
