@@ -37,14 +37,20 @@ def _isolated_env() -> dict:
     return dict(os.environ, ROS_DOMAIN_ID=str(random.randint(101, 199)))
 
 
-def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.0) -> float:
+def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.0,
+                                extra_state_subscribers: int = 0) -> float:
     """Two bare nodes in one process on one executor: TetherState out, ReelCommand back, the
-    next TetherState sent on the answer. The most any lockstep loop in Python can reach."""
+    next TetherState sent on the answer. The most any lockstep loop in Python can reach.
+    extra_state_subscribers: more bare nodes that take every TetherState and do nothing (1: the
+    mission's topology, where the controller and the release logic both take every state)."""
     context = Context()
     rclpy.init(context=context, domain_id=random.randint(101, 199))
     try:
         ping = Node("ping", context=context)
         pong = Node("pong", context=context)
+        others = [Node(f"listener{i}", context=context) for i in range(extra_state_subscribers)]
+        for other in others:
+            other.create_subscription(TetherState, "bench/state", lambda _msg: None, RELIABLE)
         state_pub = ping.create_publisher(TetherState, "bench/state", RELIABLE)
         cmd_pub = pong.create_publisher(ReelCommand, "bench/command", RELIABLE)
         state, cmd = TetherState(), ReelCommand()
@@ -69,43 +75,62 @@ def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.
         pong.create_subscription(TetherState, "bench/state", on_state, RELIABLE)
         ping.create_subscription(ReelCommand, "bench/command", on_cmd, RELIABLE)
         spinner = make_executor(executor, context=context)
-        spinner.add_node(ping)
-        spinner.add_node(pong)
+        for node in [ping, pong, *others]:
+            spinner.add_node(node)
         # wait for discovery, then start the ball rolling
         deadline = time.monotonic() + 10.0
-        while (state_pub.get_subscription_count() < 1 or cmd_pub.get_subscription_count() < 1) \
-                and time.monotonic() < deadline:
+        while (state_pub.get_subscription_count() < 1 + len(others)
+               or cmd_pub.get_subscription_count() < 1) and time.monotonic() < deadline:
             spin_until(spinner, Future(), context, 0.05)
         state_pub.publish(state)
         spin_until(spinner, done, context, duration_s + 10.0)
         spinner.shutdown()
-        ping.destroy_node()
-        pong.destroy_node()
+        for node in [ping, pong, *others]:
+            node.destroy_node()
         return done.result() if done.done() else 0.0
     finally:
         rclpy.try_shutdown(context=context)
 
 
 def ceiling_rows() -> tuple[list[list[str]], float]:
-    events = statistics.median(ping_pong_round_trips_per_s("events") for _ in range(3))
+    events, floor = [], []
+    for _ in range(3):  # alternated, so both see the same machine
+        events.append(ping_pong_round_trips_per_s("events"))
+        floor.append(ping_pong_round_trips_per_s("events", extra_state_subscribers=1))
+    events, floor = statistics.median(events), statistics.median(floor)
     single = ping_pong_round_trips_per_s("single")
     rows = [["ceiling: ping-pong round trips/s, EventsExecutor (the suite's)", f"{events:,.0f}",
-             "-", f"{single:,.0f} (SingleThreadedExecutor)", f"{events / single:.1f}x", "-"]]
+             "-", f"{single:,.0f} (SingleThreadedExecutor)", f"{events / single:.1f}x", "-"],
+            ["for scale: the same with a second bare node taking every TetherState (the "
+             "mission's topology, no work in any callback): round trips/s", f"{floor:,.0f}",
+             "-", f"{events:,.0f} (ceiling)", f"{floor / events:.2f}", "-"]]
     return rows, events
 
 
-def closed_loop_rows(ceiling: float) -> list[list[str]]:
-    cfg = MissionConfig()  # default mission, 10 Hz control, through to release
-    summary = run_mission(cfg)
-    steps_s = summary["steps_per_s"]
-    ratio = steps_s / ceiling
+def closed_loop_rows(repeat: int = 3) -> list[list[str]]:
+    """The default mission (10 Hz control, through to release) `repeat` times, each right after
+    a ceiling measured for it (ping_pong_round_trips_per_s): the ratio of each pair, so that the
+    load of this shared machine at the time weighs on both alike. Medians [ranges]."""
+    cfg = MissionConfig()
+    ceilings, rates, ratios, walls = [], [], [], []
+    summary = {}
+    for _ in range(repeat):
+        ceilings.append(ping_pong_round_trips_per_s("events"))
+        summary = run_mission(cfg)
+        rates.append(summary["steps_per_s"])
+        ratios.append(summary["steps_per_s"] / ceilings[-1])
+        walls.append(summary["wall_time_s"])
+    ratio = statistics.median(ratios)
+    wall = statistics.median(walls)
     return [
-        ["closed loop, default mission in one process: control steps/s",
-         f"{steps_s:,.0f}", ">= 0.5 x ceiling", f"{ceiling:,.0f} (ceiling)", f"{ratio:.2f}",
+        [f"closed loop, default mission in one process: control steps/s (median of {repeat} "
+         f"[{min(rates):,.0f}..{max(rates):,.0f}])", f"{statistics.median(rates):,.0f}",
+         ">= 0.5 x ceiling", f"{statistics.median(ceilings):,.0f} (ceiling before each run)",
+         f"{ratio:.2f} [{min(ratios):.2f}..{max(ratios):.2f}]",
          "yes" if ratio >= 0.5 else "NO"],
         [f"closed loop, default mission: wall time [s] ({summary['control_steps']:,} steps, "
-         f"{summary['status']})", f"{summary['wall_time_s']:.1f}", "<= 20", "-", "-",
-         "yes" if summary["wall_time_s"] <= 20.0 else "NO"],
+         f"{summary['status']}; median of {repeat} [{min(walls):.1f}..{max(walls):.1f}])",
+         f"{wall:.1f}", "<= 20", "-", "-", "yes" if wall <= 20.0 else "NO"],
     ]
 
 
@@ -154,19 +179,23 @@ def growth_rows() -> list[list[str]]:
     return rows
 
 
-def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0) -> list[list[str]]:
-    """The controller as its own process in real-time mode at rate_hz; this process publishes
-    TetherState at rate_hz (a probe in place of the plant) and times each state to the first
-    ReelCommand that answers it (the command carries the state's stamp)."""
+SUITE_CONTROLLER = [sys.executable, "-m", "tether_deployer.nodes.controller", "--ros-args",
+                    "--params-file", str(ROOT / "config" / "aslanov2015.yaml"),
+                    "-p", "time_mode:=realtime", "-p", "speedup:=1.0"]
+BARE_ANSWERER = [sys.executable, str(Path(__file__).resolve().parent / "bare_answerer.py")]
+
+
+def latency_probe(command: list[str], rate_hz: float = 100.0,
+                  duration_s: float = 8.0) -> dict:
+    """Run command (the answering process) and time, from this process, each TetherState
+    published at rate_hz on a wall timer to the first ReelCommand that answers it (the command
+    carries the state's stamp). Returns the latencies and the timer's intervals [s]."""
     env = _isolated_env()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "tether_deployer.nodes.controller", "--ros-args",
-         "--params-file", str(ROOT / "config" / "aslanov2015.yaml"),
-         "-p", "time_mode:=realtime", "-p", f"control_rate_hz:={rate_hz}", "-p", "speedup:=1.0"],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, cwd=ROOT)
     context = Context()
     rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
-    sent: dict[int, float] = {}
+    sent: dict[tuple[int, int], float] = {}
     latencies: list[float] = []
     intervals: list[float] = []
     try:
@@ -218,19 +247,79 @@ def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0) -> list[list[s
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
-    if not latencies:
+    return {"latencies": latencies, "intervals": intervals, "period": 1.0 / rate_hz}
+
+
+def _percentile(values: list[float], q: float) -> float:
+    v = sorted(values)
+    return v[int(q * (len(v) - 1))]
+
+
+def latency_runs(rate_hz: float = 100.0, duration_s: float = 8.0, rounds: int = 2,
+                 suite: list[str] | None = None) -> dict[str, list[dict]]:
+    """latency_probe of the bare answerer and of the suite's controller (realtime), alternated
+    `rounds` times in this run."""
+    suite = (suite or SUITE_CONTROLLER) + ["-p", f"control_rate_hz:={rate_hz}"]
+    runs: dict[str, list[dict]] = {"bare": [], "suite": []}
+    for i in range(rounds):  # the order alternates too
+        for kind in (("bare", "suite") if i % 2 == 0 else ("suite", "bare")):
+            command = BARE_ANSWERER if kind == "bare" else suite
+            runs[kind].append(latency_probe(command, rate_hz, duration_s))
+    return runs
+
+
+def sleep_loop_intervals(rate_hz: float = 100.0, duration_s: float = 4.0) -> list[float]:
+    """The machine's own timer baseline: a plain Python loop sleeping to absolute deadlines at
+    rate_hz, no ROS; its intervals [s]."""
+    ticks = []
+    deadline = time.perf_counter()
+    for _ in range(int(rate_hz * duration_s)):
+        deadline += 1.0 / rate_hz
+        wait = deadline - time.perf_counter()
+        if wait > 0.0:
+            time.sleep(wait)
+        ticks.append(time.perf_counter())
+    return [b - a for a, b in zip(ticks[:-1], ticks[1:], strict=True)]
+
+
+def latency_stat(runs: list[dict], key: str, q: float) -> tuple[float, float, float]:
+    """(median, min, max) over the runs of each run's q-quantile [ms] of the latencies
+    (key 'latencies') or of the timer's |interval - period| (key 'intervals')."""
+    values = []
+    for r in runs:
+        data = r[key] if key == "latencies" else [abs(i - r["period"]) for i in r[key]]
+        values.append(1e3 * _percentile(data, q))
+    return statistics.median(values), min(values), max(values)
+
+
+def latency_rows(rate_hz: float = 100.0, duration_s: float = 8.0,
+                 rounds: int = 3) -> list[list[str]]:
+    """The controller as its own process in real-time mode at rate_hz, beside the same-run
+    baseline (bench/bare_answerer.py: what rclpy and this machine allow), alternated `rounds`
+    times; this process publishes TetherState at rate_hz (a probe in place of the plant).
+    Figures: the median over the rounds of each round's percentile, [min..max] over them."""
+    runs = latency_runs(rate_hz, duration_s, rounds)
+    if not all(r["latencies"] for rs in runs.values() for r in rs):
         return [["latency: state -> reel command across processes", "no answers", "", "", "",
                  "NO"]]
-    lat = sorted(latencies)
-    p50 = 1e3 * lat[len(lat) // 2]
-    p99 = 1e3 * lat[int(0.99 * (len(lat) - 1))]
-    period = 1.0 / rate_hz
-    jitter = sorted(abs(i - period) for i in intervals)
-    j99 = 1e3 * jitter[int(0.99 * (len(jitter) - 1))]
+
+    def fmt(stat: tuple[float, float, float]) -> str:
+        return f"{stat[0]:.2f} [{stat[1]:.2f}..{stat[2]:.2f}]"
+
+    s50, b50 = (latency_stat(runs[k], "latencies", 0.5) for k in ("suite", "bare"))
+    s99, b99 = (latency_stat(runs[k], "latencies", 0.99) for k in ("suite", "bare"))
+    sj, bj = (latency_stat(runs[k], "intervals", 0.99) for k in ("suite", "bare"))
+    sleep = latency_stat([{"intervals": sleep_loop_intervals(rate_hz), "period": 1.0 / rate_hz}
+                          for _ in range(rounds)], "intervals", 0.99)
+    n = sum(len(r["latencies"]) for r in runs["suite"])
     return [
-        [f"latency state -> reel command, separate processes, {rate_hz:g} Hz real time: p50 [ms]",
-         f"{p50:.2f}", "-", "-", f"{len(lat)} samples", "-"],
-        ["latency, p99 [ms]", f"{p99:.2f}", "<= 2", "-", "-", "yes" if p99 <= 2.0 else "NO"],
-        [f"timer jitter at {rate_hz:g} Hz (probe's wall timer), p99 |dt - period| [ms]",
-         f"{j99:.2f}", "-", "-", "-", "-"],
+        [f"latency state -> reel command, separate processes, {rate_hz:g} Hz real time: p50 "
+         f"[ms] (median of {rounds} rounds [range])", fmt(s50), "-",
+         f"{fmt(b50)} (bare answerer)", f"{n} samples", "-"],
+        ["latency, p99 [ms]", fmt(s99), "<= 2", f"{fmt(b99)} (bare answerer)",
+         f"{s99[0] - b99[0]:+.2f} ms", "yes" if s99[0] <= 2.0 else "NO"],
+        [f"timer jitter at {rate_hz:g} Hz (the probe's wall timer), p99 |dt - period| [ms]",
+         fmt(sj), "-", f"{fmt(bj)} (with the bare answerer)", "-", "-"],
+        [f"for scale: a plain Python sleep loop at {rate_hz:g} Hz (no ROS), p99 |dt - period| "
+         "[ms]", fmt(sleep), "-", "-", "-", "-"],
     ]

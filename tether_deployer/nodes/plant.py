@@ -165,6 +165,7 @@ class PlantNode(Node):
 
         self._state_msg = TetherState()
         self._state_msg.header.frame_id = ORBITAL_FRAME
+        self._state_stamp = self._state_msg.header.stamp  # the same object, stamped in place
         self._position_msg = PointStamped()
         self._position_msg.header.frame_id = ORBITAL_FRAME
         self._tension_msg = Vector3Stamped()
@@ -248,9 +249,8 @@ class PlantNode(Node):
     # -- publishing ------------------------------------------------------------------------------
     def _publish(self) -> None:
         s = self.sim
-        ns = int(s.t * 1e9 + 0.5)
         m = self._state_msg
-        stamp_from_ns(m.header.stamp, ns)
+        stamp_from_ns(self._state_stamp, int(s.t * 1e9 + 0.5))
         m.step = s.step_index
         m.alpha_rad = s.alpha_rad
         m.alpha_rate_rad_s = s.alpha_rate_rad_s
@@ -274,21 +274,27 @@ class PlantNode(Node):
             callback(m)
 
     def _publish_aux(self, s, m: TetherState) -> None:
-        """The viewer topics and /clock, which the control loop itself does not need."""
-        p = self._position_msg
-        p.header.stamp = m.header.stamp
-        p.point.x, p.point.y, p.point.z = s.capsule_position_m()
-        self._position_pub.publish(p)
-        f = self._tension_msg
-        f.header.stamp = m.header.stamp
-        f.vector.x, f.vector.y, f.vector.z = s.tension_vector_n()
-        self._tension_pub.publish(f)
-        if self._clock_pub is not None:
+        """The viewer topics and /clock, which the control loop itself does not need.
+
+        Each goes out only while it has a subscriber: a volatile topic nobody is matched to
+        would drop the sample anyway, and building and serializing it for nobody cost a few per
+        cent of the lockstep loop (counted in `published` only when sent)."""
+        if self._position_pub.get_subscription_count():
+            p = self._position_msg
+            p.header.stamp = m.header.stamp
+            p.point.x, p.point.y, p.point.z = s.capsule_position_m()
+            self._position_pub.publish(p)
+            self.published["capsule_position"] += 1
+        if self._tension_pub.get_subscription_count():
+            f = self._tension_msg
+            f.header.stamp = m.header.stamp
+            f.vector.x, f.vector.y, f.vector.z = s.tension_vector_n()
+            self._tension_pub.publish(f)
+            self.published["tension"] += 1
+        if self._clock_pub is not None and self._clock_pub.get_subscription_count():
             self._clock_msg.clock = m.header.stamp
             self._clock_pub.publish(self._clock_msg)
             self.published["clock"] += 1
-        self.published["capsule_position"] += 1
-        self.published["tension"] += 1
 
     def _watch(self, s) -> None:
         """Saturation and slack bookkeeping, for the diagnostics."""
