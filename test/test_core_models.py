@@ -204,3 +204,32 @@ def test_free_libration_goes_slack_above_65_9_deg():
     assert simulate(MissionConfig(model="reduced", lambda_m=0.0, initial_amplitude_deg=68.0,
                                   target_amplitude_deg=89.0, time_limit_orbits=1.0)
                     ).tension_n.min() < 0.0
+
+
+@pytest.mark.parametrize("eccentricity", [0.0, 0.05])
+def test_full_derivatives_equal_the_readable_equations_term_for_term(eccentricity):
+    """FullDynamics.derivatives is written out for speed; it must be the module's equations
+    (libration_acceleration, radial_tidal_and_centripetal, Tether.tension_n) exactly."""
+    import random
+
+    from tether_deployer.core.models import (
+        FullDynamics,
+        Tether,
+        libration_acceleration,
+        radial_tidal_and_centripetal,
+    )
+    from tether_deployer.core.orbit import KeplerOrbit
+
+    orbit, tether, mass = KeplerOrbit(6645e3, eccentricity), Tether(19635.0, 1.0e4), 6.0
+    dyn = FullDynamics(orbit, tether, mass)
+    rng = random.Random(3)
+    for _ in range(200):
+        l0 = rng.uniform(500.0, 30000.0)
+        y = [rng.uniform(-7.0, 7.0), rng.uniform(-1.5, 1.5), rng.uniform(-3e-3, 3e-3),
+             l0 + rng.uniform(-2.0, 2.0), rng.uniform(-5.0, 5.0), l0]
+        rate = rng.uniform(-3.0, 3.0)
+        add, theta_dot, n2 = libration_acceleration(orbit, y[0], y[1], y[2], y[3], y[4])
+        ldd = (radial_tidal_and_centripetal(n2, theta_dot, y[1], y[2], y[3])
+               - tether.tension_n(y[3], y[4], y[5], rate) / mass)
+        expected = [theta_dot, y[2], add, y[4], ldd, rate]
+        assert dyn.derivatives(y, rate) == pytest.approx(expected, rel=1e-12, abs=1e-18)

@@ -160,14 +160,29 @@ class FullDynamics:
         self.orbit = orbit
         self.tether = tether
         self.capsule_mass_kg = capsule_mass_kg
+        self._mu = orbit.mu_m3_s2
+        self._stiffness, self._damping = tether.stiffness_n, tether.damping_n_s
 
     def derivatives(self, y, reel_rate: float) -> list[float]:
+        """dy/dt: the two equations of the module docstring with the Kelvin-Voigt tension.
+
+        Written out in one function, not through libration_acceleration,
+        radial_tidal_and_centripetal and Tether.tension_n, because the plant calls it four times
+        per control step (test_core_models checks that it equals those three, term for term).
+        """
         theta, alpha, alpha_rate, length, length_rate, reel_length = y
-        alpha_ddot, theta_dot, n2 = libration_acceleration(self.orbit, theta, alpha, alpha_rate,
-                                                           length, length_rate)
-        tension = self.tether.tension_n(length, length_rate, reel_length, reel_rate)
-        length_ddot = (radial_tidal_and_centripetal(n2, theta_dot, alpha, alpha_rate, length)
-                       - tension / self.capsule_mass_kg)
+        r, _r_dot, theta_dot, theta_ddot = self.orbit.kinematics(theta)
+        n2 = self._mu / (r * r * r)
+        s, c = math.sin(alpha), math.cos(alpha)
+        w = alpha_rate + theta_dot
+        alpha_ddot = -theta_ddot - 2.0 * length_rate / length * w - 3.0 * n2 * s * c
+        length_ddot = length * (w * w + n2 * (3.0 * c * c - 1.0))
+        if length > reel_length:
+            tension = (self._stiffness * (length - reel_length) * reel_length + self._damping
+                       * (length_rate * reel_length - length * reel_rate)) / (reel_length
+                                                                              * reel_length)
+            if tension > 0.0:
+                length_ddot -= tension / self.capsule_mass_kg
         return [theta_dot, alpha_rate, alpha_ddot, length_rate, length_ddot, reel_rate]
 
     def length(self, y) -> float:

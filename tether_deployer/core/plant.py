@@ -170,14 +170,15 @@ class PlantSimulator:
                 y = list(y)
                 y[0] = _rk4_theta(self.orbit, y[0], h)
                 y[ri] += rs.rate_mps * h
-        previous = self._outputs_for_turning_point()
+        previous = (self.t, self.alpha_rad, self.alpha_rate_rad_s, self.true_anomaly_rad,
+                    self.length_m)  # for the turning-point detector
         self.y = y
         self.t = (self.step_index + 1) * self.dt  # no drift from summing dt
         self.step_index += 1
         self.reel_accel_mps2 = (reel.rate_mps - rate_start) / self.dt
         self.saturated = saturated
         self._update_outputs()
-        self._history.append((self.step_index, self.t, tuple(y), reel.rate_mps))
+        self._history.append((self.step_index, self.t, self._y_tuple, reel.rate_mps))
         if self.attached:
             self._detect_turning_point(previous)
             if abs(self.y[1]) >= 0.5 * math.pi and self.status == STATUS_RUNNING:
@@ -221,6 +222,7 @@ class PlantSimulator:
     # -- outputs ---------------------------------------------------------------------------
     def _update_outputs(self) -> None:
         y = self.y
+        dyn = self.dyn
         r, _r_dot, theta_dot, _ = self.orbit.kinematics(y[0])
         rate = self.reel.rate_mps
         self.true_anomaly_rad = y[0]
@@ -228,20 +230,20 @@ class PlantSimulator:
         self.orbit_radius_m = r
         self.reel_length_m = y[self._reel_index]
         self.reel_rate_mps = rate
+        self._y_tuple = tuple(y)
         if self.attached:
-            self.alpha_rad = y[1]
-            self.alpha_rate_rad_s = y[2]
-            self.length_m = self.dyn.length(y)
-            self.length_rate_mps = self.dyn.length_rate(y, rate)
-            self.tension_n = self.dyn.tension_n(y, rate, self.reel_accel_mps2)
+            alpha, alpha_rate = self.alpha_rad, self.alpha_rate_rad_s = y[1], y[2]
+            self.length_m = dyn.length(y)
+            self.length_rate_mps = dyn.length_rate(y, rate)
+            self.tension_n = dyn.tension_n(y, rate, self.reel_accel_mps2)
         else:
-            self.alpha_rad, self.alpha_rate_rad_s, self.length_m = self._frozen
+            alpha, alpha_rate, self.length_m = self.alpha_rad, self.alpha_rate_rad_s, _ = (
+                self._frozen)
             self.length_rate_mps = 0.0
             self.tension_n = 0.0
-        self.amplitude_estimate_rad = amplitude_estimate_rad(
-            self.alpha_rad, self.alpha_rate_rad_s, r, self._mu)
+        self.amplitude_estimate_rad = amplitude_estimate_rad(alpha, alpha_rate, r, self._mu)
         if self._record and self.attached:
-            self._samples.append((self.step_index, self.t, tuple(y), rate, self.tension_n,
+            self._samples.append((self.step_index, self.t, self._y_tuple, rate, self.tension_n,
                                   self.amplitude_estimate_rad, self.length_m))
 
     def state(self) -> dict:
@@ -273,10 +275,6 @@ class PlantSimulator:
         mother satellite, magnitude tension_n (zero when slack or released)."""
         a, tension = self.alpha_rad, self.tension_n
         return (tension * math.cos(a), tension * math.sin(a), 0.0)
-
-    def _outputs_for_turning_point(self):
-        return (self.t, self.alpha_rad, self.alpha_rate_rad_s, self.true_anomaly_rad,
-                self.length_m)
 
     def _detect_turning_point(self, previous) -> None:
         t0, a0, r0, th0, l0 = previous
@@ -314,16 +312,15 @@ class PlantSimulator:
 
 
 def _rk4(f, y, rate, h):
+    """One classical RK4 step of dy/dt = f(y, rate) (plain lists: a state has 4 or 6 floats)."""
+    h2 = 0.5 * h
     k1 = f(y, rate)
-    y2 = [a + 0.5 * h * b for a, b in zip(y, k1, strict=True)]
-    k2 = f(y2, rate)
-    y3 = [a + 0.5 * h * b for a, b in zip(y, k2, strict=True)]
-    k3 = f(y3, rate)
-    y4 = [a + h * b for a, b in zip(y, k3, strict=True)]
-    k4 = f(y4, rate)
+    k2 = f([a + h2 * b for a, b in zip(y, k1, strict=False)], rate)
+    k3 = f([a + h2 * b for a, b in zip(y, k2, strict=False)], rate)
+    k4 = f([a + h * b for a, b in zip(y, k3, strict=False)], rate)
     h6 = h / 6.0
     return [a + h6 * (b + 2.0 * (c + d) + e)
-            for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True)]
+            for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=False)]
 
 
 def _rk4_theta(orbit, theta, h):

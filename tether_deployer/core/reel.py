@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from .control import braking_rate_mps
 
@@ -55,9 +56,8 @@ class ReelLimits:
                    cfg.reel_length_max_m)
 
 
-@dataclass(frozen=True)
-class ReelStep:
-    """What the reel did over one interval of advance()."""
+class ReelStep(NamedTuple):
+    """What the reel did over one interval of advance() (a tuple: made once per RK4 substep)."""
 
     rate_mps: float  # mean rate over the interval [m/s]: length change / h
     rate_end_mps: float  # rate at the end of the interval [m/s]
