@@ -189,3 +189,24 @@ def test_release_from_history_gives_the_same_record_as_releasing_then():
     assert state["alpha_rad"] == rec_now["alpha_rad"] and b.t == 106.0
     assert b.status != STATUS_RUNNING
     assert b.release() is rec_late  # a second release changes nothing
+
+
+@pytest.mark.parametrize("late_release", [False, True])
+def test_summary_mode_keeps_bounded_memory_and_the_same_summary(late_release):
+    """record="summary" (what the nodes use) keeps the extrema and a short window instead of
+    every sample, and gives the summary of record=True exactly, also when a release decided
+    on an earlier sample cuts samples off."""
+    from tether_deployer.core.plant import PlantSimulator
+
+    cfg = MissionConfig(control_rate_hz=1.0, time_limit_orbits=0.6)
+    full, lean = PlantSimulator(cfg, record=True), PlantSimulator(cfg, record="summary",
+                                                                   history=64)
+    for plant in (full, lean):
+        for _ in range(3000):
+            plant.command_rate(-cfg.lambda_m * plant.alpha_rate_rad_s)
+            plant.step()
+        if late_release:
+            plant.release(at_step=plant.step_index - 20)
+    assert len(lean._window) <= 64 and not lean._samples
+    assert lean.summary() == full.summary()
+    assert full.summary() == full.result().summary()

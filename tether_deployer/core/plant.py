@@ -45,6 +45,8 @@ from .simulate import (
     STATUS_RELEASED,
     STATUS_TIME_LIMIT,
     MissionResult,
+    SampleExtrema,
+    mission_summary,
     release_record,
     turning_point_record,
 )
@@ -57,12 +59,14 @@ class PlantSimulator:
     """Dynamics + reel, stepped by one control period. All quantities SI, plain floats.
 
     cfg: MissionConfig; model: "reduced" or "full" (default cfg.model); dt: control period [s]
-    (default 1 / cfg.control_rate_hz); record: keep every sample for result(); history: how many
-    past samples release(at_step=...) can go back to.
+    (default 1 / cfg.control_rate_hz); record: True keeps every sample for result() (about
+    0.5 kB a step), "summary" only what summary() needs (the extrema, and the last `history`
+    samples, which a late release may still cut off), so a mission of millions of steps runs in
+    bounded memory; history: how many past samples release(at_step=...) can go back to.
     """
 
     def __init__(self, cfg: MissionConfig, model: str | None = None, dt: float | None = None,
-                 record: bool = False, history: int = 256):
+                 record: bool | str = False, history: int = 256):
         self.cfg = cfg
         self.model = model or cfg.model
         self.orbit = cfg.orbit
@@ -94,8 +98,14 @@ class PlantSimulator:
         self.saturated = False  # the reel saturated during the last step
         self._frozen: tuple[float, float, float] | None = None  # alpha, alpha_rate, length
         self._history: deque = deque(maxlen=max(1, int(history)))
-        self._record = record
+        if record not in (False, True, "summary"):
+            raise ValueError(f"record must be False, True or 'summary', got {record!r}")
+        self._record = record is True
+        self._summarize = record == "summary"
         self._samples: list[tuple] = []
+        self._window: deque = deque()  # "summary": the samples not yet folded into _extrema
+        self._window_size = max(1, int(history))
+        self._extrema: SampleExtrema | None = None
         self._update_outputs()
         self._history.append((0, 0.0, tuple(self.y), 0.0))
 
@@ -213,6 +223,8 @@ class PlantSimulator:
         if self._record:
             while self._samples and self._samples[-1][0] > step:
                 self._samples.pop()
+        while self._window and self._window[-1][0] > step:
+            self._window.pop()
         self.turning_points = [tp for tp in self.turning_points if tp["time_s"] <= t]
         if self.hold_info is not None and self.hold_info["time_s"] > t:
             self.hold_info = None  # commanded after the state the release was decided on
@@ -245,6 +257,12 @@ class PlantSimulator:
         if self._record and self.attached:
             self._samples.append((self.step_index, self.t, self._y_tuple, rate, self.tension_n,
                                   self.amplitude_estimate_rad, self.length_m))
+        elif self._summarize and self.attached:
+            window = self._window
+            window.append((self.step_index, self.t, y[0], self.length_m, self.reel_length_m,
+                           self.tension_n, self.amplitude_estimate_rad))
+            if len(window) > self._window_size:  # old enough that no release can cut it off
+                self._extrema = _fold(self._extrema, window.popleft())
 
     def state(self) -> dict:
         """The current sample: every TetherState field except the header, as plain values."""
@@ -306,9 +324,32 @@ class PlantSimulator:
             turning_points=list(self.turning_points), hold=self.hold_info,
             release=self.release_info)
 
+    def summary(self) -> dict:
+        """MissionResult.summary() of the mission so far, up to the release: from result() with
+        record=True, from the running extrema with record="summary"."""
+        if self._record:
+            return self.result().summary()
+        if not self._summarize:
+            raise RuntimeError("summary() needs PlantSimulator(record=True or 'summary')")
+        extrema = None if self._extrema is None else SampleExtrema(**vars(self._extrema))
+        for sample in self._window:
+            extrema = _fold(extrema, sample)
+        status = self.status if self.status != STATUS_RUNNING else STATUS_TIME_LIMIT
+        return mission_summary(self.model, status, list(self.turning_points), self.hold_info,
+                               self.release_info, None, None, extrema)
+
     @property
     def time_limit_s(self) -> float:
         return self.cfg.time_limit_orbits * self.orbit.period_s
+
+
+def _fold(extrema: SampleExtrema | None, sample: tuple) -> SampleExtrema:
+    """extrema with one window sample (step, t, theta, length, reel length, tension, amplitude)
+    folded in."""
+    if extrema is None:
+        return SampleExtrema.of(*sample[1:])
+    extrema.add(*sample[1:])
+    return extrema
 
 
 def _rk4(f, y, rate, h):

@@ -72,27 +72,76 @@ class MissionResult:
 
     def summary(self) -> dict:
         """The summary printed by `simulate --json` (and, from the nodes, `mission --json`)."""
-        theta0 = self.theta_rad[0]
-        end_theta = self.release["theta_rad"] if self.release else self.theta_rad[-1]
-        return {
-            "model": self.model,
-            "status": self.status,
-            "turning_points": self.turning_points,
-            "librations": len(self.turning_points) // 2,
-            "hold": self.hold,
-            "release": self.release,
-            "deployed": self.deployed,
-            "stage1": self.stage1,
-            "length_min_m": float(self.length_m.min()),
-            "length_max_m": float(self.length_m.max()),
-            "reel_length_min_m": float(self.reel_length_m.min()),
-            "reel_length_max_m": float(self.reel_length_m.max()),
-            "tension_min_n": float(self.tension_n.min()),
-            "tension_max_n": float(self.tension_n.max()),
-            "amplitude_max_deg": float(np.degrees(self.amplitude_rad.max())),
-            "orbits": float((end_theta - theta0) / (2.0 * math.pi)),
-            "mission_time_s": float(self.time_s[-1] - self.time_s[0]),
-        }
+        return mission_summary(
+            self.model, self.status, self.turning_points, self.hold, self.release, self.deployed,
+            self.stage1, SampleExtrema(
+                float(self.time_s[0]), float(self.time_s[-1]), float(self.theta_rad[0]),
+                float(self.theta_rad[-1]), float(self.length_m.min()),
+                float(self.length_m.max()), float(self.reel_length_m.min()),
+                float(self.reel_length_m.max()), float(self.tension_n.min()),
+                float(self.tension_n.max()), float(self.amplitude_rad.max())))
+
+
+@dataclass
+class SampleExtrema:
+    """What a mission summary needs of its samples: first and last time and true anomaly, and
+    the ranges of length, reel length, tension and the amplitude estimate (SI)."""
+
+    time_first_s: float
+    time_last_s: float
+    theta_first_rad: float
+    theta_last_rad: float
+    length_min_m: float
+    length_max_m: float
+    reel_length_min_m: float
+    reel_length_max_m: float
+    tension_min_n: float
+    tension_max_n: float
+    amplitude_max_rad: float
+
+    @classmethod
+    def of(cls, t: float, theta: float, length: float, reel_length: float, tension: float,
+           amplitude: float) -> SampleExtrema:
+        return cls(t, t, theta, theta, length, length, reel_length, reel_length, tension,
+                   tension, amplitude)
+
+    def add(self, t: float, theta: float, length: float, reel_length: float, tension: float,
+            amplitude: float) -> None:
+        """Fold in one later sample."""
+        self.time_last_s, self.theta_last_rad = t, theta
+        self.length_min_m = min(self.length_min_m, length)
+        self.length_max_m = max(self.length_max_m, length)
+        self.reel_length_min_m = min(self.reel_length_min_m, reel_length)
+        self.reel_length_max_m = max(self.reel_length_max_m, reel_length)
+        self.tension_min_n = min(self.tension_min_n, tension)
+        self.tension_max_n = max(self.tension_max_n, tension)
+        self.amplitude_max_rad = max(self.amplitude_max_rad, amplitude)
+
+
+def mission_summary(model: str, status: str, turning_points: list, hold, release, deployed,
+                    stage1, extrema: SampleExtrema) -> dict:
+    """The mission summary, from the events and the samples' extrema (MissionResult.summary,
+    and PlantSimulator.summary for the nodes' long missions without every sample kept)."""
+    end_theta = release["theta_rad"] if release else extrema.theta_last_rad
+    return {
+        "model": model,
+        "status": status,
+        "turning_points": turning_points,
+        "librations": len(turning_points) // 2,
+        "hold": hold,
+        "release": release,
+        "deployed": deployed,
+        "stage1": stage1,
+        "length_min_m": extrema.length_min_m,
+        "length_max_m": extrema.length_max_m,
+        "reel_length_min_m": extrema.reel_length_min_m,
+        "reel_length_max_m": extrema.reel_length_max_m,
+        "tension_min_n": extrema.tension_min_n,
+        "tension_max_n": extrema.tension_max_n,
+        "amplitude_max_deg": math.degrees(extrema.amplitude_max_rad),
+        "orbits": float((end_theta - extrema.theta_first_rad) / (2.0 * math.pi)),
+        "mission_time_s": float(extrema.time_last_s - extrema.time_first_s),
+    }
 
 
 def turning_point_record(time_s: float, theta: float, alpha: float, length: float) -> dict:

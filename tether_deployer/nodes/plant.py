@@ -114,11 +114,12 @@ def plant_specs() -> dict:
 
 
 class PlantNode(Node):
-    """See the module docstring. record=True keeps every sample for sim.result()."""
+    """See the module docstring. record: core.plant.PlantSimulator's (True: every sample for
+    sim.result(); "summary": bounded memory, for sim.summary())."""
 
     NODE_NAME = "plant"
 
-    def __init__(self, *, record: bool = False, node_name: str = NODE_NAME, **kwargs):
+    def __init__(self, *, record: bool | str = False, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
         self.params = ParameterSet(self, plant_specs())
         self.params.on_change(self._on_params)

@@ -95,7 +95,7 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         # In lockstep the viewer topics (capsule position, tension) and /clock go out once per
         # simulated second: the loop runs ~850x real time and they are not part of it.
         aux_every = max(1, round(cfg.control_rate_hz)) if time_mode == LOCKSTEP else 1
-        plant = PlantNode(record=True, context=context, parameter_overrides=(
+        plant = PlantNode(record="summary", context=context, parameter_overrides=(
             mission_overrides(cfg, PLANT_KEYS) + common
             + [Parameter("lockstep_wait_subscribers", value=1 if relay else 2),
                Parameter("aux_every_steps", value=aux_every)]
@@ -159,10 +159,9 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         rclpy.try_shutdown(context=context)
 
     sim = plant.sim
-    result = sim.result()
-    result.stage1 = controller.sequencer.record(PHASE_BRAKE)  # the phases are the controller's
-    result.deployed = controller.sequencer.record(PHASE_HANDOVER)
-    summary = result.summary()
+    summary = sim.summary()
+    summary["stage1"] = controller.sequencer.record(PHASE_BRAKE)  # the phases: the controller's
+    summary["deployed"] = controller.sequencer.record(PHASE_HANDOVER)
     if not done.done():
         summary["status"] = "wall_timeout"
     elif sim.status == STATUS_RUNNING:
