@@ -93,3 +93,22 @@ def test_the_bag_shows_the_phases_and_a_hand_over_without_a_jump(recorded):
     rep = report(path)
     for key in ("status", "release", "hold", "turning_points", "orbits", "stage1", "deployed"):
         assert cli.to_json(rep[key]) == cli.to_json(summary[key]), key
+
+
+def test_a_deployment_in_real_time_runs_its_phases_and_releases():
+    """Real-time mode (wall timers, speedup 300, commands applied on arrival): a shortened
+    dynamic deployment (1.5 km stage 1, 8 km, 4 m/s) runs its phases off the states' stamps and
+    releases like the lockstep loop (to within a few control periods: real time is not
+    deterministic)."""
+    from tether_deployer.nodes.runner import run_mission
+
+    cfg = load(CONFIGS["dynamic"]).replace(
+        control_rate_hz=1.0, deploy_stage1_length_m=1500.0, initial_length_m=8000.0,
+        deploy_speed_max_mps=4.0, target_amplitude_deg=30.0, lambda_m=300.0)
+    ref = run_sampled_mission(cfg).summary()
+    got = run_mission(cfg, time_mode="realtime", speedup=300.0, wall_timeout_s=120.0)
+    assert got["status"] == "released"
+    for key in ("stage1", "deployed"):
+        assert got[key]["time_s"] == pytest.approx(ref[key]["time_s"], abs=10.0), key
+    assert got["release"]["amplitude_deg"] >= cfg.target_amplitude_deg
+    assert got["release"]["theta_rad"] == pytest.approx(ref["release"]["theta_rad"], abs=0.02)
