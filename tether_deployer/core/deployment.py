@@ -37,7 +37,7 @@ over in rate mode, with the command blended from the brake's stopping profile in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from .control import SwingController, braking_rate_mps
 from .models import radial_tidal_and_centripetal
@@ -91,10 +91,9 @@ def brake_force_n(capsule_mass_kg: float, n2: float, theta_dot: float, alpha: fl
     return min(force_max_n, max(force_min_n, force))
 
 
-@dataclass
-class Command:
+class Command(NamedTuple):
     """One reel command: mode (core.reel MODE_RATE / MODE_HOLD / MODE_BRAKE), the rate [m/s]
-    in MODE_RATE and the brake force [N] in MODE_BRAKE."""
+    in MODE_RATE and the brake force [N] in MODE_BRAKE (a tuple: one per control step)."""
 
     mode: int
     reel_rate_mps: float = 0.0

@@ -169,13 +169,16 @@ class Reel:
         else:
             target = self.command_mps
             rate_limited = self.command_rate_limited
-            # Cap the target so that the reel can still stop at a length limit.
-            cap_out = math.sqrt(2.0 * a * max(0.0, lim.length_max_m - length_m))
-            cap_in = -math.sqrt(2.0 * a * max(0.0, length_m - lim.length_min_m))
-            if target > cap_out:
-                target, length_limited = cap_out, True
-            elif target < cap_in:
-                target, length_limited = cap_in, True
+            # Cap the target so that the reel can still stop at a length limit (only the limit
+            # it moves toward can cap it).
+            if target > 0.0:
+                cap_out = math.sqrt(2.0 * a * max(0.0, lim.length_max_m - length_m))
+                if target > cap_out:
+                    target, length_limited = cap_out, True
+            elif target < 0.0:
+                cap_in = -math.sqrt(2.0 * a * max(0.0, length_m - lim.length_min_m))
+                if target < cap_in:
+                    target, length_limited = cap_in, True
             mean, v1, accel_limited = _ramp(v0, target, a, h)
         # End stop: never cross a length limit within the interval.
         new_length = length_m + mean * h
