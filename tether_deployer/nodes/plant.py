@@ -280,18 +280,16 @@ class PlantNode(Node):
         Each goes out only while it has a subscriber: a volatile topic nobody is matched to
         would drop the sample anyway, and building and serializing it for nobody cost a few per
         cent of the lockstep loop (counted in `published` only when sent)."""
-        if self._position_pub.get_subscription_count():
-            p = self._position_msg
-            p.header.stamp = m.header.stamp
-            p.point.x, p.point.y, p.point.z = s.capsule_position_m()
-            self._position_pub.publish(p)
-            self.published["capsule_position"] += 1
-        if self._tension_pub.get_subscription_count():
-            f = self._tension_msg
-            f.header.stamp = m.header.stamp
-            f.vector.x, f.vector.y, f.vector.z = s.tension_vector_n()
-            self._tension_pub.publish(f)
-            self.published["tension"] += 1
+        for pub, msg, vector, values, key in (
+                (self._position_pub, self._position_msg, "point", s.capsule_position_m,
+                 "capsule_position"),
+                (self._tension_pub, self._tension_msg, "vector", s.tension_vector_n, "tension")):
+            if pub.get_subscription_count():
+                msg.header.stamp = m.header.stamp
+                xyz = getattr(msg, vector)
+                xyz.x, xyz.y, xyz.z = values()
+                pub.publish(msg)
+                self.published[key] += 1
         if self._clock_pub is not None and self._clock_pub.get_subscription_count():
             self._clock_msg.clock = m.header.stamp
             self._clock_pub.publish(self._clock_msg)
