@@ -15,6 +15,7 @@ The mission is short: 0.5 Hz control, from 60 deg to a 65 deg target (release ne
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import random
@@ -25,6 +26,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 
 from ..core.config import MissionConfig
 
@@ -413,53 +415,65 @@ def _process_params() -> dict:
     return {**SHORT, "time_mode": "realtime", "speedup": PROCESS_SPEEDUP}
 
 
+@contextlib.contextmanager
+def _processes(row: Row, workdir: Path | None):
+    """The three nodes as processes and a watcher on a free domain, for a kill-and-restart
+    scenario. Yields a namespace (mission, watcher); once the body is done the processes are
+    stopped with SIGINT, and it gets codes (exit codes) and logs (each node's log text, read
+    before a temporary folder goes), and the row its wall time, the release checks and the
+    clean-exit check."""
+    with tempfile.TemporaryDirectory() as tmp:
+        w = free_watcher()
+        m = ProcessMission(workdir or Path(tmp), _process_params(), w.domain)
+        run = SimpleNamespace(mission=m, watcher=w, codes={}, logs={})
+        start = time.monotonic()
+        try:
+            for n in NODES:
+                m.start(n)
+            yield run
+        finally:
+            run.codes = m.stop()
+            w.close()
+            run.logs = {n: m.log(n) for n in NODES}
+        row.wall_s = time.monotonic() - start
+    _process_release_checks(row, w)
+    row.check("clean exit (SIGINT)", all(c == 0 for c in run.codes.values()))
+
+
 def kill_controller(workdir: Path | None = None) -> Row:
     row = Row("controller killed (SIGKILL) and restarted", f"processes, realtime "
               f"x{PROCESS_SPEEDUP:g}",
               "SIGKILL the controller 100 steps after it began to command, restart it",
               "plant watchdog holds the reel within 3 control periods; restarted controller "
               "resumes; released once at the vertical")
-    with tempfile.TemporaryDirectory() as tmp:
-        wd = workdir or Path(tmp)
-        w = free_watcher()
-        m = ProcessMission(wd, _process_params(), w.domain)
-        start = time.monotonic()
-        try:
-            for n in NODES:
-                m.start(n)
-            # Kill it once it commands the reel (it pumps: the reel moves) for 100 steps.
-            row.check("controller commanding", w.spin_until(
-                lambda: any(s[0] != 0.0 for s in w.states.values()), 60))
-            first = w.newest
-            w.spin_until(lambda: w.newest >= first + 100, 30)
-            m.kill("controller")
-            killed_at = w.newest
-            # Braking from at most 3 m/s at 0.05 m/s^2: 60 s = 30 steps; 3 for the timeout.
-            row.check("reel at rest within timeout + braking (40 steps)",
-                      w.spin_until(lambda: w.newest >= killed_at + 40, 30)
-                      and all(w.states[k][0] == 0.0 for k in range(killed_at + 40,
-                                                                  w.newest + 1)
-                              if k in w.states))
-            m.start("controller")
-            row.check("released", w.spin_until(w.released, 90))
-            w.spin_until(lambda: False, 1.0)
-        finally:
-            codes = m.stop()
-            w.close()
-        row.wall_s = time.monotonic() - start
-        plant_log = m.log("plant")
-        trips = [int(ln.split(" at step ")[1].split(":")[0]) for ln in plant_log.splitlines()
-                 if "watchdog: no valid reel command" in ln]
-        after = [k for k in trips if killed_at <= k]
-        row.check("watchdog tripped within 3 periods of the kill (+10 steps of latency)",
-                  bool(after) and after[0] <= killed_at + 3 + 10)
-        row.check("commands resumed logged", "reel commands resumed" in plant_log)
-        _process_release_checks(row, w)
-        row.check("clean exit (SIGINT)", all(c == 0 for c in codes.values()))
-        row.outcome = (_exit_codes_text(codes)
-                       + f"killed when the watcher saw step {killed_at}; plant watchdog tripped at "
-                       f"step {after[0] if after else None}, commands resumed after the "
-                       "restart; " + _process_release_text(w))
+    with _processes(row, workdir) as run:
+        m, w = run.mission, run.watcher
+        # Kill it once it commands the reel (it pumps: the reel moves) for 100 steps.
+        row.check("controller commanding", w.spin_until(
+            lambda: any(s[0] != 0.0 for s in w.states.values()), 60))
+        first = w.newest
+        w.spin_until(lambda: w.newest >= first + 100, 30)
+        m.kill("controller")
+        killed_at = w.newest
+        # Braking from at most 3 m/s at 0.05 m/s^2: 60 s = 30 steps; 3 for the timeout.
+        row.check("reel at rest within timeout + braking (40 steps)",
+                  w.spin_until(lambda: w.newest >= killed_at + 40, 30)
+                  and all(w.states[k][0] == 0.0 for k in range(killed_at + 40, w.newest + 1)
+                          if k in w.states))
+        m.start("controller")
+        row.check("released", w.spin_until(w.released, 90))
+        w.spin_until(lambda: False, 1.0)
+    plant_log = run.logs["plant"]
+    trips = [int(ln.split(" at step ")[1].split(":")[0]) for ln in plant_log.splitlines()
+             if "watchdog: no valid reel command" in ln]
+    after = [k for k in trips if killed_at <= k]
+    row.check("watchdog tripped within 3 periods of the kill (+10 steps of latency)",
+              bool(after) and after[0] <= killed_at + 3 + 10)
+    row.check("commands resumed logged", "reel commands resumed" in plant_log)
+    row.outcome = (_exit_codes_text(run.codes)
+                   + f"killed when the watcher saw step {killed_at}; plant watchdog tripped at "
+                   f"step {after[0] if after else None}, commands resumed after the "
+                   "restart; " + _process_release_text(w))
     return row
 
 
@@ -470,36 +484,22 @@ def kill_release_logic(workdir: Path | None = None) -> Row:
               "restart again",
               "released once at the vertical; the node restarted after the release recovers "
               "'released' from the plant state and never fires")
-    with tempfile.TemporaryDirectory() as tmp:
-        wd = workdir or Path(tmp)
-        w = free_watcher()
-        m = ProcessMission(wd, _process_params(), w.domain)
-        start = time.monotonic()
-        try:
-            for n in NODES:
-                m.start(n)
-            row.check("mission running", w.spin_until(
-                lambda: w.newest >= 100 and "release logic active" in m.log("release_logic"),
-                60))
-            m.kill("release_logic")
-            m.start("release_logic")
-            row.check("released", w.spin_until(w.released, 90))
-            w.spin_until(lambda: False, 1.0)
-            m.kill("release_logic")
-            m.start("release_logic")
-            w.spin_until(lambda: "will not fire" in m.log("release_logic"), 30)
-            w.spin_until(lambda: False, 2.0)
-        finally:
-            codes = m.stop()
-            w.close()
-        row.wall_s = time.monotonic() - start
-        row.check("restarted node recovered the release",
-                  "will not fire" in m.log("release_logic"))
-        _process_release_checks(row, w)
-        row.check("clean exit (SIGINT)", all(c == 0 for c in codes.values()))
-        row.outcome = _exit_codes_text(codes) + _process_release_text(w) + "; after restart: " + (
-            "recovered, did not fire" if "will not fire" in m.log("release_logic")
-            else "NOT recovered")
+    with _processes(row, workdir) as run:
+        m, w = run.mission, run.watcher
+        row.check("mission running", w.spin_until(
+            lambda: w.newest >= 100 and "release logic active" in m.log("release_logic"), 60))
+        m.kill("release_logic")
+        m.start("release_logic")
+        row.check("released", w.spin_until(w.released, 90))
+        w.spin_until(lambda: False, 1.0)
+        m.kill("release_logic")
+        m.start("release_logic")
+        w.spin_until(lambda: "will not fire" in m.log("release_logic"), 30)
+        w.spin_until(lambda: False, 2.0)
+    recovered = "will not fire" in run.logs["release_logic"]
+    row.check("restarted node recovered the release", recovered)
+    row.outcome = (_exit_codes_text(run.codes) + _process_release_text(w) + "; after restart: "
+                   + ("recovered, did not fire" if recovered else "NOT recovered"))
     return row
 
 
