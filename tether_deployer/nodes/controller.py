@@ -222,6 +222,7 @@ class ControllerNode(LifecycleNode):
 
     def _on_params(self, changed: set[str]) -> None:
         cfg = self.params.mission_config()
+        self.sequencer.cfg = cfg  # the deployment laws' rate limit (the rest is read-only)
         self.law.lambda_m = cfg.lambda_m
         self.law.target_amplitude_rad = cfg.target_amplitude_rad
         self.law.rate_limit_mps = cfg.reel_rate_max_mps
