@@ -207,6 +207,6 @@ def test_summary_mode_keeps_bounded_memory_and_the_same_summary(late_release):
             plant.step()
         if late_release:
             plant.release(at_step=plant.step_index - 20)
-    assert len(lean._window) <= 64 and not lean._samples
+    assert len(lean._window) <= 2 * 64 and not lean._samples  # folded in halves
     assert lean.summary() == full.summary()
     assert full.summary() == full.result().summary()

@@ -60,9 +60,10 @@ class PlantSimulator:
 
     cfg: MissionConfig; model: "reduced" or "full" (default cfg.model); dt: control period [s]
     (default 1 / cfg.control_rate_hz); record: True keeps every sample for result() (about
-    0.5 kB a step), "summary" only what summary() needs (the extrema, and the last `history`
-    samples, which a late release may still cut off), so a mission of millions of steps runs in
-    bounded memory; history: how many past samples release(at_step=...) can go back to.
+    0.5 kB a step), "summary" only what summary() needs (the extrema, and the last `history` to
+    2 `history` samples, which a late release may still cut off), so a mission of millions of
+    steps runs in bounded memory; history: how many past samples release(at_step=...) can go
+    back to.
     """
 
     def __init__(self, cfg: MissionConfig, model: str | None = None, dt: float | None = None,
@@ -103,7 +104,7 @@ class PlantSimulator:
         self._record = record is True
         self._summarize = record == "summary"
         self._samples: list[tuple] = []
-        self._window: deque = deque()  # "summary": the samples not yet folded into _extrema
+        self._window: list[tuple] = []  # "summary": the samples not yet folded into _extrema
         self._window_size = max(1, int(history))
         self._extrema: SampleExtrema | None = None
         self._update_outputs()
@@ -261,8 +262,10 @@ class PlantSimulator:
             window = self._window
             window.append((self.step_index, self.t, y[0], self.length_m, self.reel_length_m,
                            self.tension_n, self.amplitude_estimate_rad))
-            if len(window) > self._window_size:  # old enough that no release can cut it off
-                self._extrema = _fold(self._extrema, window.popleft())
+            if len(window) > 2 * self._window_size:  # fold the older half in one go: those
+                old = window[:-self._window_size]   # are too old for a release to cut off
+                del window[:-self._window_size]
+                self._extrema = _fold(self._extrema, old)
 
     def state(self) -> dict:
         """The current sample: every TetherState field except the header, as plain values."""
@@ -332,8 +335,8 @@ class PlantSimulator:
         if not self._summarize:
             raise RuntimeError("summary() needs PlantSimulator(record=True or 'summary')")
         extrema = None if self._extrema is None else SampleExtrema(**vars(self._extrema))
-        for sample in self._window:
-            extrema = _fold(extrema, sample)
+        if self._window:
+            extrema = _fold(extrema, self._window)
         status = self.status if self.status != STATUS_RUNNING else STATUS_TIME_LIMIT
         return mission_summary(self.model, status, list(self.turning_points), self.hold_info,
                                self.release_info, None, None, extrema)
@@ -343,12 +346,20 @@ class PlantSimulator:
         return self.cfg.time_limit_orbits * self.orbit.period_s
 
 
-def _fold(extrema: SampleExtrema | None, sample: tuple) -> SampleExtrema:
-    """extrema with one window sample (step, t, theta, length, reel length, tension, amplitude)
-    folded in."""
+def _fold(extrema: SampleExtrema | None, samples: list[tuple]) -> SampleExtrema:
+    """extrema with window samples (step, t, theta, length, reel length, tension, amplitude)
+    folded in (min and max over the batch at C speed, not a Python call per sample)."""
+    _step, t, theta, _l, _rl, _tn, _amp = samples[-1]
+    columns = list(zip(*samples, strict=True))
+    batch = SampleExtrema(samples[0][1], t, samples[0][2], theta, min(columns[3]),
+                          max(columns[3]), min(columns[4]), max(columns[4]), min(columns[5]),
+                          max(columns[5]), max(columns[6]))
     if extrema is None:
-        return SampleExtrema.of(*sample[1:])
-    extrema.add(*sample[1:])
+        return batch
+    extrema.add(batch.time_last_s, batch.theta_last_rad, batch.length_min_m,
+                batch.reel_length_min_m, batch.tension_min_n, batch.amplitude_max_rad)
+    extrema.add(batch.time_last_s, batch.theta_last_rad, batch.length_max_m,
+                batch.reel_length_max_m, batch.tension_max_n, batch.amplitude_max_rad)
     return extrema
 
 
