@@ -286,16 +286,16 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     def reel_rate(t, y) -> float:
         """Deployment law, then the swing law (blended in over the hand-over window); in hold
         the reel brakes to rest at its deceleration limit."""
-        if phase["stage"] == "static":
-            return static_rate(y)
-        if phase["stage"] == "brake":
-            return dyn.brake_payout_rate_mps(y, brake_force(y))
-        if phase["pump"]:
+        if phase["pump"]:  # first: most of the mission, called on every evaluation
             law = swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps)
             if phase["handover_t"] is None:
                 return law
             w = handover_weight(t - phase["handover_t"], cfg.handover_s)
             return law if w >= 1.0 else (1.0 - w) * deploy_rate(t, y) + w * law
+        if phase["stage"] == "static":
+            return static_rate(y)
+        if phase["stage"] == "brake":
+            return dyn.brake_payout_rate_mps(y, brake_force(y))
         return braking_rate_mps(phase["hold_rate"], cfg.reel_accel_max_mps2, t - phase["hold_t"])
 
     def reel_accel(t, y, rate) -> float:
