@@ -91,6 +91,30 @@ def brake_force_n(capsule_mass_kg: float, n2: float, theta_dot: float, alpha: fl
     return min(force_max_n, max(force_min_n, force))
 
 
+def static_target_m(cfg) -> float:
+    """Where a config's static law deploys to: stage 1 of a dynamic deployment, else L."""
+    return cfg.deploy_stage1_length_m if cfg.deployment == "dynamic" else cfg.initial_length_m
+
+
+def static_law_rate_mps(cfg, omega: float, reel_length_m: float) -> float:
+    """static_deployment_rate_mps with a config's gains, target and rate limit."""
+    return static_deployment_rate_mps(reel_length_m, static_target_m(cfg), omega,
+                                      cfg.deploy_rate_gain, cfg.deploy_approach_gain,
+                                      cfg.reel_rate_max_mps)
+
+
+def brake_stage_force_n(cfg, stage_start: tuple[float, float], reel_length_m: float,
+                        n2: float, theta_dot: float, alpha: float, alpha_rate: float,
+                        length_m: float, length_rate_mps: float) -> float:
+    """The brake law of a config's brake stage (stage_start: its start length and speed):
+    reference_speed_mps into brake_force_n."""
+    reference = reference_speed_mps(reel_length_m, *stage_start, cfg.initial_length_m,
+                                    cfg.deploy_speed_max_mps, cfg.deploy_accel_mps2)
+    return brake_force_n(cfg.capsule_mass_kg, n2, theta_dot, alpha, alpha_rate, length_m,
+                         length_rate_mps, reference, cfg.deploy_brake_gain_per_s,
+                         cfg.brake_force_min_n, cfg.brake_force_max_n)
+
+
 class Command(NamedTuple):
     """One reel command: mode (core.reel MODE_RATE / MODE_HOLD / MODE_BRAKE), the rate [m/s]
     in MODE_RATE and the brake force [N] in MODE_BRAKE (a tuple: one per control step)."""
@@ -146,15 +170,8 @@ class MissionSequencer:
         """The transition into phase (the first), or None."""
         return next((t for t in self.transitions if t["phase"] == phase), None)
 
-    def _static_target_m(self) -> float:
-        cfg = self.cfg
-        return cfg.deploy_stage1_length_m if cfg.deployment == "dynamic" else cfg.initial_length_m
-
     def _static_rate(self, reel_length_m: float) -> float:
-        cfg = self.cfg
-        return static_deployment_rate_mps(reel_length_m, self._static_target_m(), self.omega,
-                                          cfg.deploy_rate_gain, cfg.deploy_approach_gain,
-                                          cfg.reel_rate_max_mps)
+        return static_law_rate_mps(self.cfg, self.omega, reel_length_m)
 
     def _deployment_rate(self, time_s: float, reel_length_m: float) -> float:
         """During the hand-over: what the deployment alone would command now."""
@@ -170,19 +187,15 @@ class MissionSequencer:
         if not self.swing.enabled:
             return Command(MODE_HOLD)  # disabled: hold the reel in every phase
         if self.phase == PHASE_STATIC:
-            if reel_length_m < self._static_target_m() - cfg.handover_length_m:
+            if reel_length_m < static_target_m(cfg) - cfg.handover_length_m:
                 return Command(MODE_RATE, self._static_rate(reel_length_m))
             self._enter(PHASE_BRAKE if cfg.deployment == "dynamic" else PHASE_HANDOVER, time_s,
                         reel_length_m, reel_rate_mps)
         if self.phase == PHASE_BRAKE:
             if reel_length_m < cfg.initial_length_m - cfg.handover_length_m:
-                reference = reference_speed_mps(reel_length_m, *self.stage_start,
-                                                cfg.initial_length_m, cfg.deploy_speed_max_mps,
-                                                cfg.deploy_accel_mps2)
-                force = brake_force_n(cfg.capsule_mass_kg, self.mu / orbit_radius_m**3,
-                                      theta_dot, alpha, alpha_rate, length_m, length_rate_mps,
-                                      reference, cfg.deploy_brake_gain_per_s,
-                                      cfg.brake_force_min_n, cfg.brake_force_max_n)
+                force = brake_stage_force_n(cfg, self.stage_start, reel_length_m,
+                                            self.mu / orbit_radius_m**3, theta_dot, alpha,
+                                            alpha_rate, length_m, length_rate_mps)
                 return Command(MODE_BRAKE, brake_force_n=force)
             self._enter(PHASE_HANDOVER, time_s, reel_length_m, reel_rate_mps)
         hold, law = self.swing.command(alpha_rate, amplitude_rad)

@@ -356,10 +356,7 @@ def _fold(extrema: SampleExtrema | None, samples: list[tuple]) -> SampleExtrema:
                           max(columns[5]), max(columns[6]))
     if extrema is None:
         return batch
-    extrema.add(batch.time_last_s, batch.theta_last_rad, batch.length_min_m,
-                batch.reel_length_min_m, batch.tension_min_n, batch.amplitude_max_rad)
-    extrema.add(batch.time_last_s, batch.theta_last_rad, batch.length_max_m,
-                batch.reel_length_max_m, batch.tension_max_n, batch.amplitude_max_rad)
+    extrema.merge(batch)
     return extrema
 
 

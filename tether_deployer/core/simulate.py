@@ -27,10 +27,10 @@ from .averaging import amplitude_estimate_rad, amplitude_x
 from .config import MissionConfig
 from .control import braking_rate_mps, swing_law_rate_mps
 from .deployment import (
-    brake_force_n,
+    brake_stage_force_n,
     handover_weight,
-    reference_speed_mps,
-    static_deployment_rate_mps,
+    static_law_rate_mps,
+    static_target_m,
 )
 from .entry import entry_interface
 from .models import make_dynamics
@@ -99,23 +99,16 @@ class SampleExtrema:
     tension_max_n: float
     amplitude_max_rad: float
 
-    @classmethod
-    def of(cls, t: float, theta: float, length: float, reel_length: float, tension: float,
-           amplitude: float) -> SampleExtrema:
-        return cls(t, t, theta, theta, length, length, reel_length, reel_length, tension,
-                   tension, amplitude)
-
-    def add(self, t: float, theta: float, length: float, reel_length: float, tension: float,
-            amplitude: float) -> None:
-        """Fold in one later sample."""
-        self.time_last_s, self.theta_last_rad = t, theta
-        self.length_min_m = min(self.length_min_m, length)
-        self.length_max_m = max(self.length_max_m, length)
-        self.reel_length_min_m = min(self.reel_length_min_m, reel_length)
-        self.reel_length_max_m = max(self.reel_length_max_m, reel_length)
-        self.tension_min_n = min(self.tension_min_n, tension)
-        self.tension_max_n = max(self.tension_max_n, tension)
-        self.amplitude_max_rad = max(self.amplitude_max_rad, amplitude)
+    def merge(self, later: SampleExtrema) -> None:
+        """Fold in the extrema of later samples."""
+        self.time_last_s, self.theta_last_rad = later.time_last_s, later.theta_last_rad
+        self.length_min_m = min(self.length_min_m, later.length_min_m)
+        self.length_max_m = max(self.length_max_m, later.length_max_m)
+        self.reel_length_min_m = min(self.reel_length_min_m, later.reel_length_min_m)
+        self.reel_length_max_m = max(self.reel_length_max_m, later.reel_length_max_m)
+        self.tension_min_n = min(self.tension_min_n, later.tension_min_n)
+        self.tension_max_n = max(self.tension_max_n, later.tension_max_n)
+        self.amplitude_max_rad = max(self.amplitude_max_rad, later.amplitude_max_rad)
 
 
 def mission_summary(model: str, status: str, turning_points: list, hold, release, deployed,
@@ -250,8 +243,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         raise ValueError(f"model: deployment 'dynamic' needs the full model (the brake acts "
                          f"through the tether's tension), got {model!r}")
     deploying = cfg.deployment != "none"
-    static_target = (cfg.deploy_stage1_length_m if cfg.deployment == "dynamic"
-                     else cfg.initial_length_m)
+    static_target = static_target_m(cfg)
     # stage: "static" (the static law), "brake" (dynamic stage 2) or None once deployed; pump:
     # the swing law (blended in from handover_t on); neither: hold. tp_offset: turning points
     # before the final phase do not count as its librations.
@@ -264,16 +256,12 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                "stage1": None}
 
     def static_rate(y) -> float:
-        return static_deployment_rate_mps(y[reel], static_target, omega, cfg.deploy_rate_gain,
-                                          cfg.deploy_approach_gain, cfg.reel_rate_max_mps)
+        return static_law_rate_mps(cfg, omega, y[reel])
 
     def brake_force(y) -> float:
         r, _r_dot, theta_dot, _ = orbit.kinematics(y[0])
-        reference = reference_speed_mps(y[reel], *phase["brake_start"], cfg.initial_length_m,
-                                        cfg.deploy_speed_max_mps, cfg.deploy_accel_mps2)
-        return brake_force_n(cfg.capsule_mass_kg, mu / r**3, theta_dot, y[1], y[2], y[3], y[4],
-                             reference, cfg.deploy_brake_gain_per_s, cfg.brake_force_min_n,
-                             cfg.brake_force_max_n)
+        return brake_stage_force_n(cfg, phase["brake_start"], y[reel], mu / r**3, theta_dot,
+                                   y[1], y[2], y[3], y[4])
 
     def deploy_rate(t, y) -> float:
         """What the deployment alone would command during the hand-over: the static law, or
