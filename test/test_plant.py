@@ -17,6 +17,8 @@ from tether_deployer.core.plant import (
     LONGITUDINAL_STEP_LIMIT,
     STATUS_RUNNING,
     PlantSimulator,
+    _rk4,
+    _rk4_6,
     run_sampled_mission,
 )
 from tether_deployer.core.reel import MODE_HOLD, Reel, ReelLimits
@@ -105,6 +107,28 @@ def test_substeps_resolve_the_longitudinal_mode():
     assert plant.dt / n * omega <= LONGITUDINAL_STEP_LIMIT
     assert plant.dt / (n - 1) * omega > LONGITUDINAL_STEP_LIMIT  # and no more than needed
     assert PlantSimulator(MissionConfig(control_rate_hz=10.0)).substeps() == 1
+
+
+def test_substeps_fast_path_equals_the_formula_at_every_length():
+    """One substep from _one_substep_length_m up: the same count as the formula, whose
+    minimal-count property the test above checks, at lengths around the threshold and far off."""
+    plant = PlantSimulator(MissionConfig(control_rate_hz=1.0))
+    threshold = plant._one_substep_length_m
+    for length in [1.0, 50.0, threshold * 0.999, threshold, threshold * 1.001, 25000.0, 6.0e4]:
+        plant.length_m = length
+        omega = math.sqrt(plant._stiffness_per_mass / max(length, 1.0))
+        expected = max(1, math.ceil(plant.dt * omega / LONGITUDINAL_STEP_LIMIT - 1e-12))
+        assert plant.substeps() == expected, length
+
+
+def test_rk4_written_out_for_six_states_equals_the_loop_bit_for_bit():
+    plant = PlantSimulator(MissionConfig(model="full"))
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        y = list(plant.y + rng.normal(0.0, 1.0, 6) * [1.0, 0.5, 1e-3, 10.0, 0.1, 10.0])
+        rate, h = rng.uniform(-3.0, 3.0), rng.uniform(0.01, 1.0)
+        assert _rk4_6(plant.dyn.derivatives, y, rate, h) == _rk4(plant.dyn.derivatives, y,
+                                                                  rate, h)
 
 
 @pytest.mark.parametrize("model", ["reduced", "full"])

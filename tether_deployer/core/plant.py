@@ -77,6 +77,10 @@ class PlantSimulator:
             raise ValueError(f"dt must be finite and > 0, got {dt}")
         self.reel = Reel(ReelLimits.from_config(cfg))
         self._stiffness_per_mass = cfg.tether_stiffness_n / cfg.capsule_mass_kg
+        # substeps() is 1 from this stretched length up (most missions, always)
+        self._one_substep_length_m = self._stiffness_per_mass * (
+            self.dt / LONGITUDINAL_STEP_LIMIT) ** 2
+        self._rk4 = _rk4_6 if self.dyn.n_states == 6 else _rk4
         self._reel_index = self.dyn.REEL
         self._mu = self.orbit.mu_m3_s2
         self.t = 0.0
@@ -137,6 +141,8 @@ class PlantSimulator:
     def substeps(self) -> int:
         """Number of RK4 substeps for the next step (from the current stretched length)."""
         length = max(self.length_m, 1.0)
+        if length >= self._one_substep_length_m:
+            return 1
         omega = math.sqrt(self._stiffness_per_mass / length)
         return max(1, math.ceil(self.dt * omega / LONGITUDINAL_STEP_LIMIT - 1e-12))
 
@@ -157,7 +163,7 @@ class PlantSimulator:
             def f(state, _rate):
                 return dyn.derivatives(state, dyn.brake_payout_rate_mps(state, force))
             for _ in range(n):
-                y = _rk4(f, y, 0.0, h)
+                y = self._rk4(f, y, 0.0, h)
             if y[ri] >= reel.limits.length_max_m:  # the tether ran out: end stop
                 y[ri] = reel.limits.length_max_m
                 length_limited = saturated = True
@@ -170,7 +176,7 @@ class PlantSimulator:
                 saturated = saturated or rs.saturated
                 length_limited = length_limited or rs.length_limited
                 # Constant rate over the substep: RK4 integrates the reel length exactly.
-                y = _rk4(f, y, rs.rate_mps, h)
+                y = self._rk4(f, y, rs.rate_mps, h)
         else:
             ri = self._reel_index
             for _ in range(n):
@@ -370,6 +376,24 @@ def _rk4(f, y, rate, h):
     h6 = h / 6.0
     return [a + h6 * (b + 2.0 * (c + d) + e)
             for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=False)]
+
+
+def _rk4_6(f, y, rate, h):
+    """_rk4 written out for the full model's six states, bit for bit the same numbers
+    (test_plant checks it): the loops of _rk4 cost about half of a lockstep plant step."""
+    h2 = 0.5 * h
+    y0, y1, y2, y3, y4, y5 = y
+    a0, a1, a2, a3, a4, a5 = f(y, rate)
+    b0, b1, b2, b3, b4, b5 = f([y0 + h2 * a0, y1 + h2 * a1, y2 + h2 * a2, y3 + h2 * a3,
+                                y4 + h2 * a4, y5 + h2 * a5], rate)
+    c0, c1, c2, c3, c4, c5 = f([y0 + h2 * b0, y1 + h2 * b1, y2 + h2 * b2, y3 + h2 * b3,
+                                y4 + h2 * b4, y5 + h2 * b5], rate)
+    d0, d1, d2, d3, d4, d5 = f([y0 + h * c0, y1 + h * c1, y2 + h * c2, y3 + h * c3,
+                                y4 + h * c4, y5 + h * c5], rate)
+    h6 = h / 6.0
+    return [y0 + h6 * (a0 + 2.0 * (b0 + c0) + d0), y1 + h6 * (a1 + 2.0 * (b1 + c1) + d1),
+            y2 + h6 * (a2 + 2.0 * (b2 + c2) + d2), y3 + h6 * (a3 + 2.0 * (b3 + c3) + d3),
+            y4 + h6 * (a4 + 2.0 * (b4 + c4) + d4), y5 + h6 * (a5 + 2.0 * (b5 + c5) + d5)]
 
 
 def _rk4_theta(orbit, theta, h):
