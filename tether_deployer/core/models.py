@@ -162,6 +162,11 @@ class FullDynamics:
         self.capsule_mass_kg = capsule_mass_kg
         self._mu = orbit.mu_m3_s2
         self._stiffness, self._damping = tether.stiffness_n, tether.damping_n_s
+        # e = 0: theta_dot, theta_ddot and n2 are constants (no kinematics call per evaluation)
+        self._circular = None
+        if orbit._circular is not None:
+            r, _r_dot, theta_dot, theta_ddot = orbit._circular
+            self._circular = (theta_dot, theta_ddot, self._mu / (r * r * r))
 
     def derivatives(self, y, reel_rate: float) -> list[float]:
         """dy/dt: the two equations of the module docstring with the Kelvin-Voigt tension.
@@ -171,8 +176,11 @@ class FullDynamics:
         per control step (test_core_models checks that it equals those three, term for term).
         """
         theta, alpha, alpha_rate, length, length_rate, reel_length = y
-        r, _r_dot, theta_dot, theta_ddot = self.orbit.kinematics(theta)
-        n2 = self._mu / (r * r * r)
+        if self._circular is None:
+            r, _r_dot, theta_dot, theta_ddot = self.orbit.kinematics(theta)
+            n2 = self._mu / (r * r * r)
+        else:
+            theta_dot, theta_ddot, n2 = self._circular
         s, c = math.sin(alpha), math.cos(alpha)
         w = alpha_rate + theta_dot
         alpha_ddot = -theta_ddot - 2.0 * length_rate / length * w - 3.0 * n2 * s * c

@@ -54,7 +54,7 @@ from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 from ..core.control import SwingController
 from ..core.deployment import Command, MissionSequencer
-from ..core.reel import MODE_BRAKE, MODE_HOLD
+from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
 from .common import (
     AUTOSTART_SPEC,
     CLOCK_QOS,
@@ -351,11 +351,11 @@ class ControllerNode(LifecycleNode):
         c.sequence = self._sequence
         c.state_step = state_step
         if hold:
-            c.mode, c.reel_rate_mps, c.brake_force_n = ReelCommand.MODE_HOLD, 0.0, 0.0
+            c.mode, c.reel_rate_mps, c.brake_force_n = MODE_HOLD, 0.0, 0.0
         elif brake_force_n is not None:
-            c.mode, c.reel_rate_mps, c.brake_force_n = ReelCommand.MODE_BRAKE, 0.0, brake_force_n
+            c.mode, c.reel_rate_mps, c.brake_force_n = MODE_BRAKE, 0.0, brake_force_n
         else:
-            c.mode, c.reel_rate_mps, c.brake_force_n = ReelCommand.MODE_RATE, rate, 0.0
+            c.mode, c.reel_rate_mps, c.brake_force_n = MODE_RATE, rate, 0.0
         self._command_pub.publish(c)
         self._last_command_wall = time.monotonic()
         self.published["command"] += 1

@@ -43,7 +43,7 @@ from rosgraph_msgs.msg import Clock
 from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 from ..core.plant import STATUS_OVER_THE_TOP, PlantSimulator
-from ..core.reel import ReelLimits
+from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
 from .common import (
     CAPSULE_POSITION_TOPIC,
     CLOCK_QOS,
@@ -83,6 +83,7 @@ PLANT_KEYS = ("model", "initial_amplitude_deg", "initial_length_m", "capsule_mas
 
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
 LOCKSTEP_POLL_S = 0.02  # wall period of the lockstep start / resend check
+AUX_MATCH_REFRESH_S = 0.05  # wall period of asking the viewer topics for subscribers
 
 
 def plant_specs() -> dict:
@@ -172,6 +173,8 @@ class PlantNode(Node):
         self._tension_msg = Vector3Stamped()
         self._tension_msg.header.frame_id = ORBITAL_FRAME
         self._clock_msg = Clock()
+        self._aux_match_wall = 0.0  # next time the viewer topics' subscribers are counted
+        self._aux_matched = [False, False, False]
 
         if self.lockstep:
             self._timer = self.create_timer(LOCKSTEP_POLL_S, self._lockstep_tick)
@@ -279,18 +282,28 @@ class PlantNode(Node):
 
         Each goes out only while it has a subscriber: a volatile topic nobody is matched to
         would drop the sample anyway, and building and serializing it for nobody cost a few per
-        cent of the lockstep loop (counted in `published` only when sent)."""
-        for pub, msg, vector, values, key in (
-                (self._position_pub, self._position_msg, "point", s.capsule_position_m,
-                 "capsule_position"),
-                (self._tension_pub, self._tension_msg, "vector", s.tension_vector_n, "tension")):
-            if pub.get_subscription_count():
+        cent of the lockstep loop (counted in `published` only when sent). The subscriber
+        counts are asked again every AUX_MATCH_REFRESH_S of wall time (a count is about a
+        microsecond, a lockstep step 80)."""
+        now = time.monotonic()
+        if now >= self._aux_match_wall:
+            self._aux_match_wall = now + AUX_MATCH_REFRESH_S
+            self._aux_matched = [pub is not None and pub.get_subscription_count() > 0
+                                 for pub in (self._position_pub, self._tension_pub,
+                                             self._clock_pub)]
+        position, tension, clock = self._aux_matched
+        for matched, pub, msg, vector, values, key in (
+                (position, self._position_pub, self._position_msg, "point",
+                 s.capsule_position_m, "capsule_position"),
+                (tension, self._tension_pub, self._tension_msg, "vector", s.tension_vector_n,
+                 "tension")):
+            if matched:
                 msg.header.stamp = m.header.stamp
                 xyz = getattr(msg, vector)
                 xyz.x, xyz.y, xyz.z = values()
                 pub.publish(msg)
                 self.published[key] += 1
-        if self._clock_pub is not None and self._clock_pub.get_subscription_count():
+        if clock:
             self._clock_msg.clock = m.header.stamp
             self._clock_pub.publish(self._clock_msg)
             self.published["clock"] += 1
@@ -396,37 +409,41 @@ class PlantNode(Node):
 
     # -- subscriptions -----------------------------------------------------------------------------
     def _on_command(self, msg: ReelCommand) -> None:
-        if msg.sequence <= self._last_sequence:
+        # Every field read once (each is a property of the generated message): this is the
+        # lockstep loop's hot path.
+        sequence, mode, sim = msg.sequence, msg.mode, self.sim
+        if sequence <= self._last_sequence:
             self.rejected_commands += 1
-            self.get_logger().debug(f"reel command {msg.sequence} rejected: stale or repeated "
+            self.get_logger().debug(f"reel command {sequence} rejected: stale or repeated "
                                     f"(last {self._last_sequence})")
             return
-        if self.lockstep and not (self._awaiting and msg.state_step == self.sim.step_index):
+        if self.lockstep and not (self._awaiting and msg.state_step == sim.step_index):
             self.rejected_commands += 1  # answers a state already stepped past (or a resend)
-            if msg.mode == ReelCommand.MODE_HOLD and self.sim.attached:
+            if mode == MODE_HOLD and sim.attached:
                 # A hold is always safe: a deactivated controller's last word. Applied now
                 # (the next valid answer overrides it), the step still waits for its answer.
-                self._last_sequence = msg.sequence
-                self.sim.command_hold(record=False)
+                self._last_sequence = sequence
+                sim.command_hold(record=False)
             return
-        self._last_sequence = msg.sequence
-        if msg.mode == ReelCommand.MODE_HOLD:
-            self.sim.command_hold()
-        elif msg.mode == ReelCommand.MODE_RATE and math.isfinite(msg.reel_rate_mps):
-            if self.sim.command_rate(msg.reel_rate_mps):
+        self._last_sequence = sequence
+        rate = msg.reel_rate_mps
+        if mode == MODE_RATE and math.isfinite(rate):  # the swing law's: nearly every command
+            if sim.command_rate(rate):
                 self.clamped_commands += 1
                 self._throttle.warning("clamp", (
-                    f"reel command {msg.reel_rate_mps:g} m/s beyond the reel's limit "
-                    f"{self.sim.reel.limits.rate_max_mps:g} m/s: clamped"))
-        elif (msg.mode == ReelCommand.MODE_BRAKE and self.sim.model == "full"
-              and math.isfinite(msg.brake_force_n) and msg.brake_force_n >= 0.0):
-            self.sim.command_brake(msg.brake_force_n)
+                    f"reel command {rate:g} m/s beyond the reel's limit "
+                    f"{sim.reel.limits.rate_max_mps:g} m/s: clamped"))
+        elif mode == MODE_HOLD:
+            sim.command_hold()
+        elif (mode == MODE_BRAKE and sim.model == "full"
+              and math.isfinite(force := msg.brake_force_n) and force >= 0.0):
+            sim.command_brake(force)
         else:
             self.invalid_commands += 1
             self._throttle.warning("invalid", (
-                f"invalid reel command (mode {msg.mode}, reel_rate_mps {msg.reel_rate_mps}, "
-                f"brake_force_n {msg.brake_force_n}, model {self.sim.model}): holding the reel"))
-            self.sim.command_hold(record=False)
+                f"invalid reel command (mode {mode}, reel_rate_mps {rate}, "
+                f"brake_force_n {msg.brake_force_n}, model {sim.model}): holding the reel"))
+            sim.command_hold(record=False)
         self._command_valid()
         if self.lockstep:
             self._step_and_publish()

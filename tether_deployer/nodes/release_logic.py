@@ -259,14 +259,14 @@ class ReleaseLogicNode(LifecycleNode):
         if reason is not None:
             self._reject("invalid", msg, reason)
             return
-        if self._last_step is not None and msg.step <= self._last_step:
-            if msg.step < self._last_step:
-                self._reject("old", msg, f"older than step {self._last_step}")
+        step, last_step = msg.step, self._last_step  # fields read once: every state
+        if last_step is not None and step <= last_step:
+            if step < last_step:
+                self._reject("old", msg, f"older than step {last_step}")
             return  # a repeated (resent) state: already seen
         allow = True
         why = ""
-        if self._last_step is None or msg.step - self._last_step > self.params[
-                "release_max_gap_steps"]:
+        if last_step is None or step - last_step > self.params["release_max_gap_steps"]:
             allow, why = False, "gap in the states"
         if self._clock_ns is not None:
             periods = (self._clock_ns - stamp_to_ns(msg.header.stamp)) * 1e-9 * self.params[
@@ -276,20 +276,21 @@ class ReleaseLogicNode(LifecycleNode):
                 allow, why = False, "stale state"
         if not self.permitted or self.aborted:
             allow, why = False, "aborted" if self.aborted else "not permitted by the operator"
-        self._last_step = msg.step
-        was_armed = self.trigger.armed
-        last = self.trigger._last
-        fire = self.trigger.update(msg.alpha_rad, msg.alpha_rate_rad_s,
-                                   msg.amplitude_estimate_rad, allow_fire=allow)
-        if self.trigger.armed and not was_armed:
+        self._last_step = step
+        trigger = self.trigger
+        was_armed = trigger.armed
+        last = trigger._last
+        alpha, alpha_rate = msg.alpha_rad, msg.alpha_rate_rad_s
+        fire = trigger.update(alpha, alpha_rate, msg.amplitude_estimate_rad, allow_fire=allow)
+        if trigger.armed and not was_armed:
             self.get_logger().info(
-                f"release armed at step {msg.step} (amplitude "
+                f"release armed at step {step} (amplitude "
                 f"{math.degrees(msg.amplitude_estimate_rad):.2f} deg, "
-                f"{self.trigger.turning_points} turning points)")
-        if (not allow and was_armed and last is not None and msg.alpha_rate_rad_s > 0.0
-                and last[0] < 0.0 <= msg.alpha_rad):
+                f"{trigger.turning_points} turning points)")
+        if (not allow and was_armed and last is not None and alpha_rate > 0.0
+                and last[0] < 0.0 <= alpha):
             self.interlocked_crossings += 1
-            self.get_logger().warning(f"release crossing at step {msg.step} not taken: {why}")
+            self.get_logger().warning(f"release crossing at step {step} not taken: {why}")
         if fire:
             self.separation = separation_from_state(msg, self.orbit)
             self._pub.publish(self.separation)

@@ -113,17 +113,18 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         done = Future()
         t_end = plant.sim.time_limit_s
 
-        def on_state(msg):
+        sim = plant.sim
+
+        def on_state(msg):  # after every published state: keep it cheap
             if record_callback is not None:
                 record_callback(msg)
-            if done.done():
-                return
-            if not msg.capsule_attached:
-                done.set_result("released")  # the plant has reported the separation
-            elif plant.sim.status not in (STATUS_RUNNING, STATUS_RELEASED):
-                done.set_result(plant.sim.status)  # over the top, reel limit
-            elif plant.sim.t >= t_end:
-                done.set_result("time_limit")
+            if (sim.status != STATUS_RUNNING or sim.t >= t_end) and not done.done():
+                if sim.status == STATUS_RELEASED:  # published: the plant has reported it
+                    done.set_result("released")
+                elif sim.status != STATUS_RUNNING:
+                    done.set_result(sim.status)  # over the top, reel limit
+                else:
+                    done.set_result("time_limit")
 
         def on_event(event):
             if event == "finished" and not done.done():
