@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 def swing_law_rate_mps(alpha_rate: float, lambda_m: float, rate_limit_mps: float) -> float:
     """Reel rate [m/s] of the swing law, positive pays out, clamped to +-rate_limit_mps."""
     rate = -lambda_m * alpha_rate
-    return min(rate_limit_mps, max(-rate_limit_mps, rate))
+    return (rate_limit_mps if rate > rate_limit_mps else -rate_limit_mps
+            if rate < -rate_limit_mps else rate)
 
 
 def braking_rate_mps(initial_rate_mps: float, decel_max_mps2: float, elapsed_s: float) -> float:

@@ -155,7 +155,7 @@ class PlantSimulator:
         saturated = False
         length_limited = False
         y = self.y
-        if self.attached and reel.braking:
+        if self.attached and reel.mode == MODE_BRAKE:
             # Payout against the brake: the rate is a function of the state, in every stage.
             dyn, force = self.dyn, reel.brake_force_n
             ri = self._reel_index
@@ -169,14 +169,14 @@ class PlantSimulator:
                 length_limited = saturated = True
             reel.rate_mps = dyn.brake_payout_rate_mps(y, force)
         elif self.attached:
-            f = self.dyn.derivatives
+            f, rk4 = self.dyn.derivatives, self._rk4
             ri = self._reel_index
             for _ in range(n):
                 rs = reel.advance(h, y[ri])
                 saturated = saturated or rs.saturated
                 length_limited = length_limited or rs.length_limited
                 # Constant rate over the substep: RK4 integrates the reel length exactly.
-                y = self._rk4(f, y, rs.rate_mps, h)
+                y = rk4(f, y, rs.rate_mps, h)
         else:
             ri = self._reel_index
             for _ in range(n):

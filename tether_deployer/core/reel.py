@@ -71,6 +71,9 @@ class ReelStep(NamedTuple):
         return self.rate_limited or self.accel_limited or self.length_limited
 
 
+_new_tuple = tuple.__new__
+
+
 def _ramp(v0: float, target: float, accel: float, h: float) -> tuple[float, float, bool]:
     """(mean rate, end rate, target not reached) ramping from v0 toward target at |accel|."""
     dv = target - v0
@@ -116,7 +119,8 @@ class Reel:
         if not math.isfinite(rate_mps):
             raise ValueError(f"reel command must be finite, got {rate_mps}")
         limit = self.limits.rate_max_mps
-        clamped = min(limit, max(-limit, float(rate_mps)))
+        rate_mps = float(rate_mps)
+        clamped = limit if rate_mps > limit else -limit if rate_mps < -limit else rate_mps
         self.mode = MODE_RATE
         self.command_mps = clamped
         self.command_rate_limited = clamped != rate_mps
@@ -187,4 +191,7 @@ class Reel:
         elif new_length < lim.length_min_m:
             mean, v1, length_limited = (lim.length_min_m - length_m) / h, 0.0, True
         self.rate_mps = v1
-        return ReelStep(mean, v1, (v1 - v0) / h, rate_limited, accel_limited, length_limited)
+        # tuple.__new__ is what ReelStep(...) calls, without its Python-level __new__ (one per
+        # RK4 substep)
+        return _new_tuple(ReelStep, (mean, v1, (v1 - v0) / h, rate_limited, accel_limited,
+                                     length_limited))
