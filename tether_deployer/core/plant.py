@@ -53,6 +53,7 @@ from .simulate import (
 
 STATUS_RUNNING = "running"
 LONGITUDINAL_STEP_LIMIT = 0.5  # substep * sqrt(EA / (m l)) must not exceed this
+HALF_PI = 0.5 * math.pi  # |alpha| from here: over the top
 
 
 class PlantSimulator:
@@ -198,7 +199,7 @@ class PlantSimulator:
         self._history.append((self.step_index, self.t, self._y_tuple, reel.rate_mps))
         if self.attached:
             self._detect_turning_point(previous)
-            if abs(self.y[1]) >= 0.5 * math.pi and self.status == STATUS_RUNNING:
+            if abs(y[1]) >= HALF_PI and self.status == STATUS_RUNNING:
                 self.status = STATUS_OVER_THE_TOP
             elif length_limited and self.status == STATUS_RUNNING:
                 self.status = STATUS_REEL_LIMIT

@@ -273,7 +273,8 @@ class PlantNode(Node):
         if s.step_index % self._aux_every == 0 or not s.attached:
             self._publish_aux(s, m)
         self._published_wall = time.monotonic()
-        self._watch(s)
+        if s.saturated or s.tension_n <= 0.0 or self._slack:  # else _watch has nothing to do
+            self._watch(s)
         for callback in self._state_listeners:
             callback(m)
 
