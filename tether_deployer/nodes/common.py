@@ -413,12 +413,6 @@ def autostart(node) -> None:
         node.trigger_activate()
 
 
-def stamp_from_ns(stamp, ns: int) -> None:
-    sec, nsec = divmod(int(ns), 1_000_000_000)
-    stamp.sec = sec
-    stamp.nanosec = nsec
-
-
 def stamp_to_ns(stamp) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 

@@ -70,7 +70,6 @@ from .common import (
     diagnostic_status,
     mission_specs,
     run_node,
-    stamp_from_ns,
     stamp_to_ns,
 )
 
@@ -254,7 +253,8 @@ class PlantNode(Node):
     def _publish(self) -> None:
         s = self.sim
         m = self._state_msg
-        stamp_from_ns(self._state_stamp, int(s.t * 1e9 + 0.5))
+        stamp = self._state_stamp  # simulated time, to the nanosecond
+        stamp.sec, stamp.nanosec = divmod(int(s.t * 1e9 + 0.5), 1_000_000_000)
         m.step = s.step_index
         m.alpha_rad = s.alpha_rad
         m.alpha_rate_rad_s = s.alpha_rate_rad_s
@@ -391,7 +391,7 @@ class PlantNode(Node):
     def _step_and_publish(self) -> None:
         self._awaiting = False
         self._resent = 0
-        if self._done():
+        if self.finished:  # _done() was asked after the last publish; nothing changed since
             return
         self.sim.step()
         self._publish()
