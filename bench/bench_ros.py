@@ -173,7 +173,8 @@ def growth_rows() -> list[list[str]]:
                          (10.0, 2.0)):
         s = run_mission(free.replace(control_rate_hz=rate, time_limit_orbits=orbits))
         per_step_us = 1e6 * s["wall_time_s"] / max(1, s["control_steps"])
-        rows.append([f"growth: {rate:g} Hz, {orbits:g} orbit(s), {s['control_steps']:,} steps",
+        rows.append([f"growth [ms]: {rate:g} Hz, {orbits:g} orbit(s), "
+                     f"{s['control_steps']:,} steps",
                      f"{1e3 * s['wall_time_s']:.0f}", "linear", "-",
                      f"{per_step_us:.0f} us/step", "-"])
     return rows

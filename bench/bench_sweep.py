@@ -1,7 +1,7 @@
 """Benchmark of the batch integrator (core/batch.py) against the plain way: a loop of solve_ivp.
 
-`rows()` gives rows in bench/run.py's table format (case, median [ms], goal [ms], baseline [ms],
-vs baseline, goal met). The missions: 1,000 reduced-model missions, a full grid of 40 lambdas
+`rows()` gives rows in bench/run.py's table format (case with its unit, median, goal,
+baseline, vs baseline, goal met). The missions: 1,000 reduced-model missions, a full grid of 40 lambdas
 from 300 to 750 m by 25 initial amplitudes from 20 to 50 deg, the rest config/aslanov2015.yaml's
 defaults (the paper's mission).
 
@@ -169,16 +169,17 @@ def rows(repeat: int = 5, baseline_repeat: int = 3) -> list[list[str]]:
     out = []
     for workers in (1, 2):
         ms = small[workers]
-        out.append([f"batch, {n:,} reduced missions ({released} released), {workers} process"
+        out.append([f"batch [ms], {n:,} reduced missions ({released} released), {workers} process"
                     f"{'es' if workers > 1 else ''}, step {DEFAULT_STEP_S:.0f} s; baseline: loop "
                     f"of solve_ivp DOP853 rtol {BASELINE_RTOL:.0e} with events, timed on "
                     f"{len(subset)} missions x {n // len(subset)}",
                     f"{ms:.0f}", f"{goal_ms:.0f}", f"{base_ms:.0f}", f"{base_ms / ms:.0f}x faster",
                     "yes" if ms <= goal_ms else "NO"])
-    out.append([f"batch, 1 process, vs a loop of simulate(cfg, 'reduced') (timed on "
+    out.append([f"batch [ms], 1 process, vs a loop of simulate(cfg, 'reduced') (timed on "
                 f"{len(subset)} missions x {n // len(subset)})", f"{small[1]:.0f}", "-",
                 f"{simulate_ms:.0f}", f"{simulate_ms / small[1]:.0f}x faster", "-"])
-    out.append([f"batch, {len(large_configs):,} missions (80 x 50 grid), 2 processes; baseline: "
+    out.append([f"batch [ms], {len(large_configs):,} missions (80 x 50 grid), 2 processes; "
+                f"baseline: "
                 f"the same in 1 process", f"{large[2]:.0f}", "-", f"{large[1]:.0f}",
                 f"{large[1] / large[2]:.1f}x faster", "-"])
     for text, dev, differ in (
@@ -192,10 +193,9 @@ def rows(repeat: int = 5, baseline_repeat: int = 3) -> list[list[str]]:
 
 
 def main() -> int:
-    head = ["case", "median [ms]", "goal [ms]", "baseline [ms]", "vs baseline", "goal met"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows()]
-    print("\n".join(lines))
+    from run import markdown
+
+    print(markdown(rows()))
     return 0
 
 

@@ -56,14 +56,14 @@ def library_rows(repeat: int = 7) -> list[list[str]]:
         orbits = result.summary()["orbits"]
         ours = median_ms(lambda model=model, cfg=cfg: simulate(cfg, model), repeat)
         base = median_ms(baseline(cfg, model, result.time_s[-1]), max(3, repeat // 2))
-        rows.append([f"simulate, {model} model, {name} ({orbits:.1f} orbits)",
+        rows.append([f"simulate [ms], {model} model, {name} ({orbits:.1f} orbits)",
                      f"{ours:.1f}", f"{GOALS_MS[model]:.0f}", f"{base:.1f}",
                      f"{base / ours:.1f}x faster", "yes" if ours <= GOALS_MS[model] else "NO"])
     return rows
 
 
 def markdown(rows: list[list[str]]) -> str:
-    head = ["case", "median [ms]", "goal [ms]", "baseline [ms]", "vs baseline", "goal met"]
+    head = ["case [unit]", "median", "goal", "baseline", "vs baseline", "goal met"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines) + "\n"
