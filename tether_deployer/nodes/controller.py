@@ -192,7 +192,8 @@ class ControllerNode(LifecycleNode):
 
     def _deactivate(self, why: str) -> None:
         self.active = False
-        self._publish(self._latest, 0, True, 0.0)  # one hold; the plant's watchdog holds anyway
+        # one hold; the plant's watchdog holds anyway
+        self._publish(None if self._latest is None else self._latest.header.stamp, 0, True, 0.0)
         self.get_logger().info(f"controller {why}: reel held")
         self.diagnostics_pub.publish()
 
@@ -248,16 +249,17 @@ class ControllerNode(LifecycleNode):
             return
         reason = check_state(msg)
         if self.lockstep:
+            step = msg.step
             if reason is not None:
                 self._reject("invalid", msg, reason)
-                self._hold(msg, msg.step, f"invalid state: {reason}")
-            elif self._last_step is not None and msg.step < self._last_step:
+                self._hold(msg, step, f"invalid state: {reason}")
+            elif self._last_step is not None and step < self._last_step:
                 self._reject("out_of_order", msg, f"older than step {self._last_step}")
-                self._hold(msg, msg.step, "state out of order")
+                self._hold(msg, step, "state out of order")
             else:
-                self._last_step = msg.step
+                self._last_step = step
                 self.hold_reason = ""
-                self._answer(msg, msg.step)
+                self._answer(msg, step)
             return
         if reason is not None:
             self._reject("invalid", msg, reason)
@@ -318,13 +320,14 @@ class ControllerNode(LifecycleNode):
             self.get_logger().warning(f"holding the reel: {reason}")
         self.hold_reason = reason
         self.stale_holds += 1
-        self._publish(state, state_step, True, 0.0)
+        self._publish(state.header.stamp, state_step, True, 0.0)
 
     def _answer(self, state: TetherState, state_step: int) -> None:
+        stamp = state.header.stamp
         if state.capsule_attached:
             phase = self.sequencer.phase
             command = self.sequencer.command(
-                stamp_to_ns(state.header.stamp) * 1e-9, state.reel_length_m, state.reel_rate_mps,
+                stamp_to_ns(stamp) * 1e-9, state.reel_length_m, state.reel_rate_mps,
                 state.alpha_rad, state.alpha_rate_rad_s, state.length_m, state.length_rate_mps,
                 state.true_anomaly_rate_rad_s, state.orbit_radius_m,
                 state.amplitude_estimate_rad)
@@ -338,15 +341,16 @@ class ControllerNode(LifecycleNode):
             self.get_logger().info(
                 f"amplitude {math.degrees(state.amplitude_estimate_rad):.2f} deg reached the "
                 "target: holding the reel")
-        self._publish(state, state_step, command.mode == MODE_HOLD, command.reel_rate_mps,
+        self._publish(stamp, state_step, command.mode == MODE_HOLD, command.reel_rate_mps,
                       command.brake_force_n if command.mode == MODE_BRAKE else None)
 
-    def _publish(self, state: TetherState | None, state_step: int, hold: bool,
-                 rate: float, brake_force_n: float | None = None) -> None:
-        """One ReelCommand: hold, or the rate (MODE_RATE), or with brake_force_n MODE_BRAKE."""
+    def _publish(self, stamp, state_step: int, hold: bool, rate: float,
+                 brake_force_n: float | None = None) -> None:
+        """One ReelCommand stamped with the answered state's stamp (None: keep the last): hold,
+        or the rate (MODE_RATE), or with brake_force_n MODE_BRAKE."""
         c = self._command
-        if state is not None:
-            c.header.stamp = state.header.stamp
+        if stamp is not None:
+            c.header.stamp = stamp
         self._sequence += 1
         c.sequence = self._sequence
         c.state_step = state_step

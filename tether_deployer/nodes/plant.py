@@ -380,14 +380,6 @@ class PlantNode(Node):
                 f"step {self.sim.step_index}: holding the reel")
             self.diagnostics_pub.publish()
 
-    def _command_valid(self) -> None:
-        self._unanswered = 0
-        self._last_command_wall = time.monotonic()
-        if self.watchdog_holding:
-            self.watchdog_holding = False
-            self.get_logger().info(f"reel commands resumed at step {self.sim.step_index}")
-            self.diagnostics_pub.publish()
-
     def _step_and_publish(self) -> None:
         self._awaiting = False
         self._resent = 0
@@ -445,7 +437,12 @@ class PlantNode(Node):
                 f"invalid reel command (mode {mode}, reel_rate_mps {rate}, "
                 f"brake_force_n {msg.brake_force_n}, model {sim.model}): holding the reel"))
             sim.command_hold(record=False)
-        self._command_valid()
+        self._unanswered = 0  # a valid command: the watchdog starts again
+        self._last_command_wall = time.monotonic()
+        if self.watchdog_holding:
+            self.watchdog_holding = False
+            self.get_logger().info(f"reel commands resumed at step {sim.step_index}")
+            self.diagnostics_pub.publish()
         if self.lockstep:
             self._step_and_publish()
 
