@@ -1,9 +1,9 @@
 """Benchmark of the batch integrator (core/batch.py) against the plain way: a loop of solve_ivp.
 
 `rows()` gives rows in bench/run.py's table format (case with its unit, median, goal,
-baseline, vs baseline, goal met). The missions: 1,000 reduced-model missions, a full grid of 40 lambdas
-from 300 to 750 m by 25 initial amplitudes from 20 to 50 deg, the rest config/aslanov2015.yaml's
-defaults (the paper's mission).
+baseline, vs baseline, goal met). The missions: 1,000 reduced-model missions, a full grid of 40
+lambdas from 300 to 750 m by 25 initial amplitudes from 20 to 50 deg, the rest
+config/aslanov2015.yaml's defaults (the paper's mission).
 
 Baseline: per mission, scipy's solve_ivp with DOP853 and terminal events, in phases (pump until
 the amplitude estimate reaches the target, then brake until the release crossing; over the top
