@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import cProfile
 import io
+import math
 import os
 import pstats
 import random
@@ -126,7 +127,8 @@ def closed_loop_rows(repeat: int = 3) -> list[list[str]]:
         [f"closed loop, default mission in one process: control steps/s (median of {repeat} "
          f"[{min(rates):,.0f}..{max(rates):,.0f}])", f"{statistics.median(rates):,.0f}",
          ">= 0.5 x ceiling", f"{statistics.median(ceilings):,.0f} (ceiling before each run)",
-         f"{ratio:.2f} [{min(ratios):.2f}..{max(ratios):.2f}]",
+         # three decimals, truncated: a median of 0.4996 is not shown as a met 0.50
+         f"{math.floor(ratio * 1000) / 1000:.3f} [{min(ratios):.2f}..{max(ratios):.2f}]",
          "yes" if ratio >= 0.5 else "NO"],
         [f"closed loop, default mission: wall time [s] ({summary['control_steps']:,} steps, "
          f"{summary['status']}; median of {repeat} [{min(walls):.1f}..{max(walls):.1f}])",

@@ -58,7 +58,8 @@ def library_rows(repeat: int = 7) -> list[list[str]]:
         base = median_ms(baseline(cfg, model, result.time_s[-1]), max(3, repeat // 2))
         rows.append([f"simulate [ms], {model} model, {name} ({orbits:.1f} orbits)",
                      f"{ours:.1f}", f"{GOALS_MS[model]:.0f}", f"{base:.1f}",
-                     f"{base / ours:.1f}x faster", "yes" if ours <= GOALS_MS[model] else "NO"])
+                     (f"{base / ours:.1f}x faster" if base >= ours else
+                      f"{ours / base:.1f}x slower"), "yes" if ours <= GOALS_MS[model] else "NO"])
     return rows
 
 
