@@ -149,7 +149,7 @@ class PlantSimulator:
 
     def step(self) -> None:
         """Advance by one control period dt and sample the outputs."""
-        n = 1 if self.length_m >= self._one_substep_length_m else self.substeps()
+        n = self.substeps()
         h = self.dt / n
         reel = self.reel
         rate_start = reel.rate_mps
@@ -188,8 +188,8 @@ class PlantSimulator:
                 y = list(y)
                 y[0] = _rk4_theta(self.orbit, y[0], h)
                 y[ri] += rs.rate_mps * h
-        previous_rate = self.alpha_rate_rad_s  # for the turning-point detector
-        previous = (self.t, self.alpha_rad, previous_rate, self.true_anomaly_rad, self.length_m)
+        previous = (self.t, self.alpha_rad, self.alpha_rate_rad_s, self.true_anomaly_rad,
+                    self.length_m)  # for the turning-point detector
         self.y = y
         self.t = (self.step_index + 1) * self.dt  # no drift from summing dt
         self.step_index += 1
@@ -198,9 +198,7 @@ class PlantSimulator:
         self._update_outputs()
         self._history.append((self.step_index, self.t, self._y_tuple, reel.rate_mps))
         if self.attached:
-            rate = y[2]  # the detector's own test, here to skip the call on the other steps
-            if (previous_rate < 0.0 <= rate) or (previous_rate > 0.0 >= rate):
-                self._detect_turning_point(previous)
+            self._detect_turning_point(previous)
             if abs(y[1]) >= HALF_PI and self.status == STATUS_RUNNING:
                 self.status = STATUS_OVER_THE_TOP
             elif length_limited and self.status == STATUS_RUNNING:

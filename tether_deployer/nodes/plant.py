@@ -285,7 +285,7 @@ class PlantNode(Node):
         would drop the sample anyway, and building and serializing it for nobody cost a few per
         cent of the lockstep loop (counted in `published` only when sent). The subscriber
         counts are asked again every AUX_MATCH_REFRESH_S of wall time (a count is about a
-        microsecond, a lockstep step 80)."""
+        microsecond, a lockstep step about 70)."""
         now = time.monotonic()
         if now >= self._aux_match_wall:
             self._aux_match_wall = now + AUX_MATCH_REFRESH_S
