@@ -128,7 +128,8 @@ def closed_loop_rows(repeat: int = 3) -> list[list[str]]:
          f"[{min(rates):,.0f}..{max(rates):,.0f}])", f"{statistics.median(rates):,.0f}",
          ">= 0.5 x ceiling", f"{statistics.median(ceilings):,.0f} (ceiling before each run)",
          # three decimals, truncated: a median of 0.4996 is not shown as a met 0.50
-         f"{math.floor(ratio * 1000) / 1000:.3f} [{min(ratios):.2f}..{max(ratios):.2f}]",
+         "{:.3f} [{:.3f}..{:.3f}]".format(*(math.floor(r * 1000) / 1000
+                                           for r in (ratio, min(ratios), max(ratios)))),
          "yes" if ratio >= 0.5 else "NO"],
         [f"closed loop, default mission: wall time [s] ({summary['control_steps']:,} steps, "
          f"{summary['status']}; median of {repeat} [{min(walls):.1f}..{max(walls):.1f}])",
