@@ -473,7 +473,7 @@ def run_node(node_class, args=None, executor: str = "events") -> int:
             stop.set_result(True)
 
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    node = None
+    node = spinner = None
     try:
         node = node_class()
         # Everything built so far (rclpy, numpy, the node) lives as long as the process: a full
@@ -494,6 +494,15 @@ def run_node(node_class, args=None, executor: str = "events") -> int:
             raise
         # Ctrl-C shut the context down while a callback was publishing: a clean stop.
     finally:
+        if spinner is not None:
+            # Before the node goes: the EventsExecutor still holds its subscriptions and timers
+            # (destroyed under it, the controller once aborted at exit with a corrupted heap,
+            # "malloc_consolidate(): unaligned fastbin chunk detected").
+            try:
+                spinner.shutdown()
+            except Exception:  # noqa: BLE001 - a context already gone at Ctrl-C is a clean stop
+                if rclpy.ok():
+                    raise
         if node is not None:
             try:
                 node.destroy_node()
