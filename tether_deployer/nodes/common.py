@@ -494,18 +494,15 @@ def run_node(node_class, args=None, executor: str = "events") -> int:
             raise
         # Ctrl-C shut the context down while a callback was publishing: a clean stop.
     finally:
-        if spinner is not None:
-            # Before the node goes: the EventsExecutor still holds its subscriptions and timers
-            # (destroyed under it, the controller once aborted at exit with a corrupted heap,
-            # "malloc_consolidate(): unaligned fastbin chunk detected").
+        # The executor before the node: it still holds the node's subscriptions and timers
+        # (destroyed under it, the controller once aborted at exit with a corrupted heap,
+        # "malloc_consolidate(): unaligned fastbin chunk detected").
+        for close in (None if spinner is None else spinner.shutdown,
+                      None if node is None else node.destroy_node):
+            if close is None:
+                continue
             try:
-                spinner.shutdown()
-            except Exception:  # noqa: BLE001 - a context already gone at Ctrl-C is a clean stop
-                if rclpy.ok():
-                    raise
-        if node is not None:
-            try:
-                node.destroy_node()
+                close()
             except Exception:  # noqa: BLE001 - a handle already gone at Ctrl-C is a clean stop
                 if rclpy.ok():
                     raise
