@@ -179,8 +179,7 @@ def rows(repeat: int = 5, baseline_repeat: int = 3) -> list[list[str]]:
                 f"{len(subset)} missions x {n // len(subset)})", f"{small[1]:.0f}", "-",
                 f"{simulate_ms:.0f}", f"{simulate_ms / small[1]:.0f}x faster", "-"])
     out.append([f"batch [ms], {len(large_configs):,} missions (80 x 50 grid), 2 processes; "
-                f"baseline: "
-                f"the same in 1 process", f"{large[2]:.0f}", "-", f"{large[1]:.0f}",
+                "baseline: the same in 1 process", f"{large[2]:.0f}", "-", f"{large[1]:.0f}",
                 f"{large[1] / large[2]:.1f}x faster", "-"])
     for text, dev, differ in (
             (f"the baseline loop (rtol {BASELINE_RTOL:.0e})", dev_base, differ_base),
