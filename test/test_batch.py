@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tether_deployer.core import batch, control, models, perigee
+from tether_deployer.core import batch, models, perigee
 from tether_deployer.core.averaging import amplitude_estimate_rad
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.orbit import KeplerOrbit
+from tether_deployer.core.reel import braking_rate_mps
 from tether_deployer.core.simulate import simulate
+from tether_deployer.mission.swing import swing_law_rate_mps
 
 TOL_RAD = 1e-6
 
@@ -41,11 +43,11 @@ def test_vectorised_functions_match_the_scalar_core():
     # swing law with and without the clamp (lambda 750 m: |rate| > 1e-3 rad/s is clamped at 0.8)
     law = batch.swing_law_rate(rate, 750.0, 0.8)
     assert np.any(np.abs(law) == 0.8) and np.any(np.abs(law) < 0.8)
-    assert law.tolist() == [control.swing_law_rate_mps(a, 750.0, 0.8) for a in rate]
+    assert law.tolist() == [swing_law_rate_mps(a, 750.0, 0.8) for a in rate]
     elapsed = rng.uniform(-10.0, 80.0, n)  # stops after |reel| / 0.05 <= 60 s
     brake = batch.braking_rate(reel, 0.05, elapsed)
     assert np.any(brake == 0.0) and np.any(brake != 0.0)
-    assert brake.tolist() == pytest.approx([control.braking_rate_mps(u, 0.05, t)
+    assert brake.tolist() == pytest.approx([braking_rate_mps(u, 0.05, t)
                                             for u, t in zip(reel, elapsed, strict=True)], abs=1e-15)
     amp = batch.amplitude_rad(batch.amplitude_x(alpha, rate, r, orbit.mu_m3_s2))
     assert np.any(amp == 0.5 * math.pi)  # capped above the separatrix, as the scalar one
@@ -127,11 +129,11 @@ def reference(cfg: MissionConfig, rtol: float = 1e-12) -> dict:
     kw = {"method": "DOP853", "rtol": rtol, "atol": rtol * 1e-2}
     t_end = cfg.time_limit_orbits * orbit.period_s
     y0 = [cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0, cfg.initial_length_m]
-    sol = solve_ivp(lambda _t, y: dyn.derivatives(y, control.swing_law_rate_mps(
+    sol = solve_ivp(lambda _t, y: dyn.derivatives(y, swing_law_rate_mps(
         y[2], cfg.lambda_m, cfg.reel_rate_max_mps)), (0.0, t_end), y0, events=hold, **kw)
     t_hold, y_hold = sol.t_events[0][0], sol.y_events[0][0]
-    rate = control.swing_law_rate_mps(y_hold[2], cfg.lambda_m, cfg.reel_rate_max_mps)
-    sol = solve_ivp(lambda t, y: dyn.derivatives(y, control.braking_rate_mps(
+    rate = swing_law_rate_mps(y_hold[2], cfg.lambda_m, cfg.reel_rate_max_mps)
+    sol = solve_ivp(lambda t, y: dyn.derivatives(y, braking_rate_mps(
         rate, cfg.reel_accel_max_mps2, t - t_hold)), (t_hold, t_end), y_hold,
         events=[crossing, over], **kw)
     released = sol.t_events[0].size > 0

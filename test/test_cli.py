@@ -46,6 +46,10 @@ def test_simulate_json_has_the_summary_fields(capsys):
     (["simulate", "--set", "initial_amplitude_deg=0"], "initial_amplitude_deg"),
     (["simulate", "--set", "capsule_mass_kg=nan"], "capsule_mass_kg"),
     (["simulate", "--set", "lambda_m"], "lambda_m"),
+    # the schema's ranges, the same for simulate and for the nodes (mission)
+    *[([command, "--set", item], item.partition("=")[0])
+      for command in ("simulate", "mission")
+      for item in ("control_rate_hz=1e6", "lambda_m=2e6", "time_limit_orbits=2e5")],
     (["simulate", "--config", "/nonexistent/mission.yaml"], "/nonexistent/mission.yaml"),
     (["perigee", "--length-m", "nan", "--amplitude-deg", "40"], "--length-m"),
     (["perigee", "--length-m", "1000", "--amplitude-deg", "90"], "--amplitude-deg"),
@@ -82,6 +86,20 @@ def test_config_files_load_and_match_the_defaults():
     assert config.load("config/aslanov2015.yaml") == config.MissionConfig()
     yes2 = config.load("config/yes2.yaml")
     assert yes2.lambda_m == 0.0 and yes2.initial_length_m == 30000.0
+
+
+@pytest.mark.parametrize("item", ["control_rate_hz=1e6", "lambda_m=2e6", "time_limit_orbits=2e5"])
+def test_mission_refuses_a_value_out_of_the_nodes_ranges_in_one_line(item):
+    """Once an rclpy InvalidParameterValueException traceback from a node's descriptor: the
+    schema's range is MissionConfig's, so the command refuses it before any node starts."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "tether_deployer", "mission", "--set", item],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"tether-deployer: error: {item.split('=')[0]}:")
 
 
 def test_mission_through_the_nodes_refuses_a_brake_deployment_without_tension():

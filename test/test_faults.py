@@ -14,7 +14,13 @@ from lifecycle_msgs.srv import ChangeState
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
-from samples import state_msg
+from samples import (
+    ARMED_RATE,
+    UNARMED_RATE,
+    state_msg,
+    swing,
+    vertical_crossing,
+)
 from std_srvs.srv import Trigger
 
 from tether_deployer.core.reel import MODE_HOLD
@@ -75,6 +81,7 @@ def test_plant_clamps_refuses_bad_commands_and_separations_and_reports_them(grap
     def send(rate, mode=ReelCommand.MODE_RATE):
         c = ReelCommand()
         c.sequence, c.reel_rate_mps, c.mode = next(seq), rate, mode
+        c.header.stamp.sec, c.header.stamp.nanosec = divmod(round(plant.sim.t * 1e9), 10**9)
         cmd.publish(c)
 
     send(10.0)  # beyond the reel's 3 m/s: clamped and reported
@@ -201,94 +208,96 @@ def test_controller_is_a_lifecycle_node_and_deactivating_it_holds_the_reel(graph
     assert graph.spin_until(lambda: len(commands) == 3 and commands[2].state_step == 4)
 
 
-TARGET = math.radians(74.5)
-
-
-def crossing(step0, armed_amp=TARGET + 0.01):
-    """Two states: just before the vertical, then just past it, swinging the releasing way."""
-    return [state_msg(step0, -0.001, 0.0019, armed_amp), state_msg(step0 + 1, 0.001, 0.0019,
-                                                                   armed_amp)]
-
-
-def test_release_logic_interlocks_and_operator_services(graph):
-    release = graph.add(ReleaseLogicNode(context=graph.context))
+def release_graph(graph, **params):
+    release = graph.add(ReleaseLogicNode(context=graph.context, parameter_overrides=[
+        Parameter(k, value=v) for k, v in params.items()]))
     separations = []
     graph.probe.create_subscription(Separation, SEPARATION_TOPIC, separations.append,
                                     SEPARATION_QOS)
     states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
-    clients = {n: graph.probe.create_client(Trigger, f"/release_logic/{n}")
-               for n in ("arm", "disarm", "abort")}
     assert graph.spin_until(lambda: states.get_subscription_count() >= 1)
 
     def feed(msgs):
+        """Publish the states; the number of crossings an interlock kept from firing."""
+        n = release.interlocked_crossings
+        seen = release.logic.rejected["invalid"] + release.logic.rejected["sequence"]
         for m in msgs:
             states.publish(m)
-        n = release.interlocked_crossings
-        graph.spin_until(lambda: release._last_step == msgs[-1].step, 3.0)
+        graph.spin_until(lambda: release.last_step == msgs[-1].step or (
+            release.logic.rejected["invalid"] + release.logic.rejected["sequence"] > seen
+            and release.last_step is not None and release.last_step >= msgs[-2].step), 3.0)
+        graph.spin_until(lambda: False, 0.05)
         return release.interlocked_crossings - n
 
+    return release, separations, feed
+
+
+def test_release_logic_interlocks_and_operator_services(graph):
+    release, separations, feed = release_graph(graph)
+    clients = {n: graph.probe.create_client(Trigger, f"/release_logic/{n}")
+               for n in ("arm", "disarm", "abort")}
     # Not armed yet (amplitude below the target): a crossing does not fire.
-    feed(crossing(1, armed_amp=TARGET - 0.01))
+    feed(vertical_crossing(1, alpha_rate=UNARMED_RATE))
+    assert not release.trigger.armed
     # Armed, but disarmed by the operator: the crossing is not taken, and reported.
     assert graph.call(clients["disarm"], Trigger.Request()).success
-    assert feed([state_msg(3, -0.05, -0.0019, TARGET + 0.01)] + crossing(4)) == 1
-    # Wrong sign of the rate, NaN at the crossing, a gap of 5 steps: no release either.
+    assert feed(vertical_crossing(10)) == 1 and release.trigger.armed
+    # Permitted again; the wrong sign of the rate, NaN at the crossing: no release either.
     assert graph.call(clients["arm"], Trigger.Request()).success
-    feed([state_msg(6, -0.001, -0.0019, TARGET + 0.01), state_msg(7, 0.001, -0.0019,
-                                                                  TARGET + 0.01)])
-    feed([state_msg(8, -0.001, 0.0019, TARGET + 0.01), state_msg(9, math.nan, 0.0019,
-                                                                 TARGET + 0.01)])
-    assert feed([state_msg(10, -0.001, 0.0019, TARGET + 0.01),
-                 state_msg(15, 0.001, 0.0019, TARGET + 0.01)]) == 1
+    feed(swing(20, 4, 0.00015, -ARMED_RATE))
+    nan = vertical_crossing(30)
+    nan[4].alpha_rad = math.nan
+    feed(nan[:5])
     graph.spin_until(lambda: False, 0.3)
-    assert separations == [] and not release.fired
+    assert separations == [] and not release.fired and release.rejected["invalid"] == 1
     # Armed and permitted: the next good crossing fires, once.
-    feed(crossing(16))
+    good = vertical_crossing(40)
+    feed(good)
     assert graph.spin_until(lambda: len(separations) == 1)
-    assert separations[0].header.stamp.sec == 17 and separations[0].alpha_rate_rad_s > 0
-    feed(crossing(18))
+    assert separations[0].header.stamp == good[4].header.stamp
+    assert separations[0].alpha_rate_rad_s > 0
+    feed(vertical_crossing(50))
     assert not graph.call(clients["arm"], Trigger.Request()).success  # already fired
     graph.spin_until(lambda: False, 0.3)
     assert len(separations) == 1
     assert graph.spin_until(lambda: (graph.status("release_logic: release") or (0, ""))[1]
-                            == "fired", 3.0)
+                            == "fired: waiting for the plant", 3.0)
 
 
 def test_release_abort_latches_no_release(graph):
-    release = graph.add(ReleaseLogicNode(context=graph.context))
-    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    release, separations, feed = release_graph(graph)
     abort = graph.probe.create_client(Trigger, "/release_logic/abort")
     arm = graph.probe.create_client(Trigger, "/release_logic/arm")
-    assert graph.spin_until(lambda: states.get_subscription_count() >= 1)
     assert graph.call(abort, Trigger.Request()).success
     reply = graph.call(arm, Trigger.Request())
     assert not reply.success and "aborted" in reply.message
-    for m in [state_msg(1, -0.05, -0.0019, TARGET + 0.01)] + crossing(2) + crossing(4):
-        states.publish(m)
-    assert graph.spin_until(lambda: release._last_step == 5)
-    assert not release.fired and release.interlocked_crossings == 2
+    assert feed(vertical_crossing(1)) == 1
+    assert not release.fired and separations == []
 
 
-def test_a_restarted_release_logic_never_fires_again(graph):
-    # Recovered from the plant's state: the capsule is already gone.
-    first = graph.add(ReleaseLogicNode(context=graph.context, node_name="release_a"))
-    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
-    assert graph.spin_until(lambda: states.get_subscription_count() >= 1)
-    states.publish(state_msg(1, attached=False))
-    assert graph.spin_until(lambda: first.fired)
-    assert "capsule_attached" in first.recovered
-    # Recovered from the transient-local separation published before it started.
+def test_the_release_is_confirmed_by_the_plants_states_not_by_a_separation(graph):
+    # A restarted node learns from the plant's states that the capsule is gone ...
+    release, separations, feed = release_graph(graph)
+    gone = swing(1, 3, 0.0, ARMED_RATE)
+    for m in gone:
+        m.capsule_attached = False
+    feed(gone)
+    assert graph.spin_until(lambda: release.released)
+    feed(vertical_crossing(10))
+    assert separations == []
+    # ... but not from a separation on the topic (one NaN Separation, say): it still fires.
     sep_pub = graph.probe.create_publisher(Separation, SEPARATION_TOPIC, SEPARATION_QOS)
     s = Separation()
-    s.alpha_rate_rad_s = 0.0019
+    s.alpha_rad = math.nan
     sep_pub.publish(s)
     second = graph.add(ReleaseLogicNode(context=graph.context, node_name="release_b"))
-    assert graph.spin_until(lambda: second.fired)
-    assert second.recovered == "separation event"
-    for m in [state_msg(10, -0.05, -0.0019, TARGET + 0.01)] + crossing(11):
+    assert graph.spin_until(lambda: second.foreign_separations >= 1)
+    assert not second.fired
+    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    assert graph.spin_until(lambda: states.get_subscription_count() >= 2)
+    for m in vertical_crossing(20):
         states.publish(m)
-    graph.spin_until(lambda: False, 0.3)
-    assert first.separation is None and second.separation is None
+    assert graph.spin_until(lambda: second.separation is not None)
 
 
 def test_every_node_publishes_diagnostics_during_a_mission():

@@ -10,12 +10,15 @@ import math
 from pathlib import Path
 
 import pytest
+from rcl_interfaces.msg import ParameterType
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from samples import state_msg
+from samples import ARMED_RATE, UNARMED_RATE, state_msg, vertical_crossing
 from std_msgs.msg import Float64MultiArray
 
+from tether_deployer.core import schema
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.plant import run_sampled_mission
 from tether_deployer.core.reel import MODE_HOLD
@@ -27,10 +30,11 @@ from tether_deployer.nodes.common import (
     SEPARATION_TOPIC,
     STATE_QOS,
     STATE_TOPIC,
+    mission_overrides,
 )
-from tether_deployer.nodes.controller import ControllerNode
+from tether_deployer.nodes.controller import CONTROLLER_KEYS, ControllerNode
 from tether_deployer.nodes.plant import PlantNode
-from tether_deployer.nodes.release_logic import ReleaseLogicNode
+from tether_deployer.nodes.release_logic import RELEASE_KEYS, ReleaseLogicNode
 from tether_deployer.nodes.runner import run_mission
 from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
@@ -146,6 +150,57 @@ def test_controller_refuses_bad_parameters_with_a_reason_and_keeps_running(graph
     assert commands[1].mode == ReelCommand.MODE_HOLD and commands[1].sequence > commands[0].sequence
 
 
+def test_an_integer_for_a_float_parameter_is_taken_as_the_float(graph, tmp_path):
+    """`--ros-args -p lambda_m:=600`, a parameter file's `eccentricity: 0` and an int in
+    parameter_overrides all give DOUBLE parameters (rclpy alone would refuse them), and the
+    parameters stay statically typed."""
+    params = tmp_path / "ints.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    eccentricity: 0\n"
+                      "    orbit_radius_m: 6645000\n")
+    controller = graph.add(ControllerNode(context=graph.context, cli_args=[
+        "--ros-args", "-p", "lambda_m:=600", "--params-file", str(params)],
+        parameter_overrides=[Parameter("capsule_mass_kg", value=7)]))
+    for name, value in (("lambda_m", 600.0), ("eccentricity", 0.0),
+                        ("orbit_radius_m", 6645000.0), ("capsule_mass_kg", 7.0)):
+        got = controller.get_parameter(name)
+        assert got.type_ == Parameter.Type.DOUBLE and got.value == value, name
+        descriptor = controller.describe_parameter(name)
+        assert descriptor.type == ParameterType.PARAMETER_DOUBLE, name
+        assert not descriptor.dynamic_typing, name
+    assert controller.law.lambda_m == 600.0
+    assert not controller.set_parameters([Parameter("lambda_m", value="fast")])[0].successful
+    assert controller.set_parameters([Parameter("lambda_m", value=500)])[0].successful
+    assert controller.get_parameter("lambda_m").value == 500.0
+    assert mission_overrides(MissionConfig(lambda_m=600), ["lambda_m"])[0].type_ == (
+        Parameter.Type.DOUBLE)
+
+
+def test_descriptors_and_start_up_checks_come_from_the_schema(graph):
+    controller = graph.add(ControllerNode(context=graph.context))
+    release = graph.add(ReleaseLogicNode(context=graph.context))
+    for node, keys in ((controller, CONTROLLER_KEYS), (release, RELEASE_KEYS)):
+        for name in keys:
+            p, d = schema.BY_NAME[name], node.describe_parameter(name)
+            assert d.description == p.long_description() and d.read_only == p.read_only, name
+            ranges = {"float": d.floating_point_range, "int": d.integer_range}.get(p.kind, [])
+            assert [(r.from_value, r.to_value) for r in ranges] == (
+                [(p.low, p.high)] if p.numeric else []), name
+    assert release.describe_parameter("release_after_librations").integer_range[0].to_value == (
+        100000)
+    # An exclusive bound is within the descriptor's (inclusive) range: the on-set check refuses it.
+    result = controller.set_parameters([Parameter("target_amplitude_deg", value=90.0)])[0]
+    assert not result.successful
+    assert result.reason.startswith("target_amplitude_deg: must be in (0, 90) deg, got 90.0")
+    assert controller.set_parameters([Parameter("lambda_m", value=1.0e6)])[0].successful
+    # At start: out of the descriptor's range (rclpy), or on an exclusive bound (the schema).
+    with pytest.raises(InvalidParameterValueException, match="control_rate_hz"):
+        ControllerNode(context=graph.context, node_name="c2",
+                       cli_args=["--ros-args", "-p", "control_rate_hz:=1000000.0"])
+    with pytest.raises(ValueError, match=r"^control_rate_hz: must be in \(0, 10000\] Hz"):
+        ControllerNode(context=graph.context, node_name="c3",
+                       cli_args=["--ros-args", "-p", "control_rate_hz:=0.0"])
+
+
 def test_controller_ros2_control_output_publishes_the_same_rate(graph):
     controller = graph.add(ControllerNode(context=graph.context, parameter_overrides=[
         Parameter("ros2_control_controller_name", value="reel_velocity_controller")]))
@@ -171,17 +226,11 @@ def test_release_logic_fires_once_at_the_vertical_and_ignores_repeated_states(gr
     separations = []
     state_pub = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
     assert graph.spin_until(lambda: state_pub.get_subscription_count() >= 1)
-    target = math.radians(74.5)
-    samples = [(1, -0.30, 0.0015, target - 0.01),   # pumping, not armed
-               (2, 0.10, 0.0015, target - 0.01),    # crossing while not armed: no release
-               (3, -0.05, -0.0019, target + 0.01),  # arms (takes effect from the next sample)
-               (4, -0.001, 0.0019, target + 0.01),
-               (4, -0.001, 0.0019, target + 0.01),  # repeated state: ignored
-               (5, 0.001, 0.0019, target + 0.01),   # the release crossing
-               (6, -0.002, -0.0019, target + 0.01),
-               (7, 0.002, 0.0019, target + 0.01)]   # another crossing: already fired
-    for step, alpha, rate, amp in samples:
-        state_pub.publish(state_msg(step, alpha, rate, amp))
+    unarmed = vertical_crossing(1, alpha_rate=UNARMED_RATE)  # a crossing while not armed
+    armed = vertical_crossing(10)  # armed on its 2nd and 3rd states, crosses at its 5th
+    samples = unarmed + armed[:3] + [armed[2]] + armed[3:] + vertical_crossing(20)
+    for m in samples:
+        state_pub.publish(m)
     graph.spin_until(lambda: False, 0.5)
     graph.probe.create_subscription(Separation, SEPARATION_TOPIC, separations.append,
                                     SEPARATION_QOS)  # late joiner: transient local delivers
@@ -189,9 +238,9 @@ def test_release_logic_fires_once_at_the_vertical_and_ignores_repeated_states(gr
     graph.spin_until(lambda: False, 0.3)
     assert len(separations) == 1
     sep = separations[0]
-    assert sep.header.stamp.sec == 5 and sep.alpha_rad == 0.001
-    assert sep.alpha_rate_rad_s == 0.0019 and sep.delta_h_m < 0.0
-    assert sep.perigee_altitude_m < 6645.0e3 - 6378137.0
+    assert sep.header.stamp == armed[4].header.stamp
+    assert sep.alpha_rad == armed[4].alpha_rad and sep.alpha_rate_rad_s == ARMED_RATE
+    assert sep.delta_h_m < 0.0 and sep.perigee_altitude_m < 6645.0e3 - 6378137.0
 
 
 # -- plant as a reel driver (real-time mode) -------------------------------------------------------
@@ -206,17 +255,21 @@ def test_plant_rejects_stale_commands_and_holds_on_timeout(graph):
     pub = graph.probe.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
     assert graph.spin_until(lambda: pub.get_subscription_count() >= 1 and len(states) > 2)
 
-    def send(sequence, rate, mode=ReelCommand.MODE_RATE, brake_force_n=0.0):
+    def send(sequence, rate, mode=ReelCommand.MODE_RATE, brake_force_n=0.0, stamp_ns=None):
         c = ReelCommand()
         c.sequence, c.reel_rate_mps, c.mode = sequence, rate, mode
         c.brake_force_n = brake_force_n
+        stamp_ns = round(plant.sim.t * 1e9) if stamp_ns is None else stamp_ns
+        c.header.stamp.sec, c.header.stamp.nanosec = divmod(stamp_ns, 10**9)
         pub.publish(c)
+        return stamp_ns
 
-    send(5, 1.0)
+    first = send(5, 1.0)
     assert graph.spin_until(lambda: plant.sim.reel.command_mps == 1.0)
-    send(3, 2.0)  # stale
-    send(5, 2.0)  # repeated
-    assert graph.spin_until(lambda: plant.rejected_commands == 2)
+    send(6, 2.0, stamp_ns=first - 10**9)  # stale: answers a state 20 periods old
+    send(5, 2.0, stamp_ns=first)  # repeated
+    send(7, 2.0, stamp_ns=first + 10**10)  # from the future
+    assert graph.spin_until(lambda: plant.rejected_commands == 3)
     assert plant.sim.reel.command_mps == 1.0
     send(6, math.nan)  # invalid: hold
     assert graph.spin_until(lambda: plant.sim.reel.mode == MODE_HOLD)

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.control import braking_rate_mps
 from tether_deployer.core.plant import (
     LONGITUDINAL_STEP_LIMIT,
     STATUS_RUNNING,
@@ -21,7 +20,7 @@ from tether_deployer.core.plant import (
     _rk4_6,
     run_sampled_mission,
 )
-from tether_deployer.core.reel import MODE_HOLD, Reel, ReelLimits
+from tether_deployer.core.reel import MODE_HOLD, Reel, ReelLimits, braking_rate_mps
 from tether_deployer.core.simulate import STATUS_REEL_LIMIT, STATUS_RELEASED, simulate
 
 LIMITS = ReelLimits(rate_max_mps=3.0, accel_max_mps2=0.05, length_min_m=100.0,

@@ -23,14 +23,11 @@ from __future__ import annotations
 
 import json
 import math
-from types import SimpleNamespace
 
 import numpy as np
 
 from ..core.config import MissionConfig
-from ..core.deployment import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
 from ..core.models import make_dynamics
-from ..core.plant import PlantSimulator
 from ..core.simulate import (
     STATUS_OVER_THE_TOP,
     STATUS_REEL_LIMIT,
@@ -39,6 +36,8 @@ from ..core.simulate import (
     MissionResult,
     release_record,
 )
+from ..mission.librations import turning_point_between
+from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
 from .reader import Bag
 
 CONFIG_KEY = "tether_deployer/mission_config"
@@ -120,14 +119,14 @@ def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, hold_co
     rows = [states[k] for k in kept]
     y = np.array([y_of(m) for m in rows])
     turning: list[dict] = []
-    probe = SimpleNamespace(turning_points=turning)
     previous = None
     for k, m in zip(kept, rows, strict=True):
-        probe.t, probe.alpha_rate_rad_s = t_of(k), m.alpha_rate_rad_s
-        probe.true_anomaly_rad, probe.length_m = m.true_anomaly_rad, m.length_m
+        sample = (t_of(k), m.alpha_rad, m.alpha_rate_rad_s, m.true_anomaly_rad, m.length_m)
         if previous is not None:
-            PlantSimulator._detect_turning_point(probe, previous)  # the plant's own detector
-        previous = (probe.t, m.alpha_rad, m.alpha_rate_rad_s, m.true_anomaly_rad, m.length_m)
+            point = turning_point_between(previous, sample)  # the plant's own detector
+            if point is not None:
+                turning.append(point)
+        previous = sample
 
     release = None
     if release_step is not None:

@@ -4,10 +4,10 @@ The same physics and mission logic as `simulate.simulate(cfg, "reduced")`, with 
 entry per mission instead of one integrator per mission:
 
   pump    reel rate = the swing law -lambda alpha_dot clamped to +-reel_rate_max_mps
-          (`control.swing_law_rate_mps`), until the amplitude estimate
+          (`mission.swing.swing_law_rate_mps`), until the amplitude estimate
           sin^2 a + a_dot^2 R^3 / (3 mu) (`averaging.amplitude_estimate_rad`) reaches the target;
   hold    the reel brakes from its rate at the hold to rest at reel_accel_max_mps2
-          (`control.braking_rate_mps`) and the release is armed (also armed after
+          (`core.reel.braking_rate_mps`) and the release is armed (also armed after
           release_after_librations complete librations, two turning points each, if > 0);
   release at the next crossing alpha < 0 -> alpha >= 0 with alpha_dot > 0 once armed;
   end     over the top (|alpha| = 90 deg), a reel length limit, or the time limit.
@@ -99,12 +99,12 @@ def kepler_kinematics(theta, e, p, h):
 
 
 def swing_law_rate(alpha_rate, lambda_m, rate_limit):
-    """The swing law's reel rate [m/s], clamped (`control.swing_law_rate_mps`)."""
+    """The swing law's reel rate [m/s], clamped (`mission.swing.swing_law_rate_mps`)."""
     return np.minimum(rate_limit, np.maximum(-rate_limit, -lambda_m * alpha_rate))
 
 
 def braking_rate(initial_rate, decel, elapsed):
-    """Reel rate [m/s] while braking to rest at decel (`control.braking_rate_mps`)."""
+    """Reel rate [m/s] while braking to rest at decel (`core.reel.braking_rate_mps`)."""
     remaining = np.abs(initial_rate) - decel * np.maximum(0.0, elapsed)
     return np.copysign(np.maximum(remaining, 0.0), initial_rate)
 

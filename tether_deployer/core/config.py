@@ -2,7 +2,8 @@
 
 Config files are ROS 2 parameter files (`/**: ros__parameters: {...}`), so the same file feeds
 `tether-deployer simulate --config` and `ros2 run ... --ros-args --params-file`; a plain flat
-mapping is accepted too. Every value is checked here; a bad one raises ValueError naming its key.
+mapping is accepted too. Every value is checked here: each key alone against core.schema (type,
+finite, range), then the rules between keys; a bad one raises ValueError naming its key.
 Angles are in degrees only where the key says so (people write these files); everything the
 config hands to the physics is converted to SI.
 """
@@ -14,12 +15,11 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+from . import schema
 from .constants import EARTH_RADIUS_M
 from .models import Tether
 from .orbit import KeplerOrbit
-
-MODELS = ("reduced", "full")
-DEPLOYMENTS = ("none", "static", "dynamic")
+from .schema import DEPLOYMENTS, MODELS  # noqa: F401 - re-exported: the allowed values
 
 
 @dataclass(frozen=True)
@@ -62,21 +62,8 @@ class MissionConfig:
     brake_force_max_n: float = 5.0  # the brake's greatest friction
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.type == "str":
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{f.name}: expected a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{f.name}: must be finite, got {value}")
-            if f.type == "int" and value != int(value):
-                raise ValueError(f"{f.name}: expected a whole number, got {value}")
-        if self.model not in MODELS:
-            raise ValueError(f"model: must be one of {', '.join(MODELS)}, got {self.model!r}")
-        if self.deployment not in DEPLOYMENTS:
-            raise ValueError(f"deployment: must be one of {', '.join(DEPLOYMENTS)}, "
-                             f"got {self.deployment!r}")
+        # Each key alone (type, finite, range): the schema's. Then the rules between keys.
+        schema.check_all(self.__dict__)
         if self.deployment != "none":
             _check(self.reel_length_min_m <= self.deploy_start_length_m < self.initial_length_m,
                    "deploy_start_length_m", self.deploy_start_length_m,
@@ -84,14 +71,9 @@ class MissionConfig:
             _check(self.release_after_librations == 0, "release_after_librations",
                    self.release_after_librations, "0 with a deployment (the release logic "
                    "would count the deployment's librations)")
-            _check(0.0 < self.deploy_rate_gain <= 0.75, "deploy_rate_gain", self.deploy_rate_gain,
-                   "in (0, 0.75] (sin 2 alpha_e = -4/3 gain)")
-            _check(self.deploy_approach_gain > 0.0, "deploy_approach_gain",
-                   self.deploy_approach_gain, "> 0")
             span = self.initial_length_m - self.deploy_start_length_m
-            _check(0.0 < self.handover_length_m < span, "handover_length_m",
-                   self.handover_length_m, "> 0 and shorter than the deployment")
-            _check(self.handover_s >= 0.0, "handover_s", self.handover_s, ">= 0")
+            _check(self.handover_length_m < span, "handover_length_m",
+                   self.handover_length_m, "shorter than the deployment")
         if self.deployment == "dynamic":
             _check(self.model == "full", "model", self.model, "'full' with deployment: dynamic "
                    "(the brake acts through the tether's tension)")
@@ -103,42 +85,18 @@ class MissionConfig:
                    < self.initial_length_m - self.handover_length_m, "deploy_stage1_length_m",
                    self.deploy_stage1_length_m, "between deploy_start_length_m and "
                    "initial_length_m, more than handover_length_m from both")
-            for key in ("deploy_speed_max_mps", "deploy_accel_mps2", "deploy_brake_gain_per_s"):
-                _check(getattr(self, key) > 0.0, key, getattr(self, key), "> 0")
-            _check(self.brake_force_min_n >= 0.0, "brake_force_min_n", self.brake_force_min_n,
-                   ">= 0")
             _check(self.brake_force_max_n > self.brake_force_min_n, "brake_force_max_n",
                    self.brake_force_max_n, "> brake_force_min_n")
-        _check(self.lambda_m >= 0.0, "lambda_m", self.lambda_m, ">= 0")
-        _check(0.0 < self.initial_amplitude_deg < 90.0, "initial_amplitude_deg",
-               self.initial_amplitude_deg, "in (0, 90)")
-        _check(0.0 < self.target_amplitude_deg < 90.0, "target_amplitude_deg",
-               self.target_amplitude_deg, "in (0, 90)")
-        _check(self.release_after_librations >= 0, "release_after_librations",
-               self.release_after_librations, ">= 0")
-        _check(self.capsule_mass_kg > 0.0, "capsule_mass_kg", self.capsule_mass_kg, "> 0")
-        _check(self.orbit_radius_m > EARTH_RADIUS_M, "orbit_radius_m", self.orbit_radius_m,
-               f"> Earth's radius {EARTH_RADIUS_M:.0f} m")
-        _check(0.0 <= self.eccentricity < 1.0, "eccentricity", self.eccentricity, "in [0, 1)")
         perigee = self.orbit_radius_m * (1.0 - self.eccentricity)
         _check(self.eccentricity == 0.0 or perigee > EARTH_RADIUS_M, "eccentricity",
                self.eccentricity, "small enough for the mother's perigee to clear the Earth")
-        _check(self.tether_stiffness_n > 0.0, "tether_stiffness_n", self.tether_stiffness_n, "> 0")
-        _check(self.tether_damping_n_s >= 0.0, "tether_damping_n_s", self.tether_damping_n_s,
-               ">= 0")
-        _check(self.reel_rate_max_mps > 0.0, "reel_rate_max_mps", self.reel_rate_max_mps, "> 0")
-        _check(self.reel_accel_max_mps2 > 0.0, "reel_accel_max_mps2", self.reel_accel_max_mps2,
-               "> 0")
-        _check(self.reel_length_min_m > 0.0, "reel_length_min_m", self.reel_length_min_m, "> 0")
         _check(self.reel_length_max_m > self.reel_length_min_m, "reel_length_max_m",
                self.reel_length_max_m, "> reel_length_min_m")
         _check(self.reel_length_min_m <= self.initial_length_m <= self.reel_length_max_m,
                "initial_length_m", self.initial_length_m,
-               "within [reel_length_min_m, reel_length_max_m] and > 0")
+               "within [reel_length_min_m, reel_length_max_m]")
         _check(self.initial_length_m < 0.1 * self.orbit_radius_m, "initial_length_m",
                self.initial_length_m, "much shorter than the orbit radius (< 10 percent)")
-        _check(self.control_rate_hz > 0.0, "control_rate_hz", self.control_rate_hz, "> 0")
-        _check(self.time_limit_orbits > 0.0, "time_limit_orbits", self.time_limit_orbits, "> 0")
 
     # -- SI views for the physics ----------------------------------------------------------
     @property
@@ -174,27 +132,16 @@ def _check(ok: bool, key: str, value, rule: str) -> None:
 
 
 KEYS = tuple(f.name for f in fields(MissionConfig))
-_TYPES = {f.name: f.type for f in fields(MissionConfig)}
+# The schema describes exactly these keys, in this order, with these types.
+assert KEYS == schema.KEYS, "core.schema.PARAMETERS must list every MissionConfig key in order"
+assert all({"choice": "str"}.get(p.kind, p.kind) == f.type
+           for p, f in zip(schema.PARAMETERS, fields(MissionConfig), strict=True)), \
+    "core.schema.PARAMETERS: a type differs from MissionConfig's"
 
 
 def coerce(key: str, value):
     """Convert a raw value (a YAML scalar or a --set string) to the key's type, or raise."""
-    if key not in _TYPES:
-        raise ValueError(f"{key}: unknown parameter (known: {', '.join(KEYS)})")
-    kind = _TYPES[key]
-    if kind == "str":
-        return str(value)
-    if isinstance(value, bool):
-        raise ValueError(f"{key}: expected a number, got {value!r}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{key}: expected a number, got {value!r}") from None
-    if kind == "int":
-        if not (math.isfinite(number) and number == int(number)):
-            raise ValueError(f"{key}: expected a whole number, got {value!r}")
-        return int(number)
-    return number
+    return schema.coerce(key, value)
 
 
 def parse_set(item: str) -> tuple[str, object]:

@@ -33,10 +33,13 @@ from collections import deque
 
 import numpy as np
 
+from ..mission.evidence import Sample
+from ..mission.librations import turning_point_between
+from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
+from ..mission.release import FIRE, ReleaseLogic
+from ..mission.separation import PublishedState
 from .averaging import amplitude_estimate_rad
 from .config import MissionConfig
-from .control import ReleaseTrigger
-from .deployment import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
 from .models import make_dynamics
 from .reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from .simulate import (
@@ -48,7 +51,6 @@ from .simulate import (
     SampleExtrema,
     mission_summary,
     release_record,
-    turning_point_record,
 )
 
 STATUS_RUNNING = "running"
@@ -305,15 +307,20 @@ class PlantSimulator:
         return (tension * math.cos(a), tension * math.sin(a), 0.0)
 
     def _detect_turning_point(self, previous) -> None:
-        t0, a0, r0, th0, l0 = previous
-        r1 = self.alpha_rate_rad_s
-        if (r0 < 0.0 <= r1) or (r0 > 0.0 >= r1):
-            frac = r0 / (r0 - r1)
-            tau = frac * (self.t - t0)
-            # alpha_rate is linear in time near its zero: alpha = alpha0 + r0 tau / 2.
-            self.turning_points.append(turning_point_record(
-                t0 + tau, th0 + frac * (self.true_anomaly_rad - th0), a0 + 0.5 * r0 * tau,
-                l0 + frac * (self.length_m - l0)))
+        point = turning_point_between(previous, (self.t, self.alpha_rad, self.alpha_rate_rad_s,
+                                                 self.true_anomaly_rad, self.length_m))
+        if point is not None:
+            self.turning_points.append(point)
+
+    def published_state(self, step: int) -> PublishedState | None:
+        """The attached state of this step as it was sampled (state()), while in the history."""
+        for entry in reversed(self._history):
+            if entry[0] == step:
+                y = entry[2]
+                return PublishedState(step, y[0], y[1], y[2], self.dyn.length(y))
+            if entry[0] < step:
+                break
+        return None
 
     # -- the whole mission -----------------------------------------------------------------
     def result(self) -> MissionResult:
@@ -430,14 +437,14 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
     """
     plant = PlantSimulator(cfg, model, record=True)
     controller = MissionSequencer(cfg)
-    trigger = ReleaseTrigger(cfg.target_amplitude_rad, cfg.release_after_librations)
+    release = ReleaseLogic.from_config(cfg)
     pending: deque = deque()
     t_end = plant.time_limit_s
     while True:
         seen = (plant.alpha_rad, plant.alpha_rate_rad_s, plant.amplitude_estimate_rad)
         if measure is not None:
             seen = measure(*seen)
-        if trigger.update(*seen):
+        if release.on_sample(Sample(plant.step_index, plant.t, *seen)) == FIRE:
             plant.release()
         if plant.status != STATUS_RUNNING or plant.t >= t_end:
             break

@@ -5,7 +5,7 @@ rate held constant between commands (zero-order hold, as a reel driver receives 
 controller running at a fixed rate). The reel's own rate follows the command as fast as its
 acceleration limit allows: it ramps at +-accel_max toward the (rate-limited) target and then stays
 there. In hold mode the target is zero and the reel brakes at its deceleration limit, exactly the
-profile of control.braking_rate_mps from the rate it had when the hold began.
+profile of braking_rate_mps from the rate it had when the hold began.
 
 Length limits: the reel never leaves [length_min, length_max]. Moving toward a limit its rate is
 capped at sqrt(2 a d) (d the distance left), the rate from which it can still stop at the limit
@@ -24,11 +24,15 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from .control import braking_rate_mps
-
 MODE_RATE = 0  # follow the commanded rate (the values of ReelCommand.MODE_RATE, _HOLD, _BRAKE)
 MODE_HOLD = 1  # brake to zero at the deceleration limit and stay at zero
 MODE_BRAKE = 2  # passive: the tether slips off against a friction brake of a commanded force
+
+
+def braking_rate_mps(initial_rate_mps: float, decel_max_mps2: float, elapsed_s: float) -> float:
+    """Reel rate while the brake stops it at its deceleration limit, starting from initial_rate."""
+    remaining = abs(initial_rate_mps) - decel_max_mps2 * max(0.0, elapsed_s)
+    return math.copysign(remaining, initial_rate_mps) if remaining > 0.0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -164,7 +168,7 @@ class Reel:
         v0 = self.rate_mps
         rate_limited = accel_limited = length_limited = False
         if self.mode == MODE_HOLD:
-            # The brake: control.braking_rate_mps from the current rate (the same as braking from
+            # The brake: braking_rate_mps from the current rate (the same as braking from
             # the rate at the start of the hold, hold_elapsed_s ago, unless an end stop acted).
             v1 = braking_rate_mps(v0, a, h)
             stop = abs(v0) / a  # time left to rest from v0
@@ -184,11 +188,13 @@ class Reel:
                 if target < cap_in:
                     target, length_limited = cap_in, True
             mean, v1, accel_limited = _ramp(v0, target, a, h)
-        # End stop: never cross a length limit within the interval.
+        # End stop: never cross a length limit within the interval. A reel already beyond a
+        # limit (the limit was moved past it) is not pulled back onto it: its target is capped
+        # at rest above, so it stops at its acceleration limit instead of jumping.
         new_length = length_m + mean * h
-        if new_length > lim.length_max_m:
+        if new_length > lim.length_max_m >= length_m:
             mean, v1, length_limited = (lim.length_max_m - length_m) / h, 0.0, True
-        elif new_length < lim.length_min_m:
+        elif new_length < lim.length_min_m <= length_m:
             mean, v1, length_limited = (lim.length_min_m - length_m) / h, 0.0, True
         self.rate_mps = v1
         # tuple.__new__ is what ReelStep(...) calls, without its Python-level __new__ (one per

@@ -23,9 +23,10 @@ import numpy as np
 from scipy.integrate import ode
 from scipy.optimize import brentq
 
+from ..mission.librations import librations_complete, turning_point_record
+from ..mission.swing import swing_law_rate_mps
 from .averaging import amplitude_estimate_rad, amplitude_x
 from .config import MissionConfig
-from .control import braking_rate_mps, swing_law_rate_mps
 from .deployment import (
     brake_stage_force_n,
     handover_weight,
@@ -35,6 +36,7 @@ from .deployment import (
 from .entry import entry_interface
 from .models import make_dynamics
 from .perigee import release_outcome
+from .reel import braking_rate_mps
 
 RTOL = {"reduced": 3e-13, "full": 1e-9}  # reduced: energy to 1e-10 over 10 orbits
 ATOL = {"reduced": 1e-15, "full": 1e-10}
@@ -135,11 +137,6 @@ def mission_summary(model: str, status: str, turning_points: list, hold, release
         "orbits": float((end_theta - extrema.theta_first_rad) / (2.0 * math.pi)),
         "mission_time_s": float(extrema.time_last_s - extrema.time_first_s),
     }
-
-
-def turning_point_record(time_s: float, theta: float, alpha: float, length: float) -> dict:
-    return {"time_s": time_s, "theta_rad": theta, "alpha_deg": math.degrees(alpha),
-            "length_m": length}
 
 
 def release_record(dyn, time_s: float, y, reel_rate: float) -> dict:
@@ -382,9 +379,9 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                 if name == "turn":
                     yy = _hermite(last["t"], last["y"], last["f"], t, y, f, tt)
                     turning_points.append(turning_point_record(tt, yy[0], yy[1], dyn.length(yy)))
-                    if (cfg.release_after_librations > 0 and not phase["stage"]
-                            and len(turning_points) - phase["tp_offset"]
-                            >= 2 * cfg.release_after_librations):
+                    if not phase["stage"] and librations_complete(
+                            len(turning_points) - phase["tp_offset"],
+                            cfg.release_after_librations):
                         phase["armed"] = True
                     continue
                 hit.update(t=tt, name=name, t0=last["t"], y0=last["y"], g=g)

@@ -1,8 +1,8 @@
 """ROS 2 (rclpy) nodes of tether_deployer: thin wrappers around tether_deployer.core.
 
     plant          -- the tethered system and its reel (core.plant.PlantSimulator)
-    controller     -- the swing law with its hold latch (core.control.SwingController)
-    release_logic  -- the release trigger and the Separation event (core.control.ReleaseTrigger)
+    controller     -- the swing law with its hold latch (mission.swing.SwingController)
+    release_logic  -- the release trigger and the Separation event (mission.release.ReleaseLogic)
     runner         -- all three in one process on one executor: run_mission(cfg) -> summary
     fault_relay    -- test / HIL tool: tether/state passed on with drops, delays, duplicates,
                       reordering or NaN injected

@@ -3,8 +3,9 @@
 Parameters carry the names of core.config.MissionConfig, so one ROS 2 parameter file
 (`/**: ros__parameters:`, e.g. config/aslanov2015.yaml) feeds every node and the command line.
 Each node declares only the keys it uses; undeclared keys in the file are ignored by rclpy.
-Every parameter has a ParameterDescriptor with its unit in the description and a range; values
-are checked again by MissionConfig's rules (cross-field ones included) in an on-set callback,
+Every parameter has a ParameterDescriptor with its unit in the description and a range (for the
+mission keys, from core.schema); values are checked again by MissionConfig's rules (the
+schema's per-key ones and the cross-field ones) at start and in an on-set callback,
 which refuses a bad value with the reason and leaves the node running on its old value.
 An integer given for a floating-point parameter (`eccentricity: 0`, `ros2 param set ... 100`) is
 taken as the float it means.
@@ -31,6 +32,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..core import schema
 from ..core.config import KEYS, MissionConfig
 
 LOCKSTEP = "lockstep"
@@ -87,66 +89,17 @@ DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 # -- parameters -----------------------------------------------------------------------------------
 _DEFAULTS = MissionConfig()
 
-# key: (description with unit, (low, high) or None, read_only)
+# key: (description with unit, (low, high) or None, read_only), from core.schema. The ranges go
+# to the ParameterDescriptors, whose ranges are inclusive: an exclusive bound (control_rate_hz in
+# (0, 10000]) is given as the bound itself, and MissionConfig's check (at start and in the on-set
+# callback) refuses the bound exactly.
 MISSION_SPECS: dict[str, tuple[str, tuple | None, bool]] = {
-    "model": ("dynamics model: 'reduced' (inextensible tether) or 'full' (viscoelastic)",
-              None, True),
-    "lambda_m": ("swing-law gain lambda [m]: reel rate = -lambda * alpha_dot; >= 0",
-                 (0.0, 1.0e6), False),
-    "initial_amplitude_deg": ("initial libration amplitude [deg], start at alpha = +amplitude, "
-                              "alpha_dot = 0; in (0, 90)", (0.0, 90.0), True),
-    "initial_length_m": ("initial unstretched tether length l0 [m]", (0.0, 1.0e7), True),
-    "target_amplitude_deg": ("amplitude [deg] at which the reel is held and the release armed; "
-                             "in (0, 90)", (0.0, 90.0), False),
-    "release_after_librations": ("also arm the release after this many complete librations "
-                                 "[1]; 0 = on the amplitude only", (0, 100000), False),
-    "capsule_mass_kg": ("capsule mass [kg]; > 0", (0.0, 1.0e6), True),
-    "orbit_radius_m": ("semi-major axis of the mother satellite's orbit [m]; > Earth's radius",
-                       (6.0e6, 1.0e9), True),
-    "eccentricity": ("eccentricity of the mother satellite's orbit [1]; in [0, 1)",
-                     (0.0, 1.0), True),
-    "initial_true_anomaly_deg": ("initial true anomaly of the mother satellite [deg]",
-                                 (-360.0, 360.0), True),
-    "tether_stiffness_n": ("tether axial stiffness EA [N]; > 0", (0.0, 1.0e10), True),
-    "tether_damping_n_s": ("tether strain-rate damping coefficient C [N s]; >= 0",
-                           (0.0, 1.0e10), True),
-    "reel_rate_max_mps": ("reel rate limit [m/s] (both directions); > 0", (0.0, 1000.0), False),
-    "reel_accel_max_mps2": ("reel acceleration and brake deceleration limit [m/s^2]; > 0",
-                            (0.0, 1000.0), False),
-    "reel_length_min_m": ("shortest deployed tether length the reel allows [m]; > 0",
-                          (0.0, 1.0e7), False),
-    "reel_length_max_m": ("longest deployed tether length the reel allows [m]; "
-                          "> reel_length_min_m", (0.0, 1.0e7), False),
-    "control_rate_hz": ("control rate [Hz]: plant step and controller period are "
-                        "1 / control_rate_hz of simulated time; > 0", (0.0, 10000.0), True),
-    "time_limit_orbits": ("give up after this many orbits without release [1]; > 0",
-                          (0.0, 1.0e5), True),
-    # Deployment phases (core.deployment): the plant starts the tether at deploy_start_length_m
-    # on the vertical, the controller runs the phases (core.deployment.MissionSequencer).
-    "deployment": ("deployment before the final phase: 'none', 'static' or 'dynamic' "
-                   "(YES2-like: the static law to stage 1, then payout against the brake)",
-                   None, True),
-    "deploy_start_length_m": ("deployment: start length [m] on the local vertical",
-                              (0.0, 1.0e7), True),
-    "deploy_rate_gain": ("static deployment: dl0/dt = gain * omega * l0 [1]", (0.0, 0.75), True),
-    "deploy_approach_gain": ("static deployment: dl0/dt = gain * omega * (L - l0) [1]",
-                             (0.0, 1.0e3), True),
-    "handover_length_m": ("hand over to the swing law this close to L [m]", (0.0, 1.0e7), True),
-    "handover_s": ("blend window of the hand-over [s]", (0.0, 1.0e6), True),
-    "deploy_stage1_length_m": ("dynamic deployment: length of the first (static) stage [m]",
-                               (0.0, 1.0e7), True),
-    "deploy_speed_max_mps": ("dynamic deployment: cruise speed of the brake stage [m/s]",
-                             (0.0, 1000.0), True),
-    "deploy_accel_mps2": ("dynamic deployment: speed-up and slow-down of the brake stage's "
-                          "speed reference [m/s^2]", (0.0, 100.0), True),
-    "deploy_brake_gain_per_s": ("dynamic deployment: speed feedback gain of the brake [1/s]",
-                                (0.0, 100.0), True),
-    "brake_force_min_n": ("least friction force of the reel's brake [N]", (0.0, 1.0e4), True),
-    "brake_force_max_n": ("greatest friction force of the reel's brake [N]", (0.0, 1.0e4),
-                          True),
-}
+    p.name: (p.long_description(), (p.low, p.high) if p.numeric else None, p.read_only)
+    for p in schema.PARAMETERS}
 assert set(MISSION_SPECS) == set(KEYS), "MISSION_SPECS must describe every MissionConfig key"
-# What the plant (start of the tether) and the controller (the phases) need of a deployment.
+# What the plant (start of the tether) and the controller (the phases) need of a deployment
+# (core.deployment): the plant starts the tether at deploy_start_length_m on the vertical, the
+# controller runs the phases.
 DEPLOYMENT_KEYS = ("deployment", "deploy_start_length_m", "deploy_rate_gain",
                    "deploy_approach_gain", "handover_length_m", "handover_s",
                    "deploy_stage1_length_m", "deploy_speed_max_mps", "deploy_accel_mps2",
@@ -189,6 +142,41 @@ def _kind(value) -> int:
     return ParameterType.PARAMETER_STRING
 
 
+def _is_float(default) -> bool:
+    return isinstance(default, float)
+
+
+def _declare(node, specs: dict) -> dict:
+    """Declare specs on node (their overrides applied); name -> value.
+
+    An integer given for a floating-point parameter (`-p lambda_m:=600`, `eccentricity: 0` in a
+    parameter file, Parameter("lambda_m", value=600) in parameter_overrides) is taken as that
+    float. rclpy (Jazzy) has no public accessor of a node's overrides, and a DOUBLE declaration
+    refuses an INTEGER override. So each float parameter is first declared with dynamic typing
+    (which takes an override of any type), its value converted, and then given its typed
+    descriptor (DOUBLE, range, read_only) with Node.set_descriptor, which keeps the converted
+    value: from then on the parameter is statically typed as any other.
+    """
+    descriptors = {name: _descriptor(name, _kind(default), desc, bounds, ro)
+                   for name, (default, desc, bounds, ro) in specs.items()}
+    floats = [name for name, spec in specs.items() if _is_float(spec[0])]
+    node.declare_parameters("", [(name, specs[name][0], ParameterDescriptor(dynamic_typing=True))
+                                 for name in floats])
+    for name in floats:
+        given = node.get_parameter(name)
+        value = given.value
+        if isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, float):
+            raise InvalidParameterTypeException(given, Parameter.Type.DOUBLE.name)
+        node.set_descriptor(name, descriptors[name],
+                            Parameter(name, Parameter.Type.DOUBLE, value).get_parameter_value())
+    node.declare_parameters("", [(name, default, descriptors[name])
+                                 for name, (default, *_rest) in specs.items()
+                                 if name not in floats])
+    return {name: node.get_parameter(name).value for name in specs}
+
+
 class ParameterSet:
     """Declares a node's parameters and validates every change.
 
@@ -202,14 +190,7 @@ class ParameterSet:
         self.specs = specs
         self.extra_check = extra_check
         self._listeners: list[Callable[[set[str]], None]] = []
-        overrides = node._parameter_overrides  # read before declaring: see _coerce
-        for name in specs:
-            if name in overrides:
-                overrides[name] = self._coerce(overrides[name])
-        declared = node.declare_parameters("", [
-            (name, default, _descriptor(name, _kind(default), desc, bounds, ro))
-            for name, (default, desc, bounds, ro) in specs.items()])
-        self.values = {p.name: p.value for p in declared}
+        self.values = _declare(node, specs)
         self.check(self.values)  # a bad parameter file stops the node here, naming the key
         node.add_pre_set_parameters_callback(self._pre_set)
         node.add_on_set_parameters_callback(self._on_set)
@@ -242,7 +223,7 @@ class ParameterSet:
 
     def _coerce(self, parameter: Parameter) -> Parameter:
         spec = self.specs.get(parameter.name)
-        if (spec is not None and isinstance(spec[0], float) and not isinstance(spec[0], bool)
+        if (spec is not None and _is_float(spec[0])
                 and parameter.type_ == Parameter.Type.INTEGER):
             return Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
         return parameter
@@ -284,8 +265,9 @@ def mission_specs(keys: Iterable[str], read_only: Iterable[str] = ()) -> dict:
 
 
 def mission_overrides(cfg: MissionConfig, keys: Iterable[str]) -> list[Parameter]:
-    """parameter_overrides for a node from a MissionConfig (for nodes built in-process)."""
-    return [Parameter(k, value=getattr(cfg, k)) for k in keys]
+    """parameter_overrides for a node from a MissionConfig (for nodes built in-process), each
+    in its key's type (MissionConfig(lambda_m=600) holds an int)."""
+    return [Parameter(k, value=schema.coerce(k, getattr(cfg, k))) for k in keys]
 
 
 # -- validation of received messages -------------------------------------------------------------

@@ -1,5 +1,5 @@
 """Controller node: the deployment phases, the hand-over and the swing law with its hold latch
-(core.deployment.MissionSequencer over core.control.SwingController).
+(mission.phases.MissionSequencer over mission.swing.SwingController).
 
 With deployment 'static' or 'dynamic' the controller first deploys (the static law in MODE_RATE;
 dynamic: then MODE_BRAKE with brake_force_n from the brake law), hands over to the swing law
@@ -46,15 +46,15 @@ from __future__ import annotations
 import math
 import time
 
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
-from ..core.control import SwingController
-from ..core.deployment import Command, MissionSequencer
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
+from ..mission.phases import Command, MissionSequencer
+from ..mission.swing import SwingController
 from .common import (
     AUTOSTART_SPEC,
     CLOCK_QOS,
@@ -81,6 +81,7 @@ from .common import (
     run_node,
     stamp_to_ns,
 )
+from .lifecycle import GuardedLifecycleNode
 
 CONTROLLER_KEYS = ("lambda_m", "target_amplitude_deg", "reel_rate_max_mps", "control_rate_hz",
                    # what the deployment phases need: the orbit (omega, n2), the capsule's mass
@@ -119,7 +120,7 @@ def controller_specs() -> dict:
     return specs
 
 
-class ControllerNode(LifecycleNode):
+class ControllerNode(GuardedLifecycleNode):
     NODE_NAME = "controller"
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):

@@ -44,6 +44,8 @@ from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 from ..core.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
+from ..mission.commands import CommandGate
+from ..mission.separation import PublishedState, SeparationInterlock, SeparationRequest
 from .common import (
     CAPSULE_POSITION_TOPIC,
     CLOCK_QOS,
@@ -100,6 +102,14 @@ def plant_specs() -> dict:
                                 "then step without an answer (a missed step) [1]",
                              (0, 1000000), False),
         "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
+        "command_stale_periods": (3.0, "refuse a reel command that answers a state more than "
+                                       "this many control periods old (simulated time) [1]",
+                                  (0.0, 1.0e6), False),
+        "separation_alpha_tolerance_rad": (0.01, "release only with |alpha| at most this at "
+                                                 "the releasing state [rad]", (1.0e-6, 0.5),
+                                           True),
+        "separation_max_age_steps": (10, "release only on a Separation computed from a state at "
+                                         "most this many steps old [1]", (0, 255), True),
         "lockstep_resend_s": (0.5, "lockstep: publish the current state again when no command "
                                    "answered it for this long [s, wall clock]",
                               (1.0e-3, 3600.0), False),
@@ -145,7 +155,11 @@ class PlantNode(Node):
         self.finished = False
         self._state_listeners = []
         self._event_listeners = []
-        self._last_sequence = 0
+        dt = self.sim.dt
+        self.command_gate = CommandGate(dt, self.params["command_stale_periods"])
+        self.interlock = SeparationInterlock(dt, self.params["separation_alpha_tolerance_rad"],
+                                             self.params["separation_max_age_steps"])
+        self._commanders_wall = 0.0  # next time the command topic's publishers are counted
         self._awaiting = False  # lockstep: state published, waiting for its command
         self._started = False
         self._published_wall = 0.0
@@ -226,7 +240,8 @@ class PlantNode(Node):
                 "rejected_commands": self.rejected_commands,
                 "invalid_commands": self.invalid_commands,
                 "rejected_separations": self.rejected_separations,
-                "state_resends": self.resends})
+                "state_resends": self.resends,
+                "last_separation_refusal": self.interlock.last_reason})
         release = diagnostic_status(
             f"{name}: release", OK, "attached" if s.attached else "capsule released", {
                 "released": not s.attached,
@@ -243,6 +258,8 @@ class PlantNode(Node):
             self.diagnostics_pub.set_period(self.params["diagnostics_period_s"])
         if changed & REEL_KEYS:
             self.sim.reel.limits = ReelLimits.from_config(self.params.mission_config())
+        if "command_stale_periods" in changed:
+            self.command_gate.stale_periods = self.params["command_stale_periods"]
         if "speedup" in changed and not self.lockstep:
             self._timer.cancel()
             self.destroy_timer(self._timer)
@@ -373,7 +390,6 @@ class PlantNode(Node):
                      >= self.params["command_timeout_s"])):
             self.watchdog_holding = True
             self.watchdog_trips += 1
-            self._last_sequence = 0  # a restarted controller may start its sequence again
             self.sim.command_hold(record=False)
             self.get_logger().warning(
                 f"watchdog: no valid reel command for {self._unanswered} control periods at "
@@ -405,20 +421,23 @@ class PlantNode(Node):
         # Every field read once (each is a property of the generated message): this is the
         # lockstep loop's hot path.
         sequence, mode, sim = msg.sequence, msg.mode, self.sim
-        if sequence <= self._last_sequence:
+        now = time.monotonic()
+        if now >= self._commanders_wall:
+            self._commanders_wall = now + AUX_MATCH_REFRESH_S
+            self.command_gate.commanders = self.count_publishers(COMMAND_TOPIC)
+        refused = self.command_gate.check(stamp_to_ns(msg.header.stamp), sequence,
+                                          round(sim.t * 1e9))
+        if not refused and self.lockstep and not (self._awaiting
+                                                  and msg.state_step == sim.step_index):
+            refused = "answers a state already stepped past (or a resend)"
+        if refused:
             self.rejected_commands += 1
-            self.get_logger().debug(f"reel command {sequence} rejected: stale or repeated "
-                                    f"(last {self._last_sequence})")
-            return
-        if self.lockstep and not (self._awaiting and msg.state_step == sim.step_index):
-            self.rejected_commands += 1  # answers a state already stepped past (or a resend)
+            self._throttle.warning("refused", f"reel command {sequence} refused: {refused}")
             if mode == MODE_HOLD and sim.attached:
-                # A hold is always safe: a deactivated controller's last word. Applied now
-                # (the next valid answer overrides it), the step still waits for its answer.
-                self._last_sequence = sequence
+                # A hold is always safe (a deactivated controller's last word): applied now, the
+                # next valid command overrides it; a lockstep step still waits for its answer.
                 sim.command_hold(record=False)
             return
-        self._last_sequence = sequence
         rate = msg.reel_rate_mps
         if mode == MODE_RATE and math.isfinite(rate):  # the swing law's: nearly every command
             if sim.command_rate(rate):
@@ -446,26 +465,29 @@ class PlantNode(Node):
         if self.lockstep:
             self._step_and_publish()
 
+    def _published_state(self, step: int) -> PublishedState | None:
+        return self.sim.published_state(step) if step <= self.sim.step_index else None
+
     def _on_separation(self, msg: Separation) -> None:
-        if not self.sim.attached:
+        sim = self.sim
+        if not sim.attached:
             return
+        request = SeparationRequest(stamp_to_ns(msg.header.stamp), msg.true_anomaly_rad,
+                                    msg.alpha_rad, msg.alpha_rate_rad_s, msg.length_m)
         reason = check_finite(msg, SEPARATION_FLOATS)
-        ns = stamp_to_ns(msg.header.stamp)
-        if reason is None and not msg.alpha_rate_rad_s > 0.0:
-            reason = f"alpha_rate_rad_s = {msg.alpha_rate_rad_s:g} <= 0 (the wrong swing)"
-        if reason is None and ns > round((self.sim.t + self.sim.dt) * 1e9):
-            reason = f"stamp {ns * 1e-9:.3f} s is in the future (t = {self.sim.t:.3f} s)"
+        at_step = None
+        if reason is None:
+            current = PublishedState(sim.step_index, sim.true_anomaly_rad, sim.alpha_rad,
+                                     sim.alpha_rate_rad_s, sim.length_m)
+            at_step, reason = self.interlock.check(request, sim.attached, self._published_state,
+                                                   current, release_now=not self.lockstep)
+            reason = reason or None
         if reason is not None:
             self.rejected_separations += 1
             self.get_logger().error(f"separation refused: {reason}")
             self.diagnostics_pub.publish()
             return
-        at_step = None
-        if self.lockstep:
-            k = round(ns * 1e-9 / self.sim.dt)
-            if abs(round(k * self.sim.dt * 1e9) - ns) <= 1000:
-                at_step = k
-        record = self.sim.release(at_step=at_step)
+        record = sim.release(at_step=at_step)
         self.get_logger().info(
             f"capsule released at step {record['step']}, t = {record['time_s']:.1f} s, "
             f"true anomaly {record['theta_rad']:.4f} rad, alpha {record['alpha_rad']:.2e} rad, "

@@ -25,14 +25,16 @@ from __future__ import annotations
 
 import math
 
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from tether_deployer_msgs.msg import Separation, TetherState
 
-from ..core.control import ReleaseTrigger
+from ..core.averaging import amplitude_estimate_rad
 from ..core.perigee import release_outcome
+from ..mission.evidence import Sample
+from ..mission.release import FIRE, RELEASED, ReleaseLogic
 from .common import (
     AUTOSTART_SPEC,
     CLOCK_QOS,
@@ -59,6 +61,7 @@ from .common import (
     run_node,
     stamp_to_ns,
 )
+from .lifecycle import GuardedLifecycleNode
 
 RELEASE_KEYS = ("target_amplitude_deg", "release_after_librations", "orbit_radius_m",
                 "eccentricity", "control_rate_hz")
@@ -71,8 +74,20 @@ def release_specs() -> dict:
         "autostart": (True, *AUTOSTART_SPEC),
         "auto_arm": (True, "permit the release from the start (false: an operator must call "
                            "~/arm first)", None, True),
-        "release_max_gap_steps": (3, "fire only if the previous valid state is at most this "
-                                     "many plant steps back [1]", (1, 1000), False),
+        "release_max_gap_steps": (3, "a state continues the previous accepted one only if it "
+                                     "is at most this many plant steps later [1]", (1, 1000),
+                                  True),
+        "arm_confirm_samples": (2, "arm on the amplitude only once it is at the target on this "
+                                   "many consecutive accepted states [1]", (1, 1000), True),
+        "evidence_alpha_tolerance_rad": (0.0, "measurement noise allowed on alpha on top of the "
+                                              "dynamics' bound between two states [rad]",
+                                         (0.0, 0.1), True),
+        "evidence_rate_tolerance_rad_s": (0.0, "measurement noise allowed on alpha_rate on top "
+                                               "of the dynamics' bound [rad/s]", (0.0, 0.01),
+                                          True),
+        "release_confirm_steps": (20, "a separation the plant's states do not confirm within "
+                                      "this many steps counts as refused: fire again at the "
+                                      "next crossing [1]", (1, 100000), True),
         "state_timeout_periods": (3.0, *STATE_TIMEOUT_PERIODS_SPEC),
         "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
     })
@@ -103,7 +118,7 @@ def separation_from_state(state: TetherState, orbit) -> Separation:
     return msg
 
 
-class ReleaseLogicNode(LifecycleNode):
+class ReleaseLogicNode(GuardedLifecycleNode):
     NODE_NAME = "release_logic"
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
@@ -112,19 +127,20 @@ class ReleaseLogicNode(LifecycleNode):
         self.params.on_change(self._on_params)
         cfg = self.params.mission_config()
         self.orbit = cfg.orbit
-        self.trigger = ReleaseTrigger(cfg.target_amplitude_rad, cfg.release_after_librations)
+        p = self.params
+        self.logic = ReleaseLogic.from_config(
+            cfg, arm_confirm_samples=p["arm_confirm_samples"],
+            max_gap_steps=p["release_max_gap_steps"],
+            alpha_tolerance_rad=p["evidence_alpha_tolerance_rad"],
+            rate_tolerance_rad_s=p["evidence_rate_tolerance_rad_s"],
+            permitted=p["auto_arm"], confirm_window_steps=p["release_confirm_steps"])
+        self.trigger = self.logic.trigger
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP
         self.published = {"separation": 0}
         self.separation: Separation | None = None
+        self.foreign_separations = 0  # separations on the topic this node did not send
         self.active = False
-        self.permitted = self.params["auto_arm"]
-        self.aborted = False
-        self.recovered = ""  # why a restarted node knows the capsule is gone
-        self.rejected = {"invalid": 0, "old": 0, "stale": 0}
-        self.interlocked_crossings = 0  # release crossings an interlock kept from firing
-        self.last_reject_reason = ""
-        self._last_step: int | None = None
         self._clock_ns: int | None = None
         self._throttle = Throttle(self.get_logger())
         self._pub = self.create_publisher(Separation, SEPARATION_TOPIC, SEPARATION_QOS)
@@ -142,11 +158,39 @@ class ReleaseLogicNode(LifecycleNode):
 
     @property
     def fired(self) -> bool:
-        return self.trigger.fired or bool(self.recovered)
+        """A separation is requested or the plant confirmed the release."""
+        return self.logic.fired
+
+    @property
+    def released(self) -> bool:
+        """The plant's own states confirm the capsule is gone."""
+        return self.logic.released
+
+    @property
+    def permitted(self) -> bool:
+        return self.logic.permitted
+
+    @property
+    def aborted(self) -> bool:
+        return self.logic.aborted
+
+    @property
+    def rejected(self) -> dict:
+        return self.logic.rejected
+
+    @property
+    def interlocked_crossings(self) -> int:
+        return self.logic.interlocked_crossings
+
+    @property
+    def last_step(self) -> int | None:
+        """The step of the last accepted state."""
+        last = self.logic.gate.last
+        return None if last is None else last.step
 
     # -- lifecycle -------------------------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._last_step = None
+        self.logic.gate.reset()
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -158,7 +202,7 @@ class ReleaseLogicNode(LifecycleNode):
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = False
-        self._last_step = None  # no crossing across the inactive time
+        self.logic.gate.reset()  # no crossing across the inactive time
         self.get_logger().info("release logic inactive: no release")
         self.diagnostics_pub.publish()
         return TransitionCallbackReturn.SUCCESS
@@ -166,13 +210,17 @@ class ReleaseLogicNode(LifecycleNode):
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         return self.on_configure(state)
 
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        # shut down while active: stop deciding (a finalized node must not release)
+        return self.on_deactivate(state) if self.active else TransitionCallbackReturn.SUCCESS
+
     # -- operator services ---------------------------------------------------------------------
     def _srv_arm(self, _request, response):
         if self.aborted or self.fired:
             response.success = False
             response.message = "aborted: release latched off" if self.aborted else "already fired"
         else:
-            self.permitted = True
+            self.logic.permitted = True
             response.success = True
             response.message = ("release permitted (fires at the vertical once the amplitude "
                                 "target is reached)")
@@ -180,15 +228,15 @@ class ReleaseLogicNode(LifecycleNode):
         return response
 
     def _srv_disarm(self, _request, response):
-        self.permitted = False
+        self.logic.permitted = False
         response.success = not self.fired
         response.message = "already fired" if self.fired else "release not permitted"
         self._service_log("disarm", response)
         return response
 
     def _srv_abort(self, _request, response):
-        self.aborted = True
-        self.permitted = False
+        self.logic.aborted = True
+        self.logic.permitted = False
         response.success = not self.fired
         response.message = ("already fired" if self.fired
                             else "aborted: no release for the rest of the mission")
@@ -201,9 +249,11 @@ class ReleaseLogicNode(LifecycleNode):
 
     # -- diagnostics -----------------------------------------------------------------------------
     def diagnostics(self) -> list:
-        if self.fired:
-            level, text = OK, ("fired" if self.trigger.fired
-                               else f"capsule already released ({self.recovered})")
+        logic = self.logic
+        if logic.released:
+            level, text = OK, "released (confirmed by the plant)"
+        elif logic.request_step is not None:
+            level, text = OK, "fired: waiting for the plant"
         elif self.aborted:
             level, text = ERROR, "aborted: no release"
         elif not self.active:
@@ -214,12 +264,15 @@ class ReleaseLogicNode(LifecycleNode):
             level, text = OK, "armed" if self.trigger.armed else "waiting for the target"
         return [diagnostic_status(f"{self.get_name()}: release", level, text, {
             "active": self.active, "armed": self.trigger.armed, "permitted": self.permitted,
-            "aborted": self.aborted, "fired": self.fired,
+            "aborted": self.aborted, "fired": self.fired, "released": logic.released,
             "turning_points": self.trigger.turning_points,
-            "interlocked_crossings": self.interlocked_crossings,
-            "rejected_invalid": self.rejected["invalid"], "rejected_old": self.rejected["old"],
-            "rejected_stale": self.rejected["stale"],
-            "last_reject_reason": self.last_reject_reason,
+            "interlocked_crossings": logic.interlocked_crossings,
+            "refused_requests": logic.refused_requests,
+            "rejected_invalid": logic.rejected["invalid"],
+            "rejected_sequence": logic.rejected["sequence"],
+            "rejected_stale": logic.rejected["stale"], "reanchors": logic.gate.reanchors,
+            "foreign_separations": self.foreign_separations,
+            "last_reject_reason": logic.last_reason,
             "separation_step_stamp_s": (stamp_to_ns(self.separation.header.stamp) * 1e-9
                                         if self.separation is not None else "")})]
 
@@ -235,70 +288,64 @@ class ReleaseLogicNode(LifecycleNode):
         self._clock_ns = stamp_to_ns(msg.clock)
 
     def _on_separation(self, msg: Separation) -> None:
-        if not self.fired:
-            self.recovered = "separation event"
-            self.get_logger().warning("a separation was already published: the capsule is "
-                                      "released, this node will not fire")
-            self.diagnostics_pub.publish()
+        # Not evidence of a release (the plant's states are): counted and reported only.
+        if self.separation is None or msg.header.stamp != self.separation.header.stamp:
+            self.foreign_separations += 1
+            self._throttle.warning("foreign", "a separation this node did not send is on the "
+                                              "topic: ignored (the plant's states decide)")
 
-    def _reject(self, kind: str, msg: TetherState, reason: str) -> None:
-        self.rejected[kind] += 1
-        self.last_reject_reason = f"step {msg.step}: {reason}"
-        self._throttle.warning(kind, f"tether/state refused, {self.last_reject_reason}")
-
-    def _on_state(self, msg: TetherState) -> None:
-        if self.fired or not self.active:
-            return
-        if not msg.capsule_attached:
-            self.recovered = "plant state capsule_attached = false"
-            self.get_logger().warning("the plant reports the capsule released: this node will "
-                                      "not fire")
-            self.diagnostics_pub.publish()
-            return
+    def _invalid(self, msg: TetherState) -> tuple[str | None, float]:
+        """(why the state is not valid or None, the amplitude this node computes from it)."""
         reason = check_state(msg)
         if reason is not None:
-            self._reject("invalid", msg, reason)
+            return reason, 0.0
+        if msg.header.frame_id != ORBITAL_FRAME:
+            return (f"frame_id {msg.header.frame_id!r} is not the plant's {ORBITAL_FRAME!r} "
+                    "(replayed?)"), 0.0
+        theta, radius = msg.true_anomaly_rad, msg.orbit_radius_m
+        if abs(radius - self.orbit.radius_m(theta)) > 1e-6 * radius:
+            return (f"orbit_radius_m {radius:.1f} is not the orbit's "
+                    f"{self.orbit.radius_m(theta):.1f} at the true anomaly"), 0.0
+        amplitude = amplitude_estimate_rad(msg.alpha_rad, msg.alpha_rate_rad_s, radius,
+                                           self.orbit.mu_m3_s2)
+        if abs(amplitude - msg.amplitude_estimate_rad) > 1e-9:
+            return (f"amplitude_estimate_rad {msg.amplitude_estimate_rad:.9f} is not "
+                    f"{amplitude:.9f} of its alpha and alpha_rate"), 0.0
+        return None, amplitude
+
+    def _on_state(self, msg: TetherState) -> None:
+        logic = self.logic
+        if not self.active or logic.released:
             return
-        step, last_step = msg.step, self._last_step  # fields read once: every state
-        if last_step is not None and step <= last_step:
-            if step < last_step:
-                self._reject("old", msg, f"older than step {last_step}")
-            return  # a repeated (resent) state: already seen
-        allow = True
-        why = ""
-        if last_step is None or step - last_step > self.params["release_max_gap_steps"]:
-            allow, why = False, "gap in the states"
+        invalid, amplitude = self._invalid(msg)
+        ns = stamp_to_ns(msg.header.stamp)
+        stale = ""
         if self._clock_ns is not None:
-            periods = (self._clock_ns - stamp_to_ns(msg.header.stamp)) * 1e-9 * self.params[
-                "control_rate_hz"]
+            periods = (self._clock_ns - ns) * 1e-9 * self.params["control_rate_hz"]
             if periods > self.params["state_timeout_periods"]:
-                self._reject("stale", msg, f"{periods:.1f} control periods old")
-                allow, why = False, "stale state"
-        if not self.permitted or self.aborted:
-            allow, why = False, "aborted" if self.aborted else "not permitted by the operator"
-        self._last_step = step
-        trigger = self.trigger
-        was_armed = trigger.armed
-        last = trigger._last
-        alpha, alpha_rate = msg.alpha_rad, msg.alpha_rate_rad_s
-        fire = trigger.update(alpha, alpha_rate, msg.amplitude_estimate_rad, allow_fire=allow)
-        if trigger.armed and not was_armed:
+                stale = f"stale state, {periods:.1f} control periods old"
+        step = msg.step
+        sample = Sample(step, ns * 1e-9, msg.alpha_rad, msg.alpha_rate_rad_s, amplitude,
+                        msg.capsule_attached)
+        was_armed, reason = self.trigger.armed, logic.last_reason
+        event = logic.on_sample(sample, invalid, stale)
+        if logic.last_reason != reason:
+            self._throttle.warning("refused", f"tether/state: {logic.last_reason}")
+        if self.trigger.armed and not was_armed:
             self.get_logger().info(
-                f"release armed at step {step} (amplitude "
-                f"{math.degrees(msg.amplitude_estimate_rad):.2f} deg, "
-                f"{trigger.turning_points} turning points)")
-        if (not allow and was_armed and last is not None and alpha_rate > 0.0
-                and last[0] < 0.0 <= alpha):
-            self.interlocked_crossings += 1
-            self.get_logger().warning(f"release crossing at step {step} not taken: {why}")
-        if fire:
+                f"release armed at step {step} (amplitude {math.degrees(amplitude):.2f} deg, "
+                f"{self.trigger.turning_points} turning points)")
+        if event == FIRE:
             self.separation = separation_from_state(msg, self.orbit)
             self._pub.publish(self.separation)
             self.published["separation"] += 1
             self.get_logger().info(
-                f"separation at step {msg.step}: alpha {msg.alpha_rad:.2e} rad, alpha_rate "
+                f"separation at step {step}: alpha {msg.alpha_rad:.2e} rad, alpha_rate "
                 f"{msg.alpha_rate_rad_s:.3e} rad/s, perigee altitude "
                 f"{self.separation.perigee_altitude_m / 1e3:.1f} km")
+            self.diagnostics_pub.publish()
+        elif event == RELEASED:
+            self.get_logger().info(f"the plant's states confirm the release (step {step})")
             self.diagnostics_pub.publish()
 
 

@@ -8,6 +8,10 @@ tether_deployer.nodes.controller`, either time_mode: the state publisher is RELI
 matches a RELIABLE and a BEST_EFFORT subscription) or a logger can be exercised against a
 recorded mission. When it falls behind (a lockstep bag is dense), it publishes as fast as it
 can, never dropping a message.
+
+Replayed states are marked: their header.frame_id becomes REPLAY_FRAME ("orbital/replay"), so a
+release logic in a live graph refuses them (and the plant's interlock would refuse a separation
+computed from them anyway: they are not states it published). Everything else is unchanged.
 """
 
 from __future__ import annotations
@@ -17,11 +21,13 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..bag.reader import Bag
-from .common import CLOCK_QOS
+from .common import CLOCK_QOS, ORBITAL_FRAME
 
 STATE_TYPES = {"tether_deployer_msgs/msg/TetherState", "geometry_msgs/msg/PointStamped",
                "geometry_msgs/msg/Vector3Stamped"}
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+REPLAY_FRAME = f"{ORBITAL_FRAME}/replay"
+STATE_TYPE = "tether_deployer_msgs/msg/TetherState"
 REPLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
@@ -32,6 +38,15 @@ def _message_class(msgtype: str):
 
     pkg, _msg, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def mark_replayed(data: bytes, state_class) -> bytes:
+    """A recorded TetherState's CDR bytes with header.frame_id set to REPLAY_FRAME."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    msg = deserialize_message(data, state_class)
+    msg.header.frame_id = REPLAY_FRAME
+    return serialize_message(msg)
 
 
 def replay(bag_path, rate: float = 1.0, *, clock: bool = False, wait_subscribers: int = 0,
@@ -66,6 +81,7 @@ def replay(bag_path, rate: float = 1.0, *, clock: bool = False, wait_subscribers
                 for name, t in topics.items()}
         state_topic = next(n for n, t in topics.items()
                            if t == "tether_deployer_msgs/msg/TetherState")
+        state_class = _message_class(STATE_TYPE)
         deadline = time.monotonic() + wait_timeout_s
         while (pubs[state_topic].get_subscription_count() < wait_subscribers
                and time.monotonic() < deadline):
@@ -79,6 +95,8 @@ def replay(bag_path, rate: float = 1.0, *, clock: bool = False, wait_subscribers
             wait = start_wall + due - time.monotonic()
             if wait > 0.0005:
                 time.sleep(wait)
+            if topics[topic] == STATE_TYPE:
+                data = mark_replayed(data, state_class)
             pubs[topic].publish(data)
             counts[topic] += 1
             if progress is not None:

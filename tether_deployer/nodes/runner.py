@@ -24,8 +24,8 @@ from rclpy.task import Future
 from rclpy.utilities import get_rmw_implementation_identifier
 
 from ..core.config import MissionConfig
-from ..core.deployment import PHASE_BRAKE, PHASE_HANDOVER
 from ..core.plant import STATUS_RELEASED, STATUS_RUNNING
+from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER
 from .common import (
     LOCKSTEP,
     STATE_TOPIC,

@@ -1,0 +1,283 @@
+"""The mission parameters' schema: one table of every MissionConfig key (pure Python).
+
+For each key: its type ('float', 'int', 'str' or 'choice' with the allowed values), its SI unit
+("1": dimensionless, "": a name), its default, its range with whether each bound is inclusive,
+whether the ROS 2 nodes declare it read-only, and a description. Three readers:
+
+  core.config.MissionConfig  the per-key checks (type, finite, range); its cross-field rules
+                             (e.g. reel_length_max_m > reel_length_min_m) stay there;
+  nodes.common               the ParameterDescriptors (description with unit, range, read_only);
+  docs/interfaces.md         the parameter table, markdown_table() (test_schema checks the copy).
+
+The defaults are MissionConfig's (the dataclass); the copy here is for the table, and
+test_schema checks that the two agree. `python -m tether_deployer.core.schema` prints the table.
+No numpy, no rclpy: importable anywhere.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from .constants import EARTH_RADIUS_M
+
+KINDS = ("float", "int", "str", "choice")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One mission parameter. Numbers have a finite range low..high (each bound inclusive or
+    not); a choice has its allowed values; a str has neither."""
+
+    name: str
+    kind: str
+    unit: str
+    default: object
+    description: str
+    read_only: bool = True
+    low: float | None = None
+    high: float | None = None
+    low_inclusive: bool = True
+    high_inclusive: bool = True
+    choices: tuple[str, ...] = ()
+
+    @property
+    def numeric(self) -> bool:
+        return self.kind in ("float", "int")
+
+    def range_text(self) -> str:
+        """'(0, 10000]' for a number, 'reduced, full' for a choice, '' for a str."""
+        if self.numeric:
+            return (("[" if self.low_inclusive else "(") + format_number(self.low) + ", "
+                    + format_number(self.high) + ("]" if self.high_inclusive else ")"))
+        return ", ".join(self.choices)
+
+    def rule_text(self) -> str:
+        """What check() asks for, as in its messages: 'in (0, 10000] Hz'."""
+        if self.kind == "choice":
+            return f"one of {', '.join(self.choices)}"
+        if self.kind == "str":
+            return "a string"
+        unit = "" if self.unit in ("", "1") else f" {self.unit}"
+        return f"in {self.range_text()}{unit}"
+
+    def long_description(self) -> str:
+        """The description with the unit and the range: a ROS 2 ParameterDescriptor's text."""
+        if self.numeric:
+            return f"{self.description} [{self.unit}]; in {self.range_text()}"
+        if self.kind == "choice":
+            return f"{self.description}; {self.rule_text()}"
+        return self.description
+
+    def check(self, value) -> None:
+        """Raise ValueError, its message starting with the key, unless value is valid."""
+        if self.kind == "choice":
+            if value not in self.choices:
+                raise ValueError(f"{self.name}: must be {self.rule_text()}, got {value!r}")
+            return
+        if self.kind == "str":
+            if not isinstance(value, str):
+                raise ValueError(f"{self.name}: expected a string, got {value!r}")
+            return
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{self.name}: expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ValueError(f"{self.name}: must be finite, got {value}")
+        if self.kind == "int" and value != int(value):
+            raise ValueError(f"{self.name}: expected a whole number, got {value}")
+        low, high = self.low, self.high
+        if not ((low <= value if self.low_inclusive else low < value)
+                and (value <= high if self.high_inclusive else value < high)):
+            raise ValueError(f"{self.name}: must be {self.rule_text()}, got {value}")
+
+    def coerce(self, raw):
+        """The value of raw (a YAML scalar or a --set string) in this key's type, or raise
+        ValueError. Only the type: check() tests the value."""
+        if not self.numeric:
+            return str(raw)
+        if isinstance(raw, bool):
+            raise ValueError(f"{self.name}: expected a number, got {raw!r}")
+        try:
+            number = float(raw)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.name}: expected a number, got {raw!r}") from None
+        if self.kind == "int":
+            if not (math.isfinite(number) and number == int(number)):
+                raise ValueError(f"{self.name}: expected a whole number, got {raw!r}")
+            return int(number)
+        return number
+
+
+def format_number(value: float) -> str:
+    """Short and exact: 10000, 0.75, 6378137, 1e6 (a power of ten times 1-3 digits >= 1e5)."""
+    if value != 0 and abs(value) >= 1e5:
+        mantissa, exponent = f"{value:.15e}".split("e")
+        mantissa = mantissa.rstrip("0").rstrip(".")
+        if len(mantissa.lstrip("-").replace(".", "")) <= 3:
+            return f"{mantissa}e{int(exponent)}"
+    return f"{value:.15g}"
+
+
+_INTERVAL = re.compile(r"^([\[(])\s*([^,\s]+)\s*,\s*([^,\s]+)\s*([\])])$")
+
+
+def _number(name, kind, unit, default, interval: str, read_only: bool, description: str):
+    match = _INTERVAL.match(interval)
+    if match is None:
+        raise ValueError(f"{name}: bad interval {interval!r}")
+    opening, low, high, closing = match.groups()
+    return Param(name, kind, unit, default, description, read_only, float(low), float(high),
+                 opening == "[", closing == "]")
+
+
+def _choice(name, default, choices: tuple[str, ...], description: str):
+    return Param(name, "choice", "", default, description, True, choices=choices)
+
+
+MODELS = ("reduced", "full")
+DEPLOYMENTS = ("none", "static", "dynamic")
+_F, _I = "float", "int"
+RW = False  # read_only: changeable at run time in the nodes that declare it
+
+#: Every MissionConfig key, in the dataclass's order.
+PARAMETERS: tuple[Param, ...] = (
+    _choice("model", "full", MODELS,
+            "dynamics model: reduced (inextensible tether) or full (viscoelastic)"),
+    _number("lambda_m", _F, "m", 750.0, "[0, 1e6]", RW,
+            "swing-law gain lambda: reel rate = -lambda * alpha_dot"),
+    _number("initial_amplitude_deg", _F, "deg", 40.0, "(0, 90)", True,
+            "initial libration amplitude: start at alpha = +amplitude, alpha_dot = 0"),
+    _number("initial_length_m", _F, "m", 25000.0, "(0, 1e7]", True,
+            "initial unstretched tether length l0 (with a deployment: the length it ends at); "
+            "within [reel_length_min_m, reel_length_max_m], < 10 % of orbit_radius_m"),
+    _number("target_amplitude_deg", _F, "deg", 74.5, "(0, 90)", RW,
+            "amplitude at which the reel is held and the release armed"),
+    _number("release_after_librations", _I, "1", 0, "[0, 1e5]", RW,
+            "also arm the release after this many complete librations; 0 = on the amplitude "
+            "only (must be 0 with a deployment)"),
+    _number("capsule_mass_kg", _F, "kg", 6.0, "(0.001, 1e6)", True, "capsule mass"),
+    _number("orbit_radius_m", _F, "m", 6645.0e3, f"({EARTH_RADIUS_M!r}, 1e9]", True,
+            "semi-major axis of the mother satellite's orbit (above Earth's equatorial radius)"),
+    _number("eccentricity", _F, "1", 0.0, "[0, 1)", True,
+            "eccentricity of the mother satellite's orbit (its perigee must clear the Earth)"),
+    _number("initial_true_anomaly_deg", _F, "deg", 0.0, "[-360, 360]", True,
+            "initial true anomaly of the mother satellite"),
+    _number("tether_stiffness_n", _F, "N", 19635.0, "(0, 1e10]", True,
+            "tether axial stiffness EA (full model)"),
+    _number("tether_damping_n_s", _F, "N s", 1.0e4, "[0, 1e10]", True,
+            "tether strain-rate damping coefficient C (full model; > 0 with deployment: "
+            "dynamic)"),
+    _number("reel_rate_max_mps", _F, "m/s", 3.0, "(0, 1000]", RW,
+            "reel rate limit (both directions)"),
+    _number("reel_accel_max_mps2", _F, "m/s^2", 0.05, "(0, 1000]", RW,
+            "reel acceleration and brake deceleration limit"),
+    _number("reel_length_min_m", _F, "m", 100.0, "(0, 1e7]", RW,
+            "shortest deployed tether length the reel allows"),
+    _number("reel_length_max_m", _F, "m", 60000.0, "(0, 1e7]", RW,
+            "longest deployed tether length the reel allows; > reel_length_min_m"),
+    _number("control_rate_hz", _F, "Hz", 10.0, "(0, 10000]", True,
+            "control rate: plant step and controller period are 1 / control_rate_hz of "
+            "simulated time"),
+    _number("time_limit_orbits", _F, "1", 10.0, "(0, 1e5]", True,
+            "give up after this many orbits without release"),
+    _choice("deployment", "none", DEPLOYMENTS,
+            "deployment before the final phase: none, static, or dynamic (YES2-like: the "
+            "static law to stage 1, then payout against the brake)"),
+    _number("deploy_start_length_m", _F, "m", 500.0, "(0, 1e7]", True,
+            "deployment: start length on the local vertical; within [reel_length_min_m, "
+            "initial_length_m)"),
+    _number("deploy_rate_gain", _F, "1", 0.3, "(0, 0.75]", True,
+            "static deployment: dl0/dt = gain * omega * l0 (sin 2 alpha_e = -4/3 gain)"),
+    _number("deploy_approach_gain", _F, "1", 0.5, "(0, 1000]", True,
+            "static deployment: dl0/dt = gain * omega * (L - l0) near the end"),
+    _number("handover_length_m", _F, "m", 50.0, "(0, 1e7]", True,
+            "hand over to the swing law this close to L = initial_length_m; shorter than the "
+            "deployment"),
+    _number("handover_s", _F, "s", 600.0, "[0, 1e6]", True, "blend window of the hand-over"),
+    _number("deploy_stage1_length_m", _F, "m", 3400.0, "(0, 1e7]", True,
+            "dynamic deployment: length of the first (static) stage; more than "
+            "handover_length_m above deploy_start_length_m and below initial_length_m"),
+    _number("deploy_speed_max_mps", _F, "m/s", 8.0, "(0, 1000]", True,
+            "dynamic deployment: cruise speed of the brake stage's speed reference"),
+    _number("deploy_accel_mps2", _F, "m/s^2", 0.005, "(0, 100]", True,
+            "dynamic deployment: speed-up and slow-down of the brake stage's speed reference"),
+    _number("deploy_brake_gain_per_s", _F, "1/s", 0.05, "(0, 100]", True,
+            "dynamic deployment: speed feedback gain k of the brake"),
+    _number("brake_force_min_n", _F, "N", 0.01, "[0, 1e4]", True,
+            "least friction force of the reel's brake (it cannot push)"),
+    _number("brake_force_max_n", _F, "N", 5.0, "(0, 1e4]", True,
+            "greatest friction force of the reel's brake; > brake_force_min_n"),
+)
+
+BY_NAME: dict[str, Param] = {p.name: p for p in PARAMETERS}
+KEYS: tuple[str, ...] = tuple(BY_NAME)
+
+for _p in PARAMETERS:  # the table's own consistency, once at import
+    assert _p.kind in KINDS, _p.name
+    assert "|" not in _p.description, _p.name  # a markdown table cell
+    if _p.numeric:
+        assert _p.low is not None and _p.high is not None and _p.low < _p.high, _p.name
+        assert math.isfinite(_p.low) and math.isfinite(_p.high), _p.name
+    _p.check(_p.default)
+del _p
+
+
+def check(key: str, value) -> None:
+    """Raise ValueError naming key unless value is valid for it (type, finite, range)."""
+    param = BY_NAME.get(key)
+    if param is None:
+        raise ValueError(f"{key}: unknown parameter (known: {', '.join(KEYS)})")
+    param.check(value)
+
+
+def check_all(values: Mapping) -> None:
+    """Check every key of the schema in values (a MissionConfig's fields); the first bad one
+    raises ValueError naming it."""
+    for param in PARAMETERS:
+        param.check(values[param.name])
+
+
+def coerce(key: str, raw):
+    """raw (a YAML scalar or a --set string) in key's type, or raise ValueError naming key."""
+    param = BY_NAME.get(key)
+    if param is None:
+        raise ValueError(f"{key}: unknown parameter (known: {', '.join(KEYS)})")
+    return param.coerce(raw)
+
+
+# -- the docs' table ---------------------------------------------------------------------------
+TABLE_BEGIN = ("<!-- mission parameters: generated by tether_deployer.core.schema.markdown_table()"
+               " (python -m tether_deployer.core.schema); test_schema checks this copy -->")
+TABLE_END = "<!-- end of the mission parameters -->"
+
+
+def _default_text(param: Param) -> str:
+    if param.numeric:
+        return format_number(param.default)
+    return str(param.default)
+
+
+def markdown_table() -> str:
+    """The mission parameters as a markdown table (docs/interfaces.md)."""
+    rows = ["| parameter | type | unit | default | range | at run time | description |",
+            "|---|---|---|---|---|---|---|"]
+    for p in PARAMETERS:
+        rows.append(f"| `{p.name}` | {p.kind} | {p.unit or '-'} | {_default_text(p)} | "
+                    f"{p.range_text() or '-'} | {'read-only' if p.read_only else 'changeable'} "
+                    f"| {p.description} |")
+    return "\n".join(rows)
+
+
+def table_in(text: str) -> str:
+    """The table between TABLE_BEGIN and TABLE_END in a document's text ('' if none)."""
+    start = text.find(TABLE_BEGIN)
+    end = text.find(TABLE_END, start + 1)
+    if start < 0 or end < 0:
+        return ""
+    return text[start + len(TABLE_BEGIN):end].strip("\n")
+
+
+if __name__ == "__main__":
+    print(f"{TABLE_BEGIN}\n\n{markdown_table()}\n\n{TABLE_END}")

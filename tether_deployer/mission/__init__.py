@@ -1,0 +1,16 @@
+"""The mission's rules, each written once: no ROS, no integrator.
+
+Every integrator (core.simulate in continuous time, core.plant's sampled stepper, core.batch's
+vectorized one) and every node takes its rules from here (docs/architecture.md):
+
+  swing.py       the swing law dl0/dt = -lambda alpha_dot with its clamp, and the hold latch
+  librations.py  turning points (sign changes of alpha_dot) and the libration count
+  phases.py      the deployment phases and the hand-over into the swing law (MissionSequencer)
+  evidence.py    which tether states count as evidence: valid, in sequence, physically possible
+  release.py     arming and the release crossing (ReleaseTrigger), with the operator's permission
+                 and the plant's confirmation (ReleaseLogic)
+  separation.py  the actuator's own interlock: the plant releases only at its own vertical
+  commands.py    the reel command gate (fresh, in order, one commander) and the reel watchdog
+
+The amplitude estimate is the averaging theory's formula, core.averaging.amplitude_estimate_rad.
+"""

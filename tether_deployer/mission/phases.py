@@ -1,0 +1,114 @@
+"""The mission's phases: deployment (static or dynamic), the hand-over, then the swing law.
+
+The laws of each phase are in core.deployment (static law, brake stage) and mission.swing (the
+swing law and its hold latch); this module decides which one commands, on sampled states.
+core.simulate applies the same laws and thresholds in continuous time (its event functions).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from ..core.deployment import (
+    brake_stage_force_n,
+    handover_weight,
+    static_law_rate_mps,
+    static_target_m,
+)
+from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, braking_rate_mps
+from .swing import SwingController
+
+
+class Command(NamedTuple):
+    """One reel command: mode (core.reel MODE_RATE / MODE_HOLD / MODE_BRAKE), the rate [m/s]
+    in MODE_RATE and the brake force [N] in MODE_BRAKE (a tuple: one per control step)."""
+
+    mode: int
+    reel_rate_mps: float = 0.0
+    brake_force_n: float = 0.0
+
+    @property
+    def hold(self) -> bool:
+        return self.mode == MODE_HOLD
+
+
+PHASE_STATIC = "deploy_static"  # the static law (all of a static deployment, stage 1 of dynamic)
+PHASE_BRAKE = "deploy_brake"  # dynamic stage 2: payout against the brake
+PHASE_HANDOVER = "handover"  # blend from the deployment into the swing law
+PHASE_SWING = "swing"  # the paper's law (and its hold latch)
+
+
+class MissionSequencer:
+    """The controller's phases on sampled states: deployment (cfg.deployment), hand-over, then
+    the swing law with its hold latch (mission.swing.SwingController). What the controller node and
+    core.plant.run_sampled_mission run; core.simulate applies the same laws in continuous time.
+
+    command() takes one sample (SI: time [s], the TetherState quantities) and returns a Command.
+    Phase changes happen on the first sample past their threshold: the brake stage when the reel
+    length reaches deploy_stage1_length_m - handover_length_m, the hand-over at
+    initial_length_m - handover_length_m.
+    """
+
+    def __init__(self, cfg, swing: SwingController | None = None):
+        self.cfg = cfg
+        self.omega = cfg.orbit.mean_motion_rad_s
+        self.mu = cfg.orbit.mu_m3_s2
+        self.swing = swing or SwingController(cfg.lambda_m, cfg.target_amplitude_rad,
+                                              cfg.reel_rate_max_mps)
+        self.phase = PHASE_SWING if cfg.deployment == "none" else PHASE_STATIC
+        self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
+        self.handover: tuple[float, float] | None = None  # time, reel rate at its start
+        self.transitions: list[dict] = []  # each phase change: phase, time, reel length, rate
+
+    def _enter(self, phase: str, time_s: float, reel_length_m: float,
+               reel_rate_mps: float) -> None:
+        self.phase = phase
+        self.transitions.append({"phase": phase, "time_s": time_s,
+                                 "reel_length_m": reel_length_m, "reel_rate_mps": reel_rate_mps})
+        if phase == PHASE_BRAKE:
+            self.stage_start = (reel_length_m, max(0.0, reel_rate_mps))
+        elif phase == PHASE_HANDOVER:
+            self.handover = (time_s, reel_rate_mps)
+
+    def record(self, phase: str) -> dict | None:
+        """The transition into phase (the first), or None."""
+        return next((t for t in self.transitions if t["phase"] == phase), None)
+
+    def _static_rate(self, reel_length_m: float) -> float:
+        return static_law_rate_mps(self.cfg, self.omega, reel_length_m)
+
+    def _deployment_rate(self, time_s: float, reel_length_m: float) -> float:
+        """During the hand-over: what the deployment alone would command now."""
+        if self.cfg.deployment == "static":
+            return self._static_rate(reel_length_m)
+        t0, rate0 = self.handover
+        return braking_rate_mps(rate0, self.cfg.deploy_accel_mps2, time_s - t0)
+
+    def command(self, time_s: float, reel_length_m: float, reel_rate_mps: float, alpha: float,
+                alpha_rate: float, length_m: float, length_rate_mps: float,
+                theta_dot: float, orbit_radius_m: float, amplitude_rad: float) -> Command:
+        cfg = self.cfg
+        if not self.swing.enabled:
+            return Command(MODE_HOLD)  # disabled: hold the reel in every phase
+        if self.phase == PHASE_STATIC:
+            if reel_length_m < static_target_m(cfg) - cfg.handover_length_m:
+                return Command(MODE_RATE, self._static_rate(reel_length_m))
+            self._enter(PHASE_BRAKE if cfg.deployment == "dynamic" else PHASE_HANDOVER, time_s,
+                        reel_length_m, reel_rate_mps)
+        if self.phase == PHASE_BRAKE:
+            if reel_length_m < cfg.initial_length_m - cfg.handover_length_m:
+                force = brake_stage_force_n(cfg, self.stage_start, reel_length_m,
+                                            self.mu / orbit_radius_m**3, theta_dot, alpha,
+                                            alpha_rate, length_m, length_rate_mps)
+                return Command(MODE_BRAKE, brake_force_n=force)
+            self._enter(PHASE_HANDOVER, time_s, reel_length_m, reel_rate_mps)
+        hold, law = self.swing.command(alpha_rate, amplitude_rad)
+        if hold:
+            return Command(MODE_HOLD)
+        if self.phase == PHASE_HANDOVER:
+            w = handover_weight(time_s - self.handover[0], cfg.handover_s)
+            if w >= 1.0:
+                self._enter(PHASE_SWING, time_s, reel_length_m, reel_rate_mps)
+            else:
+                law = (1.0 - w) * self._deployment_rate(time_s, reel_length_m) + w * law
+        return Command(MODE_RATE, law)

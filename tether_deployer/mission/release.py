@@ -1,0 +1,168 @@
+"""Arming and the release: when the capsule is cut loose.
+
+The release is armed when the amplitude estimate reaches the target (or after
+arm_after_librations complete librations) and fires at the next crossing of the local vertical
+with alpha_dot > 0: the capsule then moves backwards in the frame, which lowers its inertial
+speed (core.perigee). In continuous time (core.simulate) the crossing is the zero of alpha with
+alpha_dot > 0; on samples it lies between two consecutive accepted samples (is_release_crossing).
+
+ReleaseTrigger is the rule on accepted samples (mission.evidence decides which ones count).
+ReleaseLogic is what the release-logic node runs: the evidence gate, the trigger, the operator's
+permission, and the plant's confirmation. The release is a request until the plant's own states
+say the capsule is gone (capsule_attached false on detach_confirm_samples consecutive accepted
+states); a request the plant does not act on within confirm_window_steps is counted as refused
+and the trigger fires again at the next crossing. No single message changes "released".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .evidence import ACCEPTED, REFUSED, REPEATED, EvidenceGate, EvidenceLimits, Sample
+from .librations import is_turning_point, librations_complete
+from .swing import hold_reached
+
+
+def is_release_crossing(alpha_before: float, alpha_after: float, alpha_rate: float) -> bool:
+    """True when the tether crosses the local vertical in the direction that slows the capsule."""
+    return alpha_before < 0.0 <= alpha_after and alpha_rate > 0.0
+
+
+@dataclass
+class ReleaseTrigger:
+    """Arms at the target amplitude (on arm_confirm_samples consecutive samples) or after N
+    complete librations, and fires once at the next release crossing.
+
+    update() takes one accepted attached sample and the sample it continues (None at a new
+    start: no turning point and no crossing across it).
+    """
+
+    target_amplitude_rad: float
+    arm_after_librations: int = 0  # 0: arm on the amplitude only
+    arm_confirm_samples: int = 1
+    armed: bool = False
+    fired: bool = False
+    turning_points: int = 0
+    above_target: int = field(default=0, repr=False)  # consecutive samples at the target
+
+    def update(self, previous: Sample | None, s: Sample, allow_fire: bool = True) -> bool:
+        """True exactly on the sample where the release fires. allow_fire=False: the sample
+        counts (turning points, arming) but a crossing on it does not fire (an interlock)."""
+        if self.fired:
+            return False
+        fire = False
+        if previous is not None:
+            if is_turning_point(previous.alpha_rate_rad_s, s.alpha_rate_rad_s):
+                self.turning_points += 1
+            fire = (allow_fire and self.armed
+                    and is_release_crossing(previous.alpha_rad, s.alpha_rad, s.alpha_rate_rad_s))
+        # Arming takes effect from the next sample, so a crossing in this very sample never fires
+        # on the strength of an amplitude it only just reached.
+        reached = hold_reached(s.amplitude_rad, self.target_amplitude_rad)
+        self.above_target = (self.above_target + 1 if previous is not None else 1) if reached \
+            else 0
+        if (self.above_target >= self.arm_confirm_samples
+                or librations_complete(self.turning_points, self.arm_after_librations)):
+            self.armed = True
+        self.fired = fire
+        return fire
+
+    def rearm(self) -> None:
+        """The release that fired was not carried out: fire again at the next crossing."""
+        self.fired = False
+
+    def crossing_refused(self, previous: Sample | None, s: Sample) -> bool:
+        """An armed release crossing on this sample that an interlock kept from firing."""
+        return (self.armed and previous is not None
+                and is_release_crossing(previous.alpha_rad, s.alpha_rad, s.alpha_rate_rad_s))
+
+
+FIRE = "fire"  # publish the separation for this sample
+RELEASED = "released"  # the plant's states confirm the capsule is gone
+
+
+@dataclass
+class ReleaseLogic:
+    """The release-logic node's rule, without ROS (see the module docstring).
+
+    on_sample(sample, valid_reason, stale) -> FIRE, RELEASED or None; the counters and
+    last_reason say what was refused and why.
+    """
+
+    trigger: ReleaseTrigger
+    gate: EvidenceGate
+    permitted: bool = True
+    confirm_window_steps: int = 20
+    detach_confirm_samples: int = 2
+    aborted: bool = False
+    released: bool = False
+    request_step: int | None = None  # the state a separation was sent for, awaiting the plant
+    refused_requests: int = 0
+    interlocked_crossings: int = 0
+    rejected: dict = field(default_factory=lambda: {"invalid": 0, "sequence": 0, "stale": 0})
+    last_reason: str = ""
+    detached_run: int = 0
+
+    @classmethod
+    def from_config(cls, cfg, *, arm_confirm_samples: int = 1, max_gap_steps: int = 3,
+                    alpha_tolerance_rad: float = 0.0, rate_tolerance_rad_s: float = 0.0,
+                    **kwargs) -> ReleaseLogic:
+        trigger = ReleaseTrigger(cfg.target_amplitude_rad, cfg.release_after_librations,
+                                 arm_confirm_samples)
+        limits = EvidenceLimits.from_config(cfg, max_gap_steps, alpha_tolerance_rad,
+                                            rate_tolerance_rad_s)
+        return cls(trigger, EvidenceGate(limits), **kwargs)
+
+    @property
+    def fired(self) -> bool:
+        """A release is requested or done: nothing more to fire for now."""
+        return self.released or self.request_step is not None
+
+    def on_sample(self, s: Sample, invalid: str | None = None, stale: str = "") -> str | None:
+        """One received state. invalid: why it is not a valid state at all (not finite, out of
+        range), None if it is; stale: why it is too old to fire on ("" if fresh)."""
+        if self.released:
+            return None
+        if invalid is not None:
+            return self._refuse("invalid", s, invalid)
+        verdict = self.gate.offer(s)
+        if verdict.kind == REPEATED:
+            return None
+        if verdict.kind == REFUSED:
+            return self._refuse("sequence", s, verdict.reason)
+        if not s.attached:
+            self.detached_run = self.detached_run + 1 if verdict.kind == ACCEPTED else 1
+            if self.detached_run >= self.detach_confirm_samples:
+                self.released = True
+                self.request_step = None
+                return RELEASED
+            return None
+        self.detached_run = 0
+        previous = verdict.previous if verdict.kind == ACCEPTED else None
+        if self.request_step is not None:
+            if s.step - self.request_step <= self.confirm_window_steps:
+                return None  # the plant is still to act on the request
+            self.refused_requests += 1
+            self.request_step = None
+            self.trigger.rearm()
+            self.last_reason = f"step {s.step}: the plant did not release: armed again"
+        why = ""
+        if stale:
+            self.rejected["stale"] += 1
+            why = stale
+        if self.aborted:
+            why = "aborted"
+        elif not self.permitted:
+            why = "not permitted by the operator"
+        if self.trigger.update(previous, s, allow_fire=not why):
+            self.request_step = s.step
+            return FIRE
+        if why and self.trigger.crossing_refused(previous, s):
+            self.interlocked_crossings += 1
+            self.last_reason = f"step {s.step}: release crossing not taken: {why}"
+        return None
+
+    def _refuse(self, kind: str, s: Sample, reason: str) -> None:
+        self.rejected[kind] += 1
+        self.last_reason = f"step {s.step}: {reason}"
+        return None

@@ -1,0 +1,103 @@
+"""The actuator's own interlock: the plant releases the capsule only where its own state agrees.
+
+The separation is a pyrotechnic event: the plant (the actuator) trusts no request. It acts on a
+Separation only if
+- the capsule is attached;
+- the request names a state the plant published: its stamp is the time of a step still in the
+  plant's history, and its alpha, alpha_rate, length and true anomaly are that state's;
+- that state is fresh: at most max_age_steps behind the plant's current step, never ahead;
+- at the state the release happens (the named one in lockstep, the current one in real time)
+  the tether is at the vertical, |alpha| <= alpha_tolerance_rad, on the swing that slows the
+  capsule, alpha_rate > 0; and so is the named state.
+Anything else is refused with the reason; a refusal spends nothing.
+
+The default tolerance, 0.01 rad, is about 4 times the largest |alpha| a sampled crossing can
+show in real time: alpha_dot (at most ~2.5e-3 rad/s at the 74.5 deg target) times max_age_steps
+(10) control periods of 0.1 s.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+STAMP_TOLERANCE_NS = 1000
+
+
+class PublishedState(NamedTuple):
+    """What the plant published of one state, as the interlock compares it (SI)."""
+
+    step: int
+    true_anomaly_rad: float
+    alpha_rad: float
+    alpha_rate_rad_s: float
+    length_m: float
+
+
+class SeparationRequest(NamedTuple):
+    stamp_ns: int
+    true_anomaly_rad: float
+    alpha_rad: float
+    alpha_rate_rad_s: float
+    length_m: float
+
+
+class SeparationInterlock:
+    """check() decides on one request; refused counts the refusals."""
+
+    def __init__(self, dt_s: float, alpha_tolerance_rad: float = 0.01, max_age_steps: int = 10):
+        self.dt_s = dt_s
+        self.alpha_tolerance_rad = alpha_tolerance_rad
+        self.max_age_steps = max_age_steps
+        self.refused = 0
+        self.last_reason = ""
+
+    def step_of(self, stamp_ns: int) -> int | None:
+        """The step whose time the stamp is (to STAMP_TOLERANCE_NS), or None."""
+        k = round(stamp_ns * 1e-9 / self.dt_s)
+        return k if abs(round(k * self.dt_s * 1e9) - stamp_ns) <= STAMP_TOLERANCE_NS else None
+
+    def check(self, request: SeparationRequest, attached: bool, published,
+              current: PublishedState, release_now: bool) -> tuple[int | None, str]:
+        """(step to release at, "") or (None, reason). published(step) -> PublishedState or
+        None (not in the history); release_now: the release happens at the current state (real
+        time), else at the named one (lockstep)."""
+        reason = self._reason(request, attached, published, current, release_now)
+        if reason:
+            self.refused += 1
+            self.last_reason = reason
+            return None, reason
+        k = self.step_of(request.stamp_ns)
+        return (current.step if release_now else k), ""
+
+    def _reason(self, request, attached, published, current, release_now) -> str:
+        if not attached:
+            return "the capsule is not attached"
+        if not all(math.isfinite(v) for v in request[1:]):
+            return "a field is not finite"
+        k = self.step_of(request.stamp_ns)
+        if k is None:
+            return f"stamp {request.stamp_ns * 1e-9:.6f} s is not the time of a plant step"
+        if k > current.step:
+            return f"step {k} is in the future (the plant is at step {current.step})"
+        if current.step - k > self.max_age_steps:
+            return (f"step {k} is {current.step - k} steps old (at most "
+                    f"{self.max_age_steps})")
+        state = published(k)
+        if state is None:
+            return f"step {k} is not a state the plant published"
+        for name in ("true_anomaly_rad", "alpha_rad", "alpha_rate_rad_s", "length_m"):
+            mine, theirs = getattr(state, name), getattr(request, name)
+            if not math.isclose(mine, theirs, rel_tol=1e-12, abs_tol=1e-15):
+                return (f"{name} {theirs!r} is not the plant's {mine!r} at step {k}: not "
+                        "computed from a state it published")
+        for what, s in (("named", state), ("current", current) if release_now else (None, None)):
+            if s is None:
+                continue
+            if not s.alpha_rate_rad_s > 0.0:
+                return (f"alpha_rate {s.alpha_rate_rad_s:.3g} rad/s <= 0 at the {what} step "
+                        f"{s.step} (the swing that raises the capsule)")
+            if abs(s.alpha_rad) > self.alpha_tolerance_rad:
+                return (f"|alpha| {abs(s.alpha_rad):.3g} rad at the {what} step {s.step} is off "
+                        f"the vertical (at most {self.alpha_tolerance_rad:g} rad)")
+        return ""

@@ -1,0 +1,48 @@
+"""The swing law and its hold latch.
+
+Swing law (paper's eq. [1]): dl0/dt = -lambda * dalpha/dt, clamped to the reel's rate limit.
+Above the target amplitude the controller stops pumping and holds the length, so that the
+swing does not go over the top.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+def swing_law_rate_mps(alpha_rate: float, lambda_m: float, rate_limit_mps: float) -> float:
+    """Reel rate [m/s] of the swing law, positive pays out, clamped to +-rate_limit_mps."""
+    rate = -lambda_m * alpha_rate
+    return (rate_limit_mps if rate > rate_limit_mps else -rate_limit_mps
+            if rate < -rate_limit_mps else rate)
+
+
+def hold_reached(amplitude_rad: float, target_amplitude_rad: float) -> bool:
+    """The hold latch's condition: the amplitude estimate has reached the target."""
+    return amplitude_rad >= target_amplitude_rad
+
+
+@dataclass
+class SwingController:
+    """Discrete-time swing law with the hold latch (the controller's final phase).
+
+    Once the amplitude estimate reaches target_amplitude_rad the latch holds the reel until
+    reset(); while disabled the reel is held too.
+    """
+
+    lambda_m: float
+    target_amplitude_rad: float
+    rate_limit_mps: float
+    enabled: bool = True
+    holding: bool = False
+
+    def command(self, alpha_rate: float, amplitude_rad: float) -> tuple[bool, float]:
+        """(hold, reel_rate_mps) answering one state sample."""
+        if hold_reached(amplitude_rad, self.target_amplitude_rad):
+            self.holding = True
+        if self.holding or not self.enabled:
+            return True, 0.0
+        return False, swing_law_rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
+
+    def reset(self) -> None:
+        self.holding = False
