@@ -336,7 +336,6 @@ def test_in_process_triggers_track_the_state_and_refuse_without_raising(graph):
     assert node.calls == ["configure", "activate", "shutdown"]
 
 
-
 class Reentrant(GuardedLifecycleNode):
     """A node whose on_configure asks for another transition."""
 
