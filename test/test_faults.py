@@ -315,7 +315,8 @@ def test_every_node_publishes_diagnostics_during_a_mission():
     assert {"plant: reel", "plant: tether", "plant: inputs", "plant: release",
             "controller: control", "release_logic: release"} <= names
     final = {s.name: s for a in arrays for s in a.status}
-    assert final["release_logic: release"].message == "fired"
+    assert final["release_logic: release"].message in (
+        "fired: waiting for the plant", "released (confirmed by the plant)")
     assert final["plant: release"].message == "capsule released"
     # Modest rate: 1 Hz of wall time plus events, not one per step.
     assert len(arrays) < 60

@@ -125,11 +125,16 @@ class ReleaseLogic:
             return None
         if invalid is not None:
             return self._refuse("invalid", s, invalid)
+        before = self.gate.last
         verdict = self.gate.offer(s)
         if verdict.kind == REPEATED:
             return None
         if verdict.kind == REFUSED:
-            return self._refuse("sequence", s, verdict.reason)
+            self._refuse("sequence", s, verdict.reason)
+            if s.attached and self.trigger.crossing_refused(before, s):
+                self.interlocked_crossings += 1  # a crossing across a gap: reported, not taken
+                self.last_reason = f"step {s.step}: release crossing not taken: {verdict.reason}"
+            return None
         if not s.attached:
             self.detached_run = self.detached_run + 1 if verdict.kind == ACCEPTED else 1
             if self.detached_run >= self.detach_confirm_samples:

@@ -345,7 +345,8 @@ class ReleaseLogicNode(GuardedLifecycleNode):
                 f"{self.separation.perigee_altitude_m / 1e3:.1f} km")
             self.diagnostics_pub.publish()
         elif event == RELEASED:
-            self.get_logger().info(f"the plant's states confirm the release (step {step})")
+            self.get_logger().info(f"the plant's states confirm the capsule is released (step "
+                                   f"{step}): this node will not fire")
             self.diagnostics_pub.publish()
 
 
