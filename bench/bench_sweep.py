@@ -32,10 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tether_deployer.core.averaging import amplitude_estimate_rad  # noqa: E402
 from tether_deployer.core.batch import DEFAULT_STEP_S, missions, simulate_batch  # noqa: E402
 from tether_deployer.core.config import MissionConfig  # noqa: E402
-from tether_deployer.core.reel import braking_rate_mps  # noqa: E402
-from tether_deployer.mission.swing import swing_law_rate_mps  # noqa: E402
 from tether_deployer.core.models import ReducedDynamics  # noqa: E402
+from tether_deployer.core.reel import braking_rate_mps  # noqa: E402
 from tether_deployer.core.simulate import simulate  # noqa: E402
+from tether_deployer.mission.swing import swing_law_rate_mps  # noqa: E402
 
 SPEEDUP_GOAL = 50.0
 DEVIATION_GOAL_RAD = 1e-6
