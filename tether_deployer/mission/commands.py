@@ -45,13 +45,13 @@ class CommandGate:
 class ReelWatchdog:
     """Counts control periods without a valid command; tripped() says when to hold."""
 
-    def __init__(self, timeout_periods: float, timeout_s: float = 0.0):
+    def __init__(self, timeout_periods: float, timeout_s: float = 0.0, start_wall_s: float = 0.0):
         self.timeout_periods = timeout_periods
         self.timeout_s = timeout_s
-        self.unanswered = 0
+        self.unanswered = 0  # control periods since the last valid command
         self.holding = False
         self.trips = 0
-        self._last_valid_wall = 0.0
+        self._last_valid_wall = start_wall_s
 
     def valid_command(self, wall_s: float) -> bool:
         """A valid command arrived; True if it ends a trip."""

@@ -44,7 +44,7 @@ from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 from ..core.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
-from ..mission.commands import CommandGate
+from ..mission.commands import CommandGate, ReelWatchdog
 from ..mission.separation import PublishedState, SeparationInterlock, SeparationRequest
 from .common import (
     CAPSULE_POSITION_TOPIC,
@@ -142,14 +142,11 @@ class PlantNode(Node):
         self.invalid_commands = 0  # non-finite rate or unknown mode: held
         self.clamped_commands = 0  # beyond the reel's rate limit: clamped
         self.rejected_separations = 0
-        self.watchdog_trips = 0
-        self.watchdog_holding = False
         self.missed_steps = 0  # lockstep: steps taken without an answer
         self.saturated_steps = 0
         self.slack_steps = 0
         self.slack_episodes: list[dict] = []  # start of each slack episode (alpha, rate, t)
         self._slack = False
-        self._unanswered = 0  # steps since the last valid command (realtime), missed in a row
         self._resent = 0  # lockstep: resends of the current state
         self.resends = 0
         self.finished = False
@@ -163,7 +160,8 @@ class PlantNode(Node):
         self._awaiting = False  # lockstep: state published, waiting for its command
         self._started = False
         self._published_wall = 0.0
-        self._last_command_wall = time.monotonic()
+        self.watchdog = ReelWatchdog(self.params["command_timeout_periods"],
+                                     self.params["command_timeout_s"], time.monotonic())
         self._throttle = Throttle(self.get_logger())
 
         state_qos = STATE_QOS[self.time_mode]
@@ -198,6 +196,14 @@ class PlantNode(Node):
         self.get_logger().info(
             f"plant: model {self.sim.model}, dt {self.sim.dt:g} s, {self.time_mode}"
             + ("" if self.lockstep else f", speedup {self.params['speedup']:g}"))
+
+    @property
+    def watchdog_holding(self) -> bool:
+        return self.watchdog.holding
+
+    @property
+    def watchdog_trips(self) -> int:
+        return self.watchdog.trips
 
     # -- hooks for the in-process runner -------------------------------------------------------
     def add_state_listener(self, callback) -> None:
@@ -258,6 +264,8 @@ class PlantNode(Node):
             self.diagnostics_pub.set_period(self.params["diagnostics_period_s"])
         if changed & REEL_KEYS:
             self.sim.reel.limits = ReelLimits.from_config(self.params.mission_config())
+        self.watchdog.timeout_periods = self.params["command_timeout_periods"]
+        self.watchdog.timeout_s = self.params["command_timeout_s"]
         if "command_stale_periods" in changed:
             self.command_gate.stale_periods = self.params["command_stale_periods"]
         if "speedup" in changed and not self.lockstep:
@@ -379,21 +387,16 @@ class PlantNode(Node):
                 return
             # No answer after the resends: step anyway (the last command held), a missed step.
             self.missed_steps += 1
-            self._unanswered += 1
+            self.watchdog.period_without_command()
             self._watchdog_check()
             self._step_and_publish()
 
     def _watchdog_check(self) -> None:
-        if (not self.watchdog_holding
-                and self._unanswered >= self.params["command_timeout_periods"]
-                and (self.lockstep or time.monotonic() - self._last_command_wall
-                     >= self.params["command_timeout_s"])):
-            self.watchdog_holding = True
-            self.watchdog_trips += 1
+        if self.watchdog.tripped(None if self.lockstep else time.monotonic()):
             self.sim.command_hold(record=False)
             self.get_logger().warning(
-                f"watchdog: no valid reel command for {self._unanswered} control periods at "
-                f"step {self.sim.step_index}: holding the reel")
+                f"watchdog: no valid reel command for {self.watchdog.unanswered} control "
+                f"periods at step {self.sim.step_index}: holding the reel")
             self.diagnostics_pub.publish()
 
     def _step_and_publish(self) -> None:
@@ -410,7 +413,7 @@ class PlantNode(Node):
         if self.finished:
             return
         self._watchdog_check()
-        self._unanswered += 1  # reset by the next valid command
+        self.watchdog.period_without_command()  # reset by the next valid command
         if self._done():
             return
         self.sim.step()
@@ -456,10 +459,7 @@ class PlantNode(Node):
                 f"invalid reel command (mode {mode}, reel_rate_mps {rate}, "
                 f"brake_force_n {msg.brake_force_n}, model {sim.model}): holding the reel"))
             sim.command_hold(record=False)
-        self._unanswered = 0  # a valid command: the watchdog starts again
-        self._last_command_wall = time.monotonic()
-        if self.watchdog_holding:
-            self.watchdog_holding = False
+        if self.watchdog.valid_command(time.monotonic()):  # a valid command: it starts again
             self.get_logger().info(f"reel commands resumed at step {sim.step_index}")
             self.diagnostics_pub.publish()
         if self.lockstep:
