@@ -20,13 +20,17 @@ lockstep_resends times; then the plant steps without an answer (the last command
 a missed step; command_timeout_periods missed steps in a row hold the reel. So a given fault
 pattern gives the same simulated mission however slow the answers are.
 
-Every received message is checked and never stops the node: a ReelCommand with a stale or
-repeated sequence is rejected; one with a non-finite rate, a brake force that is not finite and
+Every received message is checked and never stops the node: a ReelCommand the gate refuses is
+rejected (a refused hold is still applied); one with a non-finite rate, a brake force that is not finite and
 >= 0 (or MODE_BRAKE with the reduced model, which has no tension to slip against) or an unknown
 mode holds the reel; a rate beyond the reel's limit is clamped (counted, reported). MODE_BRAKE
 idles the motor and lets the tether slip off against the commanded brake force (core.reel).
 With a deployment (cfg.deployment) the tether starts at deploy_start_length_m on the vertical.
-A Separation with non-finite numbers, alpha_rate <= 0 or a stamp in the future is refused.
+A Separation is carried out only if mission.separation.SeparationInterlock agrees: computed from
+a state this plant published (stamp and fields), fresh, and at the plant's own vertical with
+alpha_rate > 0; anything else is refused, counted and reported, and spends nothing. Commands
+pass mission.commands.CommandGate (fresh stamps against the plant's clock, (stamp, sequence)
+order, one commander at a time).
 Diagnostics on /diagnostics (reel saturation, watchdog trips, slack tether, rejected messages,
 release) every diagnostics_period_s.
 """

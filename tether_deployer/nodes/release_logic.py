@@ -1,24 +1,24 @@
-"""Release-logic node: fires the capsule separation once, at the vertical (core ReleaseTrigger).
+"""Release-logic node: requests the capsule separation once, at the vertical.
 
-Subscribes tether/state. The trigger arms when the amplitude estimate reaches
-target_amplitude_deg (or after release_after_librations complete librations, if > 0) and fires at
-the next crossing of the local vertical with alpha_rate > 0 (alpha goes from < 0 to >= 0 between
-two states). It then publishes one Separation on `separation` (RELIABLE, TRANSIENT_LOCAL), stamped
-with the stamp of the state it was decided on, its fields computed from that state with
-core.perigee.release_outcome (R, dR/dt from the mother's Keplerian orbit).
+Subscribes tether/state and runs mission.release.ReleaseLogic on it: the evidence gate (a state
+counts only if valid, in the plant's frame, self-consistent, and a continuation of the last one
+that the dynamics allow), the trigger (armed at target_amplitude_deg on arm_confirm_samples
+consecutive states, or after release_after_librations librations; fires at the next crossing of
+the local vertical with alpha_rate > 0 between two consecutive accepted states), the operator's
+permission and the plant's confirmation. On firing it publishes one Separation on `separation`
+(RELIABLE, TRANSIENT_LOCAL), stamped with the stamp of the state it was decided on, its fields
+computed from that state with core.perigee.release_outcome (R, dR/dt from the mother's orbit).
 
-Interlocks (each one keeps the release from firing; the sample still counts for arming):
-- never before the trigger is armed, and only while the operator permits it: `auto_arm` (default
-  true) permits it from the start; the services `~/arm`, `~/disarm` (std_srvs/Trigger) give and
-  withdraw the permission, `~/abort` latches no-release for the rest of the node's life;
-- never twice: once fired, and also when the capsule is already gone at start (a restarted node
-  learns it from the transient-local `separation` or from a state with capsule_attached false);
-- never on invalid data (common.check_state), on a repeated or older step, across a gap of more
-  than release_max_gap_steps steps since the previous valid state, or (realtime) on a state
-  older than state_timeout_periods control periods behind /clock;
-- never with alpha_rate <= 0 (the crossing that raises the capsule's speed).
+The release is done only when the plant's own states say so (capsule_attached false on two
+consecutive accepted states); a request the plant does not carry out within
+release_confirm_steps is counted and the release fires again at the next crossing. Interlocks
+(each keeps a crossing from firing; the state still counts for arming): `auto_arm` (default
+true) permits from the start, `~/arm` / `~/disarm` (std_srvs/Trigger) give and withdraw the
+permission, `~/abort` latches no-release for the rest of the node's life; realtime: a state more
+than state_timeout_periods control periods behind /clock. docs/interfaces.md has the whole list.
 
-A lifecycle node: it decides only while active (autostart, default true, activates it at start).
+A lifecycle node (nodes.lifecycle): it decides only while active (autostart, default true,
+activates it at start); every transition request is answered.
 """
 
 from __future__ import annotations
