@@ -21,10 +21,11 @@ a missed step; command_timeout_periods missed steps in a row hold the reel. So a
 pattern gives the same simulated mission however slow the answers are.
 
 Every received message is checked and never stops the node: a ReelCommand the gate refuses is
-rejected (a refused hold is still applied); one with a non-finite rate, a brake force that is not finite and
->= 0 (or MODE_BRAKE with the reduced model, which has no tension to slip against) or an unknown
-mode holds the reel; a rate beyond the reel's limit is clamped (counted, reported). MODE_BRAKE
-idles the motor and lets the tether slip off against the commanded brake force (core.reel).
+rejected (a refused hold is still applied); one with a non-finite rate, a brake force that is
+not finite and >= 0 (or MODE_BRAKE with the reduced model, which has no tension to slip
+against) or an unknown mode holds the reel; a rate beyond the reel's limit is clamped (counted,
+reported). MODE_BRAKE idles the motor and lets the tether slip off against the commanded brake
+force (core.reel).
 With a deployment (cfg.deployment) the tether starts at deploy_start_length_m on the vertical.
 A Separation is carried out only if mission.separation.SeparationInterlock agrees: computed from
 a state this plant published (stamp and fields), fresh, and at the plant's own vertical with
