@@ -25,8 +25,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.nodes.common import make_executor, spin_until
 from tether_deployer.nodes.runner import run_mission
+from tether_deployer.nodes.runtime import make_executor, spin_until
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -93,6 +93,9 @@ def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.
         rclpy.try_shutdown(context=context)
 
 
+LOOP_GOAL = 0.65  # the lockstep loop against the floor of the mission's own topology
+
+
 def ceiling_rows() -> tuple[list[list[str]], float]:
     events, floor = [], []
     for _ in range(3):  # alternated, so both see the same machine
@@ -110,13 +113,15 @@ def ceiling_rows() -> tuple[list[list[str]], float]:
 
 def closed_loop_rows(repeat: int = 3) -> list[list[str]]:
     """The default mission (10 Hz control, through to release) `repeat` times, each right after
-    a ceiling measured for it (ping_pong_round_trips_per_s): the ratio of each pair, so that the
-    load of this shared machine at the time weighs on both alike. Medians [ranges]."""
+    the floor of its own topology measured for it (ping_pong_round_trips_per_s with the state
+    taken by two subscribers and the command answered by one, no work in any callback): the
+    ratio of each pair, so that the load of this shared machine at the time weighs on both
+    alike. Goal: >= 0.65 of that floor. Medians [ranges]."""
     cfg = MissionConfig()
     ceilings, rates, ratios, walls = [], [], [], []
     summary = {}
     for _ in range(repeat):
-        ceilings.append(ping_pong_round_trips_per_s("events"))
+        ceilings.append(ping_pong_round_trips_per_s("events", extra_state_subscribers=1))
         summary = run_mission(cfg)
         rates.append(summary["steps_per_s"])
         ratios.append(summary["steps_per_s"] / ceilings[-1])
@@ -126,11 +131,12 @@ def closed_loop_rows(repeat: int = 3) -> list[list[str]]:
     return [
         [f"closed loop, default mission in one process: control steps/s (median of {repeat} "
          f"[{min(rates):,.0f}..{max(rates):,.0f}])", f"{statistics.median(rates):,.0f}",
-         ">= 0.5 x ceiling", f"{statistics.median(ceilings):,.0f} (ceiling before each run)",
-         # three decimals, truncated: a median of 0.4996 is not shown as a met 0.50
+         f">= {LOOP_GOAL} x floor", f"{statistics.median(ceilings):,.0f} (topology floor "
+         "before each run)",
+         # three decimals, truncated: a median of 0.6496 is not shown as a met 0.65
          "{:.3f} [{:.3f}..{:.3f}]".format(*(math.floor(r * 1000) / 1000
                                            for r in (ratio, min(ratios), max(ratios)))),
-         "yes" if ratio >= 0.5 else "NO"],
+         "yes" if ratio >= LOOP_GOAL else "NO"],
         [f"closed loop, default mission: wall time [s] ({summary['control_steps']:,} steps, "
          f"{summary['status']}; median of {repeat} [{min(walls):.1f}..{max(walls):.1f}])",
          f"{wall:.1f}", "<= 20", "-", "-", "yes" if wall <= 20.0 else "NO"],
@@ -204,7 +210,7 @@ def latency_probe(command: list[str], rate_hz: float = 100.0,
     intervals: list[float] = []
     try:
         probe = Node("latency_probe", context=context)
-        from tether_deployer.nodes.common import COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC
+        from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC, STATE_TOPIC
 
         state_pub = probe.create_publisher(TetherState, STATE_TOPIC, RELIABLE)
         state = TetherState()

@@ -11,7 +11,9 @@ import math
 import pytest
 
 from tether_deployer.core.config import MissionConfig
+from tether_deployer.core.deployment import handover_weight, static_law_rate_mps
 from tether_deployer.core.plant import run_sampled_mission
+from tether_deployer.core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, braking_rate_mps
 from tether_deployer.mission.commands import CommandGate, ReelWatchdog
 from tether_deployer.mission.evidence import (
     ACCEPTED,
@@ -26,6 +28,13 @@ from tether_deployer.mission.librations import (
     is_turning_point,
     librations_complete,
     turning_point_between,
+)
+from tether_deployer.mission.phases import (
+    PHASE_BRAKE,
+    PHASE_HANDOVER,
+    PHASE_STATIC,
+    PHASE_SWING,
+    MissionSequencer,
 )
 from tether_deployer.mission.release import FIRE, RELEASED, ReleaseLogic, ReleaseTrigger
 from tether_deployer.mission.separation import (
@@ -344,3 +353,61 @@ def test_watchdog_trips_once_after_the_timeout_and_resumes():
     assert not lockstep.tripped()
     lockstep.period_without_command()
     assert lockstep.tripped()
+
+
+# -- the phases ------------------------------------------------------------------------------------
+def command(seq, t, reel_length_m, reel_rate_mps=0.5, alpha_rate=-1e-4, amplitude=0.3):
+    """One sample for MissionSequencer.command (a tether on the vertical below the reel)."""
+    return seq.command(t, reel_length_m, reel_rate_mps, 0.0, alpha_rate, reel_length_m,
+                       reel_rate_mps, CFG.orbit.mean_motion_rad_s, CFG.orbit_radius_m, amplitude)
+
+
+def test_phases_static_deployment_hands_over_without_a_jump_then_swings_and_holds():
+    cfg = CFG.replace(deployment="static")
+    seq = MissionSequencer(cfg)
+    assert seq.phase == PHASE_STATIC
+    c = command(seq, 0.0, 1000.0)
+    assert c.mode == MODE_RATE and c.reel_rate_mps == pytest.approx(static_law_rate_mps(
+        cfg, cfg.orbit.mean_motion_rad_s, 1000.0))
+    end = cfg.initial_length_m - cfg.handover_length_m
+    before = command(seq, 100.0, end - 1e-6).reel_rate_mps
+    first = command(seq, 100.1, end)  # the first sample past the threshold: the hand-over
+    assert seq.phase == PHASE_HANDOVER and seq.record(PHASE_HANDOVER)["time_s"] == 100.1
+    assert first.reel_rate_mps == pytest.approx(before, abs=1e-6)  # weight 0: the static law
+    mid = command(seq, 100.1 + cfg.handover_s / 2, end + 10.0)
+    law = swing_law_rate_mps(-1e-4, cfg.lambda_m, cfg.reel_rate_max_mps)
+    static = static_law_rate_mps(cfg, cfg.orbit.mean_motion_rad_s, end + 10.0)
+    assert mid.reel_rate_mps == pytest.approx(0.5 * static + 0.5 * law)  # smoothstep at 1/2
+    done = command(seq, 100.1 + cfg.handover_s, end + 20.0)
+    assert seq.phase == PHASE_SWING and done.reel_rate_mps == law
+    assert command(seq, 2000.0, end + 20.0, amplitude=TARGET).mode == MODE_HOLD  # the latch
+    assert command(seq, 2001.0, end + 20.0, amplitude=0.3).mode == MODE_HOLD
+    assert [t["phase"] for t in seq.transitions] == [PHASE_HANDOVER, PHASE_SWING]
+
+
+def test_phases_dynamic_deployment_brakes_then_hands_over_from_the_brakes_profile():
+    cfg = CFG.replace(deployment="dynamic")
+    seq = MissionSequencer(cfg)
+    stage1 = cfg.deploy_stage1_length_m - cfg.handover_length_m
+    assert command(seq, 0.0, 1000.0).mode == MODE_RATE
+    brake = command(seq, 50.0, stage1, reel_rate_mps=0.8)
+    assert seq.phase == PHASE_BRAKE and brake.mode == MODE_BRAKE
+    assert cfg.brake_force_min_n <= brake.brake_force_n <= cfg.brake_force_max_n
+    assert seq.stage_start == (stage1, 0.8)
+    end = cfg.initial_length_m - cfg.handover_length_m
+    hand = command(seq, 3000.0, end, reel_rate_mps=2.0)
+    assert seq.phase == PHASE_HANDOVER and hand.mode == MODE_RATE
+    assert hand.reel_rate_mps == pytest.approx(2.0)  # weight 0: the brake's stopping profile
+    later = command(seq, 3010.0, end + 5.0)
+    law = swing_law_rate_mps(-1e-4, cfg.lambda_m, cfg.reel_rate_max_mps)
+    w = handover_weight(10.0, cfg.handover_s)
+    assert later.reel_rate_mps == pytest.approx(
+        (1 - w) * braking_rate_mps(2.0, cfg.deploy_accel_mps2, 10.0) + w * law)
+
+
+def test_phases_disabled_holds_in_every_phase():
+    for deployment in ("none", "static", "dynamic"):
+        seq = MissionSequencer(CFG.replace(deployment=deployment))
+        seq.swing.enabled = False
+        assert command(seq, 0.0, 1000.0).mode == MODE_HOLD
+        assert seq.transitions == []

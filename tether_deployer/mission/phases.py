@@ -40,8 +40,9 @@ PHASE_SWING = "swing"  # the paper's law (and its hold latch)
 
 class MissionSequencer:
     """The controller's phases on sampled states: deployment (cfg.deployment), hand-over, then
-    the swing law with its hold latch (mission.swing.SwingController). What the controller node and
-    core.plant.run_sampled_mission run; core.simulate applies the same laws in continuous time.
+    the swing law with its hold latch (mission.swing.SwingController). What the controller node
+    and core.plant.run_sampled_mission run; core.simulate applies the same laws in continuous
+    time.
 
     command() takes one sample (SI: time [s], the TetherState quantities) and returns a Command.
     Phase changes happen on the first sample past their threshold: the brake stage when the reel
