@@ -233,3 +233,24 @@ def test_summary_mode_keeps_bounded_memory_and_the_same_summary(late_release):
     assert len(lean._window) <= 2 * 64 and not lean._samples  # folded in halves
     assert lean.summary() == full.summary()
     assert full.summary() == full.result().summary()
+
+
+def test_a_length_limit_moved_past_the_reel_stops_it_at_its_acceleration_limit_no_jump():
+    """Lowering reel_length_max_m below the current length (a parameter change at run time)
+    used to snap the reel back onto the limit in one interval; now it brakes at accel_max and
+    stays where it stopped, and it may still reel in."""
+    reel = Reel(LIMITS, rate_mps=3.0)
+    reel.command(3.0)
+    length = 30000.0
+    reel.limits = ReelLimits(3.0, 0.05, 100.0, 20000.0)
+    rates = []
+    for _ in range(100):
+        step = reel.advance(1.0, length)
+        assert step.rate_mps >= 0.0  # never pulled back toward the limit
+        length += step.rate_mps
+        rates.append(step.rate_end_mps)
+    assert rates[:3] == pytest.approx([2.95, 2.90, 2.85])  # braking at 0.05 m/s^2
+    assert rates[-1] == 0.0
+    assert length == pytest.approx(30000.0 + 3.0**2 / (2 * 0.05))  # stopped, 90 m on
+    reel.command(-1.0)  # reeling in toward the limit is allowed
+    assert reel.advance(1.0, length).rate_mps < 0.0
