@@ -12,7 +12,9 @@ import math
 from rclpy.parameter import Parameter
 from samples import ARMED_RATE, plant_state, swing
 
-from tether_deployer.nodes.common import (
+from tether_deployer.nodes.plant import PlantNode
+from tether_deployer.nodes.release_logic import ReleaseLogicNode
+from tether_deployer.nodes.topics import (
     COMMAND_QOS,
     COMMAND_TOPIC,
     SEPARATION_QOS,
@@ -20,8 +22,6 @@ from tether_deployer.nodes.common import (
     STATE_QOS,
     STATE_TOPIC,
 )
-from tether_deployer.nodes.plant import PlantNode
-from tether_deployer.nodes.release_logic import ReleaseLogicNode
 from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 
@@ -151,3 +151,21 @@ def test_a_second_commander_is_refused_and_the_reel_holds(graph):
     graph.spin_until(lambda: False, 0.1)
     send(first, 0.25)
     assert graph.spin_until(lambda: plant.sim.reel.command_mps == 0.25)
+
+
+def test_replayed_states_are_marked_and_the_release_logic_refuses_them(graph):
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from tether_deployer.nodes.replay import REPLAY_FRAME, mark_replayed
+
+    release = graph.add(ReleaseLogicNode(context=graph.context))
+    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    assert graph.spin_until(lambda: states.get_subscription_count() >= 1)
+    recorded = swing(1, 10, -4.5 * ARMED_RATE * 0.1, ARMED_RATE)  # a crossing, armed
+    for m in recorded:
+        marked = deserialize_message(mark_replayed(serialize_message(m), TetherState),
+                                     TetherState)
+        assert marked.header.frame_id == REPLAY_FRAME and marked.step == m.step
+        states.publish(marked)
+    assert graph.spin_until(lambda: release.rejected["invalid"] == len(recorded))
+    assert not release.fired and release.last_step is None
