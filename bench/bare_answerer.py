@@ -14,14 +14,13 @@ import rclpy
 from rclpy.node import Node
 from rclpy.task import Future
 
-from tether_deployer.nodes.common import (
+from tether_deployer.nodes.runtime import make_executor, spin_until
+from tether_deployer.nodes.topics import (
     COMMAND_QOS,
     COMMAND_TOPIC,
     REALTIME,
     STATE_QOS,
     STATE_TOPIC,
-    make_executor,
-    spin_until,
 )
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 

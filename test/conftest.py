@@ -8,8 +8,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
 from rclpy.node import Node
 
-from tether_deployer.nodes.common import DIAGNOSTICS_QOS, make_executor
 from tether_deployer.nodes.runner import free_domain
+from tether_deployer.nodes.runtime import make_executor
+from tether_deployer.nodes.topics import DIAGNOSTICS_QOS
 
 
 class Graph:

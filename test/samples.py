@@ -33,7 +33,7 @@ def plant_state(step, alpha, alpha_rate, attached=True):
     """A TetherState as the default mission's plant would publish it: stamped at step * dt,
     in the orbital frame, its orbit radius and amplitude estimate computed from the rest."""
     from tether_deployer.core.averaging import amplitude_estimate_rad
-    from tether_deployer.nodes.common import ORBITAL_FRAME
+    from tether_deployer.nodes.topics import ORBITAL_FRAME
 
     m = state_msg(step, alpha, alpha_rate, attached=attached)
     m.header.stamp.sec, m.header.stamp.nanosec = divmod(round(step * DT_S * 1e9), 10**9)

@@ -27,8 +27,9 @@ from tether_deployer import cli
 from tether_deployer.bag import RECORDING_FILE, Bag, recover
 from tether_deployer.bag.mission import report
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.nodes.common import COMMAND_QOS, COMMAND_TOPIC, STATE_QOS, make_executor
 from tether_deployer.nodes.recorder import run_recorded_mission
+from tether_deployer.nodes.runtime import make_executor
+from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC, STATE_QOS
 from tether_deployer.progress import Progress
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
@@ -310,8 +311,8 @@ def test_sigkilled_mission_leaves_a_closed_bag(tmp_path):
 def test_replay_into_a_controller(mission_bag):
     """`tether-deployer replay` feeds the recorded states to a real controller node, whose reel
     commands answer them: rate = -lambda alpha_rate (clamped) for every pumping command."""
-    from tether_deployer.nodes.common import mission_overrides
     from tether_deployer.nodes.controller import CONTROLLER_KEYS, ControllerNode
+    from tether_deployer.nodes.params import mission_overrides
 
     path, _summary, published = mission_bag
     states = {s["step"]: s for s in published}

@@ -25,7 +25,11 @@ from std_srvs.srv import Trigger
 
 from tether_deployer.core.reel import MODE_HOLD
 from tether_deployer.nodes import faults
-from tether_deployer.nodes.common import (
+from tether_deployer.nodes.controller import ControllerNode
+from tether_deployer.nodes.plant import PlantNode
+from tether_deployer.nodes.release_logic import ReleaseLogicNode
+from tether_deployer.nodes.runner import run_mission
+from tether_deployer.nodes.topics import (
     CLOCK_QOS,
     COMMAND_QOS,
     COMMAND_TOPIC,
@@ -35,10 +39,6 @@ from tether_deployer.nodes.common import (
     STATE_QOS,
     STATE_TOPIC,
 )
-from tether_deployer.nodes.controller import ControllerNode
-from tether_deployer.nodes.plant import PlantNode
-from tether_deployer.nodes.release_logic import ReleaseLogicNode
-from tether_deployer.nodes.runner import run_mission
 from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 
@@ -323,7 +323,7 @@ def test_every_node_publishes_diagnostics_during_a_mission():
 
 
 def test_state_check_names_every_field_outside_its_bounds():
-    from tether_deployer.nodes.common import STATE_BOUNDS, check_state
+    from tether_deployer.nodes.validation import STATE_BOUNDS, check_state
 
     assert check_state(state_msg(1)) is None
     for name, low, high in STATE_BOUNDS:

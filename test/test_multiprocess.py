@@ -22,7 +22,7 @@ from rclpy.node import Node
 
 from tether_deployer.core.config import load
 from tether_deployer.core.plant import run_sampled_mission
-from tether_deployer.nodes.common import SEPARATION_QOS, SEPARATION_TOPIC, STATE_QOS, STATE_TOPIC
+from tether_deployer.nodes.topics import SEPARATION_QOS, SEPARATION_TOPIC, STATE_QOS, STATE_TOPIC
 from tether_deployer_msgs.msg import Separation, TetherState
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,7 +98,7 @@ class Watcher:
                                       SEPARATION_QOS)
         self.node.create_subscription(TetherState, STATE_TOPIC, self._on_state,
                                       STATE_QOS[time_mode])
-        from tether_deployer.nodes.common import make_executor
+        from tether_deployer.nodes.runtime import make_executor
 
         self.executor = make_executor("events", context=self.context)
         self.executor.add_node(self.node)

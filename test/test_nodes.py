@@ -23,19 +23,19 @@ from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.plant import run_sampled_mission
 from tether_deployer.core.reel import MODE_HOLD
 from tether_deployer.core.simulate import simulate
-from tether_deployer.nodes.common import (
+from tether_deployer.nodes.controller import CONTROLLER_KEYS, ControllerNode
+from tether_deployer.nodes.params import mission_overrides
+from tether_deployer.nodes.plant import PlantNode
+from tether_deployer.nodes.release_logic import RELEASE_KEYS, ReleaseLogicNode
+from tether_deployer.nodes.runner import run_mission
+from tether_deployer.nodes.topics import (
     COMMAND_QOS,
     COMMAND_TOPIC,
     SEPARATION_QOS,
     SEPARATION_TOPIC,
     STATE_QOS,
     STATE_TOPIC,
-    mission_overrides,
 )
-from tether_deployer.nodes.controller import CONTROLLER_KEYS, ControllerNode
-from tether_deployer.nodes.plant import PlantNode
-from tether_deployer.nodes.release_logic import RELEASE_KEYS, ReleaseLogicNode
-from tether_deployer.nodes.runner import run_mission
 from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 ROOT = Path(__file__).resolve().parents[1]

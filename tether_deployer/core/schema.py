@@ -6,7 +6,7 @@ whether the ROS 2 nodes declare it read-only, and a description. Three readers:
 
   core.config.MissionConfig  the per-key checks (type, finite, range); its cross-field rules
                              (e.g. reel_length_max_m > reel_length_min_m) stay there;
-  nodes.common               the ParameterDescriptors (description with unit, range, read_only);
+  nodes.params               the ParameterDescriptors (description with unit, range, read_only);
   docs/interfaces.md         the parameter table, markdown_table() (test_schema checks the copy).
 
 The defaults are MissionConfig's (the dataclass); the copy here is for the table, and

@@ -7,7 +7,13 @@
     fault_relay    -- test / HIL tool: tether/state passed on with drops, delays, duplicates,
                       reordering or NaN injected
     faults         -- the fault campaign (python -m tether_deployer.nodes.faults --out FILE)
-    common         -- parameters, QoS profiles and main() shared by the nodes
+
+What the nodes share, one concern a module:
+    topics         -- topic names, the frame, the QoS profile of each topic, the time modes
+    params         -- parameter declaration (descriptors from core.schema) and checks
+    validation     -- the checks of received messages (check_state, STATE_BOUNDS)
+    diagnostics    -- /diagnostics (Diagnostics, diagnostic_status) and throttled warnings
+    runtime        -- executors, spin_until, run_node (every node's main()), autostart
 
 Topics, QoS and the lockstep protocol: docs/interfaces.md. Importing this package does not
 import rclpy; importing a node module does.

@@ -25,7 +25,7 @@ hardware in the loop), and a timer at control_rate_hz * speedup (wall clock) fil
 in which no state came (from the newest valid one) and holds the reel when the states go stale;
 with answer_on_state false the timer alone commands, from the newest valid state.
 
-Every state is checked (common.check_state: finite, physically possible). The controller holds
+Every state is checked (validation.check_state: finite, physically possible). The controller holds
 (MODE_HOLD), logs why and reports it in its diagnostics when: the state is not finite or out of
 range (lockstep: that state is answered with a hold; realtime: hold until a valid one arrives);
 realtime: no valid state for state_timeout_s (wall), or the newest is older than
@@ -55,33 +55,29 @@ from tether_deployer_msgs.msg import ReelCommand, TetherState
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
 from ..mission.phases import Command, MissionSequencer
 from ..mission.swing import SwingController
-from .common import (
+from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
+from .lifecycle import GuardedLifecycleNode
+from .params import (
     AUTOSTART_SPEC,
+    DEPLOYMENT_KEYS,
+    DIAGNOSTICS_PERIOD_SPEC,
+    SPEEDUP_SPEC,
+    STATE_TIMEOUT_PERIODS_SPEC,
+    TIME_MODE_SPEC,
+    ParameterSet,
+    mission_specs,
+)
+from .runtime import autostart, run_node, stamp_to_ns
+from .topics import (
     CLOCK_QOS,
     CLOCK_TOPIC,
     COMMAND_QOS,
     COMMAND_TOPIC,
-    DEPLOYMENT_KEYS,
-    DIAGNOSTICS_PERIOD_SPEC,
     LOCKSTEP,
-    OK,
-    SPEEDUP_SPEC,
     STATE_QOS,
-    STATE_TIMEOUT_PERIODS_SPEC,
     STATE_TOPIC,
-    TIME_MODE_SPEC,
-    WARN,
-    Diagnostics,
-    ParameterSet,
-    Throttle,
-    autostart,
-    check_state,
-    diagnostic_status,
-    mission_specs,
-    run_node,
-    stamp_to_ns,
 )
-from .lifecycle import GuardedLifecycleNode
+from .validation import check_state
 
 CONTROLLER_KEYS = ("lambda_m", "target_amplitude_deg", "reel_rate_max_mps", "control_rate_hz",
                    # what the deployment phases need: the orbit (omega, n2), the capsule's mass

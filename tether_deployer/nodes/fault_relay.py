@@ -27,19 +27,10 @@ from rclpy.node import Node
 
 from tether_deployer_msgs.msg import TetherState
 
-from .common import (
-    DIAGNOSTICS_PERIOD_SPEC,
-    LOCKSTEP,
-    OK,
-    STATE_QOS,
-    STATE_TOPIC,
-    TIME_MODE_SPEC,
-    WARN,
-    Diagnostics,
-    ParameterSet,
-    diagnostic_status,
-    run_node,
-)
+from .diagnostics import OK, WARN, Diagnostics, diagnostic_status
+from .params import DIAGNOSTICS_PERIOD_SPEC, TIME_MODE_SPEC, ParameterSet
+from .runtime import run_node
+from .topics import LOCKSTEP, STATE_QOS, STATE_TOPIC
 
 FAULTY_STATE_TOPIC = "tether/state_faulty"
 _P = (0.0, 1.0)

@@ -367,14 +367,8 @@ class Watcher:
 
         from tether_deployer_msgs.msg import Separation, TetherState
 
-        from .common import (
-            REALTIME,
-            SEPARATION_QOS,
-            SEPARATION_TOPIC,
-            STATE_QOS,
-            STATE_TOPIC,
-            make_executor,
-        )
+        from .runtime import make_executor
+        from .topics import REALTIME, SEPARATION_QOS, SEPARATION_TOPIC, STATE_QOS, STATE_TOPIC
 
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.context = Context()

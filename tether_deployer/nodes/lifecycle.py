@@ -25,7 +25,7 @@ through rclpy's public trigger_configure() / ... / trigger_shutdown(); the track
 follows the callback's TransitionCallbackReturn on the graph (success: the goal; failure: back,
 or finalized from shutdown; error: errorprocessing, then on_error's result: unconfigured or
 finalized). The public trigger_*() methods are overridden too, so in-process callers
-(common.autostart, the fault campaign) keep the tracked state right; a refused one returns
+(runtime.autostart, the fault campaign) keep the tracked state right; a refused one returns
 TransitionCallbackReturn.FAILURE instead of raising.
 
 The transition callbacks (on_configure, ..., on_error) are wrapped per instance before rclpy

@@ -51,34 +51,31 @@ from ..core.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
 from ..mission.commands import CommandGate, ReelWatchdog
 from ..mission.separation import PublishedState, SeparationInterlock, SeparationRequest
-from .common import (
+from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
+from .params import (
+    DEPLOYMENT_KEYS,
+    DIAGNOSTICS_PERIOD_SPEC,
+    SPEEDUP_SPEC,
+    TIME_MODE_SPEC,
+    ParameterSet,
+    mission_specs,
+)
+from .runtime import run_node, stamp_to_ns
+from .topics import (
     CAPSULE_POSITION_TOPIC,
     CLOCK_QOS,
     CLOCK_TOPIC,
     COMMAND_QOS,
     COMMAND_TOPIC,
-    DEPLOYMENT_KEYS,
-    DIAGNOSTICS_PERIOD_SPEC,
     LOCKSTEP,
-    OK,
     ORBITAL_FRAME,
     SEPARATION_QOS,
     SEPARATION_TOPIC,
-    SPEEDUP_SPEC,
     STATE_QOS,
     STATE_TOPIC,
     TENSION_TOPIC,
-    TIME_MODE_SPEC,
-    WARN,
-    Diagnostics,
-    ParameterSet,
-    Throttle,
-    check_finite,
-    diagnostic_status,
-    mission_specs,
-    run_node,
-    stamp_to_ns,
 )
+from .validation import check_finite
 
 PLANT_KEYS = ("model", "initial_amplitude_deg", "initial_length_m", "capsule_mass_kg",
               "orbit_radius_m", "eccentricity", "initial_true_anomaly_deg", "tether_stiffness_n",

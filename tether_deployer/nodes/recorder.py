@@ -42,7 +42,9 @@ from ..bag.mission import CONFIG_KEY, TIME_MODE_KEY
 from ..bag.sink import WriterProcess
 from ..bag.writer import STORAGES, CrashSafeWriter, qos_profile
 from ..core.config import KEYS
-from .common import (
+from .params import TIME_MODE_SPEC, ParameterSet, mission_specs
+from .runtime import run_node
+from .topics import (
     CAPSULE_POSITION_TOPIC,
     CLOCK_TOPIC,
     COMMAND_TOPIC,
@@ -50,10 +52,6 @@ from .common import (
     SEPARATION_TOPIC,
     STATE_TOPIC,
     TENSION_TOPIC,
-    TIME_MODE_SPEC,
-    ParameterSet,
-    mission_specs,
-    run_node,
 )
 
 RECORD_DEPTH = 10000  # per topic: 1.25 s of a fast lockstep mission between drains
@@ -223,7 +221,7 @@ def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LO
     """
     from rclpy.parameter import Parameter
 
-    from .common import mission_overrides
+    from .params import mission_overrides
     from .runner import run_mission
 
     path = Path(bag)

@@ -35,33 +35,28 @@ from ..core.averaging import amplitude_estimate_rad
 from ..core.perigee import release_outcome
 from ..mission.evidence import Sample
 from ..mission.release import FIRE, RELEASED, ReleaseLogic
-from .common import (
+from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
+from .lifecycle import GuardedLifecycleNode
+from .params import (
     AUTOSTART_SPEC,
+    DIAGNOSTICS_PERIOD_SPEC,
+    STATE_TIMEOUT_PERIODS_SPEC,
+    TIME_MODE_SPEC,
+    ParameterSet,
+    mission_specs,
+)
+from .runtime import autostart, run_node, stamp_to_ns
+from .topics import (
     CLOCK_QOS,
     CLOCK_TOPIC,
-    DIAGNOSTICS_PERIOD_SPEC,
-    ERROR,
     LOCKSTEP,
-    OK,
     ORBITAL_FRAME,
     SEPARATION_QOS,
     SEPARATION_TOPIC,
     STATE_QOS,
-    STATE_TIMEOUT_PERIODS_SPEC,
     STATE_TOPIC,
-    TIME_MODE_SPEC,
-    WARN,
-    Diagnostics,
-    ParameterSet,
-    Throttle,
-    autostart,
-    check_state,
-    diagnostic_status,
-    mission_specs,
-    run_node,
-    stamp_to_ns,
 )
-from .lifecycle import GuardedLifecycleNode
+from .validation import check_state
 
 RELEASE_KEYS = ("target_amplitude_deg", "release_after_librations", "orbit_radius_m",
                 "eccentricity", "control_rate_hz")

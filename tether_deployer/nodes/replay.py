@@ -21,7 +21,7 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..bag.reader import Bag
-from .common import CLOCK_QOS, ORBITAL_FRAME
+from .topics import CLOCK_QOS, ORBITAL_FRAME
 
 STATE_TYPES = {"tether_deployer_msgs/msg/TetherState", "geometry_msgs/msg/PointStamped",
                "geometry_msgs/msg/Vector3Stamped"}

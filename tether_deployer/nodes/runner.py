@@ -26,18 +26,13 @@ from rclpy.utilities import get_rmw_implementation_identifier
 from ..core.config import MissionConfig
 from ..core.plant import STATUS_RELEASED, STATUS_RUNNING
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER
-from .common import (
-    LOCKSTEP,
-    STATE_TOPIC,
-    TIME_MODES,
-    make_executor,
-    mission_overrides,
-    spin_until,
-)
 from .controller import CONTROLLER_KEYS, ControllerNode
 from .fault_relay import FaultRelayNode
+from .params import mission_overrides
 from .plant import PLANT_KEYS, PlantNode
 from .release_logic import RELEASE_KEYS, ReleaseLogicNode
+from .runtime import make_executor, spin_until
+from .topics import LOCKSTEP, STATE_TOPIC, TIME_MODES
 
 DOMAIN_RANGE = (101, 199)
 DRAIN_S = 0.1  # wall seconds spun after the end, so that messages in flight arrive

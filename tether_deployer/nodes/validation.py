@@ -1,0 +1,63 @@
+"""The checks of received messages: is a TetherState (or any message's floats) possible at all.
+
+Every node refuses what it cannot act on safely without dying: a sample that is not finite or
+outside the physically possible range of its field is counted, logged and reported in the
+node's diagnostics, and never reaches the mission's rules (mission/). check_state runs on
+every state in every node, so its common case is written out for speed; STATE_BOUNDS is the
+table it is checked against.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+# (field, low, high): the physically possible range of each TetherState number. A sample outside
+# it, or not finite, is refused by every node that receives it (counted, logged, in diagnostics).
+STATE_BOUNDS = (
+    ("alpha_rad", -math.pi, math.pi),
+    ("alpha_rate_rad_s", -0.1, 0.1),          # libration rates are ~1e-3 rad/s
+    ("length_m", 0.0, 1.0e7),
+    ("length_rate_mps", -1.0e3, 1.0e3),
+    ("reel_length_m", 0.0, 1.0e7),
+    ("reel_rate_mps", -1.0e3, 1.0e3),
+    ("tension_n", 0.0, 1.0e7),
+    ("true_anomaly_rad", -1.0e9, 1.0e9),
+    ("true_anomaly_rate_rad_s", 0.0, 0.01),
+    ("orbit_radius_m", 6.0e6, 1.0e9),
+    ("amplitude_estimate_rad", 0.0, math.pi),
+)
+
+
+def check_state(m) -> str | None:
+    """None if this TetherState is finite and physically possible, else the reason (one line)."""
+    # Fast path (every state, every node): STATE_BOUNDS written out; False for any NaN.
+    if (-3.141592653589793 <= m.alpha_rad <= 3.141592653589793
+            and -0.1 <= m.alpha_rate_rad_s <= 0.1 and 0.0 <= m.length_m <= 1.0e7
+            and -1.0e3 <= m.length_rate_mps <= 1.0e3 and 0.0 <= m.reel_length_m <= 1.0e7
+            and -1.0e3 <= m.reel_rate_mps <= 1.0e3 and 0.0 <= m.tension_n <= 1.0e7
+            and -1.0e9 <= m.true_anomaly_rad <= 1.0e9
+            and 0.0 <= m.true_anomaly_rate_rad_s <= 0.01
+            and 6.0e6 <= m.orbit_radius_m <= 1.0e9
+            and 0.0 <= m.amplitude_estimate_rad <= 3.141592653589793):
+        return None
+    return _state_fault(m)
+
+
+def _state_fault(msg) -> str | None:
+    for name, low, high in STATE_BOUNDS:
+        value = getattr(msg, name)
+        if not low <= value <= high:  # False for NaN too
+            if not math.isfinite(value):
+                return f"{name} not finite ({value})"
+            return f"{name} = {value:g} outside [{low:g}, {high:g}]"
+    return None
+
+
+def check_finite(msg, names: Iterable[str]) -> str | None:
+    """None if these float fields of msg are all finite, else the reason."""
+    for name in names:
+        value = getattr(msg, name)
+        if not math.isfinite(value):
+            return f"{name} not finite ({value})"
+    return None
