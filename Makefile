@@ -52,7 +52,7 @@ $(STAMP_INSTALL): $(STAMP_VENV) $(PKG_FILES)
 	@touch $@
 
 lint: $(STAMP_VENV)
-	$(VENV)/bin/ruff check tether_deployer test bench tools
+	$(VENV)/bin/ruff check tether_deployer faultlab test bench tools
 
 test: setup lint
 	$(PY) -m pytest -q test

@@ -9,7 +9,8 @@ package_name = "tether_deployer"
 setup(
     name=package_name,
     version="0.1.0",
-    packages=find_packages(exclude=["test", "test.*"]),
+    # faultlab/ (the fault campaign and relay) is test tooling: not installed.
+    packages=find_packages(exclude=["test", "test.*", "faultlab", "faultlab.*"]),
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

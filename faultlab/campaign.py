@@ -1,12 +1,12 @@
 """The fault campaign: every fault tried on the node suite, its outcome, and the table of them.
 
-`python -m tether_deployer.nodes.faults --out docs/reliability.md` (or `tether-deployer faults
---out ...`) runs every scenario below and writes the table; test/test_faults*.py run the same
-scenarios and assert their outcomes. Each scenario returns a Row: what was injected, what must
-happen, what happened, and whether every check held.
+`python -m faultlab --out docs/reliability.md [--only NAME ...]` (from the repository root)
+runs every scenario below and writes the table; test/test_faults*.py run the same scenarios and
+assert their outcomes. Each scenario returns a Row: what was injected, what must happen, what
+happened, and whether every check held.
 
-In-process scenarios use nodes.runner.run_mission (own DDS domain) with
-nodes.fault_relay.FaultRelayNode between the plant and the controller / release logic; the
+In-process scenarios use tether_deployer.nodes.runner.run_mission (own DDS domain), some with
+faultlab.relay.FaultRelayNode between the plant and the controller / release logic; the
 process scenarios start the nodes as separate processes (`python -m tether_deployer.nodes.<node>`,
 ROS_DOMAIN_ID 100..200, discovery on this host), kill one with SIGKILL mid-mission and restart it.
 The mission is short: 0.5 Hz control, from 60 deg to a 65 deg target (release near t = 3150 s).
@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 
-from ..core.config import MissionConfig
+from tether_deployer.core.config import MissionConfig
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 SHORT = {"model": "full", "control_rate_hz": 0.5, "initial_amplitude_deg": 60.0,
          "target_amplitude_deg": 65.0}
 REALTIME_SPEEDUP = 400.0
@@ -90,7 +90,7 @@ def _release_text(got: dict) -> str:
 
 
 def _mission(row: Row, cfg: MissionConfig, **kwargs) -> dict:
-    from .runner import run_mission
+    from tether_deployer.nodes.runner import run_mission
 
     start = time.monotonic()
     got = run_mission(cfg, **kwargs)
@@ -124,8 +124,10 @@ def _relay_row(name: str, injected: str, relay: dict, mode: str) -> Row:
     row = Row(name, mode if mode == "lockstep" else f"realtime x{REALTIME_SPEEDUP:g}", injected,
               "target reached, released once at the vertical with alpha_rate > 0 "
               "(or not at all), never at the wrong moment")
+    from .relay import mission_relay
+
     cfg = short_config()
-    kwargs = {"fault_relay": relay}
+    kwargs = {"state_relay": mission_relay(relay)}
     if mode != "lockstep":
         kwargs.update(time_mode="realtime", speedup=REALTIME_SPEEDUP, wall_timeout_s=60)
     got = _mission(row, cfg, **kwargs)
@@ -164,7 +166,7 @@ def duplicate_reorder_states() -> Row:
 def duplicate_states_lockstep() -> Row:
     row = _relay_row("duplicated states", "relay duplicate_probability 0.3",
                      {"duplicate_probability": 0.3, "seed": 5}, "lockstep")
-    from ..core.plant import run_sampled_mission
+    from tether_deployer.core.plant import run_sampled_mission
 
     ref = run_sampled_mission(short_config()).release
     got = row.data["summary"]["release"]
@@ -184,7 +186,7 @@ def nan_burst() -> Row:
 
 
 def nan_burst_at_the_crossing() -> Row:
-    from ..core.plant import run_sampled_mission
+    from tether_deployer.core.plant import run_sampled_mission
 
     step = run_sampled_mission(short_config()).release["step"]
     row = _relay_row("NaN burst over the release crossing",
@@ -274,7 +276,7 @@ def determinism() -> Row:
               "identical TetherState payloads (every field, sim stamps)")
     streams = []
     start = time.monotonic()
-    from .runner import run_mission
+    from tether_deployer.nodes.runner import run_mission
 
     for _ in range(2):
         states = []
@@ -365,10 +367,15 @@ class Watcher:
         from rclpy.context import Context
         from rclpy.node import Node
 
+        from tether_deployer.nodes.runtime import make_executor
+        from tether_deployer.nodes.topics import (
+            REALTIME,
+            SEPARATION_QOS,
+            SEPARATION_TOPIC,
+            STATE_QOS,
+            STATE_TOPIC,
+        )
         from tether_deployer_msgs.msg import Separation, TetherState
-
-        from .runtime import make_executor
-        from .topics import REALTIME, SEPARATION_QOS, SEPARATION_TOPIC, STATE_QOS, STATE_TOPIC
 
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.context = Context()
@@ -524,10 +531,13 @@ def _process_release_text(w: Watcher) -> str:
             f"{math.degrees(s.amplitude_rad):.2f} deg")
 
 
-SCENARIOS = (nominal_lockstep, nominal_realtime, drop_states, delay_states,
-             duplicate_reorder_states, duplicate_states_lockstep, nan_burst,
-             nan_burst_at_the_crossing, lockstep_watchdog, reel_clamp, slack_tether, determinism,
-             kill_controller, kill_release_logic)
+# In this process (test/test_faults.py runs them), as separate processes
+# (test/test_faults_processes.py), and all of them in the table's order.
+IN_PROCESS = (nominal_lockstep, nominal_realtime, drop_states, delay_states,
+              duplicate_reorder_states, duplicate_states_lockstep, nan_burst,
+              nan_burst_at_the_crossing, lockstep_watchdog, reel_clamp, slack_tether, determinism)
+PROCESSES = (kill_controller, kill_release_logic)
+SCENARIOS = IN_PROCESS + PROCESSES
 
 
 def table(rows: list[Row]) -> str:
@@ -547,14 +557,14 @@ def report(rows: list[Row]) -> str:
     passed = sum(r.ok for r in rows)
     return f"""# Reliability: faults tried on the node suite
 
-Written by `python -m tether_deployer.nodes.faults --out docs/reliability.md` (do not edit by
-hand); `test/test_faults.py` and `test/test_faults_processes.py` run the same scenarios
-(`tether_deployer/nodes/faults.py`) and assert the same checks. {passed} of {len(rows)} pass.
+Written by `python -m faultlab --out docs/reliability.md` from the repository root (do not
+edit by hand); `test/test_faults.py` and `test/test_faults_processes.py` run the same scenarios
+(`faultlab/campaign.py`) and assert the same checks. {passed} of {len(rows)} pass.
 
 Mission (unless a row says otherwise): `config/aslanov2015.yaml` with
 {", ".join(f"`{k}: {v}`" for k, v in SHORT.items())}: from 60 deg to the 65 deg target,
 released near t = 3150 s. Faults on `tether/state` are injected by
-`nodes.fault_relay` between the plant and the controller / release logic (the plant, the
+`faultlab.relay` between the plant and the controller / release logic (the plant, the
 recorder callback and `/clock` see the true states). "steps of alpha_rate": at the release the
 tether is past the vertical by at most that many control periods of its rate (a state lost or
 held back delays the crossing by its steps; the release logic refuses a crossing over a gap of
@@ -597,11 +607,15 @@ def run(names: list[str] | None = None, progress=print) -> list[Row]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m tether_deployer.nodes.faults",
+    parser = argparse.ArgumentParser(prog="python -m faultlab",
                                      description="run the fault campaign, write the table")
     parser.add_argument("--out", help="write the report (markdown) here; default: stdout")
     parser.add_argument("--only", nargs="*", help="scenario names (default: all)")
     args = parser.parse_args(argv)
+    unknown = sorted(set(args.only or ()) - {s.__name__ for s in SCENARIOS})
+    if unknown:
+        parser.error(f"unknown scenario {', '.join(unknown)} (known: "
+                     f"{', '.join(s.__name__ for s in SCENARIOS)})")
     rows = run(args.only, progress=lambda text: print(text, file=sys.stderr))
     text = report(rows)
     if args.out:

@@ -1,4 +1,4 @@
-"""Fault relay: a test / HIL tool that passes tether/state on with faults injected.
+"""Fault relay: a test / HIL node that passes tether/state on with faults injected.
 
 Put it between the plant and its consumers by remapping them (`-r tether/state:=tether/state_
 faulty` on the controller and the release logic; the relay reads `in_topic`, default
@@ -15,7 +15,9 @@ the fault pattern is fixed for a run; seeded, so a run is reproducible in lockst
 - seed: of the random choices.
 
 Counts of what it did are in `counts` and on /diagnostics. This is not a mock of anything: the
-real nodes run on the far side of it. Run alone: python -m tether_deployer.nodes.fault_relay.
+real nodes run on the far side of it. In one process, mission_relay(params) puts it into
+tether_deployer.nodes.runner.run_mission (its state_relay); run alone, from the repository root
+(faultlab is test tooling, not installed with the package): python -m faultlab.relay.
 """
 
 from __future__ import annotations
@@ -24,13 +26,13 @@ import random
 from collections import deque
 
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
+from tether_deployer.nodes.diagnostics import OK, WARN, Diagnostics, diagnostic_status
+from tether_deployer.nodes.params import DIAGNOSTICS_PERIOD_SPEC, TIME_MODE_SPEC, ParameterSet
+from tether_deployer.nodes.runtime import run_node
+from tether_deployer.nodes.topics import LOCKSTEP, STATE_QOS, STATE_TOPIC
 from tether_deployer_msgs.msg import TetherState
-
-from .diagnostics import OK, WARN, Diagnostics, diagnostic_status
-from .params import DIAGNOSTICS_PERIOD_SPEC, TIME_MODE_SPEC, ParameterSet
-from .runtime import run_node
-from .topics import LOCKSTEP, STATE_QOS, STATE_TOPIC
 
 FAULTY_STATE_TOPIC = "tether/state_faulty"
 _P = (0.0, 1.0)
@@ -66,6 +68,7 @@ class FaultRelayNode(Node):
         self._held: TetherState | None = None
         self.counts = {"received": 0, "sent": 0, "dropped": 0, "duplicated": 0, "reordered": 0,
                        "nan": 0}
+        self.out_topic = p["out_topic"]
         qos = STATE_QOS[p["time_mode"]]
         self._pub = self.create_publisher(TetherState, p["out_topic"], qos)
         self.create_subscription(TetherState, p["in_topic"], self._on_state, qos)
@@ -113,6 +116,17 @@ class FaultRelayNode(Node):
     def _send(self, msg: TetherState) -> None:
         self._pub.publish(msg)
         self.counts["sent"] += 1
+
+
+def mission_relay(params: dict):
+    """run_mission's state_relay: a FaultRelayNode with these parameters (name -> value, e.g.
+    {"drop_probability": 0.2}) in the mission's context and time mode."""
+    def make(context, time_mode: str) -> FaultRelayNode:
+        return FaultRelayNode(context=context, parameter_overrides=(
+            [Parameter("time_mode", value=time_mode)]
+            + [Parameter(k, value=v) for k, v in params.items()]))
+
+    return make
 
 
 def main(args=None) -> int:

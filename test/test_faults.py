@@ -1,5 +1,5 @@
 """Fault tolerance of the nodes, in this process: the fault campaign's in-process scenarios
-(tether_deployer.nodes.faults, the rows of docs/reliability.md) and the checks of every node on
+(faultlab.campaign, the rows of docs/reliability.md) and the checks of every node on
 bad input, its diagnostics, the lifecycle transitions and the operator's release services.
 
 Real rclpy (Fast DDS) on a random isolated domain per test; short missions at 0.5 Hz.
@@ -23,8 +23,8 @@ from samples import (
 )
 from std_srvs.srv import Trigger
 
+from faultlab import campaign
 from tether_deployer.core.reel import MODE_HOLD
-from tether_deployer.nodes import faults
 from tether_deployer.nodes.controller import ControllerNode
 from tether_deployer.nodes.plant import PlantNode
 from tether_deployer.nodes.release_logic import ReleaseLogicNode
@@ -43,11 +43,7 @@ from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 
 # -- the fault campaign (in-process rows of docs/reliability.md) ----------------------------------
-@pytest.mark.parametrize("scenario", [
-    faults.nominal_lockstep, faults.nominal_realtime, faults.drop_states, faults.delay_states,
-    faults.duplicate_reorder_states, faults.duplicate_states_lockstep, faults.nan_burst,
-    faults.nan_burst_at_the_crossing, faults.lockstep_watchdog, faults.reel_clamp,
-    faults.slack_tether, faults.determinism], ids=lambda f: f.__name__)
+@pytest.mark.parametrize("scenario", campaign.IN_PROCESS, ids=lambda f: f.__name__)
 def test_fault_scenario(scenario):
     row = scenario()
     print(f"{row.name}: {row.outcome} ({row.wall_s:.1f} s)")
@@ -58,8 +54,8 @@ def test_the_same_config_gives_the_same_state_stream_in_lockstep():
     streams = []
     for _ in range(2):
         states = []
-        run_mission(faults.short_config(model="reduced"),
-                    record_callback=lambda m, s=states: s.append(faults.state_tuple(m)))
+        run_mission(campaign.short_config(model="reduced"),
+                    record_callback=lambda m, s=states: s.append(campaign.state_tuple(m)))
         streams.append(states)
     assert len(streams[0]) > 1000
     assert streams[0] == streams[1]
@@ -309,7 +305,7 @@ def test_every_node_publishes_diagnostics_during_a_mission():
                                  DIAGNOSTICS_QOS)
         return [node]
 
-    got = run_mission(faults.short_config(), on_nodes=observer)
+    got = run_mission(campaign.short_config(), on_nodes=observer)
     assert got["status"] == "released"
     names = {s.name for a in arrays for s in a.status}
     assert {"plant: reel", "plant: tether", "plant: inputs", "plant: release",

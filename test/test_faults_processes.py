@@ -1,15 +1,14 @@
 """Restarts: a node of the mission killed with SIGKILL mid-mission and restarted, as separate
 processes (`python -m tether_deployer.nodes.<node>`), real DDS, real time sped up (x200), on a
 random ROS_DOMAIN_ID in 100..200 with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST. The scenarios are
-tether_deployer.nodes.faults' (rows of docs/reliability.md)."""
+faultlab.campaign's (rows of docs/reliability.md)."""
 
 import pytest
 
-from tether_deployer.nodes import faults
+from faultlab import campaign
 
 
-@pytest.mark.parametrize("scenario", [faults.kill_controller, faults.kill_release_logic],
-                         ids=lambda f: f.__name__)
+@pytest.mark.parametrize("scenario", campaign.PROCESSES, ids=lambda f: f.__name__)
 def test_a_killed_node_restarts_and_the_mission_releases_once(scenario, tmp_path):
     row = scenario(tmp_path)
     print(f"{row.name}: {row.outcome} ({row.wall_s:.1f} s)")

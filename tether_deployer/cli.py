@@ -7,7 +7,6 @@ Commands:
   reproduce  the paper's figures and a table comparing the paper and this project
   sweep      a grid of missions (--vary KEY=START:STOP:N ...): a CSV and plots
   study      trade studies (tether length, lambda, eccentricity, stiffness, robustness)
-  faults     the fault campaign through the ROS 2 nodes: the table of docs/reliability.md
   report     a recorded mission's summary from its bag (mission --bag DIR records one)
   plot       the paper's Figs. 2-4 from a bag
   replay     publish a bag's state stream again, on its timing (--rate X)
@@ -199,13 +198,6 @@ def cmd_bag(args) -> int:
     return 0
 
 
-def cmd_faults(args) -> int:
-    from .nodes.faults import main as faults_main
-
-    return faults_main((["--out", args.out] if args.out else [])
-                       + (["--only", *args.only] if args.only else []))
-
-
 def cmd_study(args) -> int:
     from .reports.studies import run_studies
 
@@ -287,11 +279,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_sweep)
-
-    p = sub.add_parser("faults", help="the fault campaign: faults tried, outcomes (markdown)")
-    p.add_argument("--out", help="write the report here (e.g. docs/reliability.md)")
-    p.add_argument("--only", nargs="*", help="scenario names (default: all)")
-    p.set_defaults(func=cmd_faults)
 
     p = sub.add_parser("report", help="a recorded mission's summary, from its bag alone")
     p.add_argument("bag", help="bag folder (tether-deployer mission --bag, or the recorder)")

@@ -4,9 +4,6 @@
     controller     -- the swing law with its hold latch (mission.swing.SwingController)
     release_logic  -- the release trigger and the Separation event (mission.release.ReleaseLogic)
     runner         -- all three in one process on one executor: run_mission(cfg) -> summary
-    fault_relay    -- test / HIL tool: tether/state passed on with drops, delays, duplicates,
-                      reordering or NaN injected
-    faults         -- the fault campaign (python -m tether_deployer.nodes.faults --out FILE)
 
 What the nodes share, one concern a module:
     topics         -- topic names, the frame, the QoS profile of each topic, the time modes
@@ -15,6 +12,7 @@ What the nodes share, one concern a module:
     diagnostics    -- /diagnostics (Diagnostics, diagnostic_status) and throttled warnings
     runtime        -- executors, spin_until, run_node (every node's main()), autostart
 
+The fault relay and the fault campaign are test tooling, outside the package: faultlab/.
 Topics, QoS and the lockstep protocol: docs/interfaces.md. Importing this package does not
 import rclpy; importing a node module does.
 """

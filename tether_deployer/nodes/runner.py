@@ -27,7 +27,6 @@ from ..core.config import MissionConfig
 from ..core.plant import STATUS_RELEASED, STATUS_RUNNING
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER
 from .controller import CONTROLLER_KEYS, ControllerNode
-from .fault_relay import FaultRelayNode
 from .params import mission_overrides
 from .plant import PLANT_KEYS, PlantNode
 from .release_logic import RELEASE_KEYS, ReleaseLogicNode
@@ -42,7 +41,7 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
                 record_callback=None, *, speedup: float = 100.0, executor: str = "events",
                 domain_id: int | None = None, ros2_control_controller_name: str = "",
                 on_nodes=None, wall_timeout_s: float | None = None,
-                fault_relay: dict | None = None, plant_parameters: dict | None = None,
+                state_relay=None, plant_parameters: dict | None = None,
                 controller_parameters: dict | None = None,
                 release_parameters: dict | None = None) -> dict:
     """Run cfg's mission through the three nodes; the summary dict of MissionResult.summary().
@@ -57,9 +56,11 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
     exist and may return more nodes (in that context) to spin with them, e.g. an observer.
     wall_timeout_s: give up (status 'wall_timeout') after this many wall seconds. The
     TetherState given to record_callback is reused by the plant: copy what you keep.
-    fault_relay: parameters of a nodes.fault_relay.FaultRelayNode put between the plant and the
-    controller / release logic (their tether/state remapped to its output), e.g.
-    {"drop_probability": 0.2}; None: none. plant_parameters, controller_parameters,
+    state_relay(context, time_mode) -> node: builds a node put between the plant and the
+    controller / release logic (their tether/state remapped to the topic in its `out_topic`
+    attribute), which has a `counts` dict (in the summary's faults["relay"]) and a
+    `diagnostics_pub`; e.g. faultlab.relay.mission_relay({"drop_probability": 0.2}) (test
+    tooling, outside the package); None: none. plant_parameters, controller_parameters,
     release_parameters: more parameters of one node (name -> value), e.g.
     {"command_timeout_periods": 5.0}.
 
@@ -83,10 +84,9 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         common = [Parameter("time_mode", value=time_mode), Parameter("speedup", value=speedup)]
         remap = None
         relay = None
-        if fault_relay is not None:
-            relay = FaultRelayNode(context=context, parameter_overrides=common[:1] + _params(
-                fault_relay))
-            remap = ["--ros-args", "-r", f"{STATE_TOPIC}:={relay.params['out_topic']}"]
+        if state_relay is not None:
+            relay = state_relay(context, time_mode)
+            remap = ["--ros-args", "-r", f"{STATE_TOPIC}:={relay.out_topic}"]
         # In lockstep the viewer topics (capsule position, tension) and /clock go out once per
         # simulated second: the loop runs ~850x real time and they are not part of it.
         aux_every = max(1, round(cfg.control_rate_hz)) if time_mode == LOCKSTEP else 1
