@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop853
 
+from ..mission.swing import hold_reached
+from .averaging import amplitude_estimate_rad
 from .config import MissionConfig, coerce
 from .constants import EARTH_RADIUS_M
 from .perigee import paper_delta_h_m, paper_release_speed_mps
@@ -104,20 +106,16 @@ def swing_law_rate(alpha_rate, lambda_m, rate_limit):
 
 
 def braking_rate(initial_rate, decel, elapsed):
-    """Reel rate [m/s] while braking to rest at decel (`core.reel.braking_rate_mps`)."""
+    """Reel rate [m/s] while braking to rest at decel (`core.reel.braking_rate_mps`): +0.0 at
+    rest whatever the sign of initial_rate, as the scalar one."""
     remaining = np.abs(initial_rate) - decel * np.maximum(0.0, elapsed)
-    return np.copysign(np.maximum(remaining, 0.0), initial_rate)
+    return np.where(remaining > 0.0, np.copysign(remaining, initial_rate), 0.0)
 
 
 def amplitude_x(alpha, alpha_rate, r, mu):
     """sin^2 of the amplitude estimate (`averaging.amplitude_estimate_rad`, before the asin)."""
     s = np.sin(alpha)
     return s * s + alpha_rate * alpha_rate * r**3 / (3.0 * mu)
-
-
-def amplitude_rad(x):
-    """The amplitude estimate [rad] from amplitude_x, capped at 90 deg (as the scalar one)."""
-    return np.arcsin(np.sqrt(np.minimum(x, 1.0)))
 
 
 def release_outcome(r, r_dot, theta_dot, alpha, alpha_rate, length, length_rate, mu):
@@ -264,8 +262,32 @@ def _events(m: _Set, y):
 
 
 def _turned(rate0, rate1):
-    """A turning point between two states (a sign change of alpha_dot, as simulate counts it)."""
+    """A turning point between two consecutive states: `mission.librations.is_turning_point`,
+    alpha_dot from < 0 to >= 0 or from > 0 to <= 0."""
     return ((rate0 < 0.0) & (rate1 >= 0.0)) | ((rate0 > 0.0) & (rate1 <= 0.0))
+
+
+def _librations_complete(turns, nlib):
+    """`mission.librations.librations_complete`: nlib > 0 complete librations (two turning
+    points each) in turns."""
+    return (nlib > 0) & (turns >= 2 * nlib)
+
+
+def _release_crossing(alpha0, alpha1, alpha_rate1):
+    """`mission.release.is_release_crossing` between consecutive states: alpha from < 0 to
+    >= 0, alpha_dot > 0 at the second."""
+    return (alpha0 < 0.0) & (alpha1 >= 0.0) & (alpha_rate1 > 0.0)
+
+
+def _hits(m: _Set, y0, g0, y1, g1):
+    """Which events happen over steps from states y0 (event values g0) to y1 (g1), rows in
+    EVENT_NAMES order: a sign change of g from - to +; the release is the mission's rule on the
+    two states (an armed mission and `_release_crossing`), not a sign change of _g_release,
+    which also jumps from -1 to alpha > 0 where alpha_dot turns positive above the vertical.
+    _g_release locates the crossing inside the step; armed is the flag the step began with."""
+    hit = (g0 < 0.0) & (g1 >= 0.0)
+    hit[RELEASE] = m["armed"] & _release_crossing(y0[1], y1[1], y1[2])
+    return hit
 
 
 def _hermite_coefficients(y0, f0, h, y1, f1):
@@ -382,18 +404,31 @@ def _arrays(configs: Sequence[MissionConfig]) -> tuple[_Set, float]:
     def col(name):
         return np.array([getattr(c, name) for c in configs], dtype=float)
 
-    a = col("orbit_radius_m")
-    e = col("eccentricity")
-    mu = configs[0].orbit.mu_m3_s2
-    p = a * (1.0 - e * e)
-    period = 2.0 * np.pi * np.sqrt(a**3 / mu)
+    n = len(configs)
+    # Each mission's KeplerOrbit (one per distinct orbit) and the orbit's own p and h, so that
+    # kepler_kinematics computes what KeplerOrbit.kinematics does; at e = 0 the scalar model's
+    # constants: KeplerOrbit's theta_dot = sqrt(mu / a^3) and models' n2 = mu / R^3.
+    keys = [(c.orbit_radius_m, c.eccentricity) for c in configs]
+    known: dict = {}
+    for key, c in zip(keys, configs, strict=True):
+        if key not in known:
+            o = c.orbit
+            r, _r_dot, theta_dot, _ = o.kinematics(0.0)
+            known[key] = (o, o.semi_latus_rectum_m, o.angular_momentum_m2_s, o.period_s,
+                          theta_dot, o.mu_m3_s2 / r**3)
+    rows = [known[key] for key in keys]
+    orbit = np.empty(n, dtype=object)
+    orbit[:] = [row[0] for row in rows]
+    per_orbit = np.array([row[1:] for row in rows]).T
+    mu = orbit[0].mu_m3_s2
+    p, h, period, theta_dot_c, n2_c = per_orbit
     m = _Set(lam=col("lambda_m"), rmax=col("reel_rate_max_mps"), dec=col("reel_accel_max_mps2"),
-             e=e, p=p, h=np.sqrt(mu * p), tend=col("time_limit_orbits") * period,
+             e=col("eccentricity"), p=p, h=h, td_circ=theta_dot_c, n2_circ=n2_c, orbit=orbit,
+             tend=col("time_limit_orbits") * period,  # simulate's t_end
              lmin=col("reel_length_min_m"), lmax=col("reel_length_max_m"),
-             xt=np.sin(np.radians(col("target_amplitude_deg"))) ** 2,
+             xt=np.array([math.sin(c.target_amplitude_rad) ** 2 for c in configs]),  # simulate's
              nlib=col("release_after_librations"),
              theta0=np.radians(col("initial_true_anomaly_deg")))
-    n = len(configs)
     theta0 = m["theta0"]
     y = np.vstack([theta0, np.radians(col("initial_amplitude_deg")), np.zeros(n),
                    col("initial_length_m")])
@@ -419,9 +454,9 @@ def _refresh(m: _Set, mu: float) -> _Set:
     m.mu = mu
     m.circular = bool(np.all(m["e"] == 0.0))
     if m.circular:
-        m.r_c = m["p"]
-        m.td_c = m["h"] / m["p"] ** 2
-        m.n2_c = mu / m["p"] ** 3
+        m.r_c = m["p"]  # = a
+        m.td_c = m["td_circ"]
+        m.n2_c = m["n2_circ"]
     m.held = np.flatnonzero(~m["pump"])
     m.all_pump = not m.held.size
     _split_held(m)
@@ -449,10 +484,13 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
     counts = {"steps": 0, "event_groups": 0, "events": 0}
 
     _refresh(work, mu)
-    # At the target already: no pumping, armed at once (as simulate).
-    r0 = work["p"] / (1.0 + work["e"] * np.cos(work["y"][0]))
-    target = np.array([c.target_amplitude_rad for c in configs])
-    start_held = amplitude_x(work["y"][1], work["y"][2], r0, mu) >= np.sin(target - 1e-9) ** 2
+    # At the target already (within 1e-9 rad, as simulate): no pumping, armed at once. Once per
+    # mission: the scalar rule itself.
+    start_held = np.array([
+        hold_reached(amplitude_estimate_rad(alpha, rate, o.radius_m(theta), mu), target - 1e-9)
+        for o, (theta, alpha, rate, _l), target in zip(
+            work["orbit"], work["y"].T.tolist(), (c.target_amplitude_rad for c in configs),
+            strict=True)], dtype=bool)
     if start_held.any():
         _enter_hold(work, np.flatnonzero(start_held), out, mu)
         _refresh(work, mu)
@@ -506,7 +544,7 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
         y1 = _rk_step(work, t, y, h)
         counts["steps"] += 1
         g1 = _events(work, y1)
-        hit = (work["g"] < 0.0) & (g1 >= 0.0)
+        hit = _hits(work, y, work["g"], y1, g1)
         hit_any = hit.any(axis=0) & ~inactive
         if hit_any.any():
             sel = np.flatnonzero(hit_any)
@@ -525,8 +563,7 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
             work["g"] = g1
             work["turns"] += _turned(y[2], y1[2])
         if work.by_librations:
-            nlib = work["nlib"]
-            work["armed"] |= (nlib > 0) & (work["turns"] >= 2 * nlib)
+            work["armed"] |= _librations_complete(work["turns"], work["nlib"])
         ended = (work["t"] >= work["tend"]) & ~work["parked"] & ~work["done"]
         if ended.any():
             finish(work, ended)
@@ -544,11 +581,10 @@ def _enter_hold(m: _Set, sel, out, mu):
     m["hold_t"][sel] = t
     m["hold_rate"][sel] = rate
     m["t_stop"][sel] = t + np.abs(rate) / m["dec"][sel]
-    r = m["p"][sel] / (1.0 + m["e"][sel] * np.cos(y[0]))
     idx = m["idx"][sel]
     out["hold_time_s"][idx] = t
     out["hold_theta_rad"][idx] = y[0]
-    out["hold_amplitude_deg"][idx] = np.degrees(amplitude_rad(amplitude_x(y[1], y[2], r, mu)))
+    out["hold_amplitude_deg"][idx] = _amplitudes_deg(m["orbit"][sel], y, mu)
 
 
 def _process_events(m: _Set, out, mu, release_state, release_rate) -> np.ndarray:
@@ -621,8 +657,7 @@ def _process_events(m: _Set, out, mu, release_state, release_rate) -> np.ndarray
     m["t"][sel] = t_e
     m["y"][:, sel] = y_e
     m["parked"][sel] = False
-    nlib = m["nlib"][sel]
-    m["armed"][sel] |= (nlib > 0) & (m["turns"][sel] >= 2 * nlib)
+    m["armed"][sel] |= _librations_complete(m["turns"][sel], m["nlib"][sel])
     held = sel[which == HOLD]
     if held.size:
         _enter_hold(m, held, out, mu)
@@ -645,6 +680,14 @@ def _process_events(m: _Set, out, mu, release_state, release_rate) -> np.ndarray
     return terminal
 
 
+def _amplitudes_deg(orbits, y, mu):
+    """The amplitude estimate [deg] of states y (rows theta, alpha, alpha_dot, ...) on their
+    missions' orbits: once per mission, so by the scalar functions (as simulate records it)."""
+    return np.array([math.degrees(amplitude_estimate_rad(alpha, rate, o.radius_m(theta), mu))
+                     for o, theta, alpha, rate in zip(orbits, y[0].tolist(), y[1].tolist(),
+                                                      y[2].tolist(), strict=True)])
+
+
 def _outputs(configs, m0: _Set, mu, out, status, turns, release_state, release_rate, counts):
     n = len(configs)
     rel = {name: np.full(n, np.nan) for name in
@@ -653,13 +696,16 @@ def _outputs(configs, m0: _Set, mu, out, status, turns, release_state, release_r
             "delta_h_two_body_m", "perigee_altitude_m")}
     i = np.flatnonzero(status == STATUS_RELEASED)
     y, rate = release_state[:, i], release_rate[i]
-    r, r_dot, theta_dot, _ = kepler_kinematics(y[0], m0["e"][i], m0["p"][i], m0["h"][i])
+    # once per mission, the orbit's own kinematics; release_outcome stays vectorised (its scalar
+    # form costs ~45 us a mission, a quarter of a whole mission's integration)
+    kin = [o.kinematics(theta) for o, theta in zip(m0["orbit"][i], y[0].tolist(), strict=True)]
+    r, r_dot, theta_dot = np.array(kin).reshape(-1, 4).T[:3]
     delta_h, perigee = release_outcome(r, r_dot, theta_dot, y[1], y[2], y[3], rate, mu)
     for name, value in (("release_theta_rad", y[0]), ("release_alpha_rad", y[1]),
                         ("release_alpha_rate_rad_s", y[2]), ("release_length_m", y[3]),
-                        ("release_length_rate_mps", rate + 0.0),  # no -0.0 from the brake
-                        ("release_amplitude_deg",
-                         np.degrees(amplitude_rad(amplitude_x(y[1], y[2], r, mu)))),
+                        # no -0.0: the swing law's -lambda alpha_dot at lambda = 0
+                        ("release_length_rate_mps", rate + 0.0),
+                        ("release_amplitude_deg", _amplitudes_deg(m0["orbit"][i], y, mu)),
                         ("delta_h_m", delta_h), ("delta_h_two_body_m", perigee - r),
                         ("perigee_altitude_m", perigee - EARTH_RADIUS_M)):
         rel[name][i] = value

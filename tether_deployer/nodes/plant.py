@@ -432,12 +432,12 @@ class PlantNode(Node):
             self.command_gate.commanders = self.count_publishers(COMMAND_TOPIC)
         refused = self.command_gate.check(stamp_to_ns(msg.header.stamp), sequence,
                                           round(sim.t * 1e9))
-        if not refused and self.lockstep and not (self._awaiting
-                                                  and msg.state_step == sim.step_index):
-            refused = "answers a state already stepped past (or a resend)"
+        if refused:
+            self._throttle.warning("refused", f"reel command {sequence} refused: {refused}")
+        elif self.lockstep and not (self._awaiting and msg.state_step == sim.step_index):
+            refused = "answers a state already stepped past"  # a resend's second answer: normal
         if refused:
             self.rejected_commands += 1
-            self._throttle.warning("refused", f"reel command {sequence} refused: {refused}")
             if mode == MODE_HOLD and sim.attached:
                 # A hold is always safe (a deactivated controller's last word): applied now, the
                 # next valid command overrides it; a lockstep step still waits for its answer.
