@@ -1,4 +1,6 @@
-"""The batch integrator: the same missions as simulate(cfg, "reduced"), many at once."""
+"""The batch integrator: the same missions as simulate(cfg, "reduced"), many at once.
+
+Its vectorised forms are bound to the scalar rules one by one in test_batch_bindings.py."""
 
 import math
 
@@ -6,59 +8,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tether_deployer.core import batch, models, perigee
+from tether_deployer.core import batch, models
 from tether_deployer.core.averaging import amplitude_estimate_rad
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.orbit import KeplerOrbit
 from tether_deployer.core.reel import braking_rate_mps
 from tether_deployer.core.simulate import simulate
 from tether_deployer.mission.swing import swing_law_rate_mps
 
 TOL_RAD = 1e-6
-
-
-def test_vectorised_functions_match_the_scalar_core():
-    rng = np.random.default_rng(3)
-    n = 200
-    orbit = KeplerOrbit(7000e3, 0.05)
-    theta = rng.uniform(-7.0, 7.0, n)
-    alpha = rng.uniform(-1.5, 1.5, n)
-    rate = rng.uniform(-4e-3, 4e-3, n)
-    length = rng.uniform(5e3, 30e3, n)
-    reel = rng.uniform(-3.0, 3.0, n)
-    e, p, h = (np.full(n, v) for v in (orbit.eccentricity, orbit.semi_latus_rectum_m,
-                                        orbit.angular_momentum_m2_s))
-    kin = np.array(batch.kepler_kinematics(theta, e, p, h))
-    assert kin.T == pytest.approx(np.array([orbit.kinematics(t) for t in theta]), rel=1e-13)
-    r, r_dot, theta_dot, theta_ddot = kin
-    n2 = orbit.mu_m3_s2 / r**3
-    acc = batch.libration_acceleration(alpha, rate, length, reel, theta_dot, theta_ddot, n2)
-    assert acc == pytest.approx([models.libration_acceleration(orbit, *args)[0] for args in
-                                 zip(theta, alpha, rate, length, reel, strict=True)], rel=1e-11)
-    circular = KeplerOrbit(7000e3)
-    acc0 = batch.libration_acceleration(alpha, rate, length, reel, circular.mean_motion_rad_s,
-                                        None, circular.mean_motion_rad_s**2)
-    assert acc0 == pytest.approx([models.libration_acceleration(circular, 0.0, *args)[0] for args
-                                  in zip(alpha, rate, length, reel, strict=True)], rel=1e-11)
-    # swing law with and without the clamp (lambda 750 m: |rate| > 1e-3 rad/s is clamped at 0.8)
-    law = batch.swing_law_rate(rate, 750.0, 0.8)
-    assert np.any(np.abs(law) == 0.8) and np.any(np.abs(law) < 0.8)
-    assert law.tolist() == [swing_law_rate_mps(a, 750.0, 0.8) for a in rate]
-    elapsed = rng.uniform(-10.0, 80.0, n)  # stops after |reel| / 0.05 <= 60 s
-    brake = batch.braking_rate(reel, 0.05, elapsed)
-    assert np.any(brake == 0.0) and np.any(brake != 0.0)
-    assert brake.tolist() == pytest.approx([braking_rate_mps(u, 0.05, t)
-                                            for u, t in zip(reel, elapsed, strict=True)], abs=1e-15)
-    amp = batch.amplitude_rad(batch.amplitude_x(alpha, rate, r, orbit.mu_m3_s2))
-    assert np.any(amp == 0.5 * math.pi)  # capped above the separatrix, as the scalar one
-    assert amp == pytest.approx([amplitude_estimate_rad(a, ad, rr, orbit.mu_m3_s2) for a, ad, rr
-                                 in zip(alpha, rate, r, strict=True)], rel=1e-12)
-    dh, perigee_r = batch.release_outcome(r, r_dot, theta_dot, alpha, rate, length, reel,
-                                          orbit.mu_m3_s2)
-    scalar = [perigee.release_outcome(*args, orbit.mu_m3_s2) for args in
-              zip(r, r_dot, theta_dot, alpha, rate, length, reel, strict=True)]
-    assert dh == pytest.approx([o.delta_h_m for o in scalar], rel=1e-9)
-    assert perigee_r == pytest.approx([o.perigee_radius_m for o in scalar], rel=1e-12)
 
 
 # Missions whose events simulate locates to its integration's accuracy (no hold inside a step):
@@ -225,3 +182,31 @@ def test_bad_arguments_are_refused():
         batch.simulate_batch([MissionConfig(), {"lambda_m": 3.0}])
     with pytest.raises(ValueError, match="no missions"):
         batch.simulate_batch([])
+
+
+def test_the_release_waits_for_a_crossing_of_the_vertical():
+    """mission.release.is_release_crossing: alpha from < 0 to >= 0 with alpha_dot > 0. On an
+    eccentric orbit a small libration turns above the vertical (alpha_dot from < 0 to > 0 at
+    alpha ~ +0.44 deg, 617 s in); the batch used to release there (its event function jumps
+    from -1 to alpha > 0). Now it releases at the first upward zero of alpha, which a tight
+    DOP853 reference finds as a direction +1 event of alpha (reel at rest: held from the start,
+    lambda 0)."""
+    cfg = MissionConfig(lambda_m=0.0, eccentricity=0.05, orbit_radius_m=9000e3,
+                        initial_amplitude_deg=0.5, target_amplitude_deg=0.5, time_limit_orbits=3)
+    result = batch.simulate_batch([cfg], workers=1)
+    assert result.hold_time_s[0] == 0.0 and result.status[0] == "released"
+    dyn = models.ReducedDynamics(cfg.orbit, cfg.capsule_mass_kg)
+
+    def upward(_t, y):
+        return y[1]
+
+    upward.terminal, upward.direction = True, 1.0
+    y0 = [cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0, cfg.initial_length_m]
+    sol = solve_ivp(lambda _t, y: dyn.derivatives(y, 0.0), (0.0, 3 * cfg.orbit.period_s), y0,
+                    method="DOP853", rtol=1e-12, atol=1e-14, events=upward)
+    t_ref, y_ref = sol.t_events[0][0], sol.y_events[0][0]
+    assert t_ref > 8000.0  # not the turning point above the vertical
+    assert abs(result.release_alpha_rad[0]) < 1e-12 and result.release_alpha_rate_rad_s[0] > 0.0
+    assert result.release_time_s[0] == pytest.approx(t_ref, abs=1e-3)
+    assert abs(result.release_theta_rad[0] - y_ref[0]) < TOL_RAD
+    assert result.turning_points[0] == 3

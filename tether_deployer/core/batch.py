@@ -151,8 +151,10 @@ def libration_acceleration(alpha, alpha_rate, length, length_rate, theta_dot, th
 class _Set(dict):
     """A set of missions: a dict of arrays whose last axis is the mission.
 
-    Parameters: lam, rmax (rate limit), dec (brake), e, p, h (orbit), tend (time limit), lmin,
-    lmax (reel limits), xt (sin^2 of the target amplitude), nlib (release_after_librations).
+    Parameters: lam, rmax (rate limit), dec (brake), orbit (the KeplerOrbit), e, p, h (its
+    eccentricity, semi-latus rectum, angular momentum), td_circ, n2_circ (theta_dot and mu / R^3
+    if e = 0), tend (time limit), lmin, lmax (reel limits), xt (sin^2 of the target amplitude),
+    nlib (release_after_librations), theta0.
     State: t, y (rows theta, alpha, alpha_dot, l0), g (event functions at y), pump, armed,
     hold_t, hold_rate, t_stop (the brake's stop), turns (turning points), idx (position in the
     batch); parked, done, and for a parked mission its step: step (length), y1 (end), hit.
