@@ -115,7 +115,7 @@ def test_forged_states_never_arm_or_fire_the_release_logic(graph):
     replayed.header.frame_id = "orbital/replay"
     publish([jump, crossing] + wrap + [big_step, all_nan, replayed])
     assert not release.trigger.armed and not release.fired and separations == []
-    assert release.rejected["invalid"] >= 2 and release.rejected["sequence"] >= 4
+    assert release.logic.rejected["invalid"] >= 2 and release.logic.rejected["sequence"] >= 4
     # Nothing latched: the real stream goes on, arms and fires at its crossing.
     publish(real[3:])
     good = swing(6, 8, -4.5 * ARMED_RATE * 0.1, ARMED_RATE)
@@ -167,5 +167,5 @@ def test_replayed_states_are_marked_and_the_release_logic_refuses_them(graph):
                                      TetherState)
         assert marked.header.frame_id == REPLAY_FRAME and marked.step == m.step
         states.publish(marked)
-    assert graph.spin_until(lambda: release.rejected["invalid"] == len(recorded))
+    assert graph.spin_until(lambda: release.logic.rejected["invalid"] == len(recorded))
     assert not release.fired and release.last_step is None

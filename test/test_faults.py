@@ -215,7 +215,7 @@ def release_graph(graph, **params):
 
     def feed(msgs):
         """Publish the states; the number of crossings an interlock kept from firing."""
-        n = release.interlocked_crossings
+        n = release.logic.interlocked_crossings
         seen = release.logic.rejected["invalid"] + release.logic.rejected["sequence"]
         for m in msgs:
             states.publish(m)
@@ -223,7 +223,7 @@ def release_graph(graph, **params):
             release.logic.rejected["invalid"] + release.logic.rejected["sequence"] > seen
             and release.last_step is not None and release.last_step >= msgs[-2].step), 3.0)
         graph.spin_until(lambda: False, 0.05)
-        return release.interlocked_crossings - n
+        return release.logic.interlocked_crossings - n
 
     return release, separations, feed
 
@@ -245,7 +245,7 @@ def test_release_logic_interlocks_and_operator_services(graph):
     nan[4].alpha_rad = math.nan
     feed(nan[:5])
     graph.spin_until(lambda: False, 0.3)
-    assert separations == [] and not release.fired and release.rejected["invalid"] == 1
+    assert separations == [] and not release.fired and release.logic.rejected["invalid"] == 1
     # Armed and permitted: the next good crossing fires, once.
     good = vertical_crossing(40)
     feed(good)
@@ -278,7 +278,7 @@ def test_the_release_is_confirmed_by_the_plants_states_not_by_a_separation(graph
     for m in gone:
         m.capsule_attached = False
     feed(gone)
-    assert graph.spin_until(lambda: release.released)
+    assert graph.spin_until(lambda: release.logic.released)
     feed(vertical_crossing(10))
     assert separations == []
     # ... but not from a separation on the topic (one NaN Separation, say): it still fires.

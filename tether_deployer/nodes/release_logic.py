@@ -157,27 +157,6 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         return self.logic.fired
 
     @property
-    def released(self) -> bool:
-        """The plant's own states confirm the capsule is gone."""
-        return self.logic.released
-
-    @property
-    def permitted(self) -> bool:
-        return self.logic.permitted
-
-    @property
-    def aborted(self) -> bool:
-        return self.logic.aborted
-
-    @property
-    def rejected(self) -> dict:
-        return self.logic.rejected
-
-    @property
-    def interlocked_crossings(self) -> int:
-        return self.logic.interlocked_crossings
-
-    @property
     def last_step(self) -> int | None:
         """The step of the last accepted state."""
         last = self.logic.gate.last
@@ -191,7 +170,7 @@ class ReleaseLogicNode(GuardedLifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = True
         self.get_logger().info("release logic active"
-                               + ("" if self.permitted else " (not permitted: call ~/arm)"))
+                               + ("" if self.logic.permitted else " (not permitted: call ~/arm)"))
         self.diagnostics_pub.publish()
         return TransitionCallbackReturn.SUCCESS
 
@@ -211,9 +190,10 @@ class ReleaseLogicNode(GuardedLifecycleNode):
 
     # -- operator services ---------------------------------------------------------------------
     def _srv_arm(self, _request, response):
-        if self.aborted or self.fired:
+        aborted = self.logic.aborted
+        if aborted or self.fired:
             response.success = False
-            response.message = "aborted: release latched off" if self.aborted else "already fired"
+            response.message = "aborted: release latched off" if aborted else "already fired"
         else:
             self.logic.permitted = True
             response.success = True
@@ -249,17 +229,17 @@ class ReleaseLogicNode(GuardedLifecycleNode):
             level, text = OK, "released (confirmed by the plant)"
         elif logic.request_step is not None:
             level, text = OK, "fired: waiting for the plant"
-        elif self.aborted:
+        elif logic.aborted:
             level, text = ERROR, "aborted: no release"
         elif not self.active:
             level, text = WARN, "inactive: no release"
-        elif not self.permitted:
+        elif not logic.permitted:
             level, text = WARN, "disarmed by the operator"
         else:
             level, text = OK, "armed" if self.trigger.armed else "waiting for the target"
         return [diagnostic_status(f"{self.get_name()}: release", level, text, {
-            "active": self.active, "armed": self.trigger.armed, "permitted": self.permitted,
-            "aborted": self.aborted, "fired": self.fired, "released": logic.released,
+            "active": self.active, "armed": self.trigger.armed, "permitted": logic.permitted,
+            "aborted": logic.aborted, "fired": self.fired, "released": logic.released,
             "turning_points": self.trigger.turning_points,
             "interlocked_crossings": logic.interlocked_crossings,
             "refused_requests": logic.refused_requests,

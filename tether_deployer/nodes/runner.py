@@ -186,8 +186,8 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
             "slack_episodes": list(plant.slack_episodes),
             "controller_rejected": dict(controller.rejected),
             "controller_safety_holds": controller.stale_holds,
-            "release_rejected": dict(release.rejected),
-            "release_interlocked_crossings": release.interlocked_crossings,
+            "release_rejected": dict(release.logic.rejected),
+            "release_interlocked_crossings": release.logic.interlocked_crossings,
             "relay": dict(relay.counts) if relay is not None else None,
         },
     })
