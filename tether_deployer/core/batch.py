@@ -8,8 +8,10 @@ entry per mission instead of one integrator per mission:
           sin^2 a + a_dot^2 R^3 / (3 mu) (`averaging.amplitude_estimate_rad`) reaches the target;
   hold    the reel brakes from its rate at the hold to rest at reel_accel_max_mps2
           (`core.reel.braking_rate_mps`) and the release is armed (also armed after
-          release_after_librations complete librations, two turning points each, if > 0);
-  release at the next crossing alpha < 0 -> alpha >= 0 with alpha_dot > 0 once armed;
+          release_after_librations complete librations, two turning points each, if > 0:
+          `mission.librations`);
+  release at the next crossing alpha < 0 -> alpha >= 0 with alpha_dot > 0 once armed
+          (`mission.release.is_release_crossing` on a step's two states);
   end     over the top (|alpha| = 90 deg), a reel length limit, or the time limit.
 
 Integration: a fixed-step explicit Runge-Kutta scheme of order 8 (the 12 stages of DOP853's
@@ -17,19 +19,50 @@ Integration: a fixed-step explicit Runge-Kutta scheme of order 8 (the 12 stages 
 mission keeps its own clock. A step never straddles a kink of the right-hand side: steps end at
 the brake's stop time and at the time limit, and the switches of the swing law's clamp are
 located like events. An event is detected by a sign change of its function g from - to + over a
-step (as in simulate). The mission is then parked (its step undone); parked missions are handled
-together, some dozens at a time: the root of g on the cubic Hermite interpolant of the step is
-the first guess, the state is integrated from the step start to it, then Newton corrections with
-dg/dt along the trajectory: integrate to the corrected time, correct once more. Event times are
-exact to the integration's accuracy rather than the interpolant's (simulate stops at the
-interpolant's root: its hold amplitude misses the target by up to ~3e-6 rad on ~100 s steps,
-which moves its release by up to ~1.5e-5 rad). A finished mission is frozen while the others
-go on; the working set is compacted as missions end.
+step (as in simulate), the release by the crossing rule on the step's two states (_hits). The
+mission is then parked (its step undone); parked missions are handled together, some dozens at
+a time: the root of g on the cubic Hermite interpolant of the step is the first guess, the
+state is integrated from the step start to it, then Newton corrections with dg/dt along the
+trajectory: integrate to the corrected time, correct once more. Event times are exact to the
+integration's accuracy rather than the interpolant's (simulate stops at the interpolant's root:
+its hold amplitude misses the target by up to ~3e-6 rad on ~100 s steps, which moves its
+release by up to ~1.5e-5 rad). A finished mission is frozen while the others go on; the working
+set is compacted as missions end.
 
-The functions below are the only vectorised statement of the reduced model's equations
-(`models.libration_acceleration`, `orbit.KeplerOrbit.kinematics`, the swing law, the brake, the
-amplitude estimate and the release's perigee); test/test_batch.py checks each against the scalar
-one it mirrors.
+Each rule is written once (docs/architecture.md); the functions below are its vectorised form,
+and test/test_batch_bindings.py binds each to the scalar rule it mirrors, input by input on a
+few thousand seeded inputs with the edge cases: bit for bit ("exact") where both do the same
+floating-point operations in the same order, else within 1e-12 (why, in brackets):
+
+  kepler_kinematics       `orbit.KeplerOrbit.kinematics`: exact for e > 0 (on the orbit's own p
+                          and h); e = 0: theta_dot 1e-12 (the scalar returns sqrt(mu / a^3))
+  libration_acceleration  `models.libration_acceleration`, and _rhs `models.ReducedDynamics.
+                          derivatives`: alpha_ddot 1e-12 of its terms' size ((3/2) n2 sin 2 alpha
+                          for 3 n2 sin alpha cos alpha, one sine a stage; numpy's R**3), the other
+                          rows exact (the e = 0 constants are the scalar model's)
+  swing_law_rate          `mission.swing.swing_law_rate_mps`: exact (and _reel_rate's in-place form)
+  _g_clamp_on, _off       where `swing_law_rate_mps` clamps: exact
+  braking_rate            `core.reel.braking_rate_mps`: exact, +0.0 at rest
+  amplitude_x             `averaging.amplitude_x`: 1e-12 (numpy's R**3 is not libm's pow)
+  _g_hold                 `mission.swing.hold_reached` of `averaging.amplitude_estimate_rad`: on
+                          x = sin^2 of the amplitude (smooth, as simulate's); its sign agrees except
+                          within 1e-12 of the target
+  _hits, _release_crossing  `mission.release.is_release_crossing` once armed: exact; _g_release
+                          (simulate's g_release) only locates the crossing within the step
+  _g_over, _g_reel        `core.plant`'s |alpha| >= pi/2, the bag's reel-limit status, simulate's
+                          g_over and g_reel: exact
+  _turned                 `mission.librations.is_turning_point`: exact
+  _librations_complete    `mission.librations.librations_complete`: exact
+  release_outcome         `perigee.release_outcome`: delta_h within 1e-12 of R (the paper's
+                          scalar formula called on arrays, where x**2 is numpy's square, not
+                          libm's pow), the perigee 1e-12 for capsule orbits with e >= 1e-3 (hypot
+                          and numpy's sums for norm and BLAS's dot; e -> 0 loses digits)
+
+What is done once per mission calls the scalar functions themselves: the hold of a mission at
+its target from the start (`hold_reached`, `amplitude_estimate_rad`, simulate's 1e-9 rad margin),
+the recorded hold and release amplitudes (`amplitude_estimate_rad`), the orbit's p, h, period
+and the release's kinematics (`KeplerOrbit`), the hold threshold (simulate's sin(target)**2).
+release_outcome stays vectorised: its scalar form costs ~45 us a mission.
 
 Large batches run in parts of at most CHUNK_MISSIONS; `simulate_batch(..., workers=2)` spreads
 interleaved parts over a process pool (the default from PARALLEL_MIN_MISSIONS missions).
