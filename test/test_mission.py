@@ -411,3 +411,23 @@ def test_phases_disabled_holds_in_every_phase():
         seq.swing.enabled = False
         assert command(seq, 0.0, 1000.0).mode == MODE_HOLD
         assert seq.transitions == []
+
+
+# -- the lockstep protocol -------------------------------------------------------------------------
+def test_lockstep_waits_resends_then_steps_unanswered():
+    from tether_deployer.mission.lockstep import RESEND, STEP_UNANSWERED, LockstepProtocol
+
+    p = LockstepProtocol(resends=2, resend_s=0.5)
+    assert not p.started and p.tick(10.0) is None  # nothing published yet
+    p.published(0.0, done=False)
+    assert p.started and p.answers(0, 0) and not p.answers(1, 0)
+    assert p.tick(0.4) is None
+    assert p.tick(0.6) == RESEND and p.tick(1.0) is None  # the resend restarts the wait
+    assert p.tick(1.2) == RESEND and p.tick(1.8) == STEP_UNANSWERED
+    assert (p.resends, p.missed_steps) == (2, 1)
+    p.stepped()
+    assert not p.answers(0, 0) and p.tick(99.0) is None  # nothing awaited after a step
+    p.published(2.0, done=False)
+    assert p.resent == 0 and p.tick(2.6) == RESEND  # each state gets its own resends
+    p.published(3.0, done=True)
+    assert not p.answers(0, 0) and p.tick(99.0) is None  # the last state waits for nothing

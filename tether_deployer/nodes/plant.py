@@ -50,6 +50,7 @@ from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 from ..core.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
 from ..mission.commands import CommandGate, ReelWatchdog
+from ..mission.lockstep import RESEND, STEP_UNANSWERED, LockstepProtocol
 from ..mission.separation import PublishedState, SeparationInterlock, SeparationRequest
 from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .params import (
@@ -144,13 +145,10 @@ class PlantNode(Node):
         self.invalid_commands = 0  # non-finite rate or unknown mode: held
         self.clamped_commands = 0  # beyond the reel's rate limit: clamped
         self.rejected_separations = 0
-        self.missed_steps = 0  # lockstep: steps taken without an answer
         self.saturated_steps = 0
         self.slack_steps = 0
         self.slack_episodes: list[dict] = []  # start of each slack episode (alpha, rate, t)
         self._slack = False
-        self._resent = 0  # lockstep: resends of the current state
-        self.resends = 0
         self.finished = False
         self._state_listeners = []
         self._event_listeners = []
@@ -159,9 +157,8 @@ class PlantNode(Node):
         self.interlock = SeparationInterlock(dt, self.params["separation_alpha_tolerance_rad"],
                                              self.params["separation_max_age_steps"])
         self._commanders_wall = 0.0  # next time the command topic's publishers are counted
-        self._awaiting = False  # lockstep: state published, waiting for its command
-        self._started = False
-        self._published_wall = 0.0
+        self.protocol = LockstepProtocol(self.params["lockstep_resends"],
+                                         self.params["lockstep_resend_s"])
         self.watchdog = ReelWatchdog(self.params["command_timeout_periods"],
                                      self.params["command_timeout_s"], time.monotonic())
         self._throttle = Throttle(self.get_logger())
@@ -231,7 +228,8 @@ class PlantNode(Node):
             "reel_length_m": s.reel_length_m, "holding": s.reel.holding,
             "saturated_now": s.saturated, "saturated_steps": self.saturated_steps,
             "clamped_commands": self.clamped_commands, "watchdog_trips": self.watchdog_trips,
-            "watchdog_holding": self.watchdog_holding, "missed_steps": self.missed_steps,
+            "watchdog_holding": self.watchdog_holding,
+            "missed_steps": self.protocol.missed_steps,
             "command_timeout_periods": self.params["command_timeout_periods"]})
         first = self.slack_episodes[0] if self.slack_episodes else None
         tether = diagnostic_status(
@@ -248,7 +246,7 @@ class PlantNode(Node):
                 "rejected_commands": self.rejected_commands,
                 "invalid_commands": self.invalid_commands,
                 "rejected_separations": self.rejected_separations,
-                "state_resends": self.resends,
+                "state_resends": self.protocol.resends,
                 "last_separation_refusal": self.interlock.last_reason})
         release = diagnostic_status(
             f"{name}: release", OK, "attached" if s.attached else "capsule released", {
@@ -266,6 +264,8 @@ class PlantNode(Node):
             self.diagnostics_pub.set_period(self.params["diagnostics_period_s"])
         if changed & REEL_KEYS:
             self.sim.reel.limits = ReelLimits.from_config(self.params.mission_config())
+        self.protocol.resends_allowed = self.params["lockstep_resends"]
+        self.protocol.resend_s = self.params["lockstep_resend_s"]
         self.watchdog.timeout_periods = self.params["command_timeout_periods"]
         self.watchdog.timeout_s = self.params["command_timeout_s"]
         if "command_stale_periods" in changed:
@@ -299,7 +299,6 @@ class PlantNode(Node):
         self.published["state"] += 1
         if s.step_index % self._aux_every == 0 or not s.attached:
             self._publish_aux(s, m)
-        self._published_wall = time.monotonic()
         if s.saturated or s.tension_n <= 0.0 or self._slack:  # else _watch has nothing to do
             self._watch(s)
         for callback in self._state_listeners:
@@ -371,24 +370,18 @@ class PlantNode(Node):
 
     # -- lockstep --------------------------------------------------------------------------------
     def _lockstep_tick(self) -> None:
-        if not self._started:
+        protocol = self.protocol
+        if not protocol.started:
             if (self._state_pub.get_subscription_count()
                     >= self.params["lockstep_wait_subscribers"]
                     and self.count_publishers(COMMAND_TOPIC) >= 1):
-                self._started = True
                 self._publish()
-                self._awaiting = not self._done()
+                protocol.published(time.monotonic(), self._done())
             return
-        if (self._awaiting
-                and time.monotonic() - self._published_wall > self.params["lockstep_resend_s"]):
-            if self._resent < self.params["lockstep_resends"]:
-                self._resent += 1
-                self.resends += 1
-                self._state_pub.publish(self._state_msg)
-                self._published_wall = time.monotonic()
-                return
-            # No answer after the resends: step anyway (the last command held), a missed step.
-            self.missed_steps += 1
+        action = protocol.tick(time.monotonic())
+        if action == RESEND:
+            self._state_pub.publish(self._state_msg)
+        elif action == STEP_UNANSWERED:  # the last command held over the step
             self.watchdog.period_without_command()
             self._watchdog_check()
             self._step_and_publish()
@@ -402,13 +395,12 @@ class PlantNode(Node):
             self.diagnostics_pub.publish()
 
     def _step_and_publish(self) -> None:
-        self._awaiting = False
-        self._resent = 0
+        self.protocol.stepped()
         if self.finished:  # _done() was asked after the last publish; nothing changed since
             return
         self.sim.step()
         self._publish()
-        self._awaiting = not self._done()
+        self.protocol.published(time.monotonic(), self._done())
 
     # -- real time -------------------------------------------------------------------------------
     def _realtime_tick(self) -> None:
@@ -434,7 +426,7 @@ class PlantNode(Node):
                                           round(sim.t * 1e9))
         if refused:
             self._throttle.warning("refused", f"reel command {sequence} refused: {refused}")
-        elif self.lockstep and not (self._awaiting and msg.state_step == sim.step_index):
+        elif self.lockstep and not self.protocol.answers(msg.state_step, sim.step_index):
             refused = "answers a state already stepped past"  # a resend's second answer: normal
         if refused:
             self.rejected_commands += 1

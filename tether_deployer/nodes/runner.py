@@ -168,7 +168,7 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         "messages": sum(by_topic.values()),
         "messages_by_topic": by_topic,
         "rejected_commands": plant.rejected_commands,
-        "state_resends": plant.resends,
+        "state_resends": plant.protocol.resends,
         "wall_time_s": wall,
         "real_time_factor": sim.t / wall if wall > 0 else float("inf"),
         "steps_per_s": steps / wall if wall > 0 else float("inf"),
@@ -178,7 +178,7 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         "domain_id": domain_id,
         "separation": _separation_dict(release.separation),
         "faults": {
-            "watchdog_trips": plant.watchdog_trips, "missed_steps": plant.missed_steps,
+            "watchdog_trips": plant.watchdog_trips, "missed_steps": plant.protocol.missed_steps,
             "invalid_commands": plant.invalid_commands,
             "clamped_commands": plant.clamped_commands,
             "rejected_separations": plant.rejected_separations,
