@@ -62,3 +62,19 @@ def test_time_limit_and_over_the_top_are_reported():
     over = simulate(MissionConfig(model="reduced", target_amplitude_deg=89.99))
     assert over.status == "over_the_top"
     assert over.release is None
+
+
+def test_the_release_is_a_crossing_of_the_vertical_not_a_turning_point_above_it():
+    """On an eccentric orbit a small libration can turn (alpha_dot - -> +) while alpha > 0;
+    an event function with the rate in it (g = alpha if alpha_dot > 0 else -1) jumped from -1
+    to alpha there and released at t = 617 s with alpha = 0.0077 rad. The release is the rise
+    of alpha through zero (mission.release.is_release_crossing): 8093.6 s here, as the sampled
+    loop (core.plant.run_sampled_mission) and the batch integrator find it."""
+    from tether_deployer.core.plant import run_sampled_mission
+
+    cfg = MissionConfig(model="reduced", eccentricity=0.05, orbit_radius_m=9.0e6,
+                        initial_amplitude_deg=0.5, target_amplitude_deg=0.4)
+    release = simulate(cfg).release
+    assert abs(release["alpha_rad"]) < 1e-12 and release["alpha_rate_rad_s"] > 0.0
+    sampled = run_sampled_mission(cfg).release
+    assert release["time_s"] == pytest.approx(sampled["time_s"], abs=1.0)

@@ -328,7 +328,10 @@ def simulate(cfg: MissionConfig, model: str | None = None,
             else -1.0
 
     def g_release(y):
-        return y[1] if (phase["armed"] and y[2] > 0.0) else -1.0
+        # alpha itself once armed: a rise through zero is the crossing with alpha_dot >= 0
+        # (mission.release.is_release_crossing); a rate condition in g would make a turning
+        # point above the vertical look like a crossing (g jumping from -1 to alpha > 0).
+        return y[1] if phase["armed"] else -1.0
 
     def g_over(y):
         return abs(y[1]) - 0.5 * math.pi
@@ -368,6 +371,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
             f = np.asarray(rhs(t, y))
             found = []
             g_now = [g(y) for _name, g in events]
+            armed = phase["armed"]
             for (name, g), g0, g1 in zip(events, last["g"], g_now, strict=True):
                 if g0 < 0.0 <= g1:
                     def g_of_t(tt, g=g):
@@ -387,6 +391,8 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                 hit.update(t=tt, name=name, t0=last["t"], y0=last["y"], g=g)
                 return True
             sample(t, y)
+            if phase["armed"] != armed:  # armed inside this step: g_release from its end on
+                g_now = [g(y) for _name, g in events]
             last.update(t=t, y=y, f=f, g=g_now)
             return False
 
