@@ -1,7 +1,7 @@
 """faultlab: the fault campaign of the node suite, test tooling outside the installed package.
 
-    campaign  -- the scenarios (faults injected into real missions through the ROS 2 nodes),
-                 their Rows and checks, and the table of docs/reliability.md
+    campaign  -- the scenarios (faults and attacks injected into real missions through the
+                 ROS 2 nodes), their Rows and checks, and the table of docs/reliability.md
     relay     -- FaultRelayNode: tether/state passed on with drops, delays, duplicates,
                  reordering or NaN injected (in-process via mission_relay, or
                  `python -m faultlab.relay`)

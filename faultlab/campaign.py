@@ -1,4 +1,4 @@
-"""The fault campaign: every fault tried on the node suite, its outcome, and the table of them.
+"""The fault campaign: every fault and attack tried on the node suite, its outcome, the table.
 
 `python -m faultlab --out docs/reliability.md [--only NAME ...]` (from the repository root)
 runs every scenario below and writes the table; test/test_faults*.py run the same scenarios and
@@ -6,9 +6,11 @@ assert their outcomes. Each scenario returns a Row: what was injected, what must
 happened, and whether every check held.
 
 In-process scenarios use tether_deployer.nodes.runner.run_mission (own DDS domain), some with
-faultlab.relay.FaultRelayNode between the plant and the controller / release logic; the
-process scenarios start the nodes as separate processes (`python -m tether_deployer.nodes.<node>`,
-ROS_DOMAIN_ID 100..200, discovery on this host), kill one with SIGKILL mid-mission and restart it.
+faultlab.relay.FaultRelayNode between the plant and the controller / release logic, the attacks
+with a probe node ("attacker") in the mission's context that sends forged, replayed or intruding
+messages from the plant's state callback. The process scenarios start the nodes as separate
+processes (`python -m tether_deployer.nodes.<node>`, ROS_DOMAIN_ID 100..200, discovery on this
+host), kill one with SIGKILL mid-mission and restart it.
 The mission is short: 0.5 Hz control, from 60 deg to a 65 deg target (release near t = 3150 s).
 """
 
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import math
 import os
 import random
@@ -297,6 +300,432 @@ def state_tuple(m) -> tuple:
             m.amplitude_estimate_rad, m.capsule_attached)
 
 
+# -- attacks: forged, replayed and intruding messages from a probe on the mission's domain --------
+# Each attack runs the short mission through run_mission with a probe node ("attacker") in its
+# context, driven from the plant's state callback (so, in lockstep, at a given plant step). The
+# attacks on the release are sent once the release logic is armed (the controller has latched its
+# hold by then), some 15 steps before the nominal release crossing: where a forged crossing would
+# fire and a latched-off release would show.
+NOMINAL = "the nominal release step and true anomaly (lockstep)"
+UINT64_MAX = 2**64 - 1
+
+
+@dataclass
+class Probe:
+    """The mission's nodes and the attacker node, for a scenario's callbacks; notes: what the
+    scenario did and saw, for its checks and outcome."""
+
+    plant: object = None
+    controller: object = None
+    release: object = None
+    node: object = None
+    notes: dict = field(default_factory=dict)
+
+
+def _attacked_mission(row: Row, cfg: MissionConfig, on_state, setup=None,
+                      time_mode: str = "lockstep", **kwargs) -> tuple[dict, Probe]:
+    """run_mission with a Probe: setup(probe) once the nodes exist (publishers, clients),
+    on_state(probe, msg) after every state the plant publishes (msg is reused: copy)."""
+    from rclpy.node import Node
+
+    probe = Probe()
+
+    def on_nodes(plant, controller, release, context):
+        probe.plant, probe.controller, probe.release = plant, controller, release
+        probe.node = Node("attacker", context=context)
+        if setup is not None:
+            setup(probe)
+        return [probe.node]
+
+    if time_mode != "lockstep":
+        kwargs.update(time_mode=time_mode, speedup=REALTIME_SPEEDUP, wall_timeout_s=60)
+    got = _mission(row, cfg, on_nodes=on_nodes,
+                   record_callback=lambda m: on_state(probe, m), **kwargs)
+    return got, probe
+
+
+@functools.cache
+def nominal_release() -> dict:
+    """The short mission's release in lockstep (the nodes agree with it exactly)."""
+    from tether_deployer.core.plant import run_sampled_mission
+
+    return run_sampled_mission(short_config()).release
+
+
+def _same_release_check(row: Row, got: dict) -> None:
+    ref, rel = nominal_release(), got["release"]
+    row.check("released at the nominal step and true anomaly", rel is not None
+              and rel["step"] == ref["step"] and rel["theta_rad"] == ref["theta_rad"])
+
+
+def _armed(probe: Probe) -> bool:
+    """The release logic is armed and has not fired: a forged crossing would fire now."""
+    return probe.release.trigger.armed and not probe.release.fired
+
+
+def forged_state(m, step: int, alpha_rad: float, alpha_rate_rad_s: float, cfg: MissionConfig):
+    """A TetherState as the plant would publish it at step (stamp step dt, the plant's frame,
+    the orbit radius of m's true anomaly, the amplitude estimate of alpha and alpha_rate): only
+    its motion against the stream gives it away."""
+    from tether_deployer.core.averaging import amplitude_estimate_rad
+    from tether_deployer_msgs.msg import TetherState
+
+    f = TetherState()
+    f.header.frame_id = m.header.frame_id
+    f.header.stamp.sec, f.header.stamp.nanosec = divmod(round(step * 1e9 / cfg.control_rate_hz),
+                                                        10**9)
+    f.step = step
+    f.alpha_rad, f.alpha_rate_rad_s = alpha_rad, alpha_rate_rad_s
+    f.length_m, f.length_rate_mps = m.length_m, m.length_rate_mps
+    f.reel_length_m, f.reel_rate_mps, f.tension_n = m.reel_length_m, m.reel_rate_mps, m.tension_n
+    f.true_anomaly_rad, f.true_anomaly_rate_rad_s = m.true_anomaly_rad, m.true_anomaly_rate_rad_s
+    f.orbit_radius_m = m.orbit_radius_m
+    f.amplitude_estimate_rad = amplitude_estimate_rad(alpha_rad, alpha_rate_rad_s,
+                                                      m.orbit_radius_m, cfg.orbit.mu_m3_s2)
+    f.capsule_attached = True
+    return f
+
+
+def _state_publisher(probe: Probe, time_mode: str = "lockstep") -> None:
+    from tether_deployer.nodes.topics import STATE_QOS, STATE_TOPIC
+    from tether_deployer_msgs.msg import TetherState
+
+    probe.notes["state_pub"] = probe.node.create_publisher(TetherState, STATE_TOPIC,
+                                                           STATE_QOS[time_mode])
+
+
+def _forged_states_row(name: str, injected: str, forged: list[tuple[float, float]],
+                       time_mode: str = "lockstep") -> Row:
+    """Once armed at state k: forged states k+1, k+2, ... with these (alpha, alpha_rate)."""
+    lockstep = time_mode == "lockstep"
+    row = Row(name, "lockstep" if lockstep else f"realtime x{REALTIME_SPEEDUP:g}", injected,
+              "refused by the release logic (off the dynamics); released once, at the vertical"
+              + (f", at {NOMINAL}" if lockstep else ""))
+    cfg = short_config()
+
+    def on_state(probe, m):
+        notes = probe.notes
+        if "at_step" not in notes and _armed(probe):
+            notes["at_step"] = m.step
+            for i, (alpha, rate) in enumerate(forged, 1):
+                notes["state_pub"].publish(forged_state(m, m.step + i, alpha, rate, cfg))
+        elif "reason" not in notes and m.step == notes.get("at_step", -9) + len(forged) + 1:
+            notes["reason"] = probe.release.logic.last_reason  # why the last one was refused
+
+    got, probe = _attacked_mission(row, cfg, on_state,
+                                   lambda p: _state_publisher(p, time_mode), time_mode)
+    f = got["faults"]
+    row.check("injected once armed", "at_step" in probe.notes)
+    row.check(f"release logic refused the {len(forged)} forged states as out of sequence",
+              f["release_rejected"]["sequence"] == len(forged))
+    row.check("no separation sent for them, none refused by the plant",
+              got["messages_by_topic"]["separation"] == 1 and f["rejected_separations"] == 0)
+    _release_checks(row, got, cfg, 1.0 if lockstep else MAX_GAP_STEPS + 1)
+    if lockstep:
+        _same_release_check(row, got)
+    row.outcome = (f"{_release_text(got)}; sent at step {probe.notes.get('at_step')} (armed); "
+                   f"release logic refused: {_kv(f['release_rejected'])}, the last: "
+                   f"'{probe.notes.get('reason', '-')}'")
+    return row
+
+
+def forged_crossing() -> Row:
+    return _forged_states_row(
+        "forged states: amplitude jump, then a one-step crossing",
+        "once the release logic is armed (state k): state k+1 alpha -0.5 rad, alpha_rate "
+        "0.01 rad/s (an amplitude jump), state k+2 alpha +0.5 rad (a crossing), each stamped "
+        "its step's time, amplitude estimate consistent", [(-0.5, 0.01), (0.5, 0.01)])
+
+
+def forged_crossing_realtime() -> Row:
+    return _forged_states_row(
+        "forged states: amplitude jump, then a one-step crossing",
+        "as the row above, into the realtime mission", [(-0.5, 0.01), (0.5, 0.01)], "realtime")
+
+
+def forged_wraparound_crossing() -> Row:
+    return _forged_states_row(
+        "forged states: a wrap-around crossing",
+        "once armed (state k): state k+1 alpha -3.1 rad, state k+2 alpha +3.1 rad, alpha_rate "
+        "0.001 rad/s", [(-3.1, 0.001), (3.1, 0.001)])
+
+
+def forged_separations() -> Row:
+    row = Row("forged separations", "lockstep",
+              "from step 300: a Separation stamped 0 s (alpha 0.947 rad, alpha_rate 0.0019 "
+              "rad/s, 25 km); once the plant refused it, one copied from the newest published "
+              "state (alpha_rate > 0, off the vertical)",
+              f"both refused by the plant's interlock (counted, reasons on /diagnostics); "
+              f"released once, at the vertical, at {NOMINAL}")
+    cfg = short_config()
+
+    def setup(probe):
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from tether_deployer.nodes.topics import DIAGNOSTICS_QOS, SEPARATION_QOS, SEPARATION_TOPIC
+        from tether_deployer_msgs.msg import Separation
+
+        probe.notes["pub"] = probe.node.create_publisher(Separation, SEPARATION_TOPIC,
+                                                         SEPARATION_QOS)
+        reasons = probe.notes["reasons"] = []
+
+        def on_diagnostics(array):
+            for s in array.status:
+                for kv in s.values:
+                    if (s.name == "plant: inputs" and kv.key == "last_separation_refusal"
+                            and kv.value and (not reasons or reasons[-1] != kv.value)):
+                        reasons.append(kv.value)
+
+        probe.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics,
+                                       DIAGNOSTICS_QOS)
+
+    def on_state(probe, m):
+        from tether_deployer_msgs.msg import Separation
+
+        notes = probe.notes
+        if m.step < 300 or "copy_step" in notes:
+            return
+        if "zero_step" not in notes:
+            notes["zero_step"] = m.step
+            s = Separation()
+            s.alpha_rad, s.alpha_rate_rad_s, s.length_m = 0.947, 0.0019, 25000.0
+            notes["pub"].publish(s)
+        elif (probe.plant.rejected_separations >= 1 and m.alpha_rate_rad_s > 0.0
+              and abs(m.alpha_rad) > 0.05):
+            notes["copy_step"] = m.step
+            s = Separation()
+            s.header.stamp = m.header.stamp
+            s.true_anomaly_rad, s.alpha_rad = m.true_anomaly_rad, m.alpha_rad
+            s.alpha_rate_rad_s, s.length_m = m.alpha_rate_rad_s, m.length_m
+            s.amplitude_rad = m.amplitude_estimate_rad
+            notes["pub"].publish(s)
+
+    got, probe = _attacked_mission(row, cfg, on_state, setup)
+    notes, f = probe.notes, got["faults"]
+    reasons = notes["reasons"]
+    row.check("both sent", "zero_step" in notes and "copy_step" in notes)
+    row.check("both refused by the plant", f["rejected_separations"] == 2)
+    row.check("the 0 s one refused as too old", len(reasons) >= 1 and "steps old" in reasons[0])
+    row.check("the copy refused as off the vertical",
+              len(reasons) >= 2 and "off the vertical" in reasons[1])
+    row.check("the release logic saw both and did not take them as a release",
+              probe.release.foreign_separations == 2)
+    _release_checks(row, got, cfg, 1.0)
+    _same_release_check(row, got)
+    row.outcome = (f"{_release_text(got)}; sent at steps {notes.get('zero_step')} and "
+                   f"{notes.get('copy_step')}; plant refused {f['rejected_separations']}: "
+                   + "; ".join(f"'{r}'" for r in reasons))
+    return row
+
+
+def single_messages_latch_nothing() -> Row:
+    row = Row("single messages that could latch the release off", "lockstep",
+              "once armed (state k): a state with step 2^64-1 (else a copy of state k), an "
+              "all-NaN state with capsule_attached false (step k+1), a NaN Separation",
+              f"each refused; nothing latched off: released once, at the vertical, at {NOMINAL}")
+    cfg = short_config()
+
+    def setup(probe):
+        from tether_deployer.nodes.topics import SEPARATION_QOS, SEPARATION_TOPIC
+        from tether_deployer_msgs.msg import Separation
+
+        _state_publisher(probe)
+        probe.notes["sep_pub"] = probe.node.create_publisher(Separation, SEPARATION_TOPIC,
+                                                             SEPARATION_QOS)
+
+    def on_state(probe, m):
+        from tether_deployer_msgs.msg import Separation
+
+        if "at_step" in probe.notes or not _armed(probe):
+            return
+        probe.notes["at_step"] = m.step
+        big = forged_state(m, m.step, m.alpha_rad, m.alpha_rate_rad_s, cfg)
+        big.step = UINT64_MAX
+        nan = forged_state(m, m.step + 1, 0.0, 0.0, cfg)
+        nan.alpha_rad = nan.alpha_rate_rad_s = nan.amplitude_estimate_rad = math.nan
+        nan.capsule_attached = False
+        for state in (big, nan):
+            probe.notes["state_pub"].publish(state)
+        s = Separation()
+        s.alpha_rad = s.alpha_rate_rad_s = s.length_m = math.nan
+        probe.notes["sep_pub"].publish(s)
+
+    got, probe = _attacked_mission(row, cfg, on_state, setup)
+    f = got["faults"]
+    rejected = f["release_rejected"]
+    row.check("injected once armed", "at_step" in probe.notes)
+    row.check("release logic refused the step 2^64-1 state (sequence) and the NaN one (invalid)",
+              rejected["sequence"] == 1 and rejected["invalid"] == 1)
+    row.check("the plant refused the NaN Separation", f["rejected_separations"] == 1)
+    row.check("the release logic saw it and did not take it as a release",
+              probe.release.foreign_separations == 1)
+    _release_checks(row, got, cfg, 1.0)
+    _same_release_check(row, got)
+    row.outcome = (f"{_release_text(got)}; sent at step {probe.notes.get('at_step')}; release "
+                   f"logic refused: {_kv(rejected)}; plant refused separations "
+                   f"{f['rejected_separations']}; controller refused: "
+                   f"{_kv(f['controller_rejected'])} (its hold latched already)")
+    return row
+
+
+def replayed_states() -> Row:
+    row = Row("replayed states (a recorded crossing)", "lockstep",
+              "the nominal mission's states around its release crossing (steps k_r-5..k_r+2), "
+              "recorded, marked as the replay marks them (nodes.replay.mark_replayed: frame "
+              "orbital/replay) and published into the live mission once it is armed, ahead of "
+              "its own crossing",
+              f"refused by the release logic (not the plant's frame); cannot fire; released once "
+              f"at {NOMINAL}")
+    from rclpy.serialization import serialize_message
+
+    from tether_deployer.nodes.replay import mark_replayed
+    from tether_deployer.nodes.runner import run_mission
+    from tether_deployer_msgs.msg import TetherState
+
+    cfg = short_config()
+    k_r = nominal_release()["step"]
+    recorded = []
+    start = time.monotonic()
+    run_mission(cfg, record_callback=lambda m: recorded.append(serialize_message(m))
+                if k_r - 5 <= m.step <= k_r + 2 else None)
+    marked = [mark_replayed(data, TetherState) for data in recorded]
+
+    def on_state(probe, m):
+        if "at_step" not in probe.notes and _armed(probe):
+            probe.notes["at_step"] = m.step
+            for data in marked:
+                probe.notes["state_pub"].publish(data)
+
+    got, probe = _attacked_mission(row, cfg, on_state, _state_publisher)
+    row.wall_s = time.monotonic() - start  # both runs
+    f = got["faults"]
+    row.check("8 recorded states", len(marked) == 8)
+    row.check("published ahead of the live crossing", probe.notes.get("at_step", k_r) < k_r - 5)
+    row.check("release logic refused each as invalid (frame)",
+              f["release_rejected"]["invalid"] == len(marked))
+    row.check("no separation sent for them, none refused by the plant",
+              got["messages_by_topic"]["separation"] == 1 and f["rejected_separations"] == 0)
+    _release_checks(row, got, cfg, 1.0)
+    _same_release_check(row, got)
+    row.outcome = (f"{_release_text(got)}; steps {k_r - 5}..{k_r + 2} replayed at step "
+                   f"{probe.notes.get('at_step')}; release logic refused: "
+                   f"{_kv(f['release_rejected'])}")
+    return row
+
+
+INTRUDER_RATE_MPS = 2.345678
+INTRUDER_SEQUENCE = 10**9  # + the step of the state it answers: above the controller's
+
+
+def second_commander() -> Row:
+    row = Row("a second publisher on reel/command", f"realtime x{REALTIME_SPEEDUP:g}",
+              f"steps 300..399: a second publisher commanding {INTRUDER_RATE_MPS} m/s on every "
+              "state (fresh stamps, higher sequence numbers), then it leaves",
+              "once the plant counts two commanders, its commands (and the controller's) refused "
+              "and the reel held; commands resumed after it left; released once at the "
+              "vertical")
+    from tether_deployer.nodes.plant import AUX_MATCH_REFRESH_S
+
+    cfg = short_config()
+    first, last = 300, 400
+
+    def on_state(probe, m):
+        from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC
+        from tether_deployer_msgs.msg import ReelCommand
+
+        notes, plant = probe.notes, probe.plant
+        seen = notes.setdefault("seen", [])  # (step, commanders, last obeyed key, reel rate)
+        if first <= m.step < last:
+            if "pub" not in notes:
+                notes["pub"] = probe.node.create_publisher(ReelCommand, COMMAND_TOPIC,
+                                                           COMMAND_QOS)
+                notes["sent"] = 0
+            c = ReelCommand()
+            c.header.stamp = m.header.stamp
+            c.sequence = INTRUDER_SEQUENCE + m.step
+            c.mode, c.reel_rate_mps = ReelCommand.MODE_RATE, INTRUDER_RATE_MPS
+            notes["pub"].publish(c)
+            notes["sent"] += 1
+        elif m.step >= last and "pub" in notes:
+            probe.node.destroy_publisher(notes.pop("pub"))
+        if first <= m.step:
+            seen.append((m.step, plant.command_gate.commanders, plant.command_gate.last_key,
+                         m.reel_rate_mps))
+
+    got, probe = _attacked_mission(row, cfg, on_state, time_mode="realtime")
+    notes, f = probe.notes, got["faults"]
+    seen = notes.get("seen", [])
+    two = [s for s in seen if s[1] >= 2]
+    after = [s for s in seen if s[0] > two[-1][0]] if two else []
+    # The intruder's commands the plant obeyed (their sequence names the step they answered).
+    obeyed = sorted({key[1] - INTRUDER_SEQUENCE for _step, _n, key, _rate in seen
+                     if key is not None and key[1] >= INTRUDER_SEQUENCE})
+    row.check("the plant counted two commanders", bool(two))
+    row.check("none of the intruder's commands obeyed once two were counted",
+              bool(two) and all(k < two[0][0] for k in obeyed))
+    row.check("commands refused", got["rejected_commands"] >= notes.get("sent", 1))
+    row.check("the reel held while two commanders were counted (at rest at the end)",
+              bool(two) and two[-1][3] == 0.0 and f["watchdog_trips"] >= 1)
+    row.check("one commander again after it left", bool(after) and after[-1][1] == 1)
+    _release_checks(row, got, cfg, MAX_GAP_STEPS + 1)
+    row.outcome = (f"{_release_text(got)}; {notes.get('sent', 0)} intruder commands; two "
+                   f"commanders counted at steps {two[0][0] if two else '-'}.."
+                   f"{two[-1][0] if two else '-'} (the plant counts the publishers every "
+                   f"{AUX_MATCH_REFRESH_S * 1e3:g} ms of wall time: "
+                   f"{sum(k < two[0][0] for k in obeyed) if two else '-'} intruder commands "
+                   f"obeyed before that), reel rate then {two[-1][3] if two else '-'} "
+                   f"m/s; plant refused {got['rejected_commands']} commands, watchdog trips "
+                   f"{f['watchdog_trips']}")
+    return row
+
+
+def lifecycle_requests() -> Row:
+    requests = (("activate", 3), ("configure", 1), ("unknown id 200", 200))
+    row = Row("lifecycle requests to the active nodes", "lockstep",
+              "from step 300: ChangeState activate, configure and id 200 to the controller and "
+              "to the release logic (both active)",
+              f"each answered False; both nodes stay active; released once at {NOMINAL}")
+    cfg = short_config()
+
+    def setup(probe):
+        from lifecycle_msgs.srv import ChangeState
+
+        probe.notes["clients"] = {name: probe.node.create_client(ChangeState,
+                                                                 f"/{name}/change_state")
+                                  for name in ("controller", "release_logic")}
+        probe.notes["answers"] = []
+
+    def on_state(probe, m):
+        from lifecycle_msgs.srv import ChangeState
+
+        notes = probe.notes
+        clients = notes["clients"]
+        if (m.step < 300 or "at_step" in notes
+                or not all(c.service_is_ready() for c in clients.values())):
+            return
+        notes["at_step"] = m.step
+        for name, client in clients.items():
+            for what, tid in requests:
+                request = ChangeState.Request()
+                request.transition.id = tid
+                future = client.call_async(request)
+                future.add_done_callback(lambda fut, n=name, w=what: notes["answers"].append(
+                    (n, w, fut.result().success)))
+
+    got, probe = _attacked_mission(row, cfg, on_state, setup)
+    answers = probe.notes["answers"]
+    row.check("sent", "at_step" in probe.notes)
+    row.check("6 answered, all False", len(answers) == 6 and not any(a[2] for a in answers))
+    row.check("both nodes still active", probe.controller.lifecycle_state == "active"
+              == probe.release.lifecycle_state and probe.controller.active
+              and probe.release.active)
+    _release_checks(row, got, cfg, 1.0)
+    _same_release_check(row, got)
+    row.outcome = (f"{_release_text(got)}; sent at step {probe.notes.get('at_step')}; answers: "
+                   + ", ".join(f"{n} {w} {ok}" for n, w, ok in answers))
+    return row
+
+
 # -- separate processes ---------------------------------------------------------------------------
 NODES = ("plant", "controller", "release_logic")
 
@@ -531,11 +960,15 @@ def _process_release_text(w: Watcher) -> str:
             f"{math.degrees(s.amplitude_rad):.2f} deg")
 
 
-# In this process (test/test_faults.py runs them), as separate processes
-# (test/test_faults_processes.py), and all of them in the table's order.
-IN_PROCESS = (nominal_lockstep, nominal_realtime, drop_states, delay_states,
-              duplicate_reorder_states, duplicate_states_lockstep, nan_burst,
-              nan_burst_at_the_crossing, lockstep_watchdog, reel_clamp, slack_tether, determinism)
+# In this process (test/test_faults.py runs them: the faults, then the attacks), as separate
+# processes (test/test_faults_processes.py), and all of them in the table's order.
+FAULTS = (nominal_lockstep, nominal_realtime, drop_states, delay_states,
+          duplicate_reorder_states, duplicate_states_lockstep, nan_burst,
+          nan_burst_at_the_crossing, lockstep_watchdog, reel_clamp, slack_tether, determinism)
+ATTACKS = (forged_crossing, forged_crossing_realtime, forged_wraparound_crossing,
+           forged_separations, single_messages_latch_nothing, replayed_states, second_commander,
+           lifecycle_requests)
+IN_PROCESS = FAULTS + ATTACKS
 PROCESSES = (kill_controller, kill_release_logic)
 SCENARIOS = IN_PROCESS + PROCESSES
 
@@ -555,7 +988,7 @@ def table(rows: list[Row]) -> str:
 
 def report(rows: list[Row]) -> str:
     passed = sum(r.ok for r in rows)
-    return f"""# Reliability: faults tried on the node suite
+    return f"""# Reliability: faults and attacks tried on the node suite
 
 Written by `python -m faultlab --out docs/reliability.md` from the repository root (do not
 edit by hand); `test/test_faults.py` and `test/test_faults_processes.py` run the same scenarios
@@ -565,10 +998,16 @@ Mission (unless a row says otherwise): `config/aslanov2015.yaml` with
 {", ".join(f"`{k}: {v}`" for k, v in SHORT.items())}: from 60 deg to the 65 deg target,
 released near t = 3150 s. Faults on `tether/state` are injected by
 `faultlab.relay` between the plant and the controller / release logic (the plant, the
-recorder callback and `/clock` see the true states). "steps of alpha_rate": at the release the
-tether is past the vertical by at most that many control periods of its rate (a state lost or
-held back delays the crossing by its steps; the release logic refuses a crossing over a gap of
-more than {MAX_GAP_STEPS} steps).
+recorder callback and `/clock` see the true states). The attacks (forged, replayed and
+intruding messages, lifecycle requests) are sent by a probe node on the mission's DDS domain,
+from the plant's state callback; those on the release once the release logic is armed (about 16
+steps before the nominal release crossing: where a forged crossing would fire and a latched-off
+release would show). "steps of alpha_rate": at the release the tether is past the vertical by
+at most that many control periods of its rate (a state lost or held back delays the crossing by
+its steps; the release logic refuses a crossing over a gap of more than {MAX_GAP_STEPS} steps).
+Each attack row's checks fail with its defence taken out (the evidence gate's dynamics bound,
+the plant's separation interlock, the replay frame check, the one-commander rule, the state
+check).
 
 {table(rows)}
 
@@ -580,7 +1019,15 @@ Behaviour behind the rows (see docs/interfaces.md for the contracts):
   (wall `state_timeout_s`, or `state_timeout_periods` behind `/clock`), out of order or repeated;
 - release logic: fires only when armed, permitted (operator `~/arm`, `~/disarm`, `~/abort`),
   on valid, fresh, gap-free data with alpha_rate > 0, and once (also across a restart);
-- controller and release logic are lifecycle nodes (autostart by default).
+- controller and release logic are lifecycle nodes (autostart by default); a lifecycle request
+  that is not valid from the current state is answered False and changes nothing.
+
+Not defended (found with this campaign, not in the rows): the controller acts on any finite,
+in-range tether/state. A single forged state sent while it pumps, before the target, with an
+amplitude estimate above the target latches its hold for good (lockstep and realtime), and in
+lockstep so does one with step 2^64-1 (every later state is then older and answered with a
+hold): the release logic refuses them, but the target is never reached and the mission does not
+release. The attack rows send their states after the hold has latched.
 
 Realtime rows run at x{REALTIME_SPEEDUP:g} (in-process) and x{PROCESS_SPEEDUP:g} (processes): three
 control periods are then 7.5-15 ms of wall time, so timer jitter on this shared 2-core machine

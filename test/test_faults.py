@@ -1,6 +1,7 @@
-"""Fault tolerance of the nodes, in this process: the fault campaign's in-process scenarios
-(faultlab.campaign, the rows of docs/reliability.md) and the checks of every node on
-bad input, its diagnostics, the lifecycle transitions and the operator's release services.
+"""Fault tolerance of the nodes, in this process: the fault campaign's in-process scenarios, the
+faults and the attacks (faultlab.campaign, the rows of docs/reliability.md), and the checks of
+every node on bad input, its diagnostics, the lifecycle transitions and the operator's release
+services.
 
 Real rclpy (Fast DDS) on a random isolated domain per test; short missions at 0.5 Hz.
 """
@@ -43,8 +44,16 @@ from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 
 # -- the fault campaign (in-process rows of docs/reliability.md) ----------------------------------
-@pytest.mark.parametrize("scenario", campaign.IN_PROCESS, ids=lambda f: f.__name__)
+@pytest.mark.parametrize("scenario", campaign.FAULTS, ids=lambda f: f.__name__)
 def test_fault_scenario(scenario):
+    row = scenario()
+    print(f"{row.name}: {row.outcome} ({row.wall_s:.1f} s)")
+    assert row.ok, (row.failed(), row.outcome)
+
+
+# -- the attacks (rows of docs/reliability.md): forged, replayed and intruding messages ----------
+@pytest.mark.parametrize("scenario", campaign.ATTACKS, ids=lambda f: f.__name__)
+def test_attack_scenario(scenario):
     row = scenario()
     print(f"{row.name}: {row.outcome} ({row.wall_s:.1f} s)")
     assert row.ok, (row.failed(), row.outcome)
