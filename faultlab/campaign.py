@@ -1005,9 +1005,10 @@ steps before the nominal release crossing: where a forged crossing would fire an
 release would show). "steps of alpha_rate": at the release the tether is past the vertical by
 at most that many control periods of its rate (a state lost or held back delays the crossing by
 its steps; the release logic refuses a crossing over a gap of more than {MAX_GAP_STEPS} steps).
-Each attack row's checks fail with its defence taken out (the evidence gate's dynamics bound,
-the plant's separation interlock, the replay frame check, the one-commander rule, the state
-check).
+The attack rows' checks were seen to fail with their defence taken out (the evidence gate's
+dynamics bound, the plant's separation interlock, the replay frame check, the one-commander
+rule, the state check); the lifecycle row's need the guarded lifecycle services
+(`nodes/lifecycle.py`: on these requests rclpy's own raise out of the executor).
 
 {table(rows)}
 
