@@ -182,8 +182,12 @@ def nan_burst() -> Row:
     row = _relay_row("burst of NaN states", "relay NaN in alpha, alpha_rate, amplitude for "
                      "steps 500..529", {"nan_from_step": 500, "nan_steps": 30}, "lockstep")
     f = row.data["summary"]["faults"]
-    row.check("controller held on each NaN state", f["controller_rejected"]["invalid"] == 30
-              and f["controller_safety_holds"] == 30)
+    # ... and on the first state after them: 31 steps after its last accepted one, it starts
+    # the stream again (evidence gate), and the next one is taken
+    row.check("controller held on each NaN state and on the first after the gap",
+              f["controller_rejected"]["invalid"] == 30
+              and f["controller_rejected"]["out_of_order"] == 1
+              and f["controller_safety_holds"] == 31)
     row.check("release logic refused each", f["release_rejected"]["invalid"] == 30)
     return row
 

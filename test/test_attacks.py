@@ -10,7 +10,7 @@ end by run_mission, with forged messages injected from a probe node on the same 
 import math
 
 from rclpy.parameter import Parameter
-from samples import ARMED_RATE, plant_state, swing
+from samples import ARMED_RATE, state_msg, swing
 
 from tether_deployer.nodes.plant import PlantNode
 from tether_deployer.nodes.release_logic import ReleaseLogicNode
@@ -105,13 +105,13 @@ def test_forged_states_never_arm_or_fire_the_release_logic(graph):
         graph.spin_until(lambda: False, 0.2)
 
     publish(real[:3])
-    jump = plant_state(4, -0.5 + 3 * 0.0005 * 0.1, 0.01)  # amplitude jump by the rate
-    crossing = plant_state(5, 0.5, 0.01)  # then a one-step "crossing" -0.5 -> +0.5
-    wrap = [plant_state(6, -3.1, 0.001), plant_state(7, 3.1, 0.001)]  # wrap-around
-    big_step = plant_state(2**64 - 1, -0.49, 0.0005)  # every later state "old"?
-    all_nan = plant_state(8, 0.0, 0.0018, attached=False)
+    jump = state_msg(4, -0.5 + 3 * 0.0005 * 0.1, 0.01)  # amplitude jump by the rate
+    crossing = state_msg(5, 0.5, 0.01)  # then a one-step "crossing" -0.5 -> +0.5
+    wrap = [state_msg(6, -3.1, 0.001), state_msg(7, 3.1, 0.001)]  # wrap-around
+    big_step = state_msg(2**64 - 1, -0.49, 0.0005)  # every later state "old"?
+    all_nan = state_msg(8, 0.0, 0.0018, attached=False)
     all_nan.alpha_rad = all_nan.alpha_rate_rad_s = all_nan.amplitude_estimate_rad = math.nan
-    replayed = plant_state(9, 0.0, ARMED_RATE)
+    replayed = state_msg(9, 0.0, ARMED_RATE)
     replayed.header.frame_id = "orbital/replay"
     publish([jump, crossing] + wrap + [big_step, all_nan, replayed])
     assert not release.trigger.armed and not release.fired and separations == []

@@ -134,7 +134,7 @@ def test_plant_clamps_refuses_bad_commands_and_separations_and_reports_them(grap
 
 def test_controller_holds_on_invalid_stale_and_out_of_order_states_and_says_why(graph):
     controller = graph.add(ControllerNode(context=graph.context, parameter_overrides=[
-        Parameter("time_mode", value="realtime"), Parameter("control_rate_hz", value=20.0),
+        Parameter("time_mode", value="realtime"), Parameter("control_rate_hz", value=10.0),
         Parameter("state_timeout_s", value=0.3), Parameter("diagnostics_period_s", value=0.1)]))
     commands = []
     graph.probe.create_subscription(ReelCommand, COMMAND_TOPIC, commands.append, COMMAND_QOS)
@@ -165,7 +165,7 @@ def test_controller_holds_on_invalid_stale_and_out_of_order_states_and_says_why(
     # No new valid state: stale after state_timeout_s (wall).
     assert graph.spin_until(lambda: commands[-1].mode == ReelCommand.MODE_HOLD, 3.0)
     assert "no valid state" in controller.hold_reason
-    # Fresh by wall time but 10 s behind /clock (3 periods = 0.15 s at 20 Hz): stale.
+    # Fresh by wall time but 15 s behind /clock (3 periods = 0.3 s at 10 Hz): stale.
     c = Clock()
     c.clock.sec = 16
     clock.publish(c)

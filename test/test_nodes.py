@@ -140,12 +140,12 @@ def test_controller_refuses_bad_parameters_with_a_reason_and_keeps_running(graph
     # Still running, on the new gain: one command answers one state, state_step = its step.
     assert graph.spin_until(lambda: state_pub.get_subscription_count() >= 1
                             and controller._command_pub.get_subscription_count() >= 1)
-    state_pub.publish(state_msg(7, 0.1, 0.001, math.radians(50.0)))
+    state_pub.publish(state_msg(7))
     assert graph.spin_until(lambda: len(commands) == 1)
     assert commands[0].state_step == 7 and commands[0].mode == ReelCommand.MODE_RATE
     assert commands[0].reel_rate_mps == pytest.approx(-0.5)
     assert set_remote("enabled", False).successful
-    state_pub.publish(state_msg(8, 0.1, 0.001, math.radians(50.0)))
+    state_pub.publish(state_msg(8))
     assert graph.spin_until(lambda: len(commands) == 2)
     assert commands[1].mode == ReelCommand.MODE_HOLD and commands[1].sequence > commands[0].sequence
 
@@ -212,10 +212,12 @@ def test_controller_ros2_control_output_publishes_the_same_rate(graph):
     assert graph.spin_until(lambda: state_pub.get_subscription_count() >= 1
                             and controller._command_pub.get_subscription_count() >= 1
                             and controller._array_pub.get_subscription_count() >= 1)
-    state_pub.publish(state_msg(1, -0.2, 0.0015, math.radians(60.0)))
-    state_pub.publish(state_msg(2, 0.0, 0.0010, math.radians(80.0)))  # above the target: hold
+    # Just below the 74.5 deg target at the vertical, then (one step on) just above it: hold.
+    r1, r2 = 1.9440e-3, 1.9470e-3
+    state_pub.publish(state_msg(1, -1e-4, r1))
+    state_pub.publish(state_msg(2, -1e-4 + 0.5 * (r1 + r2) * 0.1, r2))
     assert graph.spin_until(lambda: len(arrays) == 2 and len(commands) == 2)
-    assert list(arrays[0].data) == [pytest.approx(-750.0 * 0.0015)]
+    assert list(arrays[0].data) == [pytest.approx(-750.0 * r1)]
     assert commands[0].reel_rate_mps == arrays[0].data[0]
     assert list(arrays[1].data) == [0.0] and commands[1].mode == ReelCommand.MODE_HOLD
 

@@ -28,6 +28,10 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 SAFETY = 2.0  # on the acceleration bound
+# The MissionConfig keys EvidenceLimits.from_config reads: a node judging evidence declares them.
+EVIDENCE_KEYS = ("control_rate_hz", "orbit_radius_m", "eccentricity", "reel_rate_max_mps",
+                 "reel_length_min_m", "deployment", "deploy_start_length_m",
+                 "deploy_speed_max_mps")
 STAMP_TOLERANCE_S = 1.0e-6  # the stamp of state k against k dt
 
 

@@ -25,15 +25,17 @@ hardware in the loop), and a timer at control_rate_hz * speedup (wall clock) fil
 in which no state came (from the newest valid one) and holds the reel when the states go stale;
 with answer_on_state false the timer alone commands, from the newest valid state.
 
-Every state is checked (validation.check_state: finite, physically possible). The controller holds
-(MODE_HOLD), logs why and reports it in its diagnostics when: the state is not finite or out of
-range (lockstep: that state is answered with a hold; realtime: hold until a valid one arrives);
-realtime: no valid state for state_timeout_s (wall), or the newest is older than
-state_timeout_periods control periods behind /clock (simulated time). A state older than the
-newest (out of order) or repeated is refused in realtime (it does not refresh the data, so only
-repeats make it stale); in lockstep a resent state (same step) is answered again, as the
-protocol asks, and an older one with a hold. After a state timeout any step is accepted again
-(a restarted plant starts at step 0).
+Every state is checked (validation.state_evidence: finite, physically possible, in the plant's
+frame, self-consistent) and passes the same evidence gate as the release logic's
+(mission.evidence: it continues the last accepted state as the dynamics allow). Only accepted
+states move the phases and the hold latch, so no single forged state can latch the hold. The
+controller holds (MODE_HOLD), logs why and reports it in its diagnostics when: a state is
+refused (lockstep: that state is answered with a hold, for its period only; realtime: it does
+not refresh the data; hold until a valid one arrives if it was invalid); realtime: no valid
+state for state_timeout_s (wall), or the newest is older than state_timeout_periods control
+periods behind /clock (simulated time). In lockstep a resent state (same step) is answered
+again, as the protocol asks. A restarted plant's stream is accepted from its second state
+(the gate re-anchors on two consecutive states).
 
 Optional ros2_control output: with ros2_control_controller_name set (e.g.
 "reel_velocity_controller"), the same reel rate [m/s] (0 in hold) also goes out as
@@ -53,6 +55,7 @@ from std_msgs.msg import Float64MultiArray
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
+from ..mission.evidence import EVIDENCE_KEYS, REFUSED, REPEATED, EvidenceGate, EvidenceLimits
 from ..mission.phases import Command, MissionSequencer
 from ..mission.swing import SwingController
 from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
@@ -77,13 +80,15 @@ from .topics import (
     STATE_QOS,
     STATE_TOPIC,
 )
-from .validation import check_state
+from .validation import state_evidence
 
 CONTROLLER_KEYS = ("lambda_m", "target_amplitude_deg", "reel_rate_max_mps", "control_rate_hz",
                    # what the deployment phases need: the orbit (omega, n2), the capsule's mass
                    # (the brake's feed-forward), the final length
                    "model", "capsule_mass_kg", "orbit_radius_m", "eccentricity",
                    "initial_length_m", "tether_damping_n_s") + DEPLOYMENT_KEYS
+# and what its evidence gate needs (mission.evidence)
+CONTROLLER_KEYS += tuple(k for k in EVIDENCE_KEYS if k not in CONTROLLER_KEYS)
 
 
 def _check_name(values: dict) -> None:
@@ -140,7 +145,8 @@ class ControllerNode(GuardedLifecycleNode):
         self._latest_wall = 0.0
         self._last_command_wall = 0.0
         self._latest_invalid = ""
-        self._last_step: int | None = None
+        self.orbit = cfg.orbit
+        self.gate = EvidenceGate(EvidenceLimits.from_config(cfg))
         self._clock_ns: int | None = None
         self._announced_hold = False
         self._throttle = Throttle(self.get_logger())
@@ -166,7 +172,7 @@ class ControllerNode(GuardedLifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._latest = None
         self._latest_invalid = ""
-        self._last_step = None
+        self.gate.reset()
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -212,7 +218,7 @@ class ControllerNode(GuardedLifecycleNode):
             "rejected_repeated": self.rejected["repeated"],
             "stale_holds": self.stale_holds, "last_reject_reason": self.last_reject_reason,
             "phase": self.sequencer.phase,
-            "last_step": self._last_step if self._last_step is not None else ""})]
+            "last_step": self.gate.last.step if self.gate.last is not None else ""})]
 
     # -- parameters ------------------------------------------------------------------------------
     def _period_wall(self) -> float:
@@ -242,36 +248,36 @@ class ControllerNode(GuardedLifecycleNode):
         self._clock_ns = stamp_to_ns(msg.clock)
 
     def _on_state(self, msg: TetherState) -> None:
+        """A state takes effect (the phases, the hold latch) only as evidence the gate accepts
+        (mission.evidence: in sequence, possible for the dynamics, self-consistent); anything
+        else is refused and, in lockstep, answered with a hold for its period only."""
         if not self.active:
             return
-        reason = check_state(msg)
+        sample, reason = state_evidence(msg, self.orbit)
+        kind = "invalid"
+        if reason is None:
+            verdict = self.gate.offer(sample)
+            if verdict.kind == REFUSED:
+                kind, reason = "out_of_order", verdict.reason
+            elif verdict.kind == REPEATED and not self.lockstep:
+                self._reject("repeated", msg, "not newer than the last state")
+                return
         if self.lockstep:
-            step = msg.step
             if reason is not None:
-                self._reject("invalid", msg, reason)
-                self._hold(msg, step, f"invalid state: {reason}")
-            elif self._last_step is not None and step < self._last_step:
-                self._reject("out_of_order", msg, f"older than step {self._last_step}")
-                self._hold(msg, step, "state out of order")
+                self._reject(kind, msg, reason)
+                self._hold(msg, sample.step, f"{kind.replace('_', ' ')} state: {reason}")
             else:
-                self._last_step = step
                 self.hold_reason = ""
-                self._answer(msg, step)
+                self._answer(msg, sample.step)
             return
         if reason is not None:
-            self._reject("invalid", msg, reason)
-            self._latest_invalid = reason
-            return
-        now = time.monotonic()
-        if (self._last_step is not None and msg.step <= self._last_step
-                and now - self._latest_wall <= self.params["state_timeout_s"]):
-            kind = "repeated" if msg.step == self._last_step else "out_of_order"
-            self._reject(kind, msg, f"not newer than step {self._last_step}")
+            self._reject(kind, msg, reason)
+            if kind == "invalid":
+                self._latest_invalid = reason
             return
         self._latest = msg
-        self._latest_wall = now
+        self._latest_wall = time.monotonic()
         self._latest_invalid = ""
-        self._last_step = msg.step
         if self.params["answer_on_state"]:
             self._command_from(msg)
 

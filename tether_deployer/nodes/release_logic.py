@@ -31,9 +31,8 @@ from std_srvs.srv import Trigger
 
 from tether_deployer_msgs.msg import Separation, TetherState
 
-from ..core.averaging import amplitude_estimate_rad
 from ..core.perigee import release_outcome
-from ..mission.evidence import Sample
+from ..mission.evidence import EVIDENCE_KEYS
 from ..mission.release import FIRE, RELEASED, ReleaseLogic
 from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .lifecycle import GuardedLifecycleNode
@@ -56,10 +55,9 @@ from .topics import (
     STATE_QOS,
     STATE_TOPIC,
 )
-from .validation import check_state
+from .validation import state_evidence
 
-RELEASE_KEYS = ("target_amplitude_deg", "release_after_librations", "orbit_radius_m",
-                "eccentricity", "control_rate_hz")
+RELEASE_KEYS = ("target_amplitude_deg", "release_after_librations") + EVIDENCE_KEYS
 
 
 def release_specs() -> dict:
@@ -269,39 +267,17 @@ class ReleaseLogicNode(GuardedLifecycleNode):
             self._throttle.warning("foreign", "a separation this node did not send is on the "
                                               "topic: ignored (the plant's states decide)")
 
-    def _invalid(self, msg: TetherState) -> tuple[str | None, float]:
-        """(why the state is not valid or None, the amplitude this node computes from it)."""
-        reason = check_state(msg)
-        if reason is not None:
-            return reason, 0.0
-        if msg.header.frame_id != ORBITAL_FRAME:
-            return (f"frame_id {msg.header.frame_id!r} is not the plant's {ORBITAL_FRAME!r} "
-                    "(replayed?)"), 0.0
-        theta, radius = msg.true_anomaly_rad, msg.orbit_radius_m
-        if abs(radius - self.orbit.radius_m(theta)) > 1e-6 * radius:
-            return (f"orbit_radius_m {radius:.1f} is not the orbit's "
-                    f"{self.orbit.radius_m(theta):.1f} at the true anomaly"), 0.0
-        amplitude = amplitude_estimate_rad(msg.alpha_rad, msg.alpha_rate_rad_s, radius,
-                                           self.orbit.mu_m3_s2)
-        if abs(amplitude - msg.amplitude_estimate_rad) > 1e-9:
-            return (f"amplitude_estimate_rad {msg.amplitude_estimate_rad:.9f} is not "
-                    f"{amplitude:.9f} of its alpha and alpha_rate"), 0.0
-        return None, amplitude
-
     def _on_state(self, msg: TetherState) -> None:
         logic = self.logic
         if not self.active or logic.released:
             return
-        invalid, amplitude = self._invalid(msg)
-        ns = stamp_to_ns(msg.header.stamp)
+        sample, invalid = state_evidence(msg, self.orbit)
         stale = ""
         if self._clock_ns is not None:
-            periods = (self._clock_ns - ns) * 1e-9 * self.params["control_rate_hz"]
+            periods = (self._clock_ns * 1e-9 - sample.time_s) * self.params["control_rate_hz"]
             if periods > self.params["state_timeout_periods"]:
                 stale = f"stale state, {periods:.1f} control periods old"
-        step = msg.step
-        sample = Sample(step, ns * 1e-9, msg.alpha_rad, msg.alpha_rate_rad_s, amplitude,
-                        msg.capsule_attached)
+        step, amplitude = sample.step, sample.amplitude_rad
         was_armed, reason = self.trigger.armed, logic.last_reason
         event = logic.on_sample(sample, invalid, stale)
         if logic.last_reason != reason:

@@ -12,6 +12,10 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
+from ..core.averaging import amplitude_estimate_rad
+from ..mission.evidence import Sample
+from .topics import ORBITAL_FRAME
+
 # (field, low, high): the physically possible range of each TetherState number. A sample outside
 # it, or not finite, is refused by every node that receives it (counted, logged, in diagnostics).
 STATE_BOUNDS = (
@@ -61,3 +65,30 @@ def check_finite(msg, names: Iterable[str]) -> str | None:
         if not math.isfinite(value):
             return f"{name} not finite ({value})"
     return None
+
+
+def state_evidence(m, orbit) -> tuple[Sample, str | None]:
+    """The state as mission.evidence sees it, and why it cannot be evidence at all (None if it
+    can): check_state, the plant's frame (a replay marks its states), an orbit radius that is
+    the orbit's at the state's true anomaly, and an amplitude estimate that is the one of its
+    own alpha and alpha_rate (so a forged amplitude cannot arm anything). The sample carries the
+    amplitude computed here."""
+    stamp = m.header.stamp
+    alpha, rate = m.alpha_rad, m.alpha_rate_rad_s
+    reason = check_state(m)
+    amplitude = 0.0
+    if reason is None:
+        radius, expected = m.orbit_radius_m, orbit.radius_m(m.true_anomaly_rad)
+        amplitude = amplitude_estimate_rad(alpha, rate, radius, orbit.mu_m3_s2)
+        if m.header.frame_id != ORBITAL_FRAME:
+            reason = (f"frame_id {m.header.frame_id!r} is not the plant's {ORBITAL_FRAME!r} "
+                      "(replayed?)")
+        elif abs(radius - expected) > 1e-6 * radius:
+            reason = (f"orbit_radius_m {radius:.1f} is not the orbit's {expected:.1f} at the "
+                      "true anomaly")
+        elif abs(amplitude - m.amplitude_estimate_rad) > 1e-9:
+            reason = (f"amplitude_estimate_rad {m.amplitude_estimate_rad:.9f} is not "
+                      f"{amplitude:.9f} of its alpha and alpha_rate")
+    sample = Sample(m.step, stamp.sec + stamp.nanosec * 1e-9, alpha, rate, amplitude,
+                    m.capsule_attached)
+    return sample, reason
