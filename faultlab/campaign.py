@@ -522,6 +522,48 @@ def forged_separations() -> Row:
     return row
 
 
+def forged_states_while_pumping() -> Row:
+    row = Row("forged states while the controller pumps", "lockstep",
+              "at step 300 (state k): state k+1 alpha -0.5 rad, alpha_rate 0.01 rad/s (an "
+              "amplitude above the target), k+2 alpha +0.5 rad; at step 400: a state with step "
+              "2^64-1 (else a copy of state 400)",
+              "refused by the controller and the release logic (evidence gate); the hold is "
+              f"not latched early: released once, at the vertical, at {NOMINAL}")
+    cfg = short_config()
+
+    def on_state(probe, m):
+        notes, pub = probe.notes, probe.notes["state_pub"]
+        if m.step == 300:
+            notes["jump_step"] = m.step
+            notes["holding_before"] = probe.controller.law.holding
+            for i, (alpha, rate) in enumerate([(-0.5, 0.01), (0.5, 0.01)], 1):
+                pub.publish(forged_state(m, m.step + i, alpha, rate, cfg))
+        elif m.step == 400:
+            notes["big_step"] = m.step
+            notes["holding_at_400"] = probe.controller.law.holding
+            big = forged_state(m, m.step, m.alpha_rad, m.alpha_rate_rad_s, cfg)
+            big.step = UINT64_MAX
+            pub.publish(big)
+        elif m.step == 500:
+            notes["holding_at_500"] = probe.controller.law.holding
+
+    got, probe = _attacked_mission(row, cfg, on_state, _state_publisher)
+    notes, f = probe.notes, got["faults"]
+    refused = sum(f["controller_rejected"].values())
+    row.check("sent while pumping", "big_step" in notes and notes.get("holding_before") is False)
+    row.check("controller refused the 3 forged states", refused >= 3)
+    pumping = notes.get("holding_at_400") is False and notes.get("holding_at_500") is False
+    row.check("controller's hold not latched by them", pumping)
+    row.check("release logic refused the 3 forged states as out of sequence",
+              f["release_rejected"]["sequence"] == 3)
+    _release_checks(row, got, cfg, 1.0)
+    _same_release_check(row, got)
+    row.outcome = (f"{_release_text(got)}; controller refused: "
+                   f"{_kv(f['controller_rejected'])}, still pumping at steps 400 and 500: "
+                   f"{pumping}; release logic refused: {_kv(f['release_rejected'])}")
+    return row
+
+
 def single_messages_latch_nothing() -> Row:
     row = Row("single messages that could latch the release off", "lockstep",
               "once armed (state k): a state with step 2^64-1 (else a copy of state k), an "
@@ -970,8 +1012,8 @@ FAULTS = (nominal_lockstep, nominal_realtime, drop_states, delay_states,
           duplicate_reorder_states, duplicate_states_lockstep, nan_burst,
           nan_burst_at_the_crossing, lockstep_watchdog, reel_clamp, slack_tether, determinism)
 ATTACKS = (forged_crossing, forged_crossing_realtime, forged_wraparound_crossing,
-           forged_separations, single_messages_latch_nothing, replayed_states, second_commander,
-           lifecycle_requests)
+           forged_states_while_pumping, forged_separations, single_messages_latch_nothing,
+           replayed_states, second_commander, lifecycle_requests)
 IN_PROCESS = FAULTS + ATTACKS
 PROCESSES = (kill_controller, kill_release_logic)
 SCENARIOS = IN_PROCESS + PROCESSES
@@ -1011,8 +1053,9 @@ at most that many control periods of its rate (a state lost or held back delays 
 its steps; the release logic refuses a crossing over a gap of more than {MAX_GAP_STEPS} steps).
 The attack rows' checks were seen to fail with their defence taken out (the evidence gate's
 dynamics bound, the plant's separation interlock, the replay frame check, the one-commander
-rule, the state check); the lifecycle row's need the guarded lifecycle services
-(`nodes/lifecycle.py`: on these requests rclpy's own raise out of the executor).
+rule, the state check, the controller's evidence gate); the lifecycle row's need the guarded
+lifecycle services (`nodes/lifecycle.py`: on these requests rclpy's own raise out of the
+executor).
 
 {table(rows)}
 
@@ -1022,17 +1065,13 @@ Behaviour behind the rows (see docs/interfaces.md for the contracts):
   `command_timeout_s` wall), and follows commands again when they return;
 - controller: holds, logs why and reports it on `/diagnostics` when the state is invalid, stale
   (wall `state_timeout_s`, or `state_timeout_periods` behind `/clock`), out of order or repeated;
+  its states pass the same evidence gate as the release logic's, so no single forged state
+  latches its hold (a forged amplitude above the target, or a step 2^64-1, sent while it pumps
+  did so before: the target was never reached and the mission did not release);
 - release logic: fires only when armed, permitted (operator `~/arm`, `~/disarm`, `~/abort`),
   on valid, fresh, gap-free data with alpha_rate > 0, and once (also across a restart);
 - controller and release logic are lifecycle nodes (autostart by default); a lifecycle request
   that is not valid from the current state is answered False and changes nothing.
-
-Not defended (found with this campaign, not in the rows): the controller acts on any finite,
-in-range tether/state. A single forged state sent while it pumps, before the target, with an
-amplitude estimate above the target latches its hold for good (lockstep and realtime), and in
-lockstep so does one with step 2^64-1 (every later state is then older and answered with a
-hold): the release logic refuses them, but the target is never reached and the mission does not
-release. The attack rows send their states after the hold has latched.
 
 Realtime rows run at x{REALTIME_SPEEDUP:g} (in-process) and x{PROCESS_SPEEDUP:g} (processes): three
 control periods are then 7.5-15 ms of wall time, so timer jitter on this shared 2-core machine
