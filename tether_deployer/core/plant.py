@@ -149,8 +149,17 @@ class PlantSimulator:
         omega = math.sqrt(self._stiffness_per_mass / length)
         return max(1, math.ceil(self.dt * omega / LONGITUDINAL_STEP_LIMIT - 1e-12))
 
-    def step(self) -> None:
-        """Advance by one control period dt and sample the outputs."""
+    def step(self, reel_motion: tuple[float, float] | None = None) -> None:
+        """Advance by one control period dt and sample the outputs.
+
+        reel_motion: the reel's measured motion instead of the reel model's (the plant node's
+        reel feedback, reel_source 'joint_states'): (reel length [m], reel rate [m/s]) at the
+        end of the step. The reel length then moves at the constant rate that reaches that
+        length over the step (what RK4 integrates exactly), ends on it exactly, and the reel
+        model is not advanced (its commands are kept, for the record). A measured length at
+        or beyond a length limit ends the mission as the model's end stop does. None (the
+        default): the reel model follows its commands, as always.
+        """
         n = self.substeps()
         h = self.dt / n
         reel = self.reel
@@ -158,7 +167,23 @@ class PlantSimulator:
         saturated = False
         length_limited = False
         y = self.y
-        if self.attached and reel.mode == MODE_BRAKE:
+        if reel_motion is not None:
+            ri = self._reel_index
+            length_end, rate_end = float(reel_motion[0]), float(reel_motion[1])
+            mean = (length_end - y[ri]) / self.dt
+            for _ in range(n):
+                if self.attached:
+                    y = self._rk4(self.dyn.derivatives, y, mean, h)
+                else:
+                    y = list(y)
+                    y[0] = _rk4_theta(self.orbit, y[0], h)
+            y = list(y)
+            y[ri] = length_end
+            reel.rate_mps = rate_end
+            lim = reel.limits
+            length_limited = not lim.length_min_m < length_end < lim.length_max_m
+            saturated = length_limited or abs(rate_end) >= lim.rate_max_mps
+        elif self.attached and reel.mode == MODE_BRAKE:
             # Payout against the brake: the rate is a function of the state, in every stage.
             dyn, force = self.dyn, reel.brake_force_n
             ri = self._reel_index
