@@ -31,6 +31,7 @@ setup(
             "controller = tether_deployer.nodes.controller:main",
             "release_logic = tether_deployer.nodes.release_logic:main",
             "recorder = tether_deployer.nodes.recorder:main",
+            "reel_driver = tether_deployer.nodes.reel_driver:main",
         ],
     },
 )

@@ -1,0 +1,83 @@
+"""The reel's joint on /joint_states (sensor_msgs/JointState): topic, QoS, units, both ends.
+
+The reel driver (`reel_driver`, or a real reel's ros2_control joint_state_broadcaster) publishes
+the reel joint; the plant in feedback mode (reel_source 'joint_states') reads it. Both take the
+same parameters (JOINT_SPECS): the joint's name, its type and the spool radius:
+  revolute:  position = (l - offset) / r [rad] of the spool, velocity = v / r [rad/s]
+  prismatic: position = l - offset [m] of tether paid out, velocity = v [m/s]
+with l the deployed tether length at the reel (l0, the plant's reel length) and v its rate
+(+ pays out). The header stamp is the time at which the position holds (simulated time: the
+plant's /clock or state stamps; see docs/hil.md for the lockstep correlation).
+
+QoS: RELIABLE, KEEP_LAST 10 from the driver (as joint_state_broadcaster's default publisher);
+the plant subscribes RELIABLE in lockstep (no sample of the loop may be lost) and BEST_EFFORT,
+KEEP_LAST 5 in realtime (the newest sample counts; matches a RELIABLE publisher too).
+"""
+
+from __future__ import annotations
+
+import math
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .topics import LOCKSTEP, REALTIME
+
+JOINT_STATES_TOPIC = "/joint_states"
+REVOLUTE, PRISMATIC = "revolute", "prismatic"
+JOINT_TYPES = (REVOLUTE, PRISMATIC)
+
+JOINT_STATE_PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                                 reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.VOLATILE)
+JOINT_STATE_SUB_QOS = {
+    LOCKSTEP: JOINT_STATE_PUB_QOS,
+    REALTIME: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+                         reliability=ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.VOLATILE),
+}
+
+# node parameters shared by the driver and the plant: (default, description, range, read_only)
+JOINT_SPECS = {
+    "reel_joint_name": ("reel_joint", "the reel's joint in sensor_msgs/JointState", None, True),
+    "reel_joint_type": (REVOLUTE, "'revolute' (position in rad of the spool, velocity rad/s) "
+                                  "or 'prismatic' (m of tether paid out, m/s)", None, True),
+    "spool_radius_m": (0.1, "reel spool radius: tether length per radian of the spool [m]",
+                       (1.0e-4, 100.0), True),
+    "joint_position_offset_m": (0.0, "deployed tether length at joint position 0 [m]",
+                                (-1.0e7, 1.0e7), True),
+}
+
+
+def check_joint(values: dict) -> None:
+    """ParameterSet extra check of the JOINT_SPECS values."""
+    if values.get("reel_joint_type", REVOLUTE) not in JOINT_TYPES:
+        raise ValueError(f"reel_joint_type: must be one of {', '.join(JOINT_TYPES)}, got "
+                         f"{values['reel_joint_type']!r}")
+    if not values.get("reel_joint_name", "x"):
+        raise ValueError("reel_joint_name: must not be empty")
+
+
+class JointMap:
+    """Reel length and rate [m, m/s] <-> the joint's position and velocity."""
+
+    def __init__(self, joint_type: str, spool_radius_m: float, offset_m: float):
+        self.scale = spool_radius_m if joint_type == REVOLUTE else 1.0  # m per joint unit
+        self.offset_m = offset_m
+
+    def to_joint(self, length_m: float, rate_mps: float) -> tuple[float, float]:
+        return (length_m - self.offset_m) / self.scale, rate_mps / self.scale
+
+    def to_reel(self, position: float, velocity: float) -> tuple[float, float]:
+        return self.offset_m + position * self.scale, velocity * self.scale
+
+
+def read_joint(msg, name: str) -> tuple[float, float] | None:
+    """(position, velocity) of the named joint in a JointState (velocity NaN if not given), or
+    None if the joint is not in it."""
+    try:
+        i = list(msg.name).index(name)
+    except ValueError:
+        return None
+    position = msg.position[i] if i < len(msg.position) else math.nan
+    velocity = msg.velocity[i] if i < len(msg.velocity) else math.nan
+    return float(position), float(velocity)
