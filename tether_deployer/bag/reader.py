@@ -41,9 +41,9 @@ class Bag:
             raise ValueError(f"bag {self.path}: cannot read it: {_one_line(exc)}") from None
         r = self._reader
         try:
-            info = yaml.safe_load((self.path / "metadata.yaml").read_text())
-            info = info["rosbag2_bagfile_information"]
+            info = _metadata(self.path / "metadata.yaml")
         except Exception as exc:  # noqa: BLE001
+            r.close()
             raise ValueError(f"bag {self.path}: bad metadata.yaml: {_one_line(exc)}") from None
         self.topics = {name: (t.msgtype, t.msgcount) for name, t in r.topics.items()}
         self.message_count = r.message_count
@@ -51,9 +51,9 @@ class Bag:
         self.end_ns = r.end_time if r.message_count else 0
         self.storage = info.get("storage_identifier", "")
         self.version = info.get("version")
-        self.custom_data = info.get("custom_data") or {}
-        self.hashes = {t["topic_metadata"]["name"]: t["topic_metadata"].get(
-            "type_description_hash", "") for t in info.get("topics_with_message_count", [])}
+        self.ros_distro = info.get("ros_distro", "")
+        self.custom_data = info["custom_data"]
+        self.hashes = info["hashes"]
 
     def connections(self, topics=None):
         return [c for c in self._reader.connections if topics is None or c.topic in topics]
@@ -89,6 +89,30 @@ class Bag:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+def _metadata(path: Path) -> dict:
+    """rosbag2_bagfile_information of metadata.yaml, with custom_data checked to be a mapping
+    of strings (rosbag2's own type) and 'hashes' {topic: type_description_hash}."""
+    doc = yaml.safe_load(path.read_text())
+    info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
+    if not isinstance(info, dict):
+        raise ValueError("no rosbag2_bagfile_information mapping")
+    custom = info.get("custom_data")
+    if custom is None:
+        custom = {}
+    if not isinstance(custom, dict) or not all(
+            isinstance(k, str) and isinstance(v, str) for k, v in custom.items()):
+        raise ValueError(f"custom_data must be a mapping of strings to strings, not a "
+                         f"{type(custom).__name__}" + (" of other types" if isinstance(
+                             custom, dict) else ""))
+    hashes = {}
+    for entry in info.get("topics_with_message_count") or []:
+        meta = entry.get("topic_metadata") if isinstance(entry, dict) else None
+        if not isinstance(meta, dict) or not isinstance(meta.get("name"), str):
+            raise ValueError("a topics_with_message_count entry without topic_metadata.name")
+        hashes[meta["name"]] = str(meta.get("type_description_hash") or "")
+    return {**info, "custom_data": custom, "hashes": hashes}
 
 
 def _one_line(exc: BaseException) -> str:

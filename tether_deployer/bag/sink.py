@@ -8,6 +8,10 @@ recorder calls it every flush interval); the child writes and flushes each batch
 CrashSafeWriter, so the bag is durable at most about one flush interval after the messages
 arrived. When the recording process dies, the child reads end-of-file and closes the bag: it
 is complete with everything sent. close() ends the stream and waits for the child.
+
+When the child cannot write (a full disk), it prints BagWriteError's one line on stderr and exits
+with EXIT_WRITE_FAILED, leaving the bag for `bag recover`; the next send() or close() raises
+BagWriteError with that line, once (the writer is then `failed` and does nothing more).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import subprocess
 import sys
 
 _LEN = struct.Struct("<Q")
+EXIT_WRITE_FAILED = 3
 
 
 class WriterProcess:
@@ -41,6 +46,7 @@ class WriterProcess:
         self.counts: dict[str, int] = {}
         self._names: list[str] = []
         self.batch: list = []  # (connection, timestamp, bytes) not sent yet
+        self.failed: str | None = None
         self._closed = False
         self._proc = subprocess.Popen(
             [sys.executable, "-m", "tether_deployer.bag.sink"], stdin=subprocess.PIPE,
@@ -58,9 +64,13 @@ class WriterProcess:
     def write(self, conn: int, timestamp_ns: int, data: bytes) -> None:
         self.batch.append((conn, timestamp_ns, data))
 
+    def write_many(self, items) -> None:
+        """Queue (connection, timestamp_ns, bytes) items, in timestamp order."""
+        self.batch.extend(items)
+
     def flush(self) -> None:
         """Send the queued messages to the writer process (which writes and flushes them)."""
-        if self.batch and not self._closed:
+        if self.batch and not self._closed and not self.failed:
             batch = self.batch[:]
             self.batch.clear()  # the same list: a recorder may hold its append
             for conn, _t, _d in batch:
@@ -72,11 +82,28 @@ class WriterProcess:
         try:
             self._proc.stdin.write(_LEN.pack(len(data)) + data)
             self._proc.stdin.flush()
-        except BrokenPipeError:
-            raise ValueError(f"bag {self.path}: the writer process died: "
-                             f"{self._proc.stderr.read().decode().strip()[-500:]}") from None
+        except (BrokenPipeError, OSError):
+            self._closed = True
+            try:
+                _out, err = self._proc.communicate(timeout=10.0)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                err = b""
+            self._raise_failure(err)
+
+    def _raise_failure(self, err: bytes):
+        from .writer import BagWriteError
+
+        lines = err.decode(errors="replace").strip().splitlines()
+        if self._proc.returncode == EXIT_WRITE_FAILED and lines:
+            self.failed = lines[-1]
+            raise BagWriteError(self.failed)
+        self.failed = (f"bag {self.path}: the writer process failed (exit status "
+                       f"{self._proc.returncode}): {lines[-1] if lines else 'no message'}")
+        raise ValueError(self.failed)
 
     def close(self, timeout_s: float = 60.0) -> None:
+        """End the stream and wait for the child; raises (once) if it failed."""
         if self._closed:
             return
         self.flush()
@@ -87,8 +114,7 @@ class WriterProcess:
             self._proc.kill()
             raise ValueError(f"bag {self.path}: the writer process did not finish") from None
         if self._proc.returncode != 0:
-            lines = err.decode(errors="replace").strip().splitlines() or ["(no message)"]
-            raise ValueError(f"bag {self.path}: the writer process failed: {lines[-1]}")
+            self._raise_failure(err)
         written = json.loads(out.decode() or "{}")
         if written != self.counts:
             raise ValueError(f"bag {self.path}: wrote {written}, sent {self.counts}")
@@ -108,7 +134,7 @@ def _read(stream):
 def main() -> int:
     import signal
 
-    from .writer import CrashSafeWriter, qos_profile
+    from .writer import BagWriteError, CrashSafeWriter, qos_profile
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the recorder, which closes us
 
@@ -116,19 +142,21 @@ def main() -> int:
     setup = _read(stream)
     if setup is None:
         return 1
-    writer = CrashSafeWriter(setup["path"], setup["storage"], custom_data=setup["custom_data"],
-                             flush_interval_s=1e9)
-    conns = [writer.add_topic(name, msgtype, qos_profile(**qos) if qos is not None else None)
-             for name, msgtype, qos in setup["topics"]]
-    writer.flush()
     try:
-        while (batch := _read(stream)) is not None:
-            write = writer.write
-            for conn, timestamp, data in batch:
-                write(conns[conn], timestamp, data)
-            writer.flush()
-    finally:
-        writer.close()
+        writer = CrashSafeWriter(setup["path"], setup["storage"],
+                                 custom_data=setup["custom_data"], flush_interval_s=1e9)
+        conns = [writer.add_topic(name, msgtype, qos_profile(**qos) if qos is not None else None)
+                 for name, msgtype, qos in setup["topics"]]
+        writer.flush()
+        try:
+            while (batch := _read(stream)) is not None:
+                writer.write_many([(conns[conn], t, data) for conn, t, data in batch])
+                writer.flush()
+        finally:
+            writer.close()
+    except BagWriteError as exc:  # one line; the bag stays as flushed, for `bag recover`
+        print(exc, file=sys.stderr)
+        return EXIT_WRITE_FAILED
     os.write(1, json.dumps(writer.counts).encode())
     return 0
 

@@ -17,6 +17,17 @@ Parameters: bag (folder; default tether_bag_<UTC date_time>), storage ('mcap' | 
 flush_interval_s (0.5: at most this much is lost when the process is killed), time_mode,
 ros2_control_controller_name, and the mission keys of core.config.MissionConfig (read-only).
 
+Each drain's messages go to the bag in receive-time order (bag.writer.TimeOrder: a message is
+written once every message stamped before it has been taken), so the MCAP file is in log-time
+order. run_recorded_mission waits (WAIT_PUBLISHERS_S at most) until the recorder's subscriptions
+have matched every publisher of the mission's nodes before the mission starts, so that the first
+samples are not lost to discovery (wait_for_publishers).
+
+A write that fails (a full disk) stops the recording: the bag is left as it was last flushed
+(`tether-deployer bag recover` completes it) and bag.writer.BagWriteError (one line naming the
+disk and the bag) ends the spin: the standalone recorder prints it and exits with status 1,
+`mission --bag` stops the mission and exits with status 2 (docs/bags.md).
+
 `python -m tether_deployer.nodes.recorder --ros-args -p bag:=/tmp/run1` or
 `ros2 run tether_deployer recorder --ros-args --params-file config/aslanov2015.yaml -p bag:=run1`.
 Stops on Ctrl-C / SIGTERM and closes the bag; after SIGKILL run `tether-deployer bag recover`.
@@ -27,6 +38,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -40,7 +52,7 @@ from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 from ..bag.mission import CONFIG_KEY, TIME_MODE_KEY
 from ..bag.sink import WriterProcess
-from ..bag.writer import STORAGES, CrashSafeWriter, qos_profile
+from ..bag.writer import STORAGES, BagWriteError, CrashSafeWriter, TimeOrder, qos_profile
 from ..core.config import KEYS
 from .params import TIME_MODE_SPEC, ParameterSet, mission_specs
 from .runtime import run_node
@@ -56,6 +68,8 @@ from .topics import (
 
 RECORD_DEPTH = 10000  # per topic: 1.25 s of a fast lockstep mission between drains
 DRAIN_PERIOD_S = 0.02  # wall
+ORDER_MARGIN_NS = 10_000_000  # a message stamped this long before a drain is in its queue
+WAIT_PUBLISHERS_S = 10.0  # run_recorded_mission: the longest wait for the mission's publishers
 DIAGNOSTICS_TOPIC = "/diagnostics"
 
 
@@ -147,6 +161,10 @@ class RecorderNode(Node):
             conns = [self.writer.add_topic(n, t, qos_profile(**o)) for n, _c, t, o in topics]
         self.path = self.writer.path
         self.counts = self.writer.counts
+        self.error: str | None = None  # the one-line error once writing failed
+        self.print_errors = True  # log a failure (one line); run_recorded_mission raises it
+        self.shutdown_on_error = False  # the standalone recorder (main) ends when it fails
+        self._order = TimeOrder()
         self._closed = False
         # The subscriptions live in a node that no executor spins: their messages wait in the
         # DDS reader queues (RECORD_DEPTH) and _drain takes them in bulk on a timer. Dispatching
@@ -164,47 +182,89 @@ class RecorderNode(Node):
         self.get_logger().info(f"recording to {self.path} ({self.writer.storage}, "
                                f"{time_mode}, flush every {self.writer.flush_interval_s:g} s)")
 
+    def wait_for_publishers(self, expected: dict[str, int], timeout_s: float) -> dict[str, int]:
+        """Wait until each recorded topic in expected {topic: publishers} has matched at least
+        that many publishers (discovery runs in the middleware's threads: no spin needed), or
+        timeout_s passed. Returns {topic: publishers matched} of those still short."""
+        subs = {sub.topic_name: sub for sub, _conn in self._subs}
+        wanted = {t: n for t, n in expected.items() if t in subs and n > 0}
+        deadline = time.monotonic() + timeout_s
+        while True:
+            short = {t: subs[t].get_publisher_count() for t in wanted}
+            short = {t: n for t, n in short.items() if n < wanted[t]}
+            if not short or time.monotonic() >= deadline:
+                return short
+            time.sleep(0.01)
+
     def _drain(self) -> int:
-        """Write every message waiting in the subscriptions; returns how many."""
-        if self._closed:
+        """Write every message waiting in the subscriptions (in receive-time order, up to the
+        drain's start less ORDER_MARGIN_NS; the rest with the next drain); returns how many
+        were taken. Raises BagWriteError (once) when writing failed."""
+        if self._closed or self.error:
             return 0
-        n = 0
         now = time.time_ns  # a middleware that does not give the receive time: stamp it here
-        batch = getattr(self.writer, "batch", None)
+        watermark = now() - ORDER_MARGIN_NS
+        taken = []
+        append = taken.append
         for sub, conn in self._subs:
             take = sub.handle.take_message
             msg_type = sub.msg_type
             with sub.handle:
-                if batch is not None:  # WriterProcess: queue (conn, receive time, bytes)
-                    append = batch.append
-                    while (taken := take(msg_type, True)) is not None:
-                        append((conn, taken[1]["received_timestamp"] or now(), taken[0]))
-                        n += 1
-                else:
-                    write = self.writer.write
-                    while (taken := take(msg_type, True)) is not None:
-                        write(conn, taken[1]["received_timestamp"] or now(), taken[0])
-                        n += 1
-        if time.monotonic() >= self._next_flush:
-            self.writer.flush()
-            self._next_flush = time.monotonic() + self.writer.flush_interval_s
-        return n
+                while (got := take(msg_type, True)) is not None:
+                    append((conn, got[1]["received_timestamp"] or now(), got[0]))
+        self._order.add(taken)
+        try:
+            self.writer.write_many(self._order.release(watermark))
+            if time.monotonic() >= self._next_flush:
+                self.writer.flush()
+                self._next_flush = time.monotonic() + self.writer.flush_interval_s
+        except BagWriteError as exc:
+            self._stop(str(exc))
+        return len(taken)
+
+    def _stop(self, error: str) -> None:
+        """Recording failed: no more takes, the bag stays as flushed (for `bag recover`). The
+        error is logged once (print_errors); the standalone recorder then shuts down (its
+        main() exits with status 1); in a mission the nodes go on and run_recorded_mission
+        raises it at the end. An exception out of the timer would have rclpy log a traceback."""
+        self.error = error
+        self._drain_timer.cancel()
+        if self.print_errors:
+            self._report(error)
+        if self.shutdown_on_error:
+            self.context.try_shutdown()
+
+    def _report(self, text: str, error: bool = True) -> None:
+        if self.context.ok():
+            log = self.get_logger()
+            (log.error if error else log.info)(text)
+        else:  # after Ctrl-C / SIGTERM: rosout is gone
+            print(f"[recorder] {text}", file=sys.stderr)
 
     def close(self) -> None:
-        """Finish the bag (metadata.yaml). Called by destroy_node too."""
-        if not self._closed:
+        """Finish the bag (metadata.yaml). Called by destroy_node too; never raises: a failure
+        is kept in `error` (and logged, once, if print_errors)."""
+        if self._closed:
+            return
+        if not self.error:
             try:
                 self._drain()
             except Exception:  # noqa: BLE001 - the context may be gone; keep what was taken
                 pass
-            self._closed = True
-            self._inner.destroy_node()
+        self._closed = True
+        self._inner.destroy_node()
+        if self.error:
+            return  # reported by _stop
+        try:
+            self.writer.write_many(self._order.release())
             self.writer.close()
-            text = f"bag {self.path} closed: {sum(self.counts.values())} messages"
-            if self.context.ok():
-                self.get_logger().info(text)
-            else:  # after Ctrl-C / SIGTERM: rosout is gone
-                print(f"[recorder] {text}", file=sys.stderr)
+        except ValueError as exc:  # BagWriteError, or the writer process failed
+            self.error = str(exc)
+            if self.print_errors:
+                self._report(self.error)
+            return
+        self._report(f"bag {self.path} closed: {sum(self.counts.values())} messages",
+                     error=False)
 
     def destroy_node(self):
         self.close()
@@ -241,7 +301,17 @@ def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LO
                 Parameter("flush_interval_s", value=float(flush_interval_s)),
                 Parameter("writer_process", value=writer_process),
                 Parameter("ros2_control_controller_name", value=ros2_control_controller_name)]))
+        recorder.print_errors = False  # raised below instead
         holder["recorder"] = recorder
+        # The nodes do not spin yet: the first samples wait until the recorder has matched
+        # every publisher of the mission (discovery, even in one process, takes a moment).
+        expected = Counter(pub.topic_name for node in (plant, controller, release)
+                           for pub in node.publishers)
+        short = recorder.wait_for_publishers(expected, WAIT_PUBLISHERS_S)
+        if short:
+            recorder.get_logger().warning(
+                "not all publishers matched: " + ", ".join(
+                    f"{t} {n} of {expected[t]}" for t, n in sorted(short.items())))
         return [recorder]
 
     summary = run_mission(cfg, time_mode=time_mode, on_nodes=on_nodes,
@@ -249,13 +319,25 @@ def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LO
     recorder = holder.get("recorder")
     if recorder is not None:
         recorder.close()  # destroy_node did already; a no-op then
+        if recorder.error:
+            raise BagWriteError(recorder.error)
         summary["bag"] = str(recorder.path)
         summary["recorded"] = {k: v for k, v in recorder.counts.items() if v}
     return summary
 
 
 def main(args=None) -> int:
-    return run_node(RecorderNode, args)
+    """The standalone recorder: exit status 1 (after one line) when writing the bag failed."""
+    made = []
+
+    class StandaloneRecorder(RecorderNode):
+        def __init__(self, **kwargs):
+            super().__init__(**kwargs)
+            self.shutdown_on_error = True
+            made.append(self)
+
+    code = run_node(StandaloneRecorder, args)
+    return 1 if code == 0 and made and made[0].error else code
 
 
 if __name__ == "__main__":
