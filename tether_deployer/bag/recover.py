@@ -272,14 +272,20 @@ def _salvage_mcap(file: Path) -> dict:
         if problem:
             # A damaged record (or length field): go on at the next place where records read
             # again. The MessageIndex records after a damaged chunk still count its messages.
+            # The chunk the crash (or a full disk) cut short is the tail: the records of it that
+            # reached the disk (uncompressed) are read on as they are.
+            tail = (problem == "truncated" and buf[pos] == OP_CHUNK
+                    and _runs_past_the_end(buf, pos))
             nxt = _resync(buf, pos + 1)
-            if nxt is None:
+            if nxt is None or tail:
                 if problem == "truncated":  # the record the crash cut short
-                    lost["truncated_tail_bytes"] = size - pos
+                    lost["truncated_tail_bytes"] = lost["truncated_tail_bytes"] or size - pos
                 else:
                     lost["corrupt_bytes"] += size - pos
-                break
-            if buf[pos] == OP_CHUNK:
+                if nxt is None:
+                    break
+                bad_chunk_index = False
+            elif buf[pos] == OP_CHUNK:
                 lost["corrupt_chunks"] += 1
                 bad_chunk_index = True
             else:
@@ -349,6 +355,20 @@ def _reframe_chunk(buf: bytes, pos: int):
     return ([(r.channel_id, r.log_time, r.data) for r in inner if isinstance(r, Message)],
             [r for r in inner if isinstance(r, Channel)],
             [r for r in inner if isinstance(r, Schema)], end)
+
+
+def _runs_past_the_end(buf: bytes, pos: int) -> bool:
+    """The chunk at pos is cut short: its own data length, too, ends past the end of the file
+    (a damaged record length alone would not)."""
+    at = pos + 9 + _CHUNK_FIXED.size
+    if at + 8 > len(buf):
+        return True
+    clen = _CHUNK_FIXED.unpack_from(buf, pos + 9)[4]
+    if clen > 4:
+        return False
+    if at + clen + 8 > len(buf):
+        return True
+    return at + clen + 8 + struct.unpack_from("<Q", buf, at + clen)[0] > len(buf)
 
 
 def _frame_problem(buf: bytes, pos: int) -> str:
