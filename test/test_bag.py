@@ -127,6 +127,237 @@ def test_mcap_library_reads_it(mission_bag):
     assert sorted(set(steps)) == [s["step"] for s in published]
 
 
+def _doctor(file: Path) -> list[str]:
+    """The errors a port of `mcap doctor --strict-message-order` (Foxglove's Go CLI) finds, plus
+    one more: a chunk without messages. Records are read with the `mcap` library."""
+    from mcap.records import (
+        Channel,
+        Chunk,
+        ChunkIndex,
+        DataEnd,
+        Footer,
+        Header,
+        Message,
+        MessageIndex,
+        Schema,
+        Statistics,
+    )
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    errors = []
+    schemas, channels, summary_channels, summary_schemas = {}, {}, set(), set()
+    chunk_at, chunk_indexes, stats = {}, [], None
+    counts: dict[int, int] = {}
+    max_log, min_log, n_messages = 0, None, 0
+    in_summary = data_end = footer = False
+    last_chunk = None  # (offset, {channel: sorted log times}) waiting for its MessageIndex
+    index_times: dict[int, list] = {}
+
+    def examine(record, summary):
+        if isinstance(record, Schema):
+            if not record.encoding or record.id == 0:
+                errors.append(f"schema {record.id}: encoding {record.encoding!r}")
+            if summary:
+                summary_schemas.add(record.id)
+                if record.id not in schemas:
+                    errors.append(f"schema {record.id} only in the summary")
+            elif record.id in schemas and schemas[record.id] != record:
+                errors.append(f"schema {record.id} twice, different")
+            else:
+                schemas[record.id] = record
+        elif isinstance(record, Channel):
+            if record.schema_id and record.schema_id not in schemas:
+                errors.append(f"channel {record.id} before its schema")
+            if summary:
+                summary_channels.add(record.id)
+                if channels.get(record.id) != record:
+                    errors.append(f"channel {record.id} in the summary differs")
+            else:
+                channels.setdefault(record.id, record)
+
+    def close_chunk():
+        nonlocal last_chunk
+        if last_chunk is not None:
+            offset, times = last_chunk
+            for cid, t in times.items():
+                if sorted(index_times.get(cid, [])) != t:
+                    errors.append(f"chunk at {offset}: MessageIndex of channel {cid} differs")
+        last_chunk = None
+        index_times.clear()
+
+    with open(file, "rb") as f:
+        stream_pos = f.tell
+        for record in StreamReader(f, emit_chunks=True, validate_crcs=True).records:
+            if not isinstance(record, MessageIndex):
+                close_chunk()
+            if isinstance(record, Header):
+                if not record.library:
+                    errors.append("Header.library empty")
+                if record.profile not in ("", "ros1", "ros2"):
+                    errors.append(f"profile {record.profile!r}")
+            elif isinstance(record, Chunk):
+                offset = stream_pos() - 9 - (40 + len(record.compression) + len(record.data))
+                inner = breakup_chunk(record, validate_crc=True)
+                times: dict[int, list] = {}
+                for r in inner:
+                    if isinstance(r, Message):
+                        if r.channel_id not in channels:
+                            errors.append(f"message of channel {r.channel_id} before it")
+                        if r.log_time < max_log:
+                            errors.append(f"Message.log_time {r.log_time} on channel "
+                                          f"{r.channel_id} < the latest {max_log}")
+                        max_log = max(max_log, r.log_time)
+                        min_log = r.log_time if min_log is None else min(min_log, r.log_time)
+                        times.setdefault(r.channel_id, []).append(r.log_time)
+                        counts[r.channel_id] = counts.get(r.channel_id, 0) + 1
+                        n_messages += 1
+                    else:
+                        examine(r, False)
+                logs = [t for ts in times.values() for t in ts]
+                if not logs:
+                    errors.append(f"chunk at {offset} has no messages")
+                elif (min(logs), max(logs)) != (record.message_start_time,
+                                                  record.message_end_time):
+                    errors.append(f"chunk at {offset}: start/end times differ")
+                chunk_at[offset] = record
+                last_chunk = (offset, {c: sorted(t) for c, t in times.items()})
+            elif isinstance(record, MessageIndex):
+                if last_chunk is None:
+                    errors.append("MessageIndex without a chunk before it")
+                index_times[record.channel_id] = [t for t, _o in record.records]
+            elif isinstance(record, Message):
+                errors.append("a message outside the chunks")
+            elif isinstance(record, ChunkIndex):
+                chunk_indexes.append(record)
+            elif isinstance(record, Statistics):
+                stats = record
+            elif isinstance(record, DataEnd):
+                data_end = in_summary = True
+            elif isinstance(record, Footer):
+                footer = True
+            else:
+                examine(record, in_summary)
+    close_chunk()
+    if not (data_end and footer):
+        errors.append("no DataEnd or Footer")
+    for index in chunk_indexes:
+        chunk = chunk_at.get(index.chunk_start_offset)
+        if chunk is None:
+            errors.append(f"chunk index points to {index.chunk_start_offset}: no chunk")
+        elif (chunk.message_start_time, chunk.message_end_time, chunk.compression,
+              len(chunk.data), chunk.uncompressed_size) != (
+                index.message_start_time, index.message_end_time, index.compression,
+                index.compressed_size, index.uncompressed_size):
+            errors.append(f"chunk index of {index.chunk_start_offset} differs")
+    if len(chunk_indexes) != len(chunk_at):
+        errors.append("not every chunk is indexed")
+    if set(counts) - summary_channels or {channels[c].schema_id for c in counts} - \
+            summary_schemas:
+        errors.append("a channel or schema of the chunks not in the summary")
+    if stats is None or (stats.message_count, stats.message_start_time, stats.message_end_time,
+                         dict(stats.channel_message_counts)) != (
+            n_messages, min_log, max_log, {c: n for c, n in counts.items()}):
+        errors.append("statistics differ")
+    return errors
+
+
+def test_mcap_doctor_strict_and_jazzys_conventions(mission_bag):
+    """What Jazzy's recorder writes, checked with the `mcap` library and a port of `mcap doctor
+    --strict-message-order`: messages in log-time order through the file, no empty chunk, the
+    ros2 profile, the rosbag2 metadata record (ROS_DISTRO jazzy), channels with
+    offered_qos_profiles and topic_type_hash (as metadata.yaml), schemas ros2msg."""
+    import yaml
+    from mcap.reader import make_reader
+
+    path, _summary, _published = mission_bag
+    file = path / f"{path.name}.mcap"
+    assert _doctor(file) == []
+    meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["ros_distro"] == "jazzy" and meta["version"] == 8
+    stored = {t["topic_metadata"]["name"]: t["topic_metadata"]
+              for t in meta["topics_with_message_count"]}
+    with open(file, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == "ros2"
+        assert [(m.name, m.metadata) for m in reader.iter_metadata()] == [
+            ("rosbag2", {"ROS_DISTRO": "jazzy"})]
+        info = reader.get_summary()
+        assert info.statistics.chunk_count >= 2
+        for channel in info.channels.values():
+            schema = info.schemas[channel.schema_id]
+            topic = stored[channel.topic]
+            assert channel.message_encoding == "cdr" and schema.encoding == "ros2msg"
+            assert schema.name == topic["type"]
+            assert set(channel.metadata) == {"offered_qos_profiles", "topic_type_hash"}
+            assert channel.metadata["topic_type_hash"] == topic["type_description_hash"]
+            assert channel.metadata["topic_type_hash"].startswith("RIHS01_")
+            assert channel.metadata["offered_qos_profiles"] == topic["offered_qos_profiles"]
+            assert yaml.safe_load(topic["offered_qos_profiles"])[0]["depth"] > 0
+    separation = yaml.safe_load(stored["/separation"]["offered_qos_profiles"])[0]
+    assert separation["durability"] == 1  # TRANSIENT_LOCAL: `ros2 bag play` offers it again
+
+
+def test_recorder_waits_for_the_publishers_it_expects(tmp_path):
+    """wait_for_publishers returns once the recorder's subscriptions have matched what it is
+    told to expect (here a publisher in another participant), the shortfall on a timeout; the
+    bag's type hash is the one the publisher announces (rclpy's graph API)."""
+    from rclpy.parameter import Parameter
+
+    from tether_deployer.nodes.recorder import RecorderNode
+
+    domain = random.randint(100, 200)
+    contexts = [Context(), Context()]
+    for context in contexts:
+        rclpy.init(context=context, domain_id=domain)
+    publisher_node = Node("early", context=contexts[0])
+    recorder = RecorderNode(context=contexts[1], parameter_overrides=[
+        Parameter("bag", value=str(tmp_path / "w")), Parameter("time_mode", value="realtime")])
+    try:
+        assert recorder.wait_for_publishers({"/tether/state": 1}, 0.2) == {"/tether/state": 0}
+        pub = publisher_node.create_publisher(TetherState, "tether/state", STATE_QOS["realtime"])
+        start = time.monotonic()
+        assert recorder.wait_for_publishers({"/tether/state": 1, "/not/recorded": 3}, 10.0) == {}
+        print(f"matched after {time.monotonic() - start:.3f} s")
+        deadline = time.monotonic() + 10.0
+        while pub.get_subscription_count() < 1:  # and the other way round, before publishing
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+        msg = TetherState()
+        pub.publish(msg)
+        announced = str(publisher_node.get_publishers_info_by_topic("/tether/state")[0]
+                        .topic_type_hash)
+        executor = make_executor("events", context=contexts[1])
+        executor.add_node(recorder)
+        deadline = time.monotonic() + 5.0
+        while recorder.counts["/tether/state"] < 1 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        executor.shutdown()
+    finally:
+        recorder.destroy_node()
+        publisher_node.destroy_node()
+        for context in contexts:
+            rclpy.try_shutdown(context=context)
+    with Bag(tmp_path / "w") as bag:
+        assert bag.topics["/tether/state"][1] == 1
+        assert bag.hashes["/tether/state"] == announced
+
+
+def test_realtime_mission_bag_starts_with_the_first_state(tmp_path):
+    """A realtime mission (BEST_EFFORT states, published from the first tick): the recorder has
+    matched every publisher before the nodes spin, so the bag holds every state from the
+    first one."""
+    published = []
+    summary = run_recorded_mission(CFG, tmp_path / "rt", "mcap", time_mode="realtime",
+                                   wall_timeout_s=1.5,
+                                   record_callback=lambda m: published.append(m.step))
+    assert summary["status"] == "wall_timeout" and len(published) > 20
+    with Bag(tmp_path / "rt") as bag:
+        steps = [m.step for _topic, _t, m in bag.messages(["/tether/state"])]
+        positions = bag.topics["/tether/capsule_position"][1]
+    assert steps == published and positions == len(published)
+    assert _doctor(tmp_path / "rt" / "rt.mcap") == []
+
+
 def test_report_equals_the_missions_summary(mission_bag, capsys):
     path, summary, _published = mission_bag
     rep = report(path)
@@ -138,9 +369,20 @@ def test_report_equals_the_missions_summary(mission_bag, capsys):
 
 
 def test_sqlite3_bag_and_its_report(tmp_path):
+    import sqlite3
+
     summary = run_recorded_mission(CFG.replace(model="reduced"), tmp_path / "b", "sqlite3")
     with Bag(tmp_path / "b") as bag:
-        assert bag.storage == "sqlite3" and bag.version == 8
+        assert bag.storage == "sqlite3" and bag.version == 8 and bag.ros_distro == "jazzy"
+    db = sqlite3.connect(str(tmp_path / "b" / "b.db3"))
+    try:  # rosbag2's schema version 4, as Jazzy's sqlite3 plugin writes it
+        assert db.execute("SELECT schema_version, ros_distro FROM schema").fetchall() == [
+            (4, "jazzy")]
+        hashes = dict(db.execute("SELECT name, type_description_hash FROM topics"))
+        assert hashes == bag.hashes
+        assert db.execute("SELECT COUNT(*) FROM metadata").fetchone()[0] == 1
+    finally:
+        db.close()
     rep = report(tmp_path / "b")
     for key in SUMMARY_KEYS:
         assert cli.to_json(rep[key]) == cli.to_json(summary[key]), key
@@ -219,7 +461,9 @@ def test_sigkilled_recorder_loses_at_most_a_second(tmp_path, storage):
         while pub.get_subscription_count() < 1:
             assert time.monotonic() < deadline and recorder.poll() is None, "no recorder"
             time.sleep(0.05)
-        time.sleep(0.3)  # matched both ways
+        # matched both ways: the publisher sees the subscription first; the recorder's reader
+        # drops what comes before it has matched this writer (0.3 s was short under load)
+        time.sleep(1.0)
         msg = TetherState()
         sent = []  # wall time of each step
         start = time.monotonic()
