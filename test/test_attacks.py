@@ -169,3 +169,29 @@ def test_replayed_states_are_marked_and_the_release_logic_refuses_them(graph):
         states.publish(marked)
     assert graph.spin_until(lambda: release.logic.rejected["invalid"] == len(recorded))
     assert not release.fired and release.last_step is None
+
+
+def test_the_controller_takes_replayed_states_only_when_told_to(graph):
+    from tether_deployer.nodes.controller import ControllerNode
+    from tether_deployer.nodes.topics import REPLAY_FRAME
+
+    commands = []
+    graph.probe.create_subscription(ReelCommand, COMMAND_TOPIC, commands.append, COMMAND_QOS)
+    states = graph.probe.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    for accept in (False, True):
+        controller = graph.add(ControllerNode(
+            context=graph.context, node_name=f"controller_{accept}",
+            parameter_overrides=[Parameter("accept_replayed_states", value=accept)]))
+        assert graph.spin_until(lambda c=controller: states.get_subscription_count() >= 1
+                                and c.active)
+        m = swing(1, 1, 0.1, 0.001)[0]
+        m.header.frame_id = REPLAY_FRAME
+        commands.clear()
+        states.publish(m)
+        assert graph.spin_until(lambda: len(commands) == 1)
+        expected = ReelCommand.MODE_RATE if accept else ReelCommand.MODE_HOLD
+        assert commands[0].mode == expected, (accept, controller.hold_reason)
+        graph.executor.remove_node(controller)
+        graph.nodes.remove(controller)
+        controller.destroy_node()
+        assert graph.spin_until(lambda: states.get_subscription_count() == 0)

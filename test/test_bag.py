@@ -553,8 +553,11 @@ def test_sigkilled_mission_leaves_a_closed_bag(tmp_path):
 
 # -- replay -------------------------------------------------------------------------------------
 def test_replay_into_a_controller(mission_bag):
-    """`tether-deployer replay` feeds the recorded states to a real controller node, whose reel
-    commands answer them: rate = -lambda alpha_rate (clamped) for every pumping command."""
+    """`tether-deployer replay` feeds the recorded states (marked as replayed) to a real
+    controller node told to take them (accept_replayed_states), whose reel commands answer
+    them: rate = -lambda alpha_rate (clamped) for every pumping command."""
+    from rclpy.parameter import Parameter
+
     from tether_deployer.nodes.controller import CONTROLLER_KEYS, ControllerNode
     from tether_deployer.nodes.params import mission_overrides
 
@@ -564,8 +567,8 @@ def test_replay_into_a_controller(mission_bag):
     context = Context()
     rclpy.init(context=context, domain_id=domain)
     executor = make_executor("events", context=context)
-    controller = ControllerNode(context=context,
-                                parameter_overrides=mission_overrides(CFG, CONTROLLER_KEYS))
+    controller = ControllerNode(context=context, parameter_overrides=mission_overrides(
+        CFG, CONTROLLER_KEYS) + [Parameter("accept_replayed_states", value=True)])
     probe = Node("probe", context=context)
     commands = []
     probe.create_subscription(ReelCommand, COMMAND_TOPIC,

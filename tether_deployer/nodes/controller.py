@@ -77,6 +77,8 @@ from .topics import (
     COMMAND_QOS,
     COMMAND_TOPIC,
     LOCKSTEP,
+    ORBITAL_FRAME,
+    REPLAY_FRAME,
     STATE_QOS,
     STATE_TOPIC,
 )
@@ -115,6 +117,10 @@ def controller_specs() -> dict:
                                              "std_msgs/Float64MultiArray on /<name>/commands "
                                              "(ros2_control forward_command_controller); "
                                              "empty = off", None, True),
+        "accept_replayed_states": (False, "also take states marked as replayed (frame "
+                                          "'orbital/replay', `tether-deployer replay`): to "
+                                          "exercise a controller or a reel driver against a "
+                                          "recorded mission, never in flight", None, True),
         "autostart": (True, *AUTOSTART_SPEC),
         "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
     })
@@ -147,6 +153,8 @@ class ControllerNode(GuardedLifecycleNode):
         self._latest_invalid = ""
         self.orbit = cfg.orbit
         self.gate = EvidenceGate(EvidenceLimits.from_config(cfg))
+        self._frames = ((ORBITAL_FRAME, REPLAY_FRAME) if self.params["accept_replayed_states"]
+                        else (ORBITAL_FRAME,))
         self._clock_ns: int | None = None
         self._announced_hold = False
         self._throttle = Throttle(self.get_logger())
@@ -253,7 +261,7 @@ class ControllerNode(GuardedLifecycleNode):
         else is refused and, in lockstep, answered with a hold for its period only."""
         if not self.active:
             return
-        sample, reason = state_evidence(msg, self.orbit)
+        sample, reason = state_evidence(msg, self.orbit, self._frames)
         kind = "invalid"
         if reason is None:
             verdict = self.gate.offer(sample)

@@ -21,12 +21,11 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..bag.reader import Bag
-from .topics import CLOCK_QOS, ORBITAL_FRAME
+from .topics import CLOCK_QOS, REPLAY_FRAME
 
 STATE_TYPES = {"tether_deployer_msgs/msg/TetherState", "geometry_msgs/msg/PointStamped",
                "geometry_msgs/msg/Vector3Stamped"}
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
-REPLAY_FRAME = f"{ORBITAL_FRAME}/replay"
 STATE_TYPE = "tether_deployer_msgs/msg/TetherState"
 REPLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,

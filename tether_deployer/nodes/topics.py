@@ -24,6 +24,7 @@ SEPARATION_TOPIC = "separation"
 CLOCK_TOPIC = "/clock"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 ORBITAL_FRAME = "orbital"
+REPLAY_FRAME = f"{ORBITAL_FRAME}/replay"  # states published again by `replay`, marked
 
 # -- QoS ------------------------------------------------------------------------------------------
 # tether/state (and the capsule position / tension samples that go with it):

@@ -67,12 +67,13 @@ def check_finite(msg, names: Iterable[str]) -> str | None:
     return None
 
 
-def state_evidence(m, orbit) -> tuple[Sample, str | None]:
+def state_evidence(m, orbit, frames=(ORBITAL_FRAME,)) -> tuple[Sample, str | None]:
     """The state as mission.evidence sees it, and why it cannot be evidence at all (None if it
     can): check_state, the plant's frame (a replay marks its states), an orbit radius that is
     the orbit's at the state's true anomaly, and an amplitude estimate that is the one of its
     own alpha and alpha_rate (so a forged amplitude cannot arm anything). The sample carries the
-    amplitude computed here."""
+    amplitude computed here. frames: the frame ids taken (a controller may be told to take a
+    replay's, topics.REPLAY_FRAME; the release logic never is)."""
     stamp = m.header.stamp
     alpha, rate = m.alpha_rad, m.alpha_rate_rad_s
     reason = check_state(m)
@@ -80,7 +81,7 @@ def state_evidence(m, orbit) -> tuple[Sample, str | None]:
     if reason is None:
         radius, expected = m.orbit_radius_m, orbit.radius_m(m.true_anomaly_rad)
         amplitude = amplitude_estimate_rad(alpha, rate, radius, orbit.mu_m3_s2)
-        if m.header.frame_id != ORBITAL_FRAME:
+        if m.header.frame_id not in frames:
             reason = (f"frame_id {m.header.frame_id!r} is not the plant's {ORBITAL_FRAME!r} "
                       "(replayed?)")
         elif abs(radius - expected) > 1e-6 * radius:
