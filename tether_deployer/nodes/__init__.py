@@ -4,11 +4,14 @@
     controller     -- the swing law with its hold latch (mission.swing.SwingController)
     release_logic  -- the release trigger and the Separation event (mission.release.ReleaseLogic)
     runner         -- all three in one process on one executor: run_mission(cfg) -> summary
+    recorder       -- every topic into a crash-safe rosbag2 bag (docs/bags.md)
+    replay         -- a recorded plant stream published again, its states marked as replayed
+    lifecycle      -- the lifecycle base of controller and release logic: every request answered
 
 What the nodes share, one concern a module:
     topics         -- topic names, the frame, the QoS profile of each topic, the time modes
     params         -- parameter declaration (descriptors from core.schema) and checks
-    validation     -- the checks of received messages (check_state, STATE_BOUNDS)
+    validation     -- the checks of received messages (check_state, STATE_BOUNDS, state_evidence)
     diagnostics    -- /diagnostics (Diagnostics, diagnostic_status) and throttled warnings
     runtime        -- executors, spin_until, run_node (every node's main()), autostart
 
