@@ -205,3 +205,18 @@ def test_bad_parameters_are_refused(bad):
 def test_non_finite_command_is_refused():
     with pytest.raises(ValueError):
         ReelMotor(LIMITS).command_rate(math.nan, 0.0)
+
+
+def test_the_lag_in_exact_pieces_agrees_with_fine_substeps():
+    def run(**kw):
+        rng = random.Random(3)
+        motor = ReelMotor(LIMITS, MotorParams(time_constant_s=0.05, latency_s=0.01, **kw),
+                          length_m=25000.0)
+        for k in range(200):
+            motor.command_rate(rng.uniform(-3.0, 3.0) if rng.random() < 0.9 else 0.0, k * 2.0)
+            motor.advance(2.0)
+        return motor
+    exact = run()
+    fine = run(max_step_s=1e-3, torque_max_n_m=1e12)  # a torque limit forces the substeps
+    assert exact.length_m == pytest.approx(fine.length_m, abs=1e-6)
+    assert exact.rate_mps == pytest.approx(fine.rate_mps, abs=1e-6)

@@ -211,7 +211,34 @@ class ReelMotor:
             flags[0] = flags[0] or rs.accel_limited
             flags[1] = flags[1] or rs.length_limited
             return
-        n = max(1, math.ceil(h / p.max_step_s - 1e-9))
+        if self.brake_engaged or not math.isinf(p.torque_max_n_m):
+            self._substeps(h, tension_n, flags)
+            return
+        # The lag alone: exact over each piece in which the setpoint ramps linearly (up to the
+        # time it reaches its target, then constant); max_step_s substeps only where a length
+        # cap bends the ramp.
+        done = 0.0
+        while done < h:
+            rest = h - done
+            sp = self.setpoint
+            piece = rest
+            target = 0.0 if sp.holding else sp.command_mps
+            t_reach = abs(target - sp.rate_mps) / sp.limits.accel_max_mps2
+            if 1.0e-9 < t_reach < piece:
+                piece = t_reach
+            saved = (sp.copy(), self.length_m, self.rate_mps, list(flags))
+            capped = [False, False, False]
+            self._substep(piece, tension_n, capped)
+            if capped[1] and piece > p.max_step_s:  # a length cap: redo it in small steps
+                self.setpoint, self.length_m, self.rate_mps, flags[:] = saved
+                self._substeps(piece, tension_n, flags)
+            else:
+                flags[0] = flags[0] or capped[0]
+                flags[1] = flags[1] or capped[1]
+            done = h if piece == rest else done + piece
+
+    def _substeps(self, h: float, tension_n: float, flags: list) -> None:
+        n = max(1, math.ceil(h / self.params.max_step_s - 1e-9))
         for _ in range(n):
             self._substep(h / n, tension_n, flags)
 

@@ -34,16 +34,41 @@ pass mission.commands.CommandGate (fresh stamps against the plant's clock, (stam
 order, one commander at a time).
 Diagnostics on /diagnostics (reel saturation, watchdog trips, slack tether, rejected messages,
 release) every diagnostics_period_s.
+
+Reel feedback (reel_source 'joint_states', docs/hil.md): the reel length l0 and its rate come
+from the reel's joint on /joint_states (a reel driver: nodes.reel_driver, or a real reel's
+ros2_control joint_state_broadcaster) instead of the reel model; commands still pass the gate
+and the watchdog above (they are counted, and the mission's hold is recorded) but move nothing
+here. Each sample is checked by mission.reel_feedback.ReelFeedback (finite, newer stamps, within
+the reel's limits, a motion the reel can make) and reported in `plant: reel feedback`. The plant
+starts once a sample agrees with its initial reel length (reel_feedback_start_tolerance_m).
+lockstep: the plant steps from t_k once it has the command answering state k (or has given up on
+it, as above) and the sample stamped t_k + dt, the one that answers that command; it steps with
+that sample's length and rate. While it waits for the sample it publishes state k again every
+lockstep_resend_s; no sample for reel_feedback_timeout_s (wall) is reported as lost, and the
+mission goes on, unchanged, when it comes. realtime: each step uses the newest sample,
+extrapolated with its rate for at most reel_feedback_extrapolation_periods control periods and
+held from there. No sample for reel_feedback_timeout_s (wall): feedback lost: the plant says so
+(log, diagnostics), goes on stepping with the reel held where it was last estimated, publishes
+/clock but no tether/state (so the controller holds on absent states and the release logic's
+evidence gate takes no crossing across the gap) until samples return; the first one re-anchors
+the reel length (the difference is reported as the gap's resync_m).
+
+summary_file (any mode): at exit the plant writes its mission summary (core.plant
+PlantSimulator.summary) and its counters there as JSON; halt_on_release stops stepping after
+the first state published without the capsule (as the one-process runner does).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import time
 
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
@@ -51,8 +76,17 @@ from ..core.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
 from ..mission.commands import CommandGate, ReelWatchdog
 from ..mission.lockstep import RESEND, STEP_UNANSWERED, LockstepProtocol
+from ..mission.reel_feedback import ACCEPTED, ANCHORED, REFUSED, ReelFeedback, ReelSample
 from ..mission.separation import PublishedState, SeparationInterlock, SeparationRequest
-from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
+from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
+from .joint_states import (
+    JOINT_SPECS,
+    JOINT_STATE_SUB_QOS,
+    JOINT_STATES_TOPIC,
+    JointMap,
+    check_joint,
+    read_joint,
+)
 from .params import (
     DEPLOYMENT_KEYS,
     DIAGNOSTICS_PERIOD_SPEC,
@@ -86,6 +120,8 @@ PLANT_KEYS = ("model", "initial_amplitude_deg", "initial_length_m", "capsule_mas
 
 
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
+REEL_MODEL, REEL_JOINT_STATES = "model", "joint_states"
+REEL_SOURCES = (REEL_MODEL, REEL_JOINT_STATES)
 LOCKSTEP_POLL_S = 0.02  # wall period of the lockstep start / resend check
 AUX_MATCH_REFRESH_S = 0.05  # wall period of asking the viewer topics for subscribers
 
@@ -122,8 +158,38 @@ def plant_specs() -> dict:
         "aux_every_steps": (1, "publish tether/capsule_position, tether/tension and /clock on "
                                "every N-th step only (and on the first, and once detached); "
                                "tether/state goes out every step [1]", (1, 1000000), True),
+        "reel_source": (REEL_MODEL, "where the reel length and rate come from: 'model' (the "
+                                    "plant's reel model follows reel/command) or "
+                                    "'joint_states' (the reel's joint on /joint_states: a reel "
+                                    "driver or a real reel, docs/hil.md)", None, True),
+        "reel_feedback_timeout_s": (0.5, "joint_states: no valid sample for this long is "
+                                         "feedback lost [s, wall clock]", (1.0e-3, 3600.0),
+                                    False),
+        "reel_feedback_extrapolation_periods": (1.0, "joint_states, realtime: extrapolate the "
+                                                     "newest sample with its rate for at most "
+                                                     "this many control periods, then hold "
+                                                     "(0 = zero-order hold) [1]", (0.0, 100.0),
+                                                False),
+        "reel_feedback_position_tolerance_m": (0.01, "joint_states: measurement noise allowed "
+                                                     "on the length (encoder counts, jitter) "
+                                                     "[m]", (1.0e-9, 100.0), True),
+        "reel_feedback_start_tolerance_m": (1.0, "joint_states: start once a sample's length "
+                                                 "is this close to the initial reel length "
+                                                 "[m]", (1.0e-9, 1.0e6), True),
+        "summary_file": ("", "write the mission summary and the plant's counters to this JSON "
+                             "file at exit; empty = none", None, True),
+        "halt_on_release": (False, "stop stepping after the first state published without the "
+                                   "capsule", None, True),
     })
+    specs.update(JOINT_SPECS)
     return specs
+
+
+def _check(values: dict) -> None:
+    if values.get("reel_source", REEL_MODEL) not in REEL_SOURCES:
+        raise ValueError(f"reel_source: must be one of {', '.join(REEL_SOURCES)}, got "
+                         f"{values['reel_source']!r}")
+    check_joint(values)
 
 
 class PlantNode(Node):
@@ -134,10 +200,13 @@ class PlantNode(Node):
 
     def __init__(self, *, record: bool | str = False, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, plant_specs())
+        self.params = ParameterSet(self, plant_specs(), extra_check=_check)
         self.params.on_change(self._on_params)
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP
+        self.summary_file = self.params["summary_file"]
+        if self.summary_file and not record:
+            record = "summary"
         self.sim = PlantSimulator(self.params.mission_config(), record=record)
         self._t_end = self.sim.time_limit_s
         self.published = {"state": 0, "capsule_position": 0, "tension": 0, "clock": 0}
@@ -191,10 +260,41 @@ class PlantNode(Node):
         else:
             self._timer = self.create_timer(self.sim.dt / self.params["speedup"],
                                             self._realtime_tick)
+        self.feedback_mode = self.params["reel_source"] == REEL_JOINT_STATES
+        self._init_feedback()
         self.diagnostics_pub = Diagnostics(self, self.params["diagnostics_period_s"])
         self.get_logger().info(
             f"plant: model {self.sim.model}, dt {self.sim.dt:g} s, {self.time_mode}"
-            + ("" if self.lockstep else f", speedup {self.params['speedup']:g}"))
+            + ("" if self.lockstep else f", speedup {self.params['speedup']:g}")
+            + (f", reel from {JOINT_STATES_TOPIC} (joint "
+               f"{self.params['reel_joint_name']!r})" if self.feedback_mode else ""))
+
+    def _init_feedback(self) -> None:
+        """Reel feedback (reel_source 'joint_states'): the checks and the bookkeeping."""
+        p = self.params
+        self.feedback = ReelFeedback(self.sim.reel.limits,
+                                     p["reel_feedback_position_tolerance_m"], self.sim.dt)
+        self.feedback_started = False
+        self.feedback_lost = False
+        self.feedback_gaps: list[dict] = []  # each loss: step, wall and simulated s, resync_m
+        self.feedback_waits = 0  # lockstep: steps that waited for their sample
+        self.feedback_resends = 0  # lockstep: states sent again while waiting for a sample
+        self.samples_received = 0
+        self.samples_used = 0  # distinct samples the steps were taken with
+        self._joint_missing = 0  # JointStates without the reel joint
+        self._feedback_wall = time.monotonic()  # wall time of the newest accepted sample
+        self._answered = False  # lockstep: the awaited command came (or was given up on)
+        self._wait_wall = 0.0  # lockstep: when the wait for the sample began
+        self._resend_wall = 0.0  # lockstep: the last resend while waiting
+        self._used_stamp: int | None = None
+        self._lost_at: dict | None = None
+        self._start_refusal = ""
+        if not self.feedback_mode:
+            return
+        self.joint = JointMap(p["reel_joint_type"], p["spool_radius_m"],
+                              p["joint_position_offset_m"])
+        self.create_subscription(JointState, JOINT_STATES_TOPIC, self._on_joint_state,
+                                 JOINT_STATE_SUB_QOS[self.time_mode])
 
     @property
     def watchdog_holding(self) -> bool:
@@ -251,8 +351,50 @@ class PlantNode(Node):
         release = diagnostic_status(
             f"{name}: release", OK, "attached" if s.attached else "capsule released", {
                 "released": not s.attached,
-                "release_step": s.release_info["step"] if s.release_info else ""})
-        return [reel, tether, inputs, release]
+                "release_step": s.release_info["step"] if s.release_info else "",
+                "finished": self.finished})
+        out = [reel, tether, inputs, release]
+        if self.feedback_mode:
+            out.append(self._feedback_status(name))
+        return out
+
+    def feedback_figures(self) -> dict:
+        """The reel feedback's counters (reel_source 'joint_states')."""
+        f = self.feedback
+        gaps = self.feedback_gaps
+        return {
+            "samples_received": self.samples_received, "samples_accepted": f.accepted,
+            "samples_used": self.samples_used, "duplicates": f.duplicates,
+            "refused": dict(f.refused), "reanchors": f.reanchors,
+            "joint_missing": self._joint_missing, "lost_now": self.feedback_lost,
+            "gaps": len(gaps), "gap_total_s": sum(g["wall_s"] for g in gaps),
+            "gap_max_s": max((g["wall_s"] for g in gaps), default=0.0),
+            "gap_episodes": list(gaps), "waits": self.feedback_waits,
+            "resends_waiting": self.feedback_resends, "last_refusal": f.last_reason}
+
+    def _feedback_status(self, name: str):
+        f = self.feedback
+        if self.feedback_lost:
+            age = time.monotonic() - self._feedback_wall
+            level, text = ERROR, (f"reel feedback lost for {age:.2f} s: "
+                                  + ("waiting for the sample" if self.lockstep
+                                     else "tether/state withheld, reel held"))
+        elif not self.feedback_started:
+            level, text = WARN, "waiting for reel feedback" + (
+                f": {self._start_refusal}" if self._start_refusal else "")
+        else:
+            level, text = OK, "reel feedback valid"
+        newest = f.newest
+        fig = self.feedback_figures()
+        fig.pop("gap_episodes")
+        fig["refused"] = sum(f.refused.values())
+        return diagnostic_status(f"{name}: reel feedback", level, text, {
+            **fig, **{f"refused_{k}": v for k, v in f.refused.items()},
+            "started": self.feedback_started,
+            "newest_stamp_s": newest.stamp_ns * 1e-9 if newest else "",
+            "newest_length_m": newest.length_m if newest else "",
+            "newest_rate_mps": newest.rate_mps if newest else "",
+            "last_resync_m": self.feedback_gaps[-1]["resync_m"] if self.feedback_gaps else ""})
 
     def add_event_listener(self, callback) -> None:
         """callback(event) on 'released' and 'finished' (time limit or over the top)."""
@@ -303,6 +445,10 @@ class PlantNode(Node):
             self._watch(s)
         for callback in self._state_listeners:
             callback(m)
+        if not s.attached and self.params["halt_on_release"] and not self.finished:
+            self.finished = True
+            self.get_logger().info(f"capsule released: stepping stops at step {s.step_index}")
+            self._notify("finished")
 
     def _publish_aux(self, s, m: TetherState) -> None:
         """The viewer topics and /clock, which the control loop itself does not need.
@@ -374,9 +520,13 @@ class PlantNode(Node):
         if not protocol.started:
             if (self._state_pub.get_subscription_count()
                     >= self.params["lockstep_wait_subscribers"]
-                    and self.count_publishers(COMMAND_TOPIC) >= 1):
+                    and self.count_publishers(COMMAND_TOPIC) >= 1
+                    and (not self.feedback_mode or self._feedback_ready())):
                 self._publish()
                 protocol.published(time.monotonic(), self._done())
+            return
+        if self.feedback_mode and self._answered:
+            self._wait_for_sample()
             return
         action = protocol.tick(time.monotonic())
         if action == RESEND:
@@ -398,9 +548,186 @@ class PlantNode(Node):
         self.protocol.stepped()
         if self.finished:  # _done() was asked after the last publish; nothing changed since
             return
+        if self.feedback_mode:  # the step waits for the sample answering the command
+            self._answered = True
+            self._wait_wall = self._resend_wall = time.monotonic()
+            self._try_feedback_step()
+            return
         self.sim.step()
         self._publish()
         self.protocol.published(time.monotonic(), self._done())
+
+    # -- reel feedback -------------------------------------------------------------------------
+    def _next_stamp_ns(self) -> int:
+        return round((self.sim.step_index + 1) * self.sim.dt * 1e9)
+
+    def _try_feedback_step(self) -> None:
+        """Lockstep: step once the sample stamped t_k + dt (the answer to command k) is in."""
+        if not self._answered or self.finished:
+            return
+        sample = self.feedback.at(self._next_stamp_ns())
+        if sample is None:
+            return
+        if self._wait_wall and time.monotonic() - self._wait_wall > LOCKSTEP_POLL_S:
+            self.feedback_waits += 1
+        self._answered = False
+        self._used(sample)
+        self.sim.step(reel_motion=(sample.length_m, sample.rate_mps))
+        self._publish()
+        self.protocol.published(time.monotonic(), self._done())
+
+    def _wait_for_sample(self) -> None:
+        """Lockstep, waiting for the sample: resend the state (a restarted driver learns where
+        the plant is), report the loss after reel_feedback_timeout_s."""
+        now = time.monotonic()
+        if not self.feedback_lost and now - max(self._feedback_wall, self._wait_wall) > \
+                self.params["reel_feedback_timeout_s"]:
+            self._lose_feedback()
+        if now - self._resend_wall > self.params["lockstep_resend_s"]:
+            self._resend_wall = now
+            self.feedback_resends += 1
+            self._state_pub.publish(self._state_msg)
+
+    def _used(self, sample: ReelSample) -> None:
+        if sample.stamp_ns != self._used_stamp:
+            self._used_stamp = sample.stamp_ns
+            self.samples_used += 1
+
+    def _feedback_ready(self) -> bool:
+        """A sample that agrees with the reel length the mission starts from."""
+        if self.feedback_started:
+            return True
+        newest = self.feedback.newest
+        if newest is None:
+            return False
+        if self.lockstep and abs(newest.stamp_ns - round(self.sim.t * 1e9)) > 1000:
+            self._start_refusal = (f"newest sample stamped {newest.stamp_ns * 1e-9:.6f} s, the "
+                                   f"mission starts at {self.sim.t:.6f} s")
+            return False
+        off = newest.length_m - self.sim.reel_length_m
+        if abs(off) > self.params["reel_feedback_start_tolerance_m"]:
+            self._start_refusal = (f"reel at {newest.length_m:.3f} m, the mission starts at "
+                                   f"{self.sim.reel_length_m:.3f} m (joint_position_offset_m?)")
+            self._throttle.warning("start", f"reel feedback: {self._start_refusal}")
+            return False
+        self.feedback_started = True
+        self._start_refusal = ""
+        self.get_logger().info(f"reel feedback: reel at {newest.length_m:.3f} m, starting")
+        return True
+
+    def _lose_feedback(self) -> None:
+        self.feedback_lost = True
+        self._lost_at = {"step": self.sim.step_index, "time_s": self.sim.t,
+                         "wall": self._feedback_wall}
+        self.get_logger().error(
+            f"reel feedback lost: no valid {JOINT_STATES_TOPIC} sample for "
+            f"{time.monotonic() - self._feedback_wall:.2f} s at step {self.sim.step_index}: "
+            + ("waiting for it" if self.lockstep else "tether/state withheld, reel held"))
+        self.diagnostics_pub.publish()
+
+    def _regain_feedback(self, sample: ReelSample) -> None:
+        self.feedback_lost = False
+        lost = self._lost_at or {"step": self.sim.step_index, "time_s": self.sim.t,
+                                 "wall": self._feedback_wall}
+        resync = 0.0 if self.lockstep else sample.length_m - self.sim.reel_length_m
+        gap = {"from_step": lost["step"], "to_step": self.sim.step_index,
+               "wall_s": time.monotonic() - lost["wall"],
+               "simulated_s": self.sim.t - lost["time_s"], "resync_m": resync}
+        self.feedback_gaps.append(gap)
+        self.get_logger().warning(
+            f"reel feedback back at step {self.sim.step_index} after {gap['wall_s']:.2f} s"
+            + ("" if self.lockstep else f" (reel length resynced by {resync:+.3f} m)"))
+        self.diagnostics_pub.publish()
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        self.samples_received += 1
+        joint = read_joint(msg, self.params["reel_joint_name"])
+        if joint is None:
+            self._joint_missing += 1
+            self._throttle.warning("joint", f"{JOINT_STATES_TOPIC}: no joint "
+                                            f"{self.params['reel_joint_name']!r}")
+            return
+        position, velocity = joint
+        stamp_ns = stamp_to_ns(msg.header.stamp)
+        newest = self.feedback.newest
+        if not math.isfinite(velocity) and newest is not None and stamp_ns > newest.stamp_ns:
+            # no velocity given: the difference of the positions
+            length = self.joint.to_reel(position, 0.0)[0]
+            rate = (length - newest.length_m) / ((stamp_ns - newest.stamp_ns) * 1e-9)
+        else:
+            length, rate = self.joint.to_reel(position, velocity)
+        kind, reason = self.feedback.offer(ReelSample(stamp_ns, length, rate),
+                                           round(self.sim.t * 1e9))
+        if kind == REFUSED:
+            self._throttle.warning("feedback", f"reel feedback sample refused: {reason}")
+            return
+        if kind not in (ACCEPTED, ANCHORED):
+            return  # a duplicate
+        self._feedback_wall = time.monotonic()
+        if self.feedback_lost:
+            self._regain_feedback(self.feedback.newest)
+        if self.lockstep:
+            self._try_feedback_step()
+
+    def _realtime_feedback_step(self) -> None:
+        """Realtime: step with the newest sample, extrapolated within its bound; while the
+        feedback is lost, with the reel held where it was, and no tether/state."""
+        if not self._feedback_ready():
+            return
+        lost = time.monotonic() - self._feedback_wall > self.params["reel_feedback_timeout_s"]
+        if lost and not self.feedback_lost:
+            self._lose_feedback()
+        sim = self.sim
+        if self.feedback_lost:
+            motion = (sim.reel_length_m, 0.0)
+        else:
+            horizon = self.params["reel_feedback_extrapolation_periods"] * sim.dt
+            motion = self.feedback.estimate(self._next_stamp_ns(), horizon)
+            self._used(self.feedback.newest)
+        sim.step(reel_motion=motion)
+        if self.feedback_lost:
+            self._publish_clock()
+        else:
+            self._publish()
+
+    def _publish_clock(self) -> None:
+        if self._clock_pub is not None:
+            stamp = self._clock_msg.clock
+            stamp.sec, stamp.nanosec = divmod(int(self.sim.t * 1e9 + 0.5), 1_000_000_000)
+            self._clock_pub.publish(self._clock_msg)
+            self.published["clock"] += 1
+
+    # -- the mission record ----------------------------------------------------------------------
+    def mission_record(self) -> dict:
+        """The mission summary (PlantSimulator.summary) and this plant's counters."""
+        s = self.sim
+        out = s.summary()
+        out.update({
+            "control_steps": s.step_index, "rejected_commands": self.rejected_commands,
+            "state_resends": self.protocol.resends, "messages_by_topic": dict(self.published),
+            "reel_source": self.params["reel_source"], "time_mode": self.time_mode,
+            "finished": self.finished,
+            "faults": {
+                "watchdog_trips": self.watchdog_trips,
+                "missed_steps": self.protocol.missed_steps,
+                "invalid_commands": self.invalid_commands,
+                "clamped_commands": self.clamped_commands,
+                "rejected_separations": self.rejected_separations,
+                "saturated_steps": self.saturated_steps, "slack_steps": self.slack_steps,
+                "slack_episodes": list(self.slack_episodes)},
+        })
+        if self.feedback_mode:
+            out["reel_feedback"] = self.feedback_figures()
+        return out
+
+    def destroy_node(self):
+        if self.summary_file:
+            try:
+                with open(self.summary_file, "w") as f:
+                    json.dump(_plain(self.mission_record()), f, indent=1)
+            except OSError as exc:
+                self.get_logger().error(f"summary_file {self.summary_file}: {exc}")
+        return super().destroy_node()
 
     # -- real time -------------------------------------------------------------------------------
     def _realtime_tick(self) -> None:
@@ -409,6 +736,9 @@ class PlantNode(Node):
         self._watchdog_check()
         self.watchdog.period_without_command()  # reset by the next valid command
         if self._done():
+            return
+        if self.feedback_mode:
+            self._realtime_feedback_step()
             return
         self.sim.step()
         self._publish()
@@ -489,6 +819,15 @@ class PlantNode(Node):
             f"{record['perigee_altitude_m'] / 1e3:.1f} km")
         self._notify("released")
         self.diagnostics_pub.publish()
+
+
+def _plain(obj):
+    """JSON types from numpy scalars and arrays inside dicts and lists."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj.tolist() if hasattr(obj, "tolist") else obj
 
 
 SEPARATION_FLOATS = ("true_anomaly_rad", "alpha_rad", "alpha_rate_rad_s", "length_m",

@@ -1,0 +1,128 @@
+"""Hardware in the loop, in one process: the plant with reel_source 'joint_states' and the reel
+driver node (nodes.reel_driver) in the loop, real rclpy (Fast DDS), on the short mission
+(0.5 Hz control, 60 -> 65 deg, about 1,575 steps)."""
+
+import math
+import time
+
+import pytest
+from rclpy.parameter import Parameter
+
+from tether_deployer.core.config import MissionConfig
+from tether_deployer.nodes.params import mission_overrides
+from tether_deployer.nodes.reel_driver import DRIVER_KEYS, ReelDriverNode
+from tether_deployer.nodes.runner import run_mission
+
+SHORT = MissionConfig(model="full", control_rate_hz=0.5, initial_amplitude_deg=60.0,
+                      target_amplitude_deg=65.0)
+
+
+class FlakyDriver(ReelDriverNode):
+    """A driver whose /joint_states samples are lost for drop_wall_s of wall time once the
+    model reaches drop_from_s (simulated): a cable pulled and put back."""
+
+    drop_from_s = 1000.0
+    drop_wall_s = 1.2
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.dropped = 0
+        self._drop_until = None
+
+    def _publish(self):
+        if self._t_ns * 1e-9 >= self.drop_from_s and self._drop_until is None:
+            self._drop_until = time.monotonic() + self.drop_wall_s
+        if self._drop_until is not None and time.monotonic() < self._drop_until:
+            self.dropped += 1
+            return
+        super()._publish()
+
+
+def hil(cfg=SHORT, time_mode="lockstep", driver=ReelDriverNode, driver_params=None,
+        plant_params=None, **kwargs):
+    nodes = {}
+
+    def on_nodes(plant, controller, release, context):
+        nodes["plant"] = plant
+        params = {"time_mode": time_mode, "speedup": kwargs.get("speedup", 100.0),
+                  **(driver_params or {})}
+        nodes["driver"] = driver(context=context, parameter_overrides=(
+            mission_overrides(cfg, DRIVER_KEYS) + [Parameter(k, value=v)
+                                                   for k, v in params.items()]))
+        return [nodes["driver"]]
+
+    summary = run_mission(cfg, time_mode=time_mode, on_nodes=on_nodes, wall_timeout_s=120.0,
+                          plant_parameters={"reel_source": "joint_states",
+                                            **(plant_params or {})}, **kwargs)
+    return summary, nodes["plant"], nodes["driver"]
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return run_mission(SHORT)
+
+
+def test_lockstep_with_the_driver_in_the_loop_agrees_with_the_mission(reference):
+    got, plant, driver = hil()
+    assert got["status"] == "released"
+    ref, rel = reference["release"], got["release"]
+    assert rel["step"] == ref["step"]
+    assert rel["theta_rad"] == pytest.approx(ref["theta_rad"], abs=1e-9)
+    assert rel["amplitude_deg"] == pytest.approx(ref["amplitude_deg"], abs=1e-3)
+    assert got["hold"]["theta_rad"] == pytest.approx(reference["hold"]["theta_rad"], abs=1e-9)
+    fb = plant.feedback_figures()
+    assert fb["samples_used"] == got["control_steps"]
+    assert sum(fb["refused"].values()) == 0 and fb["gaps"] == 0
+    assert driver.counts["refused"] == driver.counts["invalid"] == 0
+    assert driver.watchdog.trips == 0 and plant.watchdog_trips == 0
+    assert len(driver.latencies) >= got["control_steps"]
+
+
+def test_the_forward_command_controller_input_gives_the_same_mission(reference):
+    got, _plant, driver = hil(driver_params={"command_source": "ros2_control"},
+                              ros2_control_controller_name="reel_velocity_controller")
+    assert got["release"]["step"] == reference["release"]["step"]
+    assert got["release"]["theta_rad"] == pytest.approx(reference["release"]["theta_rad"],
+                                                        abs=1e-9)
+    assert driver.counts["accepted"] >= got["control_steps"]
+
+
+def test_realistic_lags_move_the_release_little(reference):
+    got, plant, _driver = hil(driver_params={"time_constant_s": 0.05, "latency_s": 0.01,
+                                             "counts_per_rev": 4096})
+    rel, ref = got["release"], reference["release"]
+    assert got["status"] == "released"
+    assert abs(rel["theta_rad"] - ref["theta_rad"]) < 0.01
+    assert abs(rel["amplitude_deg"] - ref["amplitude_deg"]) < 0.5
+    assert sum(plant.feedback_figures()["refused"].values()) == 0
+
+
+def test_lockstep_waits_through_lost_feedback_and_the_mission_is_unchanged(reference):
+    got, plant, driver = hil(driver=FlakyDriver, plant_params={"reel_feedback_timeout_s": 0.3})
+    assert driver.dropped > 0
+    fb = plant.feedback_figures()
+    assert fb["gaps"] == 1 and fb["gap_max_s"] > 0.3 and not fb["lost_now"]
+    assert got["release"]["step"] == reference["release"]["step"]
+    assert got["release"]["theta_rad"] == pytest.approx(reference["release"]["theta_rad"],
+                                                        abs=1e-9)
+
+
+def test_realtime_lost_feedback_withholds_states_the_controller_holds_and_it_resumes():
+    states = []
+    FlakyDriver.drop_from_s = 600.0
+    got, plant, driver = hil(time_mode="realtime", driver=FlakyDriver, speedup=400.0,
+                             record_callback=lambda m: states.append(
+                                 (m.step, m.reel_rate_mps, m.capsule_attached)),
+                             plant_params={"reel_feedback_timeout_s": 0.1})
+    assert driver.dropped > 0
+    fb = plant.feedback_figures()
+    assert fb["gaps"] >= 1
+    gap = fb["gap_episodes"][0]
+    steps = [s[0] for s in states]
+    # no tether/state for the steps of the gap, and the stream resumes after it
+    assert not any(gap["from_step"] < k <= gap["to_step"] for k in steps)
+    assert steps[-1] > gap["to_step"]
+    assert got["status"] == "released" and got["release"]["step"] > gap["to_step"]
+    assert got["faults"]["controller_safety_holds"] > 0
+    assert abs(gap["resync_m"]) < 50.0
+    assert math.isfinite(got["release"]["theta_rad"])
