@@ -274,11 +274,10 @@ def _salvage_mcap(file: Path) -> dict:
             # again. The MessageIndex records after a damaged chunk still count its messages.
             # The chunk the crash (or a full disk) cut short is the tail: the records of it that
             # reached the disk (uncompressed) are read on as they are.
-            tail = (problem == "truncated" and buf[pos] == OP_CHUNK
-                    and _runs_past_the_end(buf, pos))
+            tail = problem == "truncated" and _cut_short(buf, pos)
             nxt = _resync(buf, pos + 1)
             if nxt is None or tail:
-                if problem == "truncated":  # the record the crash cut short
+                if tail:  # the record the crash cut short
                     lost["truncated_tail_bytes"] = lost["truncated_tail_bytes"] or size - pos
                 else:
                     lost["corrupt_bytes"] += size - pos
@@ -355,6 +354,18 @@ def _reframe_chunk(buf: bytes, pos: int):
     return ([(r.channel_id, r.log_time, r.data) for r in inner if isinstance(r, Message)],
             [r for r in inner if isinstance(r, Channel)],
             [r for r in inner if isinstance(r, Schema)], end)
+
+
+def _cut_short(buf: bytes, pos: int) -> bool:
+    """The record at pos (past the end of the file) looks like one a crash cut short: its
+    header cut, or a length a writer writes (under 64 MiB; damage gives any 8 bytes), and a
+    chunk's own data length past the end too."""
+    if pos + 9 > len(buf):
+        return True
+    op, length = _HEADER.unpack_from(buf, pos)
+    if length >= 64 << 20:
+        return False
+    return op != OP_CHUNK or _runs_past_the_end(buf, pos)
 
 
 def _runs_past_the_end(buf: bytes, pos: int) -> bool:
