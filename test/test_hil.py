@@ -1,0 +1,69 @@
+"""tether-deployer hil: the four nodes as four processes (plant with reel_source joint_states,
+controller, release logic, reel driver), real DDS, on the short mission (0.5 Hz control,
+60 -> 65 deg, about 1,575 steps)."""
+
+import math
+
+import pytest
+
+from tether_deployer.core.config import MissionConfig
+from tether_deployer.hil import run_hil
+from tether_deployer.nodes.runner import run_mission
+
+SHORT = MissionConfig(model="full", control_rate_hz=0.5, initial_amplitude_deg=60.0,
+                      target_amplitude_deg=65.0)
+CLEAN = {"plant": 0, "controller": 0, "release_logic": 0, "reel_driver": 0}
+REALISTIC = {"time_constant_s": 0.05, "latency_s": 0.01, "counts_per_rev": 4096}
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return run_mission(SHORT)["release"]
+
+
+def _agrees(release, reference, theta_rad, amplitude_deg):
+    assert abs(release["theta_rad"] - reference["theta_rad"]) < theta_rad
+    assert abs(release["amplitude_deg"] - reference["amplitude_deg"]) < amplitude_deg
+
+
+def test_hil_lockstep_with_zero_lags_agrees_with_the_mission(reference):
+    got = run_hil(SHORT)
+    assert got["status"] == "released", got
+    assert got["hil"]["exit_codes"] == CLEAN
+    _agrees(got["release"], reference, 0.01, 0.5)
+    # in fact the same step: the driver in the loop changes nothing but float64 rounding
+    assert got["release"]["step"] == reference["step"]
+    assert got["separation"]["true_anomaly_rad"] == pytest.approx(reference["theta_rad"],
+                                                                  abs=1e-9)
+    h = got["hil"]
+    assert h["joint_states_used"] == got["control_steps"]
+    assert h["feedback_gaps"]["gaps"] == 0
+    assert h["watchdog_trips"] == {"plant": 0, "reel_driver": 0}
+    lat = h["latency_ms"]["state_to_sample_at_driver"]
+    assert lat["n"] >= got["control_steps"] and 0.0 < lat["p50_ms"] <= lat["p99_ms"]
+    assert h["latency_ms"]["state_to_sample_end_to_end"]["n"] > 0
+    for key in ("control_steps", "messages", "messages_by_topic", "wall_time_s",
+                "real_time_factor", "rmw", "time_mode", "domain_id", "faults", "hold",
+                "turning_points", "librations", "tension_max_n"):
+        assert key in got, key
+
+
+def test_hil_lockstep_with_realistic_lags_stays_close(reference):
+    got = run_hil(SHORT, driver_parameters=REALISTIC)
+    assert got["status"] == "released" and got["hil"]["exit_codes"] == CLEAN
+    _agrees(got["release"], reference, 0.01, 0.5)
+    d_theta = got["release"]["theta_rad"] - reference["theta_rad"]
+    d_amplitude = got["release"]["amplitude_deg"] - reference["amplitude_deg"]
+    print(f"realistic lags: release theta {d_theta:+.3e} rad, amplitude {d_amplitude:+.4f} deg")
+
+
+def test_hil_realtime_releases_once_at_the_vertical():
+    got = run_hil(SHORT, time_mode="realtime", speedup=200.0, driver_parameters=REALISTIC,
+                  duration_s=90.0)
+    assert got["status"] == "released", got["hil"]
+    assert got["hil"]["exit_codes"] == CLEAN
+    sep = got["separation"]
+    assert sep["alpha_rate_rad_s"] > 0.0
+    assert 0.0 <= sep["alpha_rad"] <= 4 * sep["alpha_rate_rad_s"] / SHORT.control_rate_hz
+    assert sep["amplitude_rad"] >= math.radians(SHORT.target_amplitude_deg)
+    assert got["hil"]["joint_states_used"] > 0

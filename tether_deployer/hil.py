@@ -1,0 +1,444 @@
+"""`tether-deployer hil`: the mission with the reel driver in the loop, as four processes.
+
+    tether-deployer hil --config FILE [--set KEY=VALUE]... [--time-mode lockstep|realtime]
+                        [--speedup X] [--duration-s S] [--driver KEY=VALUE]...
+                        [--plant KEY=VALUE]... [--logs DIR] [--json]
+
+run_hil starts the plant (reel_source 'joint_states'), the controller, the release logic and the
+reel driver (nodes.reel_driver: the emulated reel, or the stand-in for a real one, docs/hil.md)
+as four processes (`python -m tether_deployer.nodes.<node>`) on a free DDS domain (discovery on
+this host), with one parameter file written from the config. A watcher node in this process
+waits for the release (the first state without the capsule), the plant's end (time limit, over
+the top) or the duration (wall seconds), then collects the final /diagnostics, stops the four
+with SIGINT and reads the plant's summary file. The result has the fields of
+`tether-deployer mission --json` (stage1 / deployed: the controller's phase records are not
+seen from outside its process: null) and `hil`: the /joint_states samples published, received
+and used, the feedback gaps, the watchdog trips of the plant and of the driver, and the latency
+from a tether/state to the first /joint_states sample reflecting the command that answers it
+(p50, p99, max; measured by the driver: from its receipt of the state to its publication of
+that sample; lockstep also end to end by the watcher: state k received to the sample stamped
+t_k + dt received).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+NODES = ("plant", "controller", "release_logic", "reel_driver")
+DIAGNOSTICS_PERIOD_S = 0.25
+STOP_TIMEOUT_S = 30.0
+
+
+def _value(text: str):
+    """A --driver / --plant value in its YAML type (0.05 float, 4096 int, true bool, else
+    text)."""
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def _key_values(items: list[str], what: str) -> dict:
+    out = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{what}: expected KEY=VALUE, got {item!r}")
+        out[key.strip()] = _value(text)
+    return out
+
+
+def parameters_document(cfg, time_mode: str, speedup: float, sections: dict) -> dict:
+    """The ROS 2 parameter file of a HIL run: the mission's keys and the time mode for every
+    node (/**), then each node's own section."""
+    from .core import schema
+    from .core.config import KEYS
+
+    common = {k: schema.coerce(k, getattr(cfg, k)) for k in KEYS}
+    common.update({"time_mode": time_mode, "speedup": float(speedup),
+                   "diagnostics_period_s": DIAGNOSTICS_PERIOD_S})
+    doc = {"/**": {"ros__parameters": common}}
+    for node, values in sections.items():
+        if values:
+            doc[f"/{node}"] = {"ros__parameters": dict(values)}
+    return doc
+
+
+class _Watcher:
+    """A node on the run's domain: states, separations, samples and the newest diagnostics."""
+
+    def __init__(self, domain: int, time_mode: str, dt: float):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.context import Context
+        from rclpy.node import Node
+        from sensor_msgs.msg import JointState
+
+        from tether_deployer_msgs.msg import Separation, TetherState
+
+        from .nodes.joint_states import JOINT_STATE_SUB_QOS, JOINT_STATES_TOPIC
+        from .nodes.runtime import make_executor
+        from .nodes.topics import (
+            DIAGNOSTICS_QOS,
+            DIAGNOSTICS_TOPIC,
+            SEPARATION_QOS,
+            SEPARATION_TOPIC,
+            STATE_QOS,
+            STATE_TOPIC,
+        )
+
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = Node("hil_watcher", context=self.context)
+        self.dt_ns = round(dt * 1e9)
+        self.lockstep = time_mode == "lockstep"
+        self.separations = []
+        self.states = 0
+        self.first_state_wall: float | None = None
+        self.released_wall: float | None = None
+        self.newest_step = -1
+        self.samples = 0
+        self.statuses: dict[str, dict] = {}
+        self._state_rx: dict[int, float] = {}
+        self.end_to_end: list[float] = []
+        self.node.create_subscription(TetherState, STATE_TOPIC, self._on_state,
+                                      STATE_QOS[time_mode])
+        self.node.create_subscription(Separation, SEPARATION_TOPIC, self.separations.append,
+                                      SEPARATION_QOS)
+        self.node.create_subscription(JointState, JOINT_STATES_TOPIC, self._on_sample,
+                                      JOINT_STATE_SUB_QOS[time_mode])
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics,
+                                      DIAGNOSTICS_QOS)
+        self.executor = make_executor("events", context=self.context)
+        self.executor.add_node(self.node)
+
+    def _on_state(self, m) -> None:
+        now = time.monotonic()
+        self.states += 1
+        if self.first_state_wall is None:
+            self.first_state_wall = now
+        self.newest_step = max(self.newest_step, m.step)
+        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        if self.lockstep and stamp not in self._state_rx:
+            if len(self._state_rx) > 1024:
+                self._state_rx.clear()
+            self._state_rx[stamp] = now
+        if not m.capsule_attached and self.released_wall is None:
+            self.released_wall = now
+
+    def _on_sample(self, m) -> None:
+        self.samples += 1
+        if self.lockstep:
+            stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+            rx = self._state_rx.pop(stamp - self.dt_ns, None)
+            if rx is not None:
+                self.end_to_end.append(time.monotonic() - rx)
+
+    def _on_diagnostics(self, msg) -> None:
+        for s in msg.status:
+            self.statuses[s.name] = {kv.key: kv.value for kv in s.values}
+
+    def status(self, name: str) -> dict:
+        return self.statuses.get(name, {})
+
+    def spin_until(self, predicate, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and not predicate():
+            self.executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    def close(self) -> None:
+        import rclpy
+
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def _number(text, kind=float):
+    """A diagnostics value (text) as a number: an int where it is one; None if not a number."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return None
+    if kind is int or (value.is_integer() and "." not in str(text) and "e" not in str(text)):
+        return int(value)
+    return value
+
+
+def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
+            duration_s: float | None = None, driver_parameters: dict | None = None,
+            plant_parameters: dict | None = None, controller_parameters: dict | None = None,
+            release_parameters: dict | None = None, logs: str | Path | None = None,
+            domain_id: int | None = None, startup_timeout_s: float = 60.0) -> dict:
+    """cfg's mission with the reel driver in the loop, four processes; the summary (see the
+    module docstring). duration_s: stop after this many wall seconds (status 'wall_timeout'
+    if not released by then). logs: a folder for the nodes' logs (default: a temporary one,
+    removed). The *_parameters are more parameters of one node."""
+    from rclpy.utilities import get_rmw_implementation_identifier
+
+    from .nodes.runner import free_domain
+    from .nodes.topics import TIME_MODES
+
+    if time_mode not in TIME_MODES:
+        raise ValueError(f"time_mode must be one of {', '.join(TIME_MODES)}, got {time_mode!r}")
+    if not (math.isfinite(speedup) and speedup > 0.0):
+        raise ValueError(f"speedup: must be finite and > 0, got {speedup}")
+    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0.0):
+        raise ValueError(f"duration_s: must be finite and > 0, got {duration_s}")
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    domain = free_domain() if domain_id is None else domain_id
+    tmp = None
+    if logs is None:
+        tmp = tempfile.mkdtemp(prefix="hil-")
+        workdir = Path(tmp)
+    else:
+        workdir = Path(logs)
+        workdir.mkdir(parents=True, exist_ok=True)
+    summary_file = workdir / "plant_summary.json"
+    if summary_file.exists():
+        summary_file.unlink()
+    sections = {
+        "plant": {"reel_source": "joint_states", "lockstep_wait_subscribers": 4,
+                  "summary_file": str(summary_file), "halt_on_release": True,
+                  **(plant_parameters or {})},
+        "controller": controller_parameters, "release_logic": release_parameters,
+        "reel_driver": driver_parameters}
+    import yaml
+
+    params_file = workdir / "hil_params.yaml"
+    params_file.write_text(yaml.safe_dump(parameters_document(cfg, time_mode, speedup,
+                                                              sections), sort_keys=False))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    watcher = _Watcher(domain, time_mode, 1.0 / cfg.control_rate_hz)
+    procs: dict[str, subprocess.Popen] = {}
+    log_files = {}
+    codes: dict[str, int | None] = {}
+    start = time.monotonic()
+    try:
+        for name in NODES:
+            log_files[name] = open(workdir / f"{name}.log", "w")  # noqa: SIM115
+            procs[name] = subprocess.Popen(
+                [sys.executable, "-m", f"tether_deployer.nodes.{name}", "--ros-args",
+                 "--params-file", str(params_file)],
+                env=env, stdout=log_files[name], stderr=subprocess.STDOUT)
+        deadline = None if duration_s is None else start + duration_s
+
+        def over() -> bool:
+            now = time.monotonic()
+            return (watcher.released_wall is not None
+                    or watcher.status("plant: release").get("finished") == "true"
+                    or any(p.poll() is not None for p in procs.values())
+                    or (deadline is not None and now >= deadline)
+                    or (watcher.first_state_wall is None and now - start > startup_timeout_s))
+        while not over():
+            watcher.spin_until(over, 1.0)
+        end = time.monotonic()
+        # the final diagnostics of every node (published every DIAGNOSTICS_PERIOD_S)
+        watcher.statuses.clear()
+        names = ("plant: reel", "controller: control", "release_logic: release",
+                 "reel_driver: reel", "reel_driver: latency", "plant: reel feedback")
+        watcher.spin_until(lambda: all(n in watcher.statuses for n in names),
+                           10 * DIAGNOSTICS_PERIOD_S)
+        watcher.spin_until(lambda: False, 2 * DIAGNOSTICS_PERIOD_S)
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for name, p in procs.items():
+            try:
+                codes[name] = p.wait(timeout=STOP_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=10)
+                codes[name] = None
+        for f in log_files.values():
+            f.close()
+        watcher.close()
+    try:
+        record = json.loads(summary_file.read_text())
+    except (OSError, ValueError) as exc:
+        logs_text = "\n".join(f"--- {n}\n" + (workdir / f"{n}.log").read_text()[-3000:]
+                              for n in NODES if (workdir / f"{n}.log").exists())
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise RuntimeError(f"hil: no plant summary ({exc}); exit codes {codes}\n"
+                           f"{logs_text}") from None
+    summary = _summary(record, watcher, codes, time_mode, domain, start, end,
+                       get_rmw_implementation_identifier(), duration_s)
+    summary["hil"]["logs"] = None if tmp is not None else str(workdir)
+    if tmp is not None:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return summary
+
+
+def _summary(record: dict, w: _Watcher, codes: dict, time_mode: str, domain: int,
+             start: float, end: float, rmw: str, duration_s) -> dict:
+    from .nodes.reel_driver import percentiles_ms
+
+    plant_faults = record.pop("faults")
+    feedback = record.pop("reel_feedback", {})
+    by_topic = dict(record.pop("messages_by_topic"))
+    control = w.status("controller: control")
+    release = w.status("release_logic: release")
+    driver = w.status("reel_driver: reel")
+    latency = w.status("reel_driver: latency")
+    by_topic["command"] = _number(control.get("commands"), int)
+    by_topic["separation"] = len(w.separations)
+    by_topic["joint_states"] = _number(driver.get("samples_published"), int)
+    summary = dict(record)
+    if w.released_wall is None and record.get("status") in ("running", "time_limit") \
+            and duration_s is not None and end - start >= duration_s:
+        summary["status"] = "wall_timeout"
+    mission_wall = (end - w.first_state_wall) if w.first_state_wall is not None else None
+    sim_t = record.get("mission_time_s") or 0.0
+    steps = record["control_steps"]
+    summary.setdefault("stage1", None)
+    summary.setdefault("deployed", None)
+    summary.update({
+        "messages": sum(v for v in by_topic.values() if v),
+        "messages_by_topic": by_topic,
+        "wall_time_s": end - start,
+        "real_time_factor": (sim_t / mission_wall if mission_wall else None),
+        "steps_per_s": (steps / mission_wall if mission_wall else None),
+        "rmw": rmw, "executor": "events", "time_mode": time_mode, "domain_id": domain,
+        "separation": _separation_dict(w.separations[0]) if w.separations else None,
+        "faults": {
+            **plant_faults,
+            "controller_rejected": {k: _number(control.get(f"rejected_{k}"), int)
+                                    for k in ("invalid", "out_of_order", "repeated")},
+            "controller_safety_holds": _number(control.get("stale_holds"), int),
+            "release_rejected": {k: _number(release.get(f"rejected_{k}"), int)
+                                 for k in ("invalid", "sequence", "stale")},
+            "release_interlocked_crossings": _number(release.get("interlocked_crossings"),
+                                                     int),
+            "relay": None,
+        },
+    })
+    summary["hil"] = {
+        "mission_wall_s": mission_wall,
+        "joint_states_published": _number(driver.get("samples_published"), int),
+        "joint_states_received_by_watcher": w.samples,
+        "joint_states_used": feedback.get("samples_used"),
+        "joint_states_refused": feedback.get("refused"),
+        "feedback_gaps": {k: feedback.get(k) for k in ("gaps", "gap_total_s", "gap_max_s",
+                                                         "gap_episodes", "reanchors",
+                                                         "lost_now")},
+        "feedback_waits": feedback.get("waits"),
+        "watchdog_trips": {"plant": plant_faults.get("watchdog_trips"),
+                           "reel_driver": _number(driver.get("watchdog_trips"), int)},
+        "reel_driver": {k: (_number(v) if _number(v) is not None else v)
+                        for k, v in driver.items()},
+        "latency_ms": {
+            "state_to_sample_at_driver": {k: _number(latency.get(k)) for k in
+                                          ("n", "p50_ms", "p99_ms", "max_ms")},
+            "state_to_sample_end_to_end": (percentiles_ms(w.end_to_end)
+                                           if time_mode == "lockstep" else None),
+        },
+        "exit_codes": dict(codes),
+    }
+    return summary
+
+
+def _separation_dict(msg) -> dict:
+    return {
+        "stamp_s": msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+        "true_anomaly_rad": msg.true_anomaly_rad, "alpha_rad": msg.alpha_rad,
+        "alpha_rate_rad_s": msg.alpha_rate_rad_s, "length_m": msg.length_m,
+        "amplitude_rad": msg.amplitude_rad, "delta_h_m": msg.delta_h_m,
+        "perigee_radius_m": msg.perigee_radius_m, "perigee_altitude_m": msg.perigee_altitude_m,
+        "capsule_position_m": [msg.capsule_position_m.x, msg.capsule_position_m.y,
+                               msg.capsule_position_m.z],
+        "capsule_velocity_mps": [msg.capsule_velocity_mps.x, msg.capsule_velocity_mps.y,
+                                 msg.capsule_velocity_mps.z],
+    }
+
+
+# -- the command line ------------------------------------------------------------------------------
+def add_parser(sub) -> None:
+    """The `hil` subcommand on cli.py's subparsers."""
+    p = sub.add_parser("hil", help="the mission with the reel driver in the loop (four "
+                                   "processes)")
+    p.add_argument("--config", help="mission config (a ROS 2 parameter file)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one config value (repeatable)")
+    p.add_argument("--time-mode", choices=("lockstep", "realtime"), default="lockstep")
+    p.add_argument("--speedup", type=float, default=1.0,
+                   help="realtime: simulated seconds per wall second (default 1)")
+    p.add_argument("--duration-s", type=float, default=None,
+                   help="stop after this many wall seconds if not released by then")
+    p.add_argument("--driver", action="append", default=[], metavar="KEY=VALUE",
+                   help="a reel_driver parameter, e.g. time_constant_s=0.05 (repeatable)")
+    p.add_argument("--plant", action="append", default=[], metavar="KEY=VALUE",
+                   help="a plant parameter, e.g. reel_feedback_timeout_s=1.0 (repeatable)")
+    p.add_argument("--logs", metavar="DIR", help="keep the nodes' logs and the parameter "
+                                                 "file in DIR")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_hil)
+
+
+def _load_config(args):
+    from .core import config
+
+    overrides = dict(config.parse_set(item) for item in args.set)
+    if args.config:
+        return config.load(args.config, overrides)
+    return config.from_mapping(overrides)
+
+
+def cmd_hil(args) -> int:
+    cfg = _load_config(args)
+    summary = run_hil(cfg, time_mode=args.time_mode, speedup=args.speedup,
+                      duration_s=args.duration_s,
+                      driver_parameters=_key_values(args.driver, "--driver"),
+                      plant_parameters=_key_values(args.plant, "--plant"), logs=args.logs)
+    if args.json:
+        print(json.dumps(_plain(summary), indent=2))
+    else:
+        _print(summary)
+    bad = {n: c for n, c in summary["hil"]["exit_codes"].items() if c != 0}
+    if bad:
+        print(f"tether-deployer hil: nodes did not exit cleanly: {bad}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _plain(obj):
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj.tolist() if hasattr(obj, "tolist") else obj
+
+
+def _print(s: dict) -> None:
+    release = s.get("release")
+    print(f"hil ({s['time_mode']}): {s['status']} after {s['orbits']:.3f} orbits, "
+          f"{s['librations']} complete librations, {s['control_steps']} steps")
+    if release:
+        print(f"  release at theta {release['theta_rad']:.6f} rad (t = {release['time_s']:.1f} "
+              f"s), amplitude {release['amplitude_deg']:.4f} deg, perigee altitude "
+              f"{release['perigee_altitude_m'] / 1e3:.1f} km")
+    h = s["hil"]
+    lat = h["latency_ms"]["state_to_sample_at_driver"]
+    print(f"  /joint_states: {h['joint_states_published']} published, "
+          f"{h['joint_states_used']} used; feedback gaps {h['feedback_gaps']['gaps']}; "
+          f"watchdog trips plant {h['watchdog_trips']['plant']}, driver "
+          f"{h['watchdog_trips']['reel_driver']}")
+    if lat.get("n"):
+        print(f"  state -> sample latency (driver) p50 {lat['p50_ms']:.3f} ms, p99 "
+              f"{lat['p99_ms']:.3f} ms, max {lat['max_ms']:.3f} ms ({lat['n']:.0f} commands)")
+    print(f"  wall {s['wall_time_s']:.2f} s (mission {h['mission_wall_s'] or 0.0:.2f} s), "
+          f"exit codes {h['exit_codes']}")
