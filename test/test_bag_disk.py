@@ -188,4 +188,6 @@ def test_mission_bag_on_a_full_disk(small_disk, tmp_path):
     assert len(full) == 1 and proc.stderr.splitlines()[-1] == full[0]
     assert str(bag) in full[0] and str(small_disk) in full[0] and "bag recover" in full[0]
     steps = _recover_copy(bag, tmp_path / "m_copy")
-    assert steps[0] == 0 and len(steps) > 1000 and steps == list(range(len(steps)))
+    # every step from the first, in order (a lockstep resend records a state twice)
+    assert steps[0] == 0 and len(steps) > 1000 and steps == sorted(steps)
+    assert sorted(set(steps)) == list(range(steps[-1] + 1))
