@@ -34,8 +34,10 @@ Time: the model runs on the plant's time, never on its own.
 sync_from_state: a driver that starts behind the plant (restarted) takes the reel length, rate
 and time from the first state it sees.
 
-Latency: for each command, the wall time from the driver's receipt of the state it answers to
-the first sample published after it acted, in its diagnostics (p50, p99, max).
+Latency: for the first command answering each state, the wall time from the driver's receipt
+of that state to the first sample published after the command acted (after latency_s), in its
+diagnostics (p50, p99, max). Later commands for the same state (a resend's answer, the
+controller's timer in realtime) are not counted: their state is older than their arrival.
 """
 
 from __future__ import annotations
@@ -200,6 +202,7 @@ class ReelDriverNode(Node):
         # latency: the wall time each state stamp was first received, and commands waiting for
         # the first sample that shows them: (model time it acts [ns], state receipt wall)
         self._state_rx: dict[int, float] = {}
+        self._rx_newest_ns = -1
         self._waiting: list[tuple[int, float]] = []
         self._commanders_wall = 0.0
 
@@ -356,7 +359,7 @@ class ReelDriverNode(Node):
                 self._throttle.warning("invalid", f"reel command mode {mode}, rate {rate}: "
                                                   "not followed, holding the reel")
             self.motor.command_hold(at_s)
-        rx = self._state_rx.get(stamp_ns)
+        rx = self._state_rx.pop(stamp_ns, None)  # the first command answering the state
         if rx is not None:
             due = self._t_ns + round(self.motor.params.latency_s * 1e9)
             self._waiting.append((due, rx))
@@ -366,7 +369,8 @@ class ReelDriverNode(Node):
         stamp_ns = stamp_to_ns(msg.header.stamp)
         if math.isfinite(msg.tension_n):
             self._tension_n = max(0.0, msg.tension_n)
-        if stamp_ns not in self._state_rx:
+        if stamp_ns > self._rx_newest_ns:  # a new state (not a resend)
+            self._rx_newest_ns = stamp_ns
             if len(self._state_rx) > 256:
                 self._state_rx.clear()
             self._state_rx[stamp_ns] = time.monotonic()
