@@ -310,6 +310,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="the paper's figures and a comparison table")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_reproduce)
+
+    from .hil import add_parser as add_hil_parser  # tether-deployer hil: tether_deployer/hil.py
+    add_hil_parser(sub)
     return parser
 
 
