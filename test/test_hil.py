@@ -2,7 +2,11 @@
 controller, release logic, reel driver), real DDS, on the short mission (0.5 Hz control,
 60 -> 65 deg, about 1,575 steps)."""
 
+import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -10,6 +14,7 @@ from tether_deployer.core.config import MissionConfig
 from tether_deployer.hil import run_hil
 from tether_deployer.nodes.runner import run_mission
 
+ROOT = Path(__file__).resolve().parents[1]
 SHORT = MissionConfig(model="full", control_rate_hz=0.5, initial_amplitude_deg=60.0,
                       target_amplitude_deg=65.0)
 CLEAN = {"plant": 0, "controller": 0, "release_logic": 0, "reel_driver": 0}
@@ -27,7 +32,13 @@ def _agrees(release, reference, theta_rad, amplitude_deg):
 
 
 def test_hil_lockstep_with_zero_lags_agrees_with_the_mission(reference):
-    got = run_hil(SHORT)
+    out = subprocess.run(
+        [sys.executable, "-m", "tether_deployer", "hil", "--config",
+         str(ROOT / "config" / "aslanov2015.yaml"), "--set", "control_rate_hz=0.5",
+         "--set", "initial_amplitude_deg=60", "--set", "target_amplitude_deg=65", "--json"],
+        capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-3000:]
+    got = json.loads(out.stdout)
     assert got["status"] == "released", got
     assert got["hil"]["exit_codes"] == CLEAN
     _agrees(got["release"], reference, 0.01, 0.5)

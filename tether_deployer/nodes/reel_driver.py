@@ -16,8 +16,9 @@ Commands (`command_source`):
 - 'ros2_control': std_msgs/Float64MultiArray data = [rate] on /<ros2_control_controller_name>/
   commands (the forward_command_controller convention, no stamp and no sequence: no gate).
 Its own watchdog (mission.commands.ReelWatchdog): no valid command for command_timeout_periods
-control periods engages the brake (ReelMotor.engage_brake: decelerate at the limit, then hold);
-the next valid command releases it.
+control periods of the plant's time (lockstep: steps without a command; realtime: of the model's
+time, and at least command_timeout_s of wall time) engages the brake (ReelMotor.engage_brake:
+decelerate at the limit, then hold); the next valid command releases it.
 
 Time: the model runs on the plant's time, never on its own.
 - lockstep: the driver waits at the time t_k of the plant's newest state. When it has both
@@ -198,7 +199,7 @@ class ReelDriverNode(Node):
         self._last_step_wall = time.monotonic()
         # realtime
         self._clock_anchor: tuple[int, float] | None = None  # (newest /clock [ns], wall at arrival)
-        self._period_wall = time.monotonic()
+        self._period_ns = 0  # realtime: model time up to which the watchdog counted periods
         # latency: the wall time each state stamp was first received, and commands waiting for
         # the first sample that shows them: (model time it acts [ns], state receipt wall)
         self._state_rx: dict[int, float] = {}
@@ -334,6 +335,8 @@ class ReelDriverNode(Node):
         """A command that passed the gate: lockstep: the answer (applied at the step);
         realtime: applied now."""
         self.counts["accepted"] += 1
+        if not self.lockstep:
+            self._period_ns = self._estimated_ns()
         if self.watchdog.valid_command(time.monotonic()):
             self.motor.release_brake()
             self.get_logger().info(f"reel commands resumed at t = {self._t_ns * 1e-9:.3f} s: "
@@ -456,12 +459,14 @@ class ReelDriverNode(Node):
             if time.monotonic() - self._last_step_wall >= 1.0 / self.params["publish_rate_hz"]:
                 self._publish()  # waiting: the newest sample again
             return
-        now = time.monotonic()
-        period_wall = self.dt / self.params["speedup"]
-        while now - self._period_wall >= period_wall:
-            self._period_wall += period_wall
+        # The watchdog counts control periods of the plant's time (as the plant's own does): a
+        # driver starved of CPU together with the plant does not trip on commands it has not
+        # had the time to read.
+        t_ns = self._estimated_ns()
+        while t_ns - self._period_ns >= self._dt_ns:
+            self._period_ns += self._dt_ns
             self.watchdog.period_without_command()
-        if self.watchdog.tripped(now):
+        if self.watchdog.tripped(time.monotonic()):
             self._trip()
         self._sync_realtime_time()
         self._publish()
