@@ -78,3 +78,116 @@ def test_the_release_is_a_crossing_of_the_vertical_not_a_turning_point_above_it(
     assert abs(release["alpha_rad"]) < 1e-12 and release["alpha_rate_rad_s"] > 0.0
     sampled = run_sampled_mission(cfg).release
     assert release["time_s"] == pytest.approx(sampled["time_s"], abs=1.0)
+
+
+def _swing_law_reference(cfg, model, t_stop, dt):
+    """The tension along an independent integration of cfg's pumping phase (no hold): solve_ivp
+    with dense output (full: LSODA, reduced: DOP853), the swing law written out, sampled every
+    dt up to t_stop."""
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    from tether_deployer.core.models import make_dynamics
+    from tether_deployer.mission.swing import swing_law_rate_mps
+
+    dyn = make_dynamics(model, cfg.orbit, cfg.tether, cfg.capsule_mass_kg)
+
+    def law(y):
+        return swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps)
+
+    y0 = dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0,
+                           cfg.initial_length_m)
+    tol = (1e-9, 1e-10) if model == "full" else (1e-12, 1e-12)
+    sol = solve_ivp(lambda t, y: dyn.derivatives(y, law(y)), (0.0, t_stop), y0,
+                    method="LSODA" if model == "full" else "DOP853", rtol=tol[0], atol=tol[1],
+                    dense_output=True)
+    states = sol.sol(np.arange(0.0, t_stop, dt)).T
+    return np.array([dyn.tension_n(y, law(y), -cfg.lambda_m * dyn.derivatives(y, law(y))[2])
+                     for y in states])
+
+
+def test_the_summary_tension_range_is_the_trajectorys_not_the_output_grids(missions):
+    """The full model's tension_max_n is the peak of the snap that LSODA's steps pass through,
+    not the largest of the 20 s samples (4.71 N, against 7.02 N). Against an independent
+    integration (solve_ivp LSODA, dense output sampled every 0.05 s, up to the hold: the peak
+    comes at 12,432 s, the hold at 15,000 s): within 0.5 % (measured 7.0232 N both). The
+    reduced model's tension_min_n (-0.0236 N, at 11,940 s) likewise lies between DOP853's
+    steps, which give -0.0229 N: against solve_ivp DOP853 (rtol 1e-12), within 1e-5 N."""
+    cfg = MissionConfig()
+    full = missions["full"]
+    hold = full.hold["time_s"]
+    reference = _swing_law_reference(cfg, "full", hold, 0.05)
+    assert full.summary()["tension_max_n"] == pytest.approx(reference.max(), rel=5e-3)
+    assert full.tension_n.max() < 0.7 * reference.max()  # what the 20 s grid alone gives
+    reduced = missions["reduced"]
+    reference = _swing_law_reference(cfg, "reduced", reduced.hold["time_s"], 0.5)
+    assert reduced.summary()["tension_min_n"] == pytest.approx(reference.min(), abs=1e-5)
+
+
+@pytest.mark.parametrize("eccentricity", [0.0, 0.02])
+def test_tension_range_and_slack_episodes_against_dense_samples(eccentricity):
+    """The same mission with 0.5 s samples: tension_max_n not below their largest (to 1e-4:
+    LSODA's first step depends on the first output time, so the two trajectories differ by
+    about 3e-6 relative at the peak) and within 0.5 % of it (a 0.5 s sample can lie 0.4 % below
+    the peak of the 17 s mode). e = 0: 7.0232 N both (4.71 N at 20 s); e = 0.02: 38.918 N
+    against 38.902 N at 0.5 s (28.37 N at 20 s). The slack episodes (summary "slack", found on
+    LSODA's steps) are the runs of zero tension of the 0.5 s samples: the same number, start
+    and end within a sample, the largest slack length (reel length minus distance) within
+    0.1 m (e = 0: 9 episodes, 962 s in all, the longest 632 s, up to 225.8 m; e = 0.02: 9,
+    3,702 s, 1,344 s, 3,470 m, the last one lasting to the release)."""
+    import numpy as np
+
+    cfg = MissionConfig(eccentricity=eccentricity)
+    s = simulate(cfg).summary()
+    dense = simulate(cfg, output_interval_s=0.5)
+    largest = float(dense.tension_n.max())
+    assert largest * (1.0 - 1e-4) <= s["tension_max_n"] <= largest * 1.005
+    assert s["tension_min_n"] == 0.0
+    slack = dense.tension_n == 0.0
+    edges = np.flatnonzero(np.diff(slack.astype(int)))
+    starts, ends = edges[::2] + 1, edges[1::2]
+    last = len(slack) - 1
+    if len(ends) < len(starts):  # slack up to the release
+        ends = np.append(ends, last)
+    episodes = s["slack"]["each"]
+    assert s["slack"]["episodes"] == len(episodes) == len(starts) > 0
+    gap = dense.reel_length_m - dense.length_m
+    for episode, i, j in zip(episodes, starts, ends, strict=True):
+        assert dense.time_s[i - 1] <= episode["start_s"] <= dense.time_s[i]
+        if j == last:  # ends with the mission: at the release, which the grids find alike
+            assert episode["end_s"] == s["release"]["time_s"]
+            assert episode["end_s"] == pytest.approx(dense.time_s[j], abs=1e-2)
+        else:
+            assert dense.time_s[j] <= episode["end_s"] <= dense.time_s[j + 1]
+        assert episode["max_slack_m"] == pytest.approx(gap[i:j + 1].max(), abs=0.1)
+    assert s["slack"]["total_s"] == pytest.approx(sum(e["duration_s"] for e in episodes))
+    assert s["slack"]["longest_s"] == max(e["duration_s"] for e in episodes)
+
+
+@pytest.mark.parametrize("model", ["reduced", "full"])
+def test_watching_the_integrators_steps_changes_no_sample_and_no_event(model, monkeypatch):
+    """LSODA stepped one step at a time for the tension takes the steps it takes anyway: every
+    sample, turning point, the hold and the release are the same, byte for byte, as without."""
+    import numpy as np
+
+    from tether_deployer.core import simulate as simulate_module
+
+    class Unwatched:
+        on_internal = None
+
+        def __init__(self, *_args):
+            pass
+
+        def finish(self, _t_end):
+            return None, None
+
+    cfg = MissionConfig()
+    watched = simulate(cfg, model)
+    monkeypatch.setattr(simulate_module, "_TensionTrack", Unwatched)
+    plain = simulate(cfg, model)
+    assert plain.tension_extremes_n is None and watched.tension_extremes_n is not None
+    assert np.array_equal(watched.time_s, plain.time_s)
+    assert np.array_equal(watched.states, plain.states)
+    assert np.array_equal(watched.tension_n, plain.tension_n)
+    assert watched.turning_points == plain.turning_points
+    assert (watched.hold, watched.release) == (plain.hold, plain.release)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import ode
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from ..mission.librations import librations_complete, turning_point_record
 from ..mission.swing import swing_law_rate_mps
@@ -71,17 +71,31 @@ class MissionResult:
     release: dict | None = None
     deployed: dict | None = None  # end of a deployment phase (hand-over to the swing law)
     stage1: dict | None = None  # dynamic deployment: end of the first stage (brake stage on)
+    # simulate's (tension min, max) over all of the integrator's steps, not only the samples
+    tension_extremes_n: tuple[float, float] | None = None
+    slack: dict | None = None  # simulate's full model: the slack episodes (_TensionTrack)
 
     def summary(self) -> dict:
-        """The summary printed by `simulate --json` (and, from the nodes, `mission --json`)."""
-        return mission_summary(
+        """The summary printed by `simulate --json` (and, from the nodes, `mission --json`).
+
+        The tension range is the samples' and, from simulate, that of the integrator's steps
+        between them (tension_extremes_n): the peak of a snap lies between the full model's 20 s
+        samples. From simulate's full model it also has "slack": the slack episodes (tension
+        zero) over those steps (see _TensionTrack.finish)."""
+        low, high = float(self.tension_n.min()), float(self.tension_n.max())
+        if self.tension_extremes_n is not None:
+            low = min(low, self.tension_extremes_n[0])
+            high = max(high, self.tension_extremes_n[1])
+        out = mission_summary(
             self.model, self.status, self.turning_points, self.hold, self.release, self.deployed,
             self.stage1, SampleExtrema(
                 float(self.time_s[0]), float(self.time_s[-1]), float(self.theta_rad[0]),
                 float(self.theta_rad[-1]), float(self.length_m.min()),
                 float(self.length_m.max()), float(self.reel_length_m.min()),
-                float(self.reel_length_m.max()), float(self.tension_n.min()),
-                float(self.tension_n.max()), float(self.amplitude_rad.max())))
+                float(self.reel_length_m.max()), low, high, float(self.amplitude_rad.max())))
+        if self.slack is not None:
+            out["slack"] = self.slack
+        return out
 
 
 @dataclass
@@ -178,15 +192,24 @@ def _hermite(t0, y0, f0, t1, y1, f1, t):
 class _Stepper:
     """Drives scipy's Fortran integrators with little Python overhead per step.
 
-    dop853: on_step after every accepted step (solout). lsoda: scipy cannot stop LSODA after one
-    internal step, so on_step is called on a grid of output_interval_s; LSODA keeps its own steps
-    and interpolates to the grid, so the grid costs one callback per point and nothing else.
+    dop853: on_step after every accepted step (solout). lsoda: on_step on a grid of
+    output_interval_s; LSODA keeps its own steps and interpolates to the grid, so the grid costs
+    one callback per point and nothing else.
+
+    on_internal(t_prev, t, y, interpolate), if given, is called after each of the integrator's
+    own steps, before on_step, with interpolate(tt) the state at tt inside that step: for dop853
+    the cubic Hermite interpolant of the step's ends, for lsoda LSODA's own interpolant. LSODA's
+    steps are taken one at a time for it (itask 2: what `ode.integrate(step=True)` would call,
+    but scipy's ode does not offer it for lsoda); they are the steps it takes anyway, so the
+    grid's states are the same with on_internal or without (byte for byte: test_core_simulate).
     """
 
-    def __init__(self, rhs, t0, y0, t_end, method, rtol, atol, output_interval_s):
+    def __init__(self, rhs, t0, y0, t_end, method, rtol, atol, output_interval_s,
+                 on_internal=None):
         self.rhs, self.method, self.rtol, self.atol = rhs, method, rtol, atol
         self.t0, self.y0, self.t_end = t0, np.asarray(y0, float), t_end
         self.output_interval_s = output_interval_s
+        self.on_internal = on_internal
 
     def _solver(self, t0, y0):
         solver = ode(self.rhs)
@@ -198,18 +221,60 @@ class _Stepper:
         """Call on_step(t, y) after every step (or grid point) until it returns True or t_end."""
         solver = self._solver(self.t0, self.y0)
         if self.method == "dop853":
-            solver.set_solout(lambda t, y: -1 if on_step(t, y.copy()) else 0)
+            if self.on_internal is None:
+                solver.set_solout(lambda t, y: -1 if on_step(t, y.copy()) else 0)
+            else:
+                solver.set_solout(self._dop853_solout(on_step))
             solver.integrate(self.t_end)
             return
-        k = 1
+        k, t_internal = 1, self.t0
         while True:
             t = min(self.t0 + k * self.output_interval_s, self.t_end)
+            while self.on_internal is not None and t_internal < t:
+                t_internal = self._internal_step(solver, t, t_internal)
             solver.integrate(t)
             if not solver.successful():
                 raise RuntimeError(f"integrator failed at t = {solver.t:.3f} s")
             if on_step(t, solver.y.copy()) or t >= self.t_end:
                 return
             k += 1
+
+    def _dop853_solout(self, on_step):
+        """solout calling on_internal with the step's Hermite interpolant (its end slopes
+        computed on the first call: most steps are not interpolated)."""
+        last = {"t": self.t0, "y": self.y0, "f": None}
+
+        def solout(t, y):
+            y = y.copy()
+            if t > last["t"]:
+                t0, y0, f0 = last["t"], last["y"], last["f"]
+                ends = {}
+
+                def interpolate(tt):
+                    if not ends:
+                        ends["f0"] = np.asarray(self.rhs(t0, y0)) if f0 is None else f0
+                        ends["f1"] = np.asarray(self.rhs(t, y))
+                    return _hermite(t0, y0, ends["f0"], t, y, ends["f1"], tt)
+
+                self.on_internal(t0, t, y, interpolate)
+                last.update(t=t, y=y, f=ends.get("f1"))
+            return -1 if on_step(t, y.copy()) else 0
+
+        return solout
+
+    def _internal_step(self, solver, t_out, t_prev) -> float:
+        """One of LSODA's own steps towards t_out; on_internal is told of it."""
+        integrator, jac = solver._integrator, solver.jac or (lambda: None)
+        y, t = integrator.step(solver.f, jac, solver._y, solver.t, t_out, solver.f_params,
+                               solver.jac_params)
+        if not integrator.success:
+            raise RuntimeError(f"integrator failed at t = {t:.3f} s")
+
+        def interpolate(tt):  # itask 1 to a time inside the last step: no step is taken
+            return integrator.run(solver.f, jac, y, t, tt, solver.f_params, solver.jac_params)[0]
+
+        self.on_internal(t_prev, t, y, interpolate)
+        return t
 
     def state_at(self, t0, y0, t):
         """Integrate exactly from (t0, y0) to t (used at terminal events)."""
@@ -225,8 +290,10 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     """Run the mission of cfg until release, over-the-top, a reel limit or the time limit.
 
     output_interval_s: the full model's sample grid (the reduced model samples every step).
-    The default 20 s finds every event exactly but samples the tension too coarsely to catch the
-    peak of a slack tether snapping taut (a ~17 s longitudinal mode): use 1 to 2 s for that.
+    The default 20 s finds every event exactly but samples the tension too coarsely to show the
+    peak of a slack tether snapping taut (a ~17 s longitudinal mode): use 1 to 2 s to plot it.
+    The summary's tension range and slack episodes do not depend on it: they come from every
+    step of the integrator (_TensionTrack).
     """
     model = model or cfg.model
     orbit = cfg.orbit
@@ -360,9 +427,16 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         enter_hold(t_now, y_now)
     method = "dop853" if model == "reduced" else "lsoda"
 
+    def tension_at(t, y) -> float:
+        rate = reel_rate(t, y)
+        return dyn.tension_n(y, rate, reel_accel(t, y, rate) if model == "reduced" else 0.0)
+
+    track = _TensionTrack(tension_at, None if model == "reduced" else
+                          lambda y: float(dyn.reel_length(y) - dyn.length(y)))
+
     while True:
         stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
-                           output_interval_s)
+                           output_interval_s, track.on_internal)
         last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now)),
                 "g": [g(y_now) for _name, g in events]}
         hit: dict = {}
@@ -429,7 +503,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
             outcome["status"] = STATUS_REEL_LIMIT
         break
 
-    return _result(cfg, dyn, samples, turning_points, outcome, amplitude)
+    return _result(cfg, dyn, samples, turning_points, outcome, amplitude, track)
 
 
 def _refine_event(stepper, g, t0, y0, t_guess, iterations: int = 3):
@@ -451,8 +525,165 @@ def _refine_event(stepper, g, t0, y0, t_guess, iterations: int = 3):
     return t, y
 
 
-def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of):
+class _TensionTrack:
+    """The tension at each of the integrator's own steps (_Stepper on_internal), for the extremes
+    of the integrated trajectory (MissionResult.tension_extremes_n) and, for the full model,
+    its slack episodes (MissionResult.slack): the full model's 20 s samples miss the peak of a
+    snap (its longitudinal mode has a period of about 17 s).
+
+    The tension is taken at every step's end. A step with an end within REFINE of the extreme
+    so far is also looked at its midpoint, and where the parabola through start, midpoint and
+    end has its vertex at or near the step and within VERTEX of the extreme, the extreme is
+    searched on the step's interpolant (bounded Brent, to XTOL of the step). Where the tension
+    becomes zero or stops being zero within a step, the edge is bisected on the interpolant to
+    EDGE_S. The slack length (reel length minus the capsule's distance) is taken at the end of
+    every slack step and searched inside one where it stops rising. A step that starts before
+    the last one ended (a new integration from an event) drops what was recorded after its
+    start; finish() drops what lies after the last sample. (Measured against 0.5 s samples and
+    an independent dense integration in test_core_simulate.)
+    """
+
+    REFINE = 0.02  # of the largest tension so far: a step's ends this close are looked into
+    VERTEX = 0.002  # and a parabola's vertex this close is searched
+    XTOL = 1e-3  # of the step, for a search
+    EDGE_S = 1e-3  # for an edge
+
+    def __init__(self, tension, gap=None):
+        self.tension = tension  # (t, y) -> tension [N], with the reel law of the phase
+        self.gap = gap  # y -> reel length minus the capsule's distance [m]; None: no slack
+        self.points: list[tuple[float, float]] = []  # (t, tension)
+        self.edges: list[tuple[float, bool]] = []  # (t, slack from t on)
+        self.gaps: list[tuple[float, float]] = []  # (t, slack length) while slack
+        self._last: tuple[float, float] | None = None  # (t, tension) at the last step's end
+        self._low = self._high = 0.0
+        self._gap_rising = True  # the slack length rose at the last step's end
+
+    def on_internal(self, t_prev, t, y, interpolate):
+        if self._last is None or t_prev < self._last[0]:
+            self._restart(t_prev, interpolate(t_prev))
+        t_a, f_a = self._last
+        f_b = self.tension(t, y)
+        high, low = self._high, self._low
+        margin = self.REFINE * abs(high)
+        if f_b >= high - margin or f_a >= high - margin or (
+                (self.gap is None or low > 0.0)  # the full model's tension is >= 0
+                and (f_b <= low + margin or f_a <= low + margin)):
+            self._vertex(interpolate, t_a, t, f_a, f_b)
+        if self.gap is not None:
+            if (f_a == 0.0) != (f_b == 0.0):
+                self._edge(interpolate, t_a, t, f_b == 0.0)
+            if f_b == 0.0:
+                if f_a == 0.0:
+                    self._largest_gap(interpolate, t_a, t, y)
+                self.gaps.append((t, self.gap(y)))
+        self._add(t, f_b)
+        self._last = (t, f_b)
+
+    def _add(self, t, value):
+        self.points.append((t, value))
+        if value > self._high:
+            self._high = value
+        elif value < self._low:
+            self._low = value
+
+    def _restart(self, t0, y0):
+        self.points = [p for p in self.points if p[0] <= t0]
+        self.edges = [e for e in self.edges if e[0] <= t0]
+        self.gaps = [g for g in self.gaps if g[0] <= t0]
+        f0 = self.tension(t0, y0)
+        values = [p[1] for p in self.points] + [f0]
+        self._low, self._high = min(values), max(values)
+        self.points.append((t0, f0))
+        if self.gap is not None:
+            if (f0 == 0.0) != (bool(self.edges) and self.edges[-1][1]):
+                self.edges.append((t0, f0 == 0.0))
+            if f0 == 0.0:
+                self._gap_rising = True
+                self.gaps.append((t0, self.gap(y0)))
+        self._last = (t0, f0)
+
+    @staticmethod
+    def _parabola_vertex(f_a, f_m, f_b):
+        """(sign of the curvature, value at the vertex) of the parabola through s = 0, 1/2, 1
+        if its vertex is at -1/4 < s < 5/4 (one the parabola puts just outside may be just
+        inside), else None."""
+        c2 = 2.0 * (f_a - 2.0 * f_m + f_b)
+        c1 = -3.0 * f_a + 4.0 * f_m - f_b
+        if c2 == 0.0 or not -0.25 < -c1 / (2.0 * c2) < 1.25:
+            return None
+        return math.copysign(1.0, c2), f_a - c1 * c1 / (4.0 * c2)
+
+    def _search(self, f, t_a, t_b, sign):
+        """The extreme of f on [t_a, t_b]: sign -1 a maximum, +1 a minimum: (t, f)."""
+        found = minimize_scalar(lambda tt: sign * f(tt), bounds=(t_a, t_b), method="bounded",
+                                options={"xatol": self.XTOL * (t_b - t_a)})
+        return float(found.x), sign * float(found.fun)
+
+    def _vertex(self, interpolate, t_a, t_b, f_a, f_b):
+        t_m = 0.5 * (t_a + t_b)
+        f_m = self.tension(t_m, interpolate(t_m))
+        self._add(t_m, f_m)
+        vertex = self._parabola_vertex(f_a, f_m, f_b)
+        if vertex is None:
+            return
+        sign, value = vertex
+        margin = self.VERTEX * abs(self._high)
+        if (value >= self._high - margin) if sign < 0.0 else (value <= self._low + margin):
+            self._add(*self._search(lambda tt: self.tension(tt, interpolate(tt)), t_a, t_b,
+                                    sign))
+
+    def _edge(self, interpolate, lo, hi, slack_after):
+        """Bisect the time in (lo, hi) where the tension becomes (or stops being) zero."""
+        while hi - lo > self.EDGE_S:
+            mid = 0.5 * (lo + hi)
+            if (self.tension(mid, interpolate(mid)) == 0.0) == slack_after:
+                hi = mid
+            else:
+                lo = mid
+        self.edges.append((0.5 * (lo + hi), slack_after))
+        if slack_after:
+            self._gap_rising = True
+
+    def _largest_gap(self, interpolate, t_a, t_b, y_b):
+        """A step slack at both ends: if the slack length rose at its start and falls at its
+        end (the sign of its rate at the end from the interpolant just before it), its largest
+        value is searched inside."""
+        g_b = self.gap(y_b)
+        t_before = t_b - 1e-3 * (t_b - t_a)
+        rising = g_b > self.gap(interpolate(t_before))
+        if self._gap_rising and not rising:
+            self.gaps.append(self._search(lambda tt: self.gap(interpolate(tt)), t_a, t_b, -1.0))
+        self._gap_rising = rising
+
+    def finish(self, t_end: float):
+        """((tension min, max), slack) up to t_end (the last sample). slack (None without gap):
+        the number of episodes, their total and longest duration [s], the largest slack
+        length (reel length minus the capsule's distance) [m], and each episode's start, end,
+        duration and largest slack length."""
+        values = [p[1] for p in self.points if p[0] <= t_end]
+        extremes = (min(values), max(values)) if values else None
+        if self.gap is None:
+            return extremes, None
+        episodes, start = [], None
+        for t, slack in [e for e in self.edges if e[0] <= t_end] + [(t_end, False)]:
+            if slack and start is None:
+                start = t
+            elif not slack and start is not None:
+                gaps = [g for tg, g in self.gaps if start <= tg <= t]
+                episodes.append({"start_s": start, "end_s": t, "duration_s": t - start,
+                                 "max_slack_m": max([0.0, *gaps])})
+                start = None
+        return extremes, {
+            "episodes": len(episodes),
+            "total_s": sum((e["duration_s"] for e in episodes), 0.0),
+            "longest_s": max((e["duration_s"] for e in episodes), default=0.0),
+            "max_slack_m": max((e["max_slack_m"] for e in episodes), default=0.0),
+            "each": episodes}
+
+
+def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of, track=None):
     t = np.array([s[0] for s in samples])
+    extremes, slack = track.finish(float(t[-1])) if track else (None, None)
     y = np.array([s[1] for s in samples])
     rates = np.array([s[2] for s in samples])
     tension = np.array([dyn.tension_n(s[1], s[2], s[3]) for s in samples])
@@ -463,4 +694,5 @@ def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of):
         reel_length_m=y[:, dyn.REEL], reel_rate_mps=rates, tension_n=tension,
         amplitude_rad=np.array([amplitude_of(row) for row in y]),
         turning_points=turning_points, hold=outcome["hold"], release=outcome["release"],
-        deployed=outcome["deployed"], stage1=outcome["stage1"])
+        deployed=outcome["deployed"], stage1=outcome["stage1"], tension_extremes_n=extremes,
+        slack=slack)

@@ -68,14 +68,28 @@ def _row(quantity, paper, project, note=""):
     return {"quantity": quantity, "paper": paper, "project": project, "note": note}
 
 
+def largest_angle_deg(summary: dict) -> float:
+    """The largest abs(alpha) [deg] the swing reaches, at a turning point (the hold and the release
+    go by the energy estimate of the amplitude instead, which is larger while the law pumps)."""
+    return max(abs(p["alpha_deg"]) for p in summary["turning_points"])
+
+
+def formula_against_two_body(summary: dict) -> str:
+    r = summary["release"]
+    return (f"formula {r['delta_h_m'] * 1e-3:.1f}, two-body {r['delta_h_two_body_m'] * 1e-3:.1f}"
+            f" ({(r['delta_h_m'] - r['delta_h_two_body_m']) * 1e-3:+.1f})")
+
+
 def build_table(runs: dict) -> list[dict]:
     red, full = runs["reduced"], runs["full"]
     rs, fs = red.summary(), full.summary()
     yes2_free = free_libration_release(30000.0, math.radians(40.0), YES2.orbit_radius_m)
     yes2_full = simulate(YES2, "full").summary()["release"]
     lam_star = lambda_for_amplitude()
-    star = simulate(CONTROLLED.replace(lambda_m=lam_star, release_after_librations=LIBRATIONS,
-                                       target_amplitude_deg=89.999), "reduced").summary()
+    star = simulate(CONTROLLED.replace(lambda_m=lam_star), "reduced").summary()  # the hold rule
+    eccentric = {model: simulate(CONTROLLED.replace(eccentricity=0.02), model).summary()
+                 for model in ("reduced", "full")}
+    slack = fs["slack"]
     eq6_min, eq6_max = printed_eq6_range(red)
     dh_ctrl = rs["release"]["delta_h_m"]
     yes2_len = yes2_length_for(dh_ctrl)
@@ -91,32 +105,59 @@ def build_table(runs: dict) -> list[dict]:
              "formula and two-body agree: the release velocity is horizontal"),
         _row("complete librations to reach 74.5 deg (lambda 750 m)", "5",
              f"{rs['librations']} (reduced), {fs['librations']} (full)",
-             "hold reached during libration " + str(rs["librations"] + 1)),
+             "hold reached during libration " + str(rs["librations"] + 1)
+             + ": 74.5 deg is the energy estimate of the amplitude"),
+        _row("largest abs(alpha) reached, lambda 750 m [deg]", "74.5",
+             f"{largest_angle_deg(rs):.1f} (reduced), {largest_angle_deg(fs):.1f} (full)",
+             "at a turning point; the estimate reaches 74.5 deg on the swing that follows the "
+             f"last turning point ({abs(rs['turning_points'][-1]['alpha_deg']):.1f}, "
+             f"{abs(fs['turning_points'][-1]['alpha_deg']):.1f} deg), pumped by the law, and "
+             "the release at the vertical comes before another turning point"),
         _row("orbits to release (lambda 750 m)", "about 4.2",
              f"{rs['orbits']:.2f} (reduced), {fs['orbits']:.2f} (full)", ""),
         _row("amplitude after 5 complete librations, lambda 750 m [deg]", "74.5",
              "over the top (90)" if amp5 >= 90.0 else f"{amp5:.1f}",
              "with lambda = 750 m the pumping passes 74.5 deg in 3 librations"),
         _row("lambda giving 74.5 deg after 5 complete librations [m]", "750",
-             f"{lam_star:.0f}", f"{star['orbits']:.2f} orbits to release with it"),
+             f"{lam_star:.0f}",
+             f"abs(alpha) at the 10th turning point, pumping on; with the hold rule (hold at "
+             f"{star['hold']['amplitude_deg']:.1f} deg, release at the vertical): "
+             f"{star['librations']} librations, {star['orbits']:.2f} orbits, released at "
+             f"{star['release']['amplitude_deg']:.2f} deg"),
         _row("tether length range, lambda 750 m [km]", "24 .. 25.3",
              f"{rs['length_min_m'] * km:.2f} .. {rs['length_max_m'] * km:.2f} (reduced), "
              f"{fs['length_min_m'] * km:.2f} .. {fs['length_max_m'] * km:.2f} (full)",
              "l0 + lambda alpha is invariant, so the range is at least 2 lambda alpha_m = "
              f"{2 * 750 * math.radians(74.5) * km:.2f} km at 74.5 deg"),
         _row(f"tether length range, lambda {lam_star:.0f} m [km]", "24 .. 25.3",
-             f"{star['length_min_m'] * km:.2f} .. {star['length_max_m'] * km:.2f}", ""),
+             f"{star['length_min_m'] * km:.2f} .. {star['length_max_m'] * km:.2f} (reduced)",
+             "the hold rule, to the release"),
         _row("tension [N]", "below 2, always taut",
              f"{rs['tension_min_n']:.2f} .. {rs['tension_max_n']:.2f} (reduced), "
              f"{fs['tension_min_n']:.2f} .. {fs['tension_max_n']:.2f} (full)",
              f"printed eq. [6] gives {eq6_min:.2f} .. {eq6_max:.2f} on the same trajectory; "
              "it lacks the Coriolis term 2 alpha', which drives the tension to zero (slack) "
-             "on the prograde swing above about 60 deg"),
+             "on the prograde swing above about 60 deg; the range is the integrator's, over "
+             "all its steps"),
+        _row("slack (tension zero), lambda 750 m, full model", "never (always taut)",
+             f"{slack['episodes']} episodes, {slack['total_s']:.0f} s in all, the longest "
+             f"{slack['longest_s']:.0f} s, up to {slack['max_slack_m']:.1f} m slack",
+             "slack: reel length minus the capsule's distance; the first episode starts at "
+             f"t = {slack['each'][0]['start_s']:.0f} s, the hold comes at "
+             f"{fs['hold']['time_s']:.0f} s" if slack["episodes"] else ""),
         _row("dh at release [km]", "-335",
              f"{dh_ctrl * km:.1f} (reduced), {fs['release']['delta_h_m'] * km:.1f} (full); "
              f"two-body {rs['release']['delta_h_two_body_m'] * km:.1f}, "
              f"{fs['release']['delta_h_two_body_m'] * km:.1f}",
-             f"release amplitude {rs['release']['amplitude_deg']:.1f} deg (the brake pumps on)"),
+             f"release amplitude {rs['release']['amplitude_deg']:.1f} deg (the brake pumps "
+             "on); formula and two-body agree: circular orbit, horizontal release"),
+        _row("dh, formula against two-body, e = 0.02 [km]", "-",
+             f"{formula_against_two_body(eccentric['reduced'])} (reduced), "
+             f"{formula_against_two_body(eccentric['full'])} (full)",
+             "the formula takes the release velocity as horizontal; off an apsis of an "
+             "eccentric orbit it is not: the capsule's radial velocity at release is "
+             f"{eccentric['reduced']['release']['capsule_velocity_mps'][0]:.1f} m/s (reduced), "
+             f"{eccentric['full']['release']['capsule_velocity_mps'][0]:.1f} m/s (full)"),
         _row("tether saved against YES2 for the same dh [km]", "about 5",
              f"{(yes2_len - rs['release']['length_m']) * km:.1f}",
              f"YES2-style 40 deg needs {yes2_len * km:.1f} km for {dh_ctrl * km:.0f} km; "

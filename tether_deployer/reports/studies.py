@@ -21,6 +21,7 @@ from pathlib import Path
 from scipy.optimize import brentq
 
 from ..core.config import MissionConfig, load
+from ..core.constants import EARTH_RADIUS_M
 from ..core.perigee import free_libration_release
 from ..core.plant import run_sampled_mission
 from ..core.simulate import simulate
@@ -118,20 +119,46 @@ def orbit_and_tether_study() -> tuple[str, dict]:
     for name, change in cases:
         s = simulate(BASE.replace(**change), "full").summary()
         data[name] = s
+        slack = s["slack"]
         rows.append([name, s["status"], f"{s['orbits']:.3f}", _release(s, "amplitude_deg", 1, 2),
                      _release(s, "delta_h_two_body_m", KM, 2),
+                     _release(s, "delta_h_m", KM, 2),
                      _release(s, "perigee_altitude_m", KM, 2),
-                     f"{s['tension_min_n']:.2f} .. {s['tension_max_n']:.2f}"])
+                     f"{s['tension_min_n']:.2f} .. {s['tension_max_n']:.2f}",
+                     f"{slack['episodes']}, {slack['total_s']:.0f} s, "
+                     f"{slack['max_slack_m']:.0f} m"])
+
+    def formula_minus_two_body_km(name):
+        release = data[name]["release"]
+        return (release["delta_h_m"] - release["delta_h_two_body_m"]) * KM
+
+    eccentric = data["eccentricity 0.02"]["release"]
+    capsule_altitude = math.hypot(*eccentric["capsule_position_m"][:2]) - EARTH_RADIUS_M
+    differences = ", ".join(f"{formula_minus_two_body_km(f'eccentricity {e}'):.1f} km at "
+                            f"e = {e}" for e in (0.005, 0.01, 0.02))
+    reference = data[cases[0][0]]["release"]
     text = ("## 3. Eccentricity, stiffness and damping (full model, lambda 750 m)\n\n"
             + _table(["case", "status", "orbits", "amplitude at release [deg]",
-                      "dh two-body [km]", "perigee altitude [km]", "tension [N]"], rows)
-            + "\nWith e > 0 the orbit forces the libration (the theta_ddot term): the energy "
-              "estimate reaches the target while the turning points stay lower, the tether "
-              "goes slack and snaps more, and the mother's radius at release changes; at "
-              "e = 0.02 the capsule's perigee stays above the ground (no re-entry). Stiffness "
-              "and damping barely move the libration (the stretch is under a metre) until the "
-              "tether goes slack; then they set how hard it snaps taut and how much swing "
-              "energy each snap dissipates.\n")
+                      "dh two-body [km]", "dh paper's formula [km]", "perigee altitude [km]",
+                      "tension [N]", "slack: episodes, in all, largest"], rows)
+            + "\nAltitudes are above a sphere of Earth's equatorial radius, 6378.137 km "
+              "(WGS-84); the tension range and the slack are over every step of the "
+              "integrator (slack: reel length minus the capsule's distance). With e > 0 the "
+              "orbit forces the libration (the theta_ddot term): the energy estimate reaches "
+              "the target while the turning points stay lower, the tether goes slack and snaps "
+              "more, and the mother's radius at release changes. The paper's dh formula takes "
+              "the release velocity as horizontal, which it is on a circular orbit "
+              f"({reference['delta_h_m'] * KM:.2f} km against "
+              f"{reference['delta_h_two_body_m'] * KM:.2f} km) or at an apsis; off an apsis "
+              "the mother's radial velocity enters, and the "
+              f"formula is above the two-body perigee by {differences}. At e = 0.02 the "
+              "release comes near perigee with the capsule "
+              f"{capsule_altitude * KM:.1f} km up, already below the 120 km entry interface "
+              "(so no entry is computed), its two-body perigee "
+              f"{eccentric['perigee_altitude_m'] * KM:.1f} km up. Stiffness and damping barely "
+              "move the libration (the stretch is under a metre) until the tether goes slack; "
+              "then they set how hard it snaps taut and how much swing energy each snap "
+              "dissipates.\n")
     return text, {k: {"orbits": v["orbits"], "release": v["release"]} for k, v in data.items()}
 
 
