@@ -72,7 +72,7 @@ def test_lockstep_with_the_driver_in_the_loop_agrees_with_the_mission(reference)
     assert got["hold"]["theta_rad"] == pytest.approx(reference["hold"]["theta_rad"], abs=1e-9)
     fb = plant.feedback_figures()
     assert fb["samples_used"] == got["control_steps"]
-    assert sum(fb["refused"].values()) == 0 and fb["gaps"] == 0
+    assert sum(fb["refused"].values()) == 0 and not fb["lost_now"]
     assert driver.counts["refused"] == driver.counts["invalid"] == 0
     assert driver.watchdog.trips == 0 and plant.watchdog_trips == 0
     assert len(driver.latencies) >= got["control_steps"]
