@@ -30,15 +30,18 @@ REPLAY_FRAME = f"{ORBITAL_FRAME}/replay"  # states published again by `replay`, 
 # tether/state (and the capsule position / tension samples that go with it):
 #   realtime: sensor-like, BEST_EFFORT, KEEP_LAST 5, VOLATILE. A late sample is worth less than
 #             the next one; a reel controller must act on the newest state, never on a backlog.
-#   lockstep: RELIABLE, KEEP_LAST 10, VOLATILE. Each state is answered by exactly one command; a
+#   lockstep: RELIABLE, KEEP_LAST 1000, VOLATILE. Each state is answered by exactly one command; a
 #             lost sample would stall the protocol until the plant's resend, so none is lost.
+#             The release logic is not paced by the protocol: in separate processes on a busy
+#             machine it can fall behind by more than 10 states, and a state it never sees is a
+#             gap its evidence gate will not fire across; 1000 states (~0.3 MB) is margin.
 # Publisher and subscriber must use the same profile: a RELIABLE subscription does not match a
 # BEST_EFFORT publisher, so every node takes time_mode and picks the profile from it.
 STATE_QOS = {
     REALTIME: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
                          reliability=ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.VOLATILE),
-    LOCKSTEP: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+    LOCKSTEP: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE),
 }
