@@ -431,3 +431,24 @@ def test_lockstep_waits_resends_then_steps_unanswered():
     assert p.resent == 0 and p.tick(2.6) == RESEND  # each state gets its own resends
     p.published(3.0, done=True)
     assert not p.answers(0, 0) and p.tick(99.0) is None  # the last state waits for nothing
+
+
+def test_the_gates_fast_path_is_implausible_exactly():
+    """EvidenceGate.offer accepts the next attached step on a written-out copy of
+    EvidenceLimits.implausible (the common case, every state); on random pairs around the
+    bounds the two decide alike."""
+    import random
+
+    rng = random.Random(12)
+    lim = limits()
+    for _ in range(20000):
+        r0 = rng.uniform(-3e-3, 3e-3)
+        a_max = lim.accel_max_rad_s2(abs(r0) + 2e-4)
+        r1 = r0 + rng.uniform(-1.5, 1.5) * a_max * DT
+        a0 = rng.uniform(-1.0, 1.0)
+        a1 = a0 + 0.5 * (r0 + r1) * DT + rng.uniform(-1.5, 1.5) * 0.5 * a_max * DT * DT
+        before, after = Sample(7, 7 * DT, a0, r0, 0.0), Sample(8, 8 * DT, a1, r1, 0.0)
+        gate = EvidenceGate(lim)
+        gate.offer(before)
+        accepted = gate.offer(after).kind == ACCEPTED
+        assert accepted == (lim.implausible(before, after) is None)

@@ -85,9 +85,15 @@ class EvidenceLimits:
 
     def accel_max_rad_s2(self, alpha_rate_rad_s: float) -> float:
         """Bound on |alpha_ddot| at this |alpha_dot| (see the module docstring)."""
-        return SAFETY * (2.0 * self.length_rate_max_mps / self.length_min_m
-                         * (abs(alpha_rate_rad_s) + self.theta_rate_max_rad_s)
-                         + self.theta_accel_max_rad_s2 + 1.5 * self.n2_max_rad2_s2)
+        slope, floor = self.accel_coefficients
+        return floor + slope * abs(alpha_rate_rad_s)
+
+    @property
+    def accel_coefficients(self) -> tuple[float, float]:
+        """(slope, floor): accel_max_rad_s2(r) = floor + slope |r|."""
+        slope = SAFETY * 2.0 * self.length_rate_max_mps / self.length_min_m
+        return slope, (slope * self.theta_rate_max_rad_s
+                       + SAFETY * (self.theta_accel_max_rad_s2 + 1.5 * self.n2_max_rad2_s2))
 
     def implausible(self, before: Sample, after: Sample) -> str | None:
         """None if the dynamics allow the motion from before to after, else why not."""
@@ -122,6 +128,7 @@ class EvidenceGate:
 
     def __init__(self, limits: EvidenceLimits):
         self.limits = limits
+        self._accel = limits.accel_coefficients
         self.last: Sample | None = None
         self.candidate: Sample | None = None
         self.refused = 0
@@ -140,16 +147,32 @@ class EvidenceGate:
         return self.limits.implausible(before, after)
 
     def offer(self, s: Sample) -> Verdict:
-        if abs(s.time_s - s.step * self.limits.dt_s) > STAMP_TOLERANCE_S:
+        limits = self.limits
+        step, time_s = s[0], s[1]
+        if abs(time_s - step * limits.dt_s) > STAMP_TOLERANCE_S:
             self.refused += 1
-            return Verdict(REFUSED, reason=f"stamp {s.time_s:.6f} s is not the time of step "
-                                           f"{s.step} ({s.step * self.limits.dt_s:.6f} s)")
+            return Verdict(REFUSED, reason=f"stamp {time_s:.6f} s is not the time of step "
+                                           f"{step} ({step * limits.dt_s:.6f} s)")
         last = self.last
         if last is None:
             self.last = s
-            return Verdict(ANCHORED)
-        if s.step == last.step:
-            return Verdict(REPEATED)
+            return _ANCHORED
+        if step == last[0]:
+            return _REPEATED
+        # The common case first, written out (every state of every mission): the next step,
+        # both attached, within the bounds of implausible().
+        if step == last[0] + 1 and s[5] and last[5]:
+            dt = time_s - last[1]
+            r0, r1 = last[3], s[3]
+            slope, floor = self._accel
+            a_max = floor + slope * max(abs(r0), abs(r1))
+            d_rate = r1 - r0
+            miss = s[2] - last[2] - 0.5 * (r0 + r1) * dt
+            if (abs(d_rate) <= a_max * dt + limits.rate_tolerance_rad_s
+                    and abs(miss) <= 0.5 * a_max * dt * dt + limits.alpha_tolerance_rad):
+                self.last = s
+                self.candidate = None
+                return _new_tuple(Verdict, (ACCEPTED, last, ""))
         why = self._follows(last, s)
         if why is None:
             self.last, self.candidate = s, None
@@ -158,7 +181,12 @@ class EvidenceGate:
         if candidate is not None and self._follows(candidate, s) is None:
             self.last, self.candidate = s, None
             self.reanchors += 1
-            return Verdict(ANCHORED)
+            return _ANCHORED
         self.candidate = s
         self.refused += 1
         return Verdict(REFUSED, reason=why)
+
+
+_new_tuple = tuple.__new__
+_ANCHORED = Verdict(ANCHORED)
+_REPEATED = Verdict(REPEATED)

@@ -90,6 +90,10 @@ def state_evidence(m, orbit, frames=(ORBITAL_FRAME,)) -> tuple[Sample, str | Non
         elif abs(amplitude - m.amplitude_estimate_rad) > 1e-9:
             reason = (f"amplitude_estimate_rad {m.amplitude_estimate_rad:.9f} is not "
                       f"{amplitude:.9f} of its alpha and alpha_rate")
-    sample = Sample(m.step, stamp.sec + stamp.nanosec * 1e-9, alpha, rate, amplitude,
-                    m.capsule_attached)
+    # tuple.__new__: what Sample(...) calls, without its Python-level __new__ (every state)
+    sample = _new_tuple(Sample, (m.step, stamp.sec + stamp.nanosec * 1e-9, alpha, rate,
+                                 amplitude, m.capsule_attached))
     return sample, reason
+
+
+_new_tuple = tuple.__new__
