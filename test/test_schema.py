@@ -89,9 +89,10 @@ def test_each_bound_is_accepted_or_refused_as_the_schema_says():
     ("control_rate_hz", 0.0, "control_rate_hz: must be in (0, 10000] Hz, got 0.0"),
     ("lambda_m", 2e6, "lambda_m: must be in [0, 1e6] m, got 2000000.0"),
     ("lambda_m", -1.0, "lambda_m: must be in [0, 1e6] m, got -1.0"),
-    ("time_limit_orbits", 2e5, "time_limit_orbits: must be in (0, 1e5], got 200000.0"),
+    ("time_limit_orbits", 2e3, "time_limit_orbits: must be in (0, 1000], got 2000.0"),
     ("capsule_mass_kg", 1e-4, "capsule_mass_kg: must be in (0.001, 1e6) kg, got 0.0001"),
-    ("orbit_radius_m", 6.0e6, "orbit_radius_m: must be in (6378137, 1e9] m, got 6000000.0"),
+    ("orbit_radius_m", 6.0e6, "orbit_radius_m: must be in (6378137, 1e8] m, got 6000000.0"),
+    ("orbit_radius_m", 1e9, "orbit_radius_m: must be in (6378137, 1e8] m, got 1000000000.0"),
     ("tether_stiffness_n", 2e10, "tether_stiffness_n: must be in (0, 1e10] N, got 20000000000.0"),
     ("eccentricity", 1.0, "eccentricity: must be in [0, 1), got 1.0"),
     ("release_after_librations", 1.5, "release_after_librations: expected a whole number"),
@@ -135,3 +136,60 @@ def test_format_number_is_short_and_exact():
                         (-360.0, "-360"), (2.5e6, "2.5e6")):
         assert schema.format_number(value) == text
         assert float(text) == value
+
+
+# -- the corners of the ranges: physical limits between keys (core.config._check_axial_mode) --
+@pytest.mark.parametrize("changes, key, why", [
+    # a tether too stiff for the full model: strain below 1e-7, LSODA ran out of work (or took
+    # minutes) at these before
+    ({"tether_stiffness_n": 1e10}, "tether_stiffness_n", "too stiff"),
+    ({"tether_stiffness_n": 1e8}, "tether_stiffness_n", "too stiff"),
+    ({"capsule_mass_kg": 0.0011}, "tether_stiffness_n", "too stiff"),
+    ({"tether_stiffness_n": 1e10, "capsule_mass_kg": 0.0011}, "tether_stiffness_n", "too stiff"),
+    ({"orbit_radius_m": 1e8}, "tether_stiffness_n", "too stiff"),  # the tide is 2,000x weaker
+    # too soft: the tidal tension stretches it beyond linear elasticity (7e23 N before)
+    ({"capsule_mass_kg": 999999.0}, "tether_stiffness_n", "too soft"),
+    ({"tether_stiffness_n": 1.0}, "tether_stiffness_n", "too soft"),
+    ({"tether_stiffness_n": 1e-3}, "tether_stiffness_n", "too soft"),
+    # overdamped beyond what a tether is (and what the plant's RK4 integrates)
+    ({"tether_damping_n_s": 1e10}, "tether_damping_n_s", "damping ratio"),
+    ({"tether_damping_n_s": 1e10, "tether_stiffness_n": 1e6}, "tether_damping_n_s",
+     "damping ratio"),
+    # a control period longer than the orbit (185 orbits within a 10-orbit limit before)
+    ({"control_rate_hz": 1e-6}, "control_rate_hz", "100 samples per orbit"),
+    ({"control_rate_hz": 0.01}, "control_rate_hz", "100 samples per orbit"),
+])
+def test_the_corners_of_the_ranges_are_refused_by_their_physical_limit(changes, key, why):
+    for name, value in changes.items():  # each value alone is within its range
+        schema.check(name, value)
+    with pytest.raises(ValueError, match=f"^{key}: ") as exc:
+        MissionConfig(**changes)
+    assert why in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_the_tethers_limits_are_the_full_models_only_and_hold_at_their_edges():
+    # the reduced model has no tether stiffness: the same values are fine there
+    MissionConfig(model="reduced", tether_stiffness_n=1e10, capsule_mass_kg=0.0011,
+                  tether_damping_n_s=1e10)
+    base = MissionConfig()
+    tide = 3.0 * base.orbit.mean_motion_rad_s**2 * base.capsule_mass_kg * base.initial_length_m
+    MissionConfig(tether_stiffness_n=tide / 1.01e-7)  # just inside the floor
+    with pytest.raises(ValueError, match="^tether_stiffness_n: too stiff"):
+        MissionConfig(tether_stiffness_n=tide / 0.99e-7)
+    soft = {"tether_damping_n_s": 0.0}  # (1e4 N s would overdamp a tether this soft)
+    MissionConfig(tether_stiffness_n=tide / 0.099, **soft)  # just inside the ceiling
+    with pytest.raises(ValueError, match="^tether_stiffness_n: too soft"):
+        MissionConfig(tether_stiffness_n=tide / 0.101, **soft)
+    # with a deployment the strain floor and damping ratio are at the starting length
+    with pytest.raises(ValueError, match="^tether_stiffness_n: too stiff"):
+        MissionConfig(deployment="static", deploy_start_length_m=100.0,
+                      tether_stiffness_n=1e5)
+    # the shipped configs and the studies' tethers are within all of them
+    for ea, c in ((5e3, 1e4), (2e5, 1e4), (19635.0, 1e3), (19635.0, 1e5), (2e6, 1e6)):
+        MissionConfig(tether_stiffness_n=ea, tether_damping_n_s=c)
+
+
+def test_coerce_refuses_an_integer_beyond_any_float_by_name():
+    """A YAML integer of 400 digits raised OverflowError (a traceback) from float()."""
+    with pytest.raises(ValueError, match="^lambda_m: must be finite"):
+        config.coerce("lambda_m", 10**400)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from . import schema
-from .constants import EARTH_RADIUS_M
+from .constants import EARTH_RADIUS_M, MU_EARTH_M3_S2
 from .models import Tether
 from .orbit import KeplerOrbit
 from .schema import DEPLOYMENTS, MODELS  # noqa: F401 - re-exported: the allowed values
@@ -97,6 +97,14 @@ class MissionConfig:
                "within [reel_length_min_m, reel_length_max_m]")
         _check(self.initial_length_m < 0.1 * self.orbit_radius_m, "initial_length_m",
                self.initial_length_m, "much shorter than the orbit radius (< 10 percent)")
+        period_s = 2.0 * math.pi * math.sqrt(self.orbit_radius_m**3 / MU_EARTH_M3_S2)
+        _check(self.control_rate_hz * period_s >= CONTROL_SAMPLES_PER_ORBIT_MIN,
+               "control_rate_hz", self.control_rate_hz,
+               f">= {CONTROL_SAMPLES_PER_ORBIT_MIN / period_s:.3g} Hz for this orbit (at least "
+               f"{CONTROL_SAMPLES_PER_ORBIT_MIN} samples per orbit: a libration lasts about "
+               "0.6 orbit)")
+        if self.model == "full":
+            _check_axial_mode(self)
 
     # -- SI views for the physics ----------------------------------------------------------
     @property
@@ -129,6 +137,54 @@ class MissionConfig:
 def _check(ok: bool, key: str, value, rule: str) -> None:
     if not ok:
         raise ValueError(f"{key}: must be {rule}, got {value}")
+
+
+# -- the full model's tether: physical limits of its axial mode ------------------------------
+# In the full model the tether is a spring EA / l with a dashpot C / l on the capsule's mass m;
+# on the vertical it carries the tidal tension 3 n^2 m l, its static strain is 3 n^2 m l / EA,
+# its axial mode has omega^2 = EA / (m l) (omega / n = sqrt(3 / strain)) and the damping ratio
+# C / (2 sqrt(EA m l)). Three limits keep the model physical and its integrators finite and
+# prompt (simulate's LSODA, the plant's fixed-step RK4); each value alone is within its range.
+STRAIN_MAX = 0.1  # linear elasticity ends well before: tether fibres break at 3-4 % strain
+STRAIN_MIN = 1e-7  # stiffer: inextensible to the integrators' resolution (1e-9 of the length)
+DAMPING_RATIO_MAX = 2.0  # fibre tethers ring (ratio << 1); the plant's RK4 is stable to ~2.8
+CONTROL_SAMPLES_PER_ORBIT_MIN = 100  # the sampled swing law must resolve the libration
+
+
+def _check_axial_mode(cfg: MissionConfig) -> None:
+    """The three limits above (model 'full'), each refused naming the key that sets it.
+
+    The strain's ceiling is taken where the tension is largest (the longest working length,
+    initial_length_m, and the perigee's tidal gradient), its floor and the damping ratio where
+    the mode is fastest (the length the mission starts at: deploy_start_length_m with a
+    deployment, and the mean motion, by which the orbits' time is counted)."""
+    ea, c, m = cfg.tether_stiffness_n, cfg.tether_damping_n_s, cfg.capsule_mass_kg
+    a, e = cfg.orbit_radius_m, cfg.eccentricity
+    n2_mean = MU_EARTH_M3_S2 / a**3
+    n2_perigee = MU_EARTH_M3_S2 / (a * (1.0 - e)) ** 3
+    start = cfg.deploy_start_length_m if cfg.deployment != "none" else cfg.initial_length_m
+    strain_max = 3.0 * n2_perigee * m * cfg.initial_length_m / ea
+    if strain_max > STRAIN_MAX:
+        raise ValueError(
+            f"tether_stiffness_n: too soft for capsule_mass_kg {m:g} on "
+            f"initial_length_m {cfg.initial_length_m:g}: the tidal tension stretches the tether "
+            f"by {strain_max:.3g} (3 n^2 m l / EA at perigee), more than {STRAIN_MAX:g} "
+            f"(the model is linearly elastic; tether fibres break at 3-4 %), got {ea:g}")
+    strain_min = 3.0 * n2_mean * m * start / ea
+    if strain_min < STRAIN_MIN:
+        raise ValueError(
+            f"tether_stiffness_n: too stiff for the full model with capsule_mass_kg {m:g} at "
+            f"length {start:g} m: the tidal strain 3 n^2 m l / EA is {strain_min:.3g}, below "
+            f"{STRAIN_MIN:g} (inextensible to the integrators' resolution; its axial mode "
+            f"{math.sqrt(3.0 / strain_min):.3g} times faster than the orbit): use model "
+            f"reduced, or a softer tether or heavier capsule, got {ea:g}")
+    ratio = c / (2.0 * math.sqrt(ea * m * start))
+    if ratio > DAMPING_RATIO_MAX:
+        raise ValueError(
+            f"tether_damping_n_s: the tether's axial damping ratio C / (2 sqrt(EA m l)) is "
+            f"{ratio:.3g} at length {start:g} m with tether_stiffness_n {ea:g} and "
+            f"capsule_mass_kg {m:g}, more than {DAMPING_RATIO_MAX:g} (fibre tethers are "
+            f"underdamped; the plant's fixed-step integrator is stable to about 2.8), got {c:g}")
 
 
 KEYS = tuple(f.name for f in fields(MissionConfig))

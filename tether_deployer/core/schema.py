@@ -103,6 +103,9 @@ class Param:
             number = float(raw)
         except (TypeError, ValueError):
             raise ValueError(f"{self.name}: expected a number, got {raw!r}") from None
+        except OverflowError:  # an integer beyond any float (a YAML 1000...0 of 400 digits)
+            raise ValueError(f"{self.name}: must be finite, got an integer too large for a "
+                             "float") from None
         if self.kind == "int":
             if not (math.isfinite(number) and number == int(number)):
                 raise ValueError(f"{self.name}: expected a whole number, got {raw!r}")
@@ -158,8 +161,11 @@ PARAMETERS: tuple[Param, ...] = (
             "also arm the release after this many complete librations; 0 = on the amplitude "
             "only (must be 0 with a deployment)"),
     _number("capsule_mass_kg", _F, "kg", 6.0, "(0.001, 1e6)", True, "capsule mass"),
-    _number("orbit_radius_m", _F, "m", 6645.0e3, f"({EARTH_RADIUS_M!r}, 1e9]", True,
-            "semi-major axis of the mother satellite's orbit (above Earth's equatorial radius)"),
+    # 1e8 m: the libration is driven by the Earth's tidal gradient; the Moon's (3.84e8 m away)
+    # is 5e-4 of it at 1e8 m but 6 % at 1e9 m, and the model has no Moon.
+    _number("orbit_radius_m", _F, "m", 6645.0e3, f"({EARTH_RADIUS_M!r}, 1e8]", True,
+            "semi-major axis of the mother satellite's orbit (above Earth's equatorial radius; "
+            "up to 1e8 m, where the Moon's tidal gradient is still 5e-4 of the Earth's)"),
     _number("eccentricity", _F, "1", 0.0, "[0, 1)", True,
             "eccentricity of the mother satellite's orbit (its perigee must clear the Earth)"),
     _number("initial_true_anomaly_deg", _F, "deg", 0.0, "[-360, 360]", True,
@@ -180,8 +186,11 @@ PARAMETERS: tuple[Param, ...] = (
     _number("control_rate_hz", _F, "Hz", 10.0, "(0, 10000]", True,
             "control rate: plant step and controller period are 1 / control_rate_hz of "
             "simulated time"),
-    _number("time_limit_orbits", _F, "1", 10.0, "(0, 1e5]", True,
-            "give up after this many orbits without release"),
+    # 1000: the model has no drag; at the default 267 km a satellite lasts weeks, and 1000
+    # orbits are two months there (a mission pumps for a few orbits, a deployment for tens).
+    _number("time_limit_orbits", _F, "1", 10.0, "(0, 1000]", True,
+            "give up after this many orbits without release (the model has no drag: 1000 "
+            "orbits are two months in a low orbit)"),
     _choice("deployment", "none", DEPLOYMENTS,
             "deployment before the final phase: none, static, or dynamic (YES2-like: the "
             "static law to stage 1, then payout against the brake)"),
