@@ -374,7 +374,10 @@ class ControllerNode(GuardedLifecycleNode):
         self._command_pub.publish(c)
         self._last_command_wall = time.monotonic()
         self.published["command"] += 1
-        if self._array_pub is not None:
+        # A velocity command cannot be a friction brake, and 0 would stop the joint mid-payout:
+        # nodes.params.check_ros2_control refuses the ros2_control output with deployment
+        # 'dynamic' (the only source of MODE_BRAKE) at start, so MODE_BRAKE never goes out here.
+        if self._array_pub is not None and c.mode != MODE_BRAKE:
             self._array.data[0] = c.reel_rate_mps
             self._array_pub.publish(self._array)
             self.published["ros2_control"] += 1

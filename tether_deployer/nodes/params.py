@@ -161,6 +161,7 @@ class ParameterSet:
         if "time_mode" in values and values["time_mode"] not in TIME_MODES:
             raise ValueError(f"time_mode: must be one of {', '.join(TIME_MODES)}, "
                              f"got {values['time_mode']!r}")
+        check_ros2_control(values)
         if self.extra_check is not None:
             self.extra_check(values)
 
@@ -211,3 +212,14 @@ def mission_overrides(cfg: MissionConfig, keys: Iterable[str]) -> list[Parameter
     """parameter_overrides for a node from a MissionConfig (for nodes built in-process), each
     in its key's type (MissionConfig(lambda_m=600) holds an int)."""
     return [Parameter(k, value=schema.coerce(k, getattr(cfg, k))) for k in keys]
+
+
+def check_ros2_control(values: dict) -> None:
+    """The ros2_control output is a velocity command; a dynamic deployment's brake stage
+    (MODE_BRAKE: the motor idle, the tether paying out against a friction force) has none, and
+    0 would stop a velocity joint mid-payout: the combination is refused by name."""
+    if values.get("ros2_control_controller_name") and values.get("deployment") == "dynamic":
+        raise ValueError("ros2_control_controller_name: the ros2_control output is a velocity "
+                         "command, and deployment 'dynamic' pays out against a friction brake "
+                         "(MODE_BRAKE), which a velocity joint cannot do: use deployment "
+                         "'static' or 'none' with ros2_control, or leave the name empty")
