@@ -12,7 +12,13 @@ Commands:
   replay     publish a bag's state stream again, on its timing (--rate X)
   bag        bag recover DIR: complete a bag whose recorder was killed
 
-Bad input gives one line on stderr naming what is wrong, and exit status 2.
+Exit status: 0 done; 2 bad input (one line on stderr naming what is wrong, before any work:
+a value, a file, an output folder that cannot be written); 1 the run failed on good input (one
+line: e.g. `simulate: config X: integrator failed at t = ... s (...)`); 130 interrupted.
+
+Config files are ROS 2 parameter files: the mission keys (core.schema) under `/**`, and the
+nodes' own keys there or in a node's section (`controller:`); `mission` passes those to the
+nodes it builds, `simulate` and `sweep` ignore them (unknown keys are refused by name).
 """
 
 from __future__ import annotations
@@ -20,9 +26,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+from pathlib import Path
 
 EXIT_BAD_INPUT = 2
+EXIT_RUN_FAILED = 1
+
+
+class RunFailed(Exception):
+    """A run that failed on valid input (exit status EXIT_RUN_FAILED); the message is one line."""
 
 
 def _finite(name: str):
@@ -80,26 +93,96 @@ def _print_summary(summary: dict) -> None:
             print(f"  {key}: {summary[key]}")
 
 
+def check_output_dir(path: str, option: str, *, empty: bool = False) -> Path:
+    """The output folder of a command, checked before any work: raise ValueError naming option
+    and path if it is empty, an existing file, under a file, or cannot be created or written.
+    empty: it must not exist or be an empty folder (a bag). Leaves nothing behind: a missing
+    folder is created and removed again (the command creates it when it writes)."""
+    if not path or not path.strip():
+        raise ValueError(f"{option}: empty path")
+    p = Path(path)
+    try:
+        if p.exists():
+            if not p.is_dir():
+                raise ValueError(f"{option} {path}: exists and is not a folder")
+            if empty and any(p.iterdir()):
+                raise ValueError(f"{option} {path}: exists and is not empty (not overwriting)")
+            import tempfile
+
+            fd, probe = tempfile.mkstemp(prefix=".tether-deployer-", dir=p)
+            os.close(fd)
+            os.unlink(probe)
+            return p
+        missing = []
+        parent = p
+        while not parent.exists():
+            if parent.is_symlink():
+                raise ValueError(f"{option} {path}: {parent} is a broken symbolic link")
+            missing.append(parent)
+            parent = parent.parent
+        if not parent.is_dir():
+            raise ValueError(f"{option} {path}: {parent} is a file, not a folder")
+        made = []
+        try:
+            for folder in reversed(missing):
+                folder.mkdir()
+                made.append(folder)
+        finally:
+            for folder in reversed(made):
+                folder.rmdir()
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: cannot be written ({exc.strerror or exc})") from None
+    return p
+
+
+def _node_keys() -> dict:
+    """The nodes' own keys (nodes.params: imports the nodes, so rclpy; only when a file has
+    keys that are not mission keys)."""
+    try:
+        from .nodes.params import node_parameter_keys
+    except ImportError as exc:
+        raise ValueError(f"the file has node-level keys, which need the ROS 2 nodes to be "
+                         f"recognised ({exc})") from None
+    return node_parameter_keys()
+
+
 def _load_config(args):
+    """(MissionConfig, {node: node-level raw values}) from --config, --set and --model."""
     from .core import config
 
     overrides = dict(config.parse_set(item) for item in args.set)
     if args.model:
         overrides["model"] = args.model
     if args.config:
-        return config.load(args.config, overrides)
-    return config.from_mapping(overrides)
+        return config.load_file(args.config, overrides, node_keys=_node_keys)
+    return config.from_mapping(overrides), {}
+
+
+def _config_name(args) -> str:
+    """The config as the command line gave it, for messages."""
+    parts = [args.config or "defaults"] + [f"--set {item}" for item in args.set]
+    if args.model:
+        parts.append(f"--model {args.model}")
+    return " ".join(parts)
 
 
 def cmd_perigee(args) -> int:
+    from .core import schema
+    from .core.constants import EARTH_RADIUS_M
     from .core.perigee import free_libration_release
 
     if not 0.0 < args.amplitude_deg < 90.0:
         raise ValueError(f"--amplitude-deg: must be in (0, 90), got {args.amplitude_deg}")
-    if args.length_m <= 0.0:
-        raise ValueError(f"--length-m: must be > 0, got {args.length_m}")
-    if args.orbit_radius_m <= 0.0:
-        raise ValueError(f"--orbit-radius-m: must be > 0, got {args.orbit_radius_m}")
+    radius = schema.BY_NAME["orbit_radius_m"]
+    try:
+        radius.check(args.orbit_radius_m)
+    except ValueError:
+        raise ValueError(f"--orbit-radius-m: must be {radius.rule_text()} (above the Earth), "
+                         f"got {args.orbit_radius_m}") from None
+    longest = min(0.1 * args.orbit_radius_m, args.orbit_radius_m - EARTH_RADIUS_M)
+    if not 0.0 < args.length_m < longest:
+        raise ValueError(f"--length-m: must be > 0 and below {longest:g} m (10 percent of the "
+                         f"orbit radius, the capsule above the Earth), got {args.length_m}")
     out = free_libration_release(args.length_m, math.radians(args.amplitude_deg),
                                  args.orbit_radius_m)
     result = {
@@ -125,22 +208,91 @@ def _emit_summary(args, summary: dict) -> int:
     return 0
 
 
-def cmd_simulate(args) -> int:
+def run_simulate(cfg, name: str, command: str = "simulate"):
+    """core.simulate.simulate(cfg), its integrator's failure as RunFailed in one line naming the
+    config and the integrator's own warning (scipy's, e.g. 'lsoda: Excess work done on this
+    call'); warnings of a run that succeeds go to stderr one line each."""
+    import warnings
+
     from .core.simulate import simulate
 
-    return _emit_summary(args, simulate(_load_config(args)).summary())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            result = simulate(cfg)
+        except RuntimeError as exc:
+            said = [" ".join(str(w.message).split()).rstrip(".") for w in caught]
+            why = f" ({'; '.join(dict.fromkeys(said))})" if said else ""
+            raise RunFailed(f"{command}: config {name}: {exc}{why}") from None
+    for text in dict.fromkeys(" ".join(str(w.message).split()) for w in caught):
+        print(f"tether-deployer: warning: {command}: {text}", file=sys.stderr)
+    return result
+
+
+def cmd_simulate(args) -> int:
+    cfg, _node_values = _load_config(args)  # the nodes' own keys: not the physics core's
+    return _emit_summary(args, run_simulate(cfg, _config_name(args)).summary())
+
+
+# Node-level keys `mission` does not take from a file: it sets them for its nodes in one process.
+MISSION_SETS = {("plant", "lockstep_wait_subscribers"): "set by the mission command for the "
+                                                        "nodes it runs in one process",
+                ("recorder", "bag"): "give --bag", ("recorder", "storage"): "give --storage"}
+# Keys that go to run_mission as one value for every node that declares them.
+MISSION_SHARED = ("time_mode", "speedup", "ros2_control_controller_name")
+
+
+def mission_arguments(cfg, node_values: dict, bag: bool) -> dict:
+    """run_mission's (run_recorded_mission's with bag) keyword arguments from a file's
+    node-level keys, each checked as its node would (type, range, time_mode, the ros2_control
+    and brake rule), before any node starts. ValueError naming node and key."""
+    from .nodes import params
+
+    specs = params.node_specs()
+    values = {node: params.check_node_parameters(node, v, specs[node])
+              for node, v in node_values.items()}
+    for (node, key), why in MISSION_SETS.items():
+        if key in values.get(node, {}):
+            raise ValueError(f"{node}: {key}: not taken from a file by `mission` ({why})")
+    for node in ("controller", "release_logic"):
+        if values.get(node, {}).get("autostart") is False:
+            raise ValueError(f"{node}: autostart: false needs an operator to configure and "
+                             "activate the node; `mission` runs its nodes by itself (use ros2 "
+                             "launch for that)")
+    kwargs: dict = {}
+    for key in MISSION_SHARED:
+        given = {node: v.pop(key) for node, v in values.items() if key in v}
+        if len(set(given.values())) > 1:
+            raise ValueError(f"{key}: the nodes must agree, got "
+                             + ", ".join(f"{node} {v!r}" for node, v in given.items()))
+        if given:
+            kwargs[key] = next(iter(given.values()))
+    params.check_ros2_control({**cfg.as_dict(), **kwargs})
+    recorder = values.pop("recorder", {})
+    if bag:
+        kwargs.update(recorder)  # flush_interval_s, writer_process
+    for node, name in (("plant", "plant_parameters"), ("controller", "controller_parameters"),
+                       ("release_logic", "release_parameters")):
+        if values.get(node):
+            kwargs[name] = values[node]
+    return kwargs
 
 
 def cmd_mission(args) -> int:
     from .progress import Progress
 
-    cfg = _load_config(args)
+    cfg, node_values = _load_config(args)
+    try:
+        kwargs = mission_arguments(cfg, node_values, args.bag is not None)
+    except ValueError as exc:
+        raise ValueError(f"{args.config}: {exc}" if args.config else str(exc)) from None
+    if args.bag is not None:
+        check_output_dir(args.bag, "--bag", empty=True)
     with Progress(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as bar:
-        kwargs = {}
         if bar.enabled:  # by simulated time against the time limit
             kwargs["record_callback"] = lambda m: bar.update(m.header.stamp.sec
                                                              + 1e-9 * m.header.stamp.nanosec)
-        if args.bag:
+        if args.bag is not None:
             from .nodes.recorder import run_recorded_mission
 
             summary = run_recorded_mission(cfg, args.bag, args.storage, **kwargs)
@@ -158,13 +310,11 @@ def cmd_report(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from pathlib import Path
-
     from .bag.mission import mission_result
     from .reports.reproduce import mission_figures
 
+    out = check_output_dir(args.out, "--out")
     result, _extras = mission_result(args.bag)
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for path in mission_figures({f"{result.model} model, bag {Path(args.bag).name}": result},
                                 out):
@@ -174,9 +324,10 @@ def cmd_plot(args) -> int:
 
 def cmd_replay(args) -> int:
     from .bag.reader import Bag
-    from .nodes.replay import replay
+    from .nodes.replay import check_rate, replay
     from .progress import Progress
 
+    check_rate(args.rate)
     with Bag(args.bag) as bag:
         duration = (bag.end_ns - bag.start_ns) * 1e-9
     with Progress(duration, "replay") as bar:
@@ -199,6 +350,7 @@ def cmd_bag(args) -> int:
 
 
 def cmd_study(args) -> int:
+    check_output_dir(args.out, "--out")
     from .reports.studies import run_studies
 
     print(run_studies(args.out))
@@ -206,6 +358,7 @@ def cmd_study(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    check_output_dir(args.out, "--out")
     from .progress import Progress
     from .reports.reproduce import REPRODUCE_STAGES, reproduce
 
@@ -218,8 +371,13 @@ def cmd_reproduce(args) -> int:
 def cmd_sweep(args) -> int:
     from .reports.sweep import parse_vary, sweep
 
-    cfg = _load_config(args)
-    result = sweep(cfg, [parse_vary(item, cfg) for item in args.vary], args.out, args.model)
+    cfg, _node_values = _load_config(args)
+    varies = [parse_vary(item, cfg) for item in args.vary]
+    check_output_dir(args.out, "--out")
+    try:
+        result = sweep(cfg, varies, args.out, args.model)
+    except RuntimeError as exc:  # the full model's integrator (in a worker process)
+        raise RunFailed(f"sweep: config {_config_name(args)}: {exc}") from None
     if args.json:
         print(json.dumps(to_json(result), indent=2))
     else:
@@ -322,8 +480,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except ValueError as exc:
-        print(f"tether-deployer: error: {exc}", file=sys.stderr)
+        print(f"tether-deployer: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except RunFailed as exc:
+        print(f"tether-deployer: error: {exc}", file=sys.stderr)
+        return EXIT_RUN_FAILED
     except KeyboardInterrupt:
         return 130
 

@@ -6,6 +6,15 @@ mapping is accepted too. Every value is checked here: each key alone against cor
 finite, range), then the rules between keys; a bad one raises ValueError naming its key.
 Angles are in degrees only where the key says so (people write these files); everything the
 config hands to the physics is converted to SI.
+
+A file may also hold the nodes' own keys (time_mode, ros2_control_controller_name, ...): under
+`/**` (every node that declares the key takes it) or in a node's section (`controller:` or
+`/controller:`, with its `ros__parameters`), as ROS 2 reads them. Which keys the nodes declare
+is the nodes' knowledge (nodes.params.node_parameter_keys); this module, ROS-free, takes it as
+an argument. Mission keys belong under `/**` (or a flat file): the command line and every node
+must agree on them. Files are read with a YAML loader that refuses anchors and aliases and
+nesting deeper than MAX_DEPTH (parameter files are flat maps; an alias bomb of a few hundred
+bytes expands to gigabytes), and files over MAX_FILE_BYTES.
 """
 
 from __future__ import annotations
@@ -216,7 +225,9 @@ def from_mapping(values: dict, base: MissionConfig | None = None) -> MissionConf
 
 
 def parameters_section(document) -> dict:
-    """The flat parameter mapping of a ROS 2 parameter file, or of a flat file."""
+    """The flat parameter mapping of a ROS 2 parameter file (every section's ros__parameters,
+    merged), or of a flat file. (What the mission keys of config/*.yaml are; load() reads a file
+    by its sections.)"""
     if not isinstance(document, dict):
         raise ValueError("expected a mapping of parameters at the top level")
     sections = [v["ros__parameters"] for v in document.values()
@@ -229,20 +240,175 @@ def parameters_section(document) -> dict:
     return merged
 
 
-def load(path: str | Path, overrides: dict | None = None) -> MissionConfig:
-    """Read a config file; errors name the file and the key."""
+# -- parameter files ---------------------------------------------------------------------------
+MAX_FILE_BYTES = 1 << 20  # a parameter file is a few kB
+MAX_DEPTH = 8  # file, section, ros__parameters, value: 4 levels; nested names take a few more
+EVERY_NODE = "/**"
+
+
+def _loader():
+    import yaml
+
+    class ParameterFileLoader(yaml.SafeLoader):
+        """yaml's SafeLoader without anchors, aliases (and so merge keys) and deep nesting."""
+
+        depth = 0
+
+        def compose_node(self, parent, index):
+            event = self.peek_event()
+            if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+                raise yaml.composer.ComposerError(
+                    None, None, "anchors and aliases are not allowed in a parameter file",
+                    event.start_mark)
+            self.depth += 1
+            try:
+                if self.depth > MAX_DEPTH:
+                    raise yaml.composer.ComposerError(
+                        None, None, f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
+                return super().compose_node(parent, index)
+            finally:
+                self.depth -= 1
+
+    return ParameterFileLoader
+
+
+def read_document(path: str | Path):
+    """A parameter file's YAML document; ValueError naming the file if it cannot be read, is
+    not UTF-8, too large, not YAML, or uses anchors, aliases or deep nesting."""
     import yaml
 
     path = Path(path)
     try:
-        document = yaml.safe_load(path.read_text())
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ValueError(f"{path}: {size:,} bytes, more than a parameter file's "
+                             f"{MAX_FILE_BYTES:,}")
+        data = path.read_bytes()
     except OSError as exc:
         raise ValueError(f"{path}: cannot read config ({exc.strerror or exc})") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: not valid YAML ({exc.__class__.__name__})") from None
     try:
-        values = dict(parameters_section(document))
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+                         f"{exc.start})") from None
+    try:
+        return yaml.load(text, Loader=_loader())
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f", line {mark.line + 1} column {mark.column + 1}" if mark else ""
+        raise ValueError(f"{path}: not valid YAML ({exc.problem or exc.context}{where})"
+                         ) from None
+    except (yaml.YAMLError, ValueError, RecursionError) as exc:
+        # ValueError: e.g. an integer of more digits than Python converts
+        raise ValueError(f"{path}: not valid YAML ({exc.__class__.__name__}: "
+                         f"{str(exc).splitlines()[0] if str(exc) else ''})") from None
+
+
+def _flatten(values: dict, prefix: str = "") -> dict:
+    """ROS 2's nested parameter names ({a: {b: 1}} is a.b), flat."""
+    out = {}
+    for key, value in values.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(_flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def parameter_sections(document) -> dict[str, dict]:
+    """{section name: its parameters (flat)} of a ROS 2 parameter file, or {EVERY_NODE: the
+    mapping} of a flat file."""
+    if not isinstance(document, dict):
+        raise ValueError("expected a mapping of parameters at the top level")
+    if not any(isinstance(v, dict) and "ros__parameters" in v for v in document.values()):
+        return {EVERY_NODE: _flatten(document)}
+    sections = {}
+    for name, section in document.items():
+        if not (isinstance(section, dict) and set(section) == {"ros__parameters"}
+                and isinstance(section["ros__parameters"], dict)):
+            raise ValueError(f"{name}: not a node section (at the top level a ROS 2 parameter "
+                             "file holds NODE: {ros__parameters: {...}} only)")
+        sections[str(name)] = _flatten(section["ros__parameters"])
+    return sections
+
+
+def section_node(name: str) -> str | None:
+    """The node a section is for ('controller', '/controller', '/ns/controller',
+    '/**/controller'), or None for every node ('/**', '*', '/ns/*')."""
+    last = name.strip().strip("/").split("/")[-1]
+    return None if last in ("**", "*", "") else last
+
+
+def split_parameters(sections: dict[str, dict], node_keys=None) -> tuple[dict, dict[str, dict]]:
+    """(the mission keys' raw values, {node: the node-level keys' raw values it takes}).
+
+    node_keys: {node name: the keys it declares that are not mission keys}, or a function
+    returning it, called only if a section or a key needs it (nodes.params.node_parameter_keys;
+    None: the file may hold mission keys only). Node sections override `/**`. Raises ValueError
+    naming the section or key: an unknown key, a node that does not exist, a mission key in a
+    node's section, a node-level key in a section of a node that does not declare it."""
+    known_nodes: dict | None = None
+
+    def nodes() -> dict:
+        nonlocal known_nodes
+        if known_nodes is None:
+            known_nodes = dict((node_keys() if callable(node_keys) else node_keys) or {})
+        return known_nodes
+
+    mission: dict = {}
+    common: dict[str, dict] = {}
+    own: dict[str, dict] = {}
+    for name, values in sections.items():
+        node = section_node(name)
+        if node is not None and node not in nodes():
+            raise ValueError(f"section {name!r}: no node {node!r} takes parameters from this "
+                             f"file (nodes: {', '.join(nodes()) or 'none known'}; {EVERY_NODE} "
+                             "for all)")
+        for key, value in values.items():
+            key = str(key)
+            if key in schema.BY_NAME:
+                if node is not None:
+                    raise ValueError(f"{name}: {key}: a mission key: put it under {EVERY_NODE} "
+                                     "(the command line and every node must agree on it)")
+                mission[key] = value
+                continue
+            if node is None:
+                takers = [n for n, keys in nodes().items() if key in keys]
+                if not takers and not nodes():
+                    schema.coerce(key, value)  # "KEY: unknown parameter (known: ...)"
+                if not takers:
+                    raise ValueError(f"{key}: unknown parameter (neither a mission key, see "
+                                     "python -m tether_deployer.core.schema, nor a key of the "
+                                     f"nodes {', '.join(nodes())})")
+                for n in takers:
+                    common.setdefault(n, {})[key] = value
+            elif key in nodes()[node]:
+                own.setdefault(node, {})[key] = value
+            else:
+                raise ValueError(f"{name}: {key}: not a parameter of the {node} node (its own: "
+                                 f"{', '.join(sorted(nodes()[node]))}; mission keys go under "
+                                 f"{EVERY_NODE})")
+    per_node = {n: {**common.get(n, {}), **own.get(n, {})} for n in {*common, *own}}
+    return mission, per_node
+
+
+def load_file(path: str | Path, overrides: dict | None = None, node_keys=None
+              ) -> tuple[MissionConfig, dict[str, dict]]:
+    """A config file's MissionConfig (overrides: more raw values over the file's) and the node
+    keys' raw values per node (split_parameters; node_keys as there). Errors name the file and
+    the key."""
+    path = Path(path)
+    document = read_document(path)
+    try:
+        values, per_node = split_parameters(parameter_sections(document), node_keys)
         values.update(overrides or {})
-        return from_mapping(values)
+        return from_mapping(values), per_node
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
+
+
+def load(path: str | Path, overrides: dict | None = None, node_keys=None) -> MissionConfig:
+    """Read a config file; errors name the file and the key. node_keys: see split_parameters
+    (None: mission keys only)."""
+    return load_file(path, overrides, node_keys)[0]

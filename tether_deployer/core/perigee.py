@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constants import EARTH_RADIUS_M, MU_EARTH_M3_S2
+from .schema import BY_NAME
 
 
 def paper_delta_h_m(r_a: float, v_a: float, r0: float, mu: float = MU_EARTH_M3_S2) -> float:
@@ -107,12 +108,18 @@ def free_libration_release(length_m: float, amplitude_rad: float, orbit_radius_m
 
     From the energy integral, alpha'^2 = nu^2 sin^2(alpha_m) at alpha = 0 (alpha' > 0 there).
     """
-    if not (math.isfinite(length_m) and 0.0 < length_m < orbit_radius_m):
-        raise ValueError(f"length_m must be in (0, orbit_radius_m), got {length_m}")
+    # the mission's own ranges (core.schema, MissionConfig): the orbit above the Earth and
+    # within the Earth's two-body field, the tether much shorter than the orbit radius
+    radius = BY_NAME["orbit_radius_m"]
+    if not (math.isfinite(orbit_radius_m) and radius.low < orbit_radius_m <= radius.high):
+        raise ValueError(f"orbit_radius_m must be in {radius.range_text()} m, got "
+                         f"{orbit_radius_m}")
+    longest = min(0.1 * orbit_radius_m, orbit_radius_m - EARTH_RADIUS_M)
+    if not (math.isfinite(length_m) and 0.0 < length_m < longest):
+        raise ValueError(f"length_m must be in (0, {longest:g}) m (10 percent of orbit_radius_m, "
+                         f"the capsule above the Earth), got {length_m}")
     if not (math.isfinite(amplitude_rad) and 0.0 <= amplitude_rad < math.pi / 2):
         raise ValueError(f"amplitude must be in [0, 90) deg, got {math.degrees(amplitude_rad)}")
-    if not (math.isfinite(orbit_radius_m) and orbit_radius_m > 0.0):
-        raise ValueError(f"orbit_radius_m must be finite and > 0, got {orbit_radius_m}")
     omega = math.sqrt(mu / orbit_radius_m**3)
     alpha_prime = math.sqrt(3.0) * math.sin(amplitude_rad)
     return release_outcome(orbit_radius_m, 0.0, omega, 0.0, alpha_prime * omega, length_m, 0.0, mu)

@@ -223,3 +223,73 @@ def check_ros2_control(values: dict) -> None:
                          "command, and deployment 'dynamic' pays out against a friction brake "
                          "(MODE_BRAKE), which a velocity joint cannot do: use deployment "
                          "'static' or 'none' with ros2_control, or leave the name empty")
+
+
+# -- the nodes' keys in parameter files --------------------------------------------------------
+#: The nodes that read the mission's parameter file: (module, specs function, node class).
+NODE_MODULES = (("plant", "plant_specs", "PlantNode"),
+                ("controller", "controller_specs", "ControllerNode"),
+                ("release_logic", "release_specs", "ReleaseLogicNode"),
+                ("recorder", "recorder_specs", "RecorderNode"))
+
+
+def node_specs() -> dict[str, dict]:
+    """{node name: its ParameterSet specs}, from each node module's *_specs() (imported here)."""
+    import importlib
+
+    out = {}
+    for module_name, specs_name, class_name in NODE_MODULES:
+        module = importlib.import_module(f"{__package__}.{module_name}")
+        out[getattr(module, class_name).NODE_NAME] = getattr(module, specs_name)()
+    return out
+
+
+def node_parameter_keys() -> dict[str, frozenset]:
+    """{node name: the keys it declares that are not mission keys} (core.config.split_parameters
+    takes it to place a file's node-level keys)."""
+    return {node: frozenset(k for k in specs if k not in MISSION_SPECS)
+            for node, specs in node_specs().items()}
+
+
+def check_node_parameters(node: str, values: dict, specs: dict | None = None) -> dict:
+    """A node's node-level values from a parameter file, each in its declared type (an integer
+    for a float taken as that float) and within its descriptor's range, as the node would take
+    them: raise ValueError 'NODE: KEY: ...' where the node would refuse one with an rclpy
+    exception. Returns the converted values."""
+    specs = node_specs()[node] if specs is None else specs
+    out = {}
+    for key, value in values.items():
+        if key not in specs:
+            raise ValueError(f"{node}: {key}: not a parameter of the {node} node")
+        default, _desc, bounds, _ro = specs[key]
+        if isinstance(value, str) and isinstance(default, (int, float)) and not isinstance(
+                default, bool):
+            # PyYAML reads 1e9 (no dot) as a string, ROS 2's parser as the number it means
+            try:
+                value = int(value) if isinstance(default, int) else float(value)
+            except ValueError:
+                raise ValueError(f"{node}: {key}: expected a number, got {value!r}") from None
+        if isinstance(default, bool) or isinstance(default, str):
+            if type(value) is not type(default):
+                raise ValueError(f"{node}: {key}: expected a {type(default).__name__}, got "
+                                 f"{value!r}")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{node}: {key}: expected a number, got {value!r}")
+        elif isinstance(default, int) and not isinstance(value, int):
+            raise ValueError(f"{node}: {key}: expected a whole number, got {value!r}")
+        elif isinstance(default, float):
+            try:
+                value = float(value)
+            except OverflowError:
+                raise ValueError(f"{node}: {key}: must be finite") from None
+            if not math.isfinite(value):
+                raise ValueError(f"{node}: {key}: must be finite, got {value}")
+        if bounds is not None and not isinstance(value, (bool, str)) and not (
+                bounds[0] <= value <= bounds[1]):
+            raise ValueError(f"{node}: {key}: must be in [{schema.format_number(bounds[0])}, "
+                             f"{schema.format_number(bounds[1])}], got {value}")
+        out[key] = value
+    if "time_mode" in out and out["time_mode"] not in TIME_MODES:
+        raise ValueError(f"{node}: time_mode: must be one of {', '.join(TIME_MODES)}, "
+                         f"got {out['time_mode']!r}")
+    return out

@@ -21,6 +21,7 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..bag.reader import Bag
+from ..core.schema import format_number
 from .topics import CLOCK_QOS, REPLAY_FRAME
 
 STATE_TYPES = {"tether_deployer_msgs/msg/TetherState", "geometry_msgs/msg/PointStamped",
@@ -30,6 +31,20 @@ STATE_TYPE = "tether_deployer_msgs/msg/TetherState"
 REPLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+
+
+RATE_RANGE = (1.0e-3, 1.0e6)  # the speed-up factor's, as the nodes' speedup parameter's
+
+
+def check_rate(rate: float) -> None:
+    """Raise ValueError unless rate (the speed-up factor) is a finite number in RATE_RANGE: a
+    slower replay takes a thousand times the mission's own time (and 1e-300 overflows the wall
+    times), a faster one is only 'as fast as it can'."""
+    low, high = RATE_RANGE
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (
+            low <= rate <= high):
+        raise ValueError(f"--rate: must be a number in [{format_number(low)}, "
+                         f"{format_number(high)}], got {rate!r}")
 
 
 def _message_class(msgtype: str):
@@ -59,8 +74,7 @@ def replay(bag_path, rate: float = 1.0, *, clock: bool = False, wait_subscribers
     import rclpy
     from rclpy.node import Node
 
-    if not (rate > 0.0):
-        raise ValueError(f"--rate: must be > 0, got {rate}")
+    check_rate(rate)
     bag = Bag(bag_path)
     types = STATE_TYPES | ({CLOCK_TYPE} if clock else set())
     topics = {name: t for name, (t, _n) in bag.topics.items() if t in types}

@@ -62,7 +62,7 @@ def grid(cfg: MissionConfig, varies) -> tuple[list[str], list[tuple], list[Missi
     varies = list(varies)
     if not varies:
         raise ValueError("vary: give at least one KEY=START:STOP:N")
-    keys, axes = [], []
+    keys = []
     for entry in varies:
         try:
             key, start, stop, n = entry
@@ -80,10 +80,12 @@ def grid(cfg: MissionConfig, varies) -> tuple[list[str], list[tuple], list[Missi
                     not math.isfinite(value)):
                 raise ValueError(f"{key}: start and stop must be finite numbers, got {value!r}")
         keys.append(key)
-        axes.append([coerce(key, float(v)) for v in np.linspace(start, stop, int(n))])
-    total = math.prod(len(a) for a in axes)
+    # The cap on the counts alone, before any axis is built (N = 1e9 is 8 GB of linspace).
+    total = math.prod(int(entry[3]) for entry in varies)
     if total > MAX_MISSIONS:
         raise ValueError(f"vary: the grid has {total:,} missions, more than {MAX_MISSIONS:,}")
+    axes = [[coerce(key, float(v)) for v in np.linspace(start, stop, int(n))]
+            for key, start, stop, n in varies]
     rows = list(itertools.product(*axes))
     columns = {key: [row[j] for row in rows] for j, key in enumerate(keys)}
     return keys, rows, batch.missions(cfg, columns)

@@ -1,0 +1,215 @@
+"""Parameter files: one file for every node and the command line (docs/interfaces.md), read
+safely (no YAML anchors or aliases, bounded nesting and size), with the nodes' own keys under
+`/**` or in a node's section; `mission` passes them to its nodes, `simulate` ignores them."""
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tether_deployer import cli
+from tether_deployer.core import config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def refused(path, *needles, node_keys=None):
+    with pytest.raises(ValueError) as exc:
+        config.load(path, node_keys=node_keys)
+    text = str(exc.value)
+    assert text.startswith(f"{path}: ") and "\n" not in text, text
+    for needle in needles:
+        assert needle in text, text
+    return text
+
+
+# -- YAML that is not a flat parameter map --------------------------------------------------------
+def test_an_alias_bomb_is_refused_at_once(tmp_path):
+    """A 590-byte bomb took 1.5 GB and ended in MemoryError; this one has six levels (half a
+    million strings if expanded)."""
+    lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 6)]
+    path = write(tmp_path, "bomb.yaml", "\n".join(lines) + "\n")
+    start = time.perf_counter()
+    refused(path, "anchors and aliases are not allowed", "line 1")
+    assert time.perf_counter() - start < 1.0
+
+
+def test_anchors_aliases_and_merge_keys_are_refused(tmp_path):
+    refused(write(tmp_path, "anchor.yaml", "/**:\n  ros__parameters: &p\n    lambda_m: 700\n"),
+            "anchors and aliases")
+    refused(write(tmp_path, "merge.yaml", "base: &b {lambda_m: 700}\n/**:\n  ros__parameters:\n"
+                                          "    <<: *b\n"), "anchors and aliases")
+
+
+@pytest.mark.parametrize("text", ["[" * 100_000 + "]" * 100_000,
+                                  "{a: " * 50_000 + "1" + "}" * 50_000,
+                                  "".join("  " * i + f"k{i}:\n" for i in range(500)) + "x: 1\n"])
+def test_deep_nesting_is_refused_by_its_depth(tmp_path, text):
+    """100,000 levels ended in RecursionError (a traceback)."""
+    refused(write(tmp_path, "deep.yaml", text), f"nested deeper than {config.MAX_DEPTH} levels")
+
+
+def test_a_file_larger_than_a_parameter_file_is_refused(tmp_path):
+    path = write(tmp_path, "big.yaml", "# " + "x" * config.MAX_FILE_BYTES + "\nlambda_m: 700\n")
+    refused(path, "bytes, more than")
+
+
+# -- node-level keys ----------------------------------------------------------------------------
+NODE_KEYS = {"plant": {"time_mode", "speedup", "command_timeout_periods"},
+             "controller": {"time_mode", "speedup", "ros2_control_controller_name"},
+             "release_logic": {"time_mode", "auto_arm"}}
+ONE_FILE = """\
+/**:
+  ros__parameters:
+    lambda_m: 600.0
+    time_mode: realtime
+    speedup: 50.0
+controller:
+  ros__parameters:
+    ros2_control_controller_name: reel_velocity_controller
+/plant:
+  ros__parameters:
+    speedup: 20.0
+    command_timeout_periods: 5.0
+"""
+
+
+def test_one_file_splits_into_the_mission_and_each_nodes_keys(tmp_path):
+    cfg, nodes = config.load_file(write(tmp_path, "one.yaml", ONE_FILE), node_keys=NODE_KEYS)
+    assert cfg == config.MissionConfig(lambda_m=600.0)
+    assert nodes == {
+        "plant": {"time_mode": "realtime", "speedup": 20.0, "command_timeout_periods": 5.0},
+        "controller": {"time_mode": "realtime", "speedup": 50.0,
+                       "ros2_control_controller_name": "reel_velocity_controller"},
+        "release_logic": {"time_mode": "realtime"}}
+
+
+def test_a_file_of_mission_keys_needs_no_node_knowledge(tmp_path):
+    """core stays ROS-free: the nodes' keys are asked for only when the file has other keys."""
+    def ask():
+        pytest.fail("asked for the nodes' keys")
+
+    assert config.load(ROOT / "config" / "aslanov2015.yaml", node_keys=ask) == \
+        config.MissionConfig()
+    code = ("import sys; from tether_deployer.core import config; "
+            "config.load('config/yes2.yaml'); print('rclpy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT).stdout
+    assert out.strip() == "False"
+
+
+@pytest.mark.parametrize("text, needles", [
+    ("/**:\n  ros__parameters:\n    bogus_key: 1\n", ["bogus_key: unknown parameter"]),
+    ("contoller:\n  ros__parameters:\n    speedup: 2.0\n", ["section 'contoller'", "no node"]),
+    ("controller:\n  ros__parameters:\n    lambda_m: 500.0\n",
+     ["controller: lambda_m: a mission key", "/**"]),
+    ("plant:\n  ros__parameters:\n    ros2_control_controller_name: x\n",
+     ["plant: ros2_control_controller_name: not a parameter of the plant node"]),
+    ("/**:\n  ros__parameters:\n    lambda_m: 700\nlambda_m: 3\n",
+     ["lambda_m: not a node section"]),
+])
+def test_what_no_node_takes_is_refused_by_name(tmp_path, text, needles):
+    refused(write(tmp_path, "bad.yaml", text), *needles, node_keys=NODE_KEYS)
+
+
+def test_without_the_nodes_a_node_key_is_an_unknown_parameter(tmp_path):
+    refused(write(tmp_path, "n.yaml", "/**:\n  ros__parameters:\n    time_mode: realtime\n"),
+            "time_mode: unknown parameter")
+
+
+def test_simulate_takes_a_file_with_node_keys_and_still_names_an_unknown_one(tmp_path, capsys):
+    """mission and simulate refused time_mode and ros2_control_controller_name in the file."""
+    path = write(tmp_path, "one.yaml", ONE_FILE)
+    assert cli.main(["simulate", "--config", str(path), "--model", "reduced",
+                     "--set", "time_limit_orbits=0.2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["model"] == "reduced"
+    bad = write(tmp_path, "bad.yaml", ONE_FILE + "    bogus_node_key: 1\n")
+    assert cli.main(["simulate", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "bogus_node_key" in err and str(bad) in err
+
+
+# -- mission: the nodes get their keys ----------------------------------------------------------
+def test_mission_passes_the_files_node_keys_to_the_nodes_it_builds(tmp_path, capsys, monkeypatch):
+    from tether_deployer.nodes import runner
+
+    got = {}
+
+    def fake_run_mission(cfg, **kwargs):
+        got.update(kwargs, cfg=cfg)
+        return {"status": "released"}
+
+    monkeypatch.setattr(runner, "run_mission", fake_run_mission)
+    text = ONE_FILE.replace("    speedup: 20.0\n", "").replace(  # (the nodes must agree)
+        "/plant:", "release_logic:\n  ros__parameters:\n    auto_arm: false\n/plant:")
+    path = write(tmp_path, "one.yaml", text)
+    assert cli.main(["mission", "--config", str(path), "--json"]) == 0, capsys.readouterr().err
+    assert got["cfg"].lambda_m == 600.0
+    assert got["time_mode"] == "realtime" and got["speedup"] == 50.0
+    assert got["ros2_control_controller_name"] == "reel_velocity_controller"
+    assert got["plant_parameters"] == {"command_timeout_periods": 5.0}
+    assert got["release_parameters"] == {"auto_arm": False}
+    assert "controller_parameters" not in got
+
+
+@pytest.mark.parametrize("text, needles", [
+    ("plant:\n  ros__parameters:\n    command_timeout_periods: 1e9\n",  # PyYAML: a string
+     ["plant: command_timeout_periods: must be in [1, 1e6]"]),
+    ("plant:\n  ros__parameters:\n    publish_clock: 1\n",
+     ["plant: publish_clock: expected a bool"]),
+    ("/**:\n  ros__parameters:\n    time_mode: fast\n", ["time_mode: must be one of"]),
+    ("/**:\n  ros__parameters:\n    speedup: 50.0\nplant:\n  ros__parameters:\n"
+     "    speedup: 20.0\n", ["speedup: the nodes must agree"]),
+    ("release_logic:\n  ros__parameters:\n    autostart: false\n", ["release_logic: autostart"]),
+    ("plant:\n  ros__parameters:\n    lockstep_wait_subscribers: 5\n",
+     ["plant: lockstep_wait_subscribers: not taken from a file"]),
+    ("/**:\n  ros__parameters:\n    deployment: dynamic\n"
+     "    ros2_control_controller_name: reel_velocity_controller\n",
+     ["ros2_control_controller_name: the ros2_control output is a velocity command"]),
+])
+def test_mission_refuses_node_values_the_nodes_would_refuse_before_they_start(
+        tmp_path, capsys, monkeypatch, text, needles):
+    from tether_deployer.nodes import runner
+
+    monkeypatch.setattr(runner, "run_mission", lambda *_a, **_k: pytest.fail("ran"))
+    path = write(tmp_path, "bad.yaml", text)
+    assert cli.main(["mission", "--config", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(path) in err, err
+    for needle in needles:
+        assert needle in err, err
+
+
+def test_a_real_mission_takes_the_controllers_section(tmp_path):
+    """Through the nodes (a real process: rclpy's logging wants real file descriptors): the
+    controller's section turns its ros2_control output on; `/**` sets the time mode."""
+    path = write(tmp_path, "short.yaml", """\
+/**:
+  ros__parameters:
+    model: reduced
+    control_rate_hz: 1.0
+    time_limit_orbits: 0.05
+    time_mode: lockstep
+controller:
+  ros__parameters:
+    ros2_control_controller_name: reel_velocity_controller
+""")
+    proc = subprocess.run([sys.executable, "-m", "tether_deployer", "mission", "--config",
+                           str(path), "--json"], capture_output=True, text=True, timeout=300,
+                          cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["time_mode"] == "lockstep"
+    assert summary["messages_by_topic"]["ros2_control"] == summary["messages_by_topic"]["command"]
+    assert summary["messages_by_topic"]["command"] > 0
+
