@@ -1,0 +1,68 @@
+"""package.xml names what the code imports (by rosdep key), the licence file matches its licence
+field, and the README says how a ROS user gets what has no rosdep key."""
+
+import ast
+import re
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# Each import of the installed package and its launch files -> its rosdep key (None: no key,
+# installed with pip as the README says).
+ROSDEP_KEYS = {
+    "rclpy": "rclpy", "rcl_interfaces": "rcl_interfaces", "launch": "launch",
+    "launch_ros": "launch_ros", "ament_index_python": "ament_index_python",
+    "std_msgs": "std_msgs", "geometry_msgs": "geometry_msgs", "std_srvs": "std_srvs",
+    "diagnostic_msgs": "diagnostic_msgs", "rosgraph_msgs": "rosgraph_msgs",
+    "lifecycle_msgs": "lifecycle_msgs", "sensor_msgs": "sensor_msgs",
+    "builtin_interfaces": "builtin_interfaces", "tether_deployer_msgs": "tether_deployer_msgs",
+    "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib", "rosbags": None, "mcap": None,
+}
+NO_ROSDEP_KEY = ("rosbags", "mcap")
+
+
+def imported_modules() -> set[str]:
+    files = [*(ROOT / "tether_deployer").rglob("*.py"), *(ROOT / "launch").glob("*.py")]
+    names = set()
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                names.update(a.name.split(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+    return names - set(sys.stdlib_module_names) - {"tether_deployer"}
+
+
+def exec_depends() -> set[str]:
+    root = ET.parse(ROOT / "package.xml").getroot()
+    return {e.text.strip() for tag in ("exec_depend", "depend") for e in root.iter(tag)}
+
+
+def test_package_xml_names_every_import_by_its_rosdep_key():
+    """launch, launch_ros, ament_index_python, rcl_interfaces and matplotlib were missing."""
+    imports = imported_modules()
+    unknown = imports - set(ROSDEP_KEYS)
+    assert not unknown, f"add these imports' rosdep keys to ROSDEP_KEYS: {sorted(unknown)}"
+    missing = {ROSDEP_KEYS[m] for m in imports if ROSDEP_KEYS[m]} - exec_depends()
+    assert not missing, f"package.xml lacks exec_depend {sorted(missing)}"
+
+
+def test_the_licence_file_is_the_apache_2_text_package_xml_names():
+    root = ET.parse(ROOT / "package.xml").getroot()
+    assert root.findtext("license") == "Apache-2.0"
+    assert "license=\"Apache-2.0\"" in (ROOT / "setup.py").read_text()
+    text = (ROOT / "LICENSE").read_text()
+    assert "Apache License" in text and "Version 2.0, January 2004" in text
+    assert "END OF TERMS AND CONDITIONS" in text
+
+
+def test_the_readme_installs_what_has_no_rosdep_key_at_the_pinned_versions():
+    pins = dict(re.findall(r"^([A-Za-z0-9_.-]+)==(\S+)", (ROOT / "requirements.txt").read_text(),
+                           re.MULTILINE))
+    readme = (ROOT / "README.md").read_text()
+    colcon = readme[readme.index("## Building with colcon"):]
+    assert (f"pip install rosbags=={pins['rosbags']} mcap=={pins['mcap']}" in colcon)
+    for name in NO_ROSDEP_KEY:
+        assert f"{name}=={pins[name]}" in colcon, name
