@@ -30,6 +30,8 @@ import os
 import sys
 from pathlib import Path
 
+from .jsonable import to_json  # noqa: F401  (cli.to_json: what the commands print)
+
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 1
 
@@ -48,17 +50,6 @@ def _finite(name: str):
             raise argparse.ArgumentTypeError(f"{name}: must be finite, got {text!r}")
         return value
     return parse
-
-
-def to_json(obj):
-    """Plain JSON types from numpy scalars and arrays inside dicts and lists."""
-    if isinstance(obj, dict):
-        return {str(k): to_json(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_json(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    return obj
 
 
 def _print_summary(summary: dict) -> None:

@@ -33,6 +33,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from .jsonable import to_json
+
 NODES = ("plant", "controller", "release_logic", "reel_driver")
 DIAGNOSTICS_PERIOD_S = 0.25
 STOP_TIMEOUT_S = 30.0
@@ -405,7 +407,7 @@ def cmd_hil(args) -> int:
                       driver_parameters=_key_values(args.driver, "--driver"),
                       plant_parameters=_key_values(args.plant, "--plant"), logs=args.logs)
     if args.json:
-        print(json.dumps(_plain(summary), indent=2))
+        print(json.dumps(to_json(summary), indent=2))
     else:
         _print(summary)
     bad = {n: c for n, c in summary["hil"]["exit_codes"].items() if c != 0}
@@ -413,14 +415,6 @@ def cmd_hil(args) -> int:
         print(f"tether-deployer hil: nodes did not exit cleanly: {bad}", file=sys.stderr)
         return 1
     return 0
-
-
-def _plain(obj):
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    return obj.tolist() if hasattr(obj, "tolist") else obj
 
 
 def _print(s: dict) -> None:

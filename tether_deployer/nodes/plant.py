@@ -74,6 +74,7 @@ from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 from ..core.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
+from ..jsonable import to_json
 from ..mission.commands import CommandGate, ReelWatchdog
 from ..mission.lockstep import RESEND, STEP_UNANSWERED, LockstepProtocol
 from ..mission.reel_feedback import ACCEPTED, ANCHORED, REFUSED, ReelFeedback, ReelSample
@@ -724,7 +725,7 @@ class PlantNode(Node):
         if self.summary_file:
             try:
                 with open(self.summary_file, "w") as f:
-                    json.dump(_plain(self.mission_record()), f, indent=1)
+                    json.dump(to_json(self.mission_record()), f, indent=1)
             except OSError as exc:
                 self.get_logger().error(f"summary_file {self.summary_file}: {exc}")
         return super().destroy_node()
@@ -819,15 +820,6 @@ class PlantNode(Node):
             f"{record['perigee_altitude_m'] / 1e3:.1f} km")
         self._notify("released")
         self.diagnostics_pub.publish()
-
-
-def _plain(obj):
-    """JSON types from numpy scalars and arrays inside dicts and lists."""
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    return obj.tolist() if hasattr(obj, "tolist") else obj
 
 
 SEPARATION_FLOATS = ("true_anomaly_rad", "alpha_rad", "alpha_rate_rad_s", "length_m",
