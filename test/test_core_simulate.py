@@ -107,10 +107,11 @@ def _swing_law_reference(cfg, model, t_stop, dt):
 
 
 def test_the_summary_tension_range_is_the_trajectorys_not_the_output_grids(missions):
-    """The full model's tension_max_n is the peak of the snap that LSODA's steps pass through,
-    not the largest of the 20 s samples (4.71 N, against 7.02 N). Against an independent
-    integration (solve_ivp LSODA, dense output sampled every 0.05 s, up to the hold: the peak
-    comes at 12,432 s, the hold at 15,000 s): within 0.5 % (measured 7.0232 N both). The
+    """The full model's tension_max_n is the peak of the snap that the trajectory passes
+    through between the 20 s samples (LSODA sampled at extra output times), not the largest of
+    them (4.71 N, against 7.02 N). Against an independent integration (solve_ivp LSODA, dense
+    output sampled every 0.05 s, up to the hold: the peak comes at 12,432 s, the hold at
+    15,000 s): within 0.5 % (measured 7.0232 N both). The
     reduced model's tension_min_n (-0.0236 N, at 11,940 s) likewise lies between DOP853's
     steps, which give -0.0229 N: against solve_ivp DOP853 (rtol 1e-12), within 1e-5 N."""
     cfg = MissionConfig()
@@ -130,11 +131,11 @@ def test_tension_range_and_slack_episodes_against_dense_samples(eccentricity):
     LSODA's first step depends on the first output time, so the two trajectories differ by
     about 3e-6 relative at the peak) and within 0.5 % of it (a 0.5 s sample can lie 0.4 % below
     the peak of the 17 s mode). e = 0: 7.0232 N both (4.71 N at 20 s); e = 0.02: 38.918 N
-    against 38.902 N at 0.5 s (28.37 N at 20 s). The slack episodes (summary "slack", found on
-    LSODA's steps) are the runs of zero tension of the 0.5 s samples: the same number, start
-    and end within a sample, the largest slack length (reel length minus distance) within
-    0.1 m (e = 0: 9 episodes, 962 s in all, the longest 632 s, up to 225.8 m; e = 0.02: 9,
-    3,702 s, 1,344 s, 3,470 m, the last one lasting to the release)."""
+    against 38.902 N at 0.5 s (28.37 N at 20 s). The slack episodes (summary "slack", found
+    between the 20 s samples) are the runs of zero tension of the 0.5 s samples: the same
+    number, start and end within a sample, the largest slack length (reel length minus
+    distance) within 0.1 m (e = 0: 9 episodes, 962 s in all, the longest 632 s, up to
+    225.8 m; e = 0.02: 9, 3,702 s, 1,344 s, 3,470 m, the last one lasting to the release)."""
     import numpy as np
 
     cfg = MissionConfig(eccentricity=eccentricity)
@@ -166,8 +167,11 @@ def test_tension_range_and_slack_episodes_against_dense_samples(eccentricity):
 
 @pytest.mark.parametrize("model", ["reduced", "full"])
 def test_watching_the_integrators_steps_changes_no_sample_and_no_event(model, monkeypatch):
-    """LSODA stepped one step at a time for the tension takes the steps it takes anyway: every
-    sample, turning point, the hold and the release are the same, byte for byte, as without."""
+    """Watching the tension between the samples changes nothing of the mission: LSODA asked
+    for extra output times (ode.integrate interpolates inside its own steps, whose sizes do not
+    depend on them; the first interval is sampled on a solver of its own) and DOP853 watched
+    through solout take the steps they take anyway: every sample, turning point, the hold and
+    the release are the same, byte for byte, as without."""
     import numpy as np
 
     from tether_deployer.core import simulate as simulate_module
@@ -191,3 +195,50 @@ def test_watching_the_integrators_steps_changes_no_sample_and_no_event(model, mo
     assert np.array_equal(watched.tension_n, plain.tension_n)
     assert watched.turning_points == plain.turning_points
     assert (watched.hold, watched.release) == (plain.hold, plain.release)
+
+
+def test_a_deployments_slack_episodes_against_dense_samples():
+    """The dynamic deployment's first 400 s (500 m ejected at rest): slack from the start to
+    177.56 s, then three episodes, the last 0.30 s long (231.03 to 231.33 s), which the 2 s
+    sampling of the full model's trajectory must not step over; the first 20 s are sampled on
+    a solver of its own (LSODA's first step depends on the first output time). Against 0.02 s
+    samples: the same episodes, each start and end within a sample, the largest slack length
+    within 1 mm. The largest tension is the snap's at the end of the first episode, where the
+    damping's term jumps (3.267 N; the next 0.02 s sample has 3.201 N)."""
+    import numpy as np
+
+    from tether_deployer.core.config import load
+
+    cfg = load("config/dynamic_then_swing.yaml")
+    cfg = cfg.replace(time_limit_orbits=400.0 / cfg.orbit.period_s)
+    s = simulate(cfg).summary()
+    dense = simulate(cfg, output_interval_s=0.02)
+    assert s["status"] == dense.status == "time_limit"
+    slack = dense.tension_n == 0.0
+    assert slack[0] and not slack[-1]
+    edges = np.flatnonzero(np.diff(slack.astype(int)))
+    starts, ends = np.r_[0, edges[1::2] + 1], edges[::2]
+    episodes = s["slack"]["each"]
+    assert len(episodes) == len(starts) == len(ends) == 4
+    assert episodes[0]["start_s"] == 0.0
+    gap = dense.reel_length_m - dense.length_m
+    for episode, i, j in zip(episodes, starts, ends, strict=True):
+        assert dense.time_s[max(i - 1, 0)] <= episode["start_s"] <= dense.time_s[i]
+        assert dense.time_s[j] <= episode["end_s"] <= dense.time_s[j + 1]
+        assert episode["max_slack_m"] == pytest.approx(max(0.0, gap[i:j + 1].max()), abs=1e-3)
+    assert episodes[-1]["duration_s"] < 0.5
+    largest = float(dense.tension_n.max())
+    assert largest < s["tension_max_n"] < largest * 1.03
+    assert s["tension_max_n"] == pytest.approx(3.267, abs=1e-3)
+
+
+def test_no_private_scipy_attributes():
+    """Project rule: scipy's public API only (LSODA's steps are not: its samples are taken with
+    ode.integrate)."""
+    import inspect
+    import re
+
+    from tether_deployer.core import simulate as simulate_module
+
+    source = inspect.getsource(simulate_module)
+    assert not re.search(r"\._integrator\b|solver\._|\._y\b|scipy[\w.]*\._", source)

@@ -71,17 +71,17 @@ class MissionResult:
     release: dict | None = None
     deployed: dict | None = None  # end of a deployment phase (hand-over to the swing law)
     stage1: dict | None = None  # dynamic deployment: end of the first stage (brake stage on)
-    # simulate's (tension min, max) over all of the integrator's steps, not only the samples
+    # simulate's (tension min, max) along the trajectory between the samples (_TensionTrack)
     tension_extremes_n: tuple[float, float] | None = None
     slack: dict | None = None  # simulate's full model: the slack episodes (_TensionTrack)
 
     def summary(self) -> dict:
         """The summary printed by `simulate --json` (and, from the nodes, `mission --json`).
 
-        The tension range is the samples' and, from simulate, that of the integrator's steps
-        between them (tension_extremes_n): the peak of a snap lies between the full model's 20 s
+        The tension range is the samples' and, from simulate, that of the trajectory between
+        them (tension_extremes_n): the peak of a snap lies between the full model's 20 s
         samples. From simulate's full model it also has "slack": the slack episodes (tension
-        zero) over those steps (see _TensionTrack.finish)."""
+        zero) found there (see _TensionTrack.finish)."""
         low, high = float(self.tension_n.min()), float(self.tension_n.max())
         if self.tension_extremes_n is not None:
             low = min(low, self.tension_extremes_n[0])
@@ -196,12 +196,20 @@ class _Stepper:
     output_interval_s; LSODA keeps its own steps and interpolates to the grid, so the grid costs
     one callback per point and nothing else.
 
-    on_internal(t_prev, t, y, interpolate), if given, is called after each of the integrator's
-    own steps, before on_step, with interpolate(tt) the state at tt inside that step: for dop853
-    the cubic Hermite interpolant of the step's ends, for lsoda LSODA's own interpolant. LSODA's
-    steps are taken one at a time for it (itask 2: what `ode.integrate(step=True)` would call,
-    but scipy's ode does not offer it for lsoda); they are the steps it takes anyway, so the
-    grid's states are the same with on_internal or without (byte for byte: test_core_simulate).
+    on_internal(t_prev, t, y, interpolate), if given, watches the trajectory between on_step's
+    points, before each of them. dop853: it is called after each of the integrator's steps, with
+    interpolate(tt) the cubic Hermite interpolant of the step's ends. lsoda: scipy's ode does not
+    offer LSODA's steps (`integrate(step=True)` is not for lsoda), so the trajectory is sampled
+    instead: on_internal is called at each sample, at times it chooses (it returns the longest
+    spacing it wants next; a first call with t_prev == t starts each run), taken with
+    `ode.integrate` to extra output times between the grid's points, always forward.
+    `integrate` (itask 1) interpolates inside LSODA's own steps, whose sizes do not depend on
+    the output times, so the grid's states are the same with on_internal or without (byte for
+    byte: test_core_simulate) -- except on the first interval, where LSODA's first step
+    depends on the first output time: it is sampled on a second solver started alike, and the
+    main one goes to the grid's first point as without on_internal. interpolate(tt), for
+    tt >= t_prev in the same run, is the state integrated afresh from (t_prev, y_prev) (another
+    solver; cheapest for rising tt), for the few searches between samples.
     """
 
     def __init__(self, rhs, t0, y0, t_end, method, rtol, atol, output_interval_s,
@@ -217,6 +225,13 @@ class _Stepper:
         solver.set_initial_value(y0, t0)
         return solver
 
+    @staticmethod
+    def _integrate(solver, t):
+        y = solver.integrate(t)
+        if not solver.successful():
+            raise RuntimeError(f"integrator failed at t = {solver.t:.3f} s")
+        return y.copy()
+
     def run(self, on_step):
         """Call on_step(t, y) after every step (or grid point) until it returns True or t_end."""
         solver = self._solver(self.t0, self.y0)
@@ -227,17 +242,46 @@ class _Stepper:
                 solver.set_solout(self._dop853_solout(on_step))
             solver.integrate(self.t_end)
             return
-        k, t_internal = 1, self.t0
+        watch = self.on_internal
+        if watch is not None:
+            t_s, y_s = self.t0, self.y0
+            spacing = watch(t_s, t_s, y_s, lambda _tt: y_s)
+            first = self._solver(self.t0, self.y0)  # samples the first interval (see above)
+        k = 1
         while True:
             t = min(self.t0 + k * self.output_interval_s, self.t_end)
-            while self.on_internal is not None and t_internal < t:
-                t_internal = self._internal_step(solver, t, t_internal)
+            if watch is not None:
+                source = first if k == 1 else solver
+                while t_s + spacing * (1.0 + 1e-6) < t:  # no sliver before the grid's point
+                    t_next = t_s + spacing
+                    y_next = self._integrate(source, t_next)
+                    spacing = watch(t_s, t_next, y_next, self._interpolator(t_s, y_s))
+                    t_s, y_s = t_next, y_next
             solver.integrate(t)
             if not solver.successful():
                 raise RuntimeError(f"integrator failed at t = {solver.t:.3f} s")
+            if watch is not None:
+                y = solver.y.copy()
+                spacing = watch(t_s, t, y, self._interpolator(t_s, y_s))
+                t_s, y_s = t, y
             if on_step(t, solver.y.copy()) or t >= self.t_end:
                 return
             k += 1
+
+    def _interpolator(self, t0, y0):
+        """The state at tt >= t0 integrated from (t0, y0) on a solver of its own, made on the
+        first call and again when tt goes back."""
+        own = {"solver": None}
+
+        def interpolate(tt):
+            if tt == t0:
+                return y0
+            solver = own["solver"]
+            if solver is None or tt < solver.t:
+                solver = own["solver"] = self._solver(t0, y0)
+            return self._integrate(solver, tt)
+
+        return interpolate
 
     def _dop853_solout(self, on_step):
         """solout calling on_internal with the step's Hermite interpolant (its end slopes
@@ -262,20 +306,6 @@ class _Stepper:
 
         return solout
 
-    def _internal_step(self, solver, t_out, t_prev) -> float:
-        """One of LSODA's own steps towards t_out; on_internal is told of it."""
-        integrator, jac = solver._integrator, solver.jac or (lambda: None)
-        y, t = integrator.step(solver.f, jac, solver._y, solver.t, t_out, solver.f_params,
-                               solver.jac_params)
-        if not integrator.success:
-            raise RuntimeError(f"integrator failed at t = {t:.3f} s")
-
-        def interpolate(tt):  # itask 1 to a time inside the last step: no step is taken
-            return integrator.run(solver.f, jac, y, t, tt, solver.f_params, solver.jac_params)[0]
-
-        self.on_internal(t_prev, t, y, interpolate)
-        return t
-
     def state_at(self, t0, y0, t):
         """Integrate exactly from (t0, y0) to t (used at terminal events)."""
         if t == t0:
@@ -292,8 +322,9 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     output_interval_s: the full model's sample grid (the reduced model samples every step).
     The default 20 s finds every event exactly but samples the tension too coarsely to show the
     peak of a slack tether snapping taut (a ~17 s longitudinal mode): use 1 to 2 s to plot it.
-    The summary's tension range and slack episodes do not depend on it: they come from every
-    step of the integrator (_TensionTrack).
+    The summary's tension range and slack episodes hardly depend on it: they come from the
+    trajectory between the samples (_TensionTrack: DOP853's every step; LSODA sampled at most
+    2 s apart, finer where it matters).
     """
     model = model or cfg.model
     orbit = cfg.orbit
@@ -432,7 +463,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         return dyn.tension_n(y, rate, reel_accel(t, y, rate) if model == "reduced" else 0.0)
 
     track = _TensionTrack(tension_at, None if model == "reduced" else
-                          lambda y: float(dyn.reel_length(y) - dyn.length(y)))
+                          lambda y: float(dyn.reel_length(y) - dyn.length(y)), method == "lsoda")
 
     while True:
         stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
@@ -526,39 +557,70 @@ def _refine_event(stepper, g, t0, y0, t_guess, iterations: int = 3):
 
 
 class _TensionTrack:
-    """The tension at each of the integrator's own steps (_Stepper on_internal), for the extremes
-    of the integrated trajectory (MissionResult.tension_extremes_n) and, for the full model,
-    its slack episodes (MissionResult.slack): the full model's 20 s samples miss the peak of a
-    snap (its longitudinal mode has a period of about 17 s).
+    """The tension along the integrated trajectory between the samples (_Stepper on_internal),
+    for its extremes (MissionResult.tension_extremes_n) and, for the full model, its slack
+    episodes (MissionResult.slack): the full model's 20 s samples miss the peak of a snap (its
+    longitudinal mode has a period of about 17 s).
 
-    The tension is taken at every step's end. A step with an end within REFINE of the extreme
-    so far is also looked at its midpoint, and where the parabola through start, midpoint and
-    end has its vertex at or near the step and within VERTEX of the extreme, the extreme is
-    searched on the step's interpolant (bounded Brent, to XTOL of the step). Where the tension
-    becomes zero or stops being zero within a step, the edge is bisected on the interpolant to
-    EDGE_S. The slack length (reel length minus the capsule's distance) is taken at the end of
-    every slack step and searched inside one where it stops rising. A step that starts before
-    the last one ended (a new integration from an event) drops what was recorded after its
-    start; finish() drops what lies after the last sample. (Measured against 0.5 s samples and
-    an independent dense integration in test_core_simulate.)
+    On the integrator's steps (DOP853, the reduced model): the tension is taken at every step's
+    end. A step with an end within REFINE of the extreme so far is also looked at its midpoint,
+    and where the parabola through start, midpoint and end has its vertex at or near the step
+    and within VERTEX of the extreme, the extreme is searched on the step's interpolant (bounded
+    Brent, to XTOL of the step). Where the tension becomes zero or stops being zero within a
+    step, the edge is bisected on the interpolant to EDGE_S. The slack length (reel length minus
+    the capsule's distance) is taken at the end of every slack step and searched inside one
+    where it stops rising.
+
+    Sampled (sampled=True; LSODA, the full model, whose steps scipy does not offer): the
+    tension at samples at most SPACING_S apart (8 a period of the longitudinal mode), closer
+    where a taut tether's tension or a slack one's slack length falls towards zero (half the
+    time a straight line through the last two samples gives to reach it, down to
+    SPACING_MIN_S; the spacing at most doubling from one sample to the next), so that slack
+    episodes are not stepped over. Where three samples have a largest (or, while the tension
+    has not been zero, smallest) middle one, and it or their parabola's vertex is within REFINE
+    of the extreme so far, the two spacings are sampled again FINE times as finely on the
+    trajectory integrated afresh from the first sample, and the extreme is the vertex of the
+    parabola through the finest three (the vertex of the first parabola where the three are
+    within FLAT of each other). An edge between two samples is found on the trajectory
+    integrated afresh from the first, EDGE_K times more finely on each pass, to EDGE_S; the
+    slack length's largest value in an episode is the vertex of the parabola through the three
+    samples around it.
+
+    A run (a new integration from an event) that starts before the last one ended drops what
+    was recorded after its start; finish() drops what lies after the last sample. (Measured
+    against 0.5 s samples and an independent dense integration in test_core_simulate.)
     """
 
     REFINE = 0.02  # of the largest tension so far: a step's ends this close are looked into
     VERTEX = 0.002  # and a parabola's vertex this close is searched
     XTOL = 1e-3  # of the step, for a search
     EDGE_S = 1e-3  # for an edge
+    SPACING_S = 2.0  # sampled: the longest spacing of the samples
+    SPACING_MIN_S = 1e-3  # sampled: the shortest, near an edge
+    SPACING_START_S = 0.1  # sampled: the first of a run
+    FINE = 64  # sampled: a candidate extreme's two spacings are sampled this many times finer
+    FLAT = 1e-5  # sampled: of the largest tension
+    EDGE_K = 8  # sampled: an edge's bracket is this many times narrower after each pass
 
-    def __init__(self, tension, gap=None):
+    def __init__(self, tension, gap=None, sampled=False):
         self.tension = tension  # (t, y) -> tension [N], with the reel law of the phase
         self.gap = gap  # y -> reel length minus the capsule's distance [m]; None: no slack
+        self.sampled = sampled  # on_internal gets samples (_Stepper, lsoda), not steps
         self.points: list[tuple[float, float]] = []  # (t, tension)
         self.edges: list[tuple[float, bool]] = []  # (t, slack from t on)
         self.gaps: list[tuple[float, float]] = []  # (t, slack length) while slack
         self._last: tuple[float, float] | None = None  # (t, tension) at the last step's end
         self._low = self._high = 0.0
         self._gap_rising = True  # the slack length rose at the last step's end
+        # sampled: the last (up to) two samples: (t, tension, slack length or None, and
+        # interpolate from the sample before it)
+        self._recent: list[tuple] = []
 
     def on_internal(self, t_prev, t, y, interpolate):
+        """A step (t_prev, t] ending in state y, or sampled: a sample at t (a run starts where
+        t == t_prev); returns the longest spacing wanted before the next sample."""
+        if self.sampled:
+            return self._sample(t_prev, t, y, interpolate)
         if self._last is None or t_prev < self._last[0]:
             self._restart(t_prev, interpolate(t_prev))
         t_a, f_a = self._last
@@ -578,6 +640,97 @@ class _TensionTrack:
                 self.gaps.append((t, self.gap(y)))
         self._add(t, f_b)
         self._last = (t, f_b)
+
+    def _sample(self, t_prev, t, y, interpolate) -> float:
+        if t == t_prev:  # a run starts here
+            self._restart(t, y)
+            f = self._last[1]
+            g = self.gap(y) if self.gap is not None and f == 0.0 else None
+            self._recent = [(t, f, g, None)]
+            return self.SPACING_START_S
+        f = self.tension(t, y)
+        t_b, f_b, g_b, interpolate_b = self._recent[-1]
+        g = None
+        if self.gap is not None:
+            if (f_b == 0.0) != (f == 0.0):
+                self._edge_sampled(interpolate, t_b, t, f == 0.0)
+            if f == 0.0:
+                g = self.gap(y)
+                self.gaps.append((t, g))
+        if len(self._recent) == 2:
+            t_a, f_a, g_a, _ = self._recent[0]
+            if f_a <= f_b >= f or (f_a >= f_b <= f and self._low > 0.0):
+                self._candidate(interpolate_b, (t_a, f_a), (t_b, f_b), (t, f))
+            if g is not None and g_a is not None and g_b is not None and g_a <= g_b >= g:
+                vertex = _vertex3(t_a, g_a, t_b, g_b, t, g)
+                if vertex is not None and t_a <= vertex[0] <= t:
+                    self.gaps.append(vertex)
+        self._add(t, f)
+        self._last = (t, f)
+        self._recent = [self._recent[-1], (t, f, g, interpolate)]
+        spacing = min(self.SPACING_S, 2.0 * (t - t_b))
+        if f > 0.0 and f_b > f:  # taut and the tension falling towards zero
+            spacing = min(spacing, 0.5 * f * (t - t_b) / (f_b - f))
+        elif g is not None and g_b is not None and g_b > g:  # slack and the slack closing
+            spacing = min(spacing, 0.5 * g * (t - t_b) / (g_b - g))
+        return float(max(spacing, self.SPACING_MIN_S))
+
+    def _candidate(self, interpolate, a, b, c):
+        """Samples a, b, c (t, tension): b a largest (or smallest) of the three near the extreme
+        so far is looked into between a and c, on interpolate (from a)."""
+        (t_a, f_a), (t_b, f_b), (t_c, f_c) = a, b, c
+        margin = self.REFINE * abs(self._high)
+        for sign in (-1.0, 1.0):  # a maximum, a minimum
+            if sign > 0.0 and not self._low > 0.0:  # the tension has been zero: the minimum
+                break
+            s_a, s_b, s_c = sign * f_a, sign * f_b, sign * f_c
+            if not (s_b <= s_a and s_b <= s_c and s_b < max(s_a, s_c)):
+                continue
+            vertex = _vertex3(t_a, f_a, t_b, f_b, t_c, f_c)
+            inside = vertex is not None and t_a <= vertex[0] <= t_c
+            estimate = sign * min(s_b, sign * vertex[1]) if inside else f_b
+            if (estimate < self._high - margin) if sign < 0.0 else (estimate > self._low + margin):
+                continue
+            if inside and max(s_a, s_c) - s_b <= self.FLAT * abs(self._high):
+                self._add(*vertex)
+            else:
+                self._fine(interpolate, t_a, t_c, f_a, f_c, sign)
+
+    def _fine(self, interpolate, t_a, t_c, f_a, f_c, sign):
+        """The extreme (sign -1 a maximum, +1 a minimum) on [t_a, t_c] from FINE + 1 samples."""
+        n = self.FINE
+        times = [t_a + (t_c - t_a) * i / n for i in range(n + 1)]
+        values = [f_a] + [self.tension(tt, interpolate(tt)) for tt in times[1:-1]] + [f_c]
+        i = min(range(n + 1), key=lambda j: sign * values[j])
+        self._add(times[i], values[i])
+        if 0 < i < n and min(values[i - 1:i + 2]) > 0.0:  # not on a slack edge
+            vertex = _vertex3(times[i - 1], values[i - 1], times[i], values[i], times[i + 1],
+                              values[i + 1])
+            if vertex is not None and times[i - 1] <= vertex[0] <= times[i + 1]:
+                self._add(*vertex)
+
+    def _edge_sampled(self, interpolate, lo, hi, slack_after):
+        """The time in (lo, hi] where the tension becomes (or stops being) zero, on interpolate
+        (from lo), EDGE_K times more finely on each pass; the tension on its taut side counts
+        (a snap's largest tension can be there: the damping's term jumps)."""
+        taut = None
+        while hi - lo > self.EDGE_S:
+            step = (hi - lo) / self.EDGE_K
+            start = lo
+            for i in range(1, self.EDGE_K):
+                tt = start + i * step
+                f = self.tension(tt, interpolate(tt))
+                if (f == 0.0) == slack_after:
+                    hi = tt
+                    if not slack_after:
+                        taut = (tt, f)
+                    break
+                lo = tt
+                if slack_after:
+                    taut = (tt, f)
+        if taut is not None:
+            self._add(*taut)
+        self.edges.append((0.5 * (lo + hi), slack_after))
 
     def _add(self, t, value):
         self.points.append((t, value))
@@ -661,7 +814,7 @@ class _TensionTrack:
         length (reel length minus the capsule's distance) [m], and each episode's start, end,
         duration and largest slack length."""
         values = [p[1] for p in self.points if p[0] <= t_end]
-        extremes = (min(values), max(values)) if values else None
+        extremes = (float(min(values)), float(max(values))) if values else None
         if self.gap is None:
             return extremes, None
         episodes, start = [], None
@@ -670,8 +823,9 @@ class _TensionTrack:
                 start = t
             elif not slack and start is not None:
                 gaps = [g for tg, g in self.gaps if start <= tg <= t]
+                start, t = float(start), float(t)
                 episodes.append({"start_s": start, "end_s": t, "duration_s": t - start,
-                                 "max_slack_m": max([0.0, *gaps])})
+                                 "max_slack_m": float(max([0.0, *gaps]))})
                 start = None
         return extremes, {
             "episodes": len(episodes),
@@ -679,6 +833,17 @@ class _TensionTrack:
             "longest_s": max((e["duration_s"] for e in episodes), default=0.0),
             "max_slack_m": max((e["max_slack_m"] for e in episodes), default=0.0),
             "each": episodes}
+
+
+def _vertex3(t_a, f_a, t_b, f_b, t_c, f_c):
+    """(t, value) at the vertex of the parabola through three points, None if they lie on a
+    line."""
+    d_ab, d_bc = (f_b - f_a) / (t_b - t_a), (f_c - f_b) / (t_c - t_b)
+    curvature = (d_bc - d_ab) / (t_c - t_a)
+    if curvature == 0.0:
+        return None
+    t = 0.5 * (t_a + t_b) - d_ab / (2.0 * curvature)
+    return t, f_a + d_ab * (t - t_a) + curvature * (t - t_a) * (t - t_b)
 
 
 def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of, track=None):
