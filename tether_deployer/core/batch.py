@@ -78,7 +78,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop853
+from scipy.integrate import DOP853
 
 from ..mission.swing import hold_reached
 from .averaging import amplitude_estimate_rad
@@ -106,11 +106,12 @@ PARALLEL_MIN_MISSIONS = 2000
 #: products of 12 x 4n), which on a 2-core machine shared with other work made steps ~3x slower.
 CHUNK_MISSIONS = 2000
 
-# 8th-order explicit Runge-Kutta: the first 12 stages of Dormand and Prince's DOP853.
-_STAGES = _dop853.N_STAGES
-_A = np.ascontiguousarray(_dop853.A[:_STAGES, :_STAGES])
-_B = np.ascontiguousarray(_dop853.B)
-_C = np.ascontiguousarray(_dop853.C[:_STAGES])
+# 8th-order explicit Runge-Kutta: the 12 stages of Dormand and Prince's DOP853, from scipy's
+# public solver class (its tableau attributes).
+_STAGES = DOP853.n_stages
+_A = np.ascontiguousarray(DOP853.A)
+_B = np.ascontiguousarray(DOP853.B)
+_C = np.ascontiguousarray(DOP853.C)
 
 # Event functions, in this order (rows of the arrays of g values).
 HOLD, RELEASE, OVER, REEL, CLAMP_ON, CLAMP_OFF = range(6)
