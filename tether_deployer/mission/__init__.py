@@ -11,6 +11,8 @@ vectorized one) and every node takes its rules from here (docs/architecture.md):
                  and the plant's confirmation (ReleaseLogic)
   separation.py  the actuator's own interlock: the plant releases only at its own vertical
   commands.py    the reel command gate (fresh, in order, one commander) and the reel watchdog
+  lockstep.py    the plant's side of the lockstep protocol (wait, resend, missed step)
+  reel_feedback.py  which measured reel samples the plant takes (hardware in the loop)
 
 The amplitude estimate is the averaging theory's formula, core.averaging.amplitude_estimate_rad.
 """
