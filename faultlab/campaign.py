@@ -8,7 +8,10 @@ happened, and whether every check held.
 In-process scenarios use tether_deployer.nodes.runner.run_mission (own DDS domain), some with
 faultlab.relay.FaultRelayNode between the plant and the controller / release logic, the attacks
 with a probe node ("attacker") in the mission's context that sends forged, replayed or intruding
-messages from the plant's state callback. The process scenarios start the nodes as separate
+messages from the plant's state callback. The hardware-in-the-loop scenarios (HIL) put the reel
+driver (nodes.reel_driver) in the loop (the plant with reel_source 'joint_states') and
+faultlab.joint_relay between the driver and the plant (/joint_states) or the controller (the
+driver's reel/command). The process scenarios start the nodes as separate
 processes (`python -m tether_deployer.nodes.<node>`, ROS_DOMAIN_ID 100..200, discovery on this
 host), kill one with SIGKILL mid-mission and restart it.
 The mission is short: 0.5 Hz control, from 60 deg to a 65 deg target (release near t = 3150 s).
@@ -1006,7 +1009,164 @@ def _process_release_text(w: Watcher) -> str:
             f"{math.degrees(s.amplitude_rad):.2f} deg")
 
 
-# In this process (test/test_faults.py runs them: the faults, then the attacks), as separate
+# -- hardware in the loop: the reel driver (nodes.reel_driver) in the loop, the plant with
+# reel_source 'joint_states'; faults on /joint_states (faultlab.joint_relay between the driver
+# and the plant) and on the driver's commands. Lockstep: the plant steps only with the sample
+# answering its command, so each row must give the nominal release exactly.
+HIL_PLANT = {"reel_source": "joint_states", "lockstep_resend_s": 0.01,
+             "reel_feedback_timeout_s": 0.3}
+
+
+@functools.lru_cache(maxsize=1)
+def _nominal_release() -> dict:
+    from tether_deployer.core.plant import run_sampled_mission
+
+    return run_sampled_mission(short_config()).release
+
+
+def _hil_mission(row: Row, joint_faults: dict | None = None, command_gap: tuple | None = None,
+                 driver_params: dict | None = None, record_callback=None,
+                 nominal: bool = True) -> tuple:
+    """The short mission with the driver in the loop; (summary, plant, driver, relay)."""
+    from rclpy.parameter import Parameter
+
+    from tether_deployer.nodes.params import mission_overrides
+    from tether_deployer.nodes.reel_driver import DRIVER_KEYS, ReelDriverNode
+
+    from .joint_relay import (
+        DRIVER_COMMAND_REMAP,
+        DRIVER_JOINT_REMAP,
+        CommandGapRelayNode,
+        JointFaultRelayNode,
+    )
+
+    cfg = short_config()
+    dt = 1.0 / cfg.control_rate_hz
+    nodes = {}
+
+    def on_nodes(plant, _controller, _release, context):
+        nodes["plant"] = plant
+        remap, extra = [], []
+        if joint_faults is not None:
+            remap += DRIVER_JOINT_REMAP
+            extra.append(JointFaultRelayNode(context=context, dt_s=dt, **joint_faults))
+        if command_gap is not None:
+            remap += DRIVER_COMMAND_REMAP
+            extra.append(CommandGapRelayNode(context=context, dt_s=dt, gap_from_step=command_gap[0],
+                                             gap_steps=command_gap[1]))
+        params = {"time_mode": "lockstep", **(driver_params or {})}
+        nodes["driver"] = ReelDriverNode(
+            context=context, cli_args=["--ros-args", *remap] if remap else None,
+            parameter_overrides=(mission_overrides(cfg, DRIVER_KEYS)
+                                 + [Parameter(k, value=v) for k, v in params.items()]))
+        nodes["relay"] = extra[0] if extra else None
+        return [nodes["driver"], *extra]
+
+    got = _mission(row, cfg, on_nodes=on_nodes, wall_timeout_s=60.0, plant_parameters=HIL_PLANT,
+                   record_callback=record_callback)
+    _release_checks(row, got, cfg, 1.0)
+    ref = _nominal_release()
+    rel = got["release"]
+    if nominal:
+        row.check("the nominal release step and theta (lockstep)",
+                  rel is not None and rel["step"] == ref["step"]
+                  and abs(rel["theta_rad"] - ref["theta_rad"]) < 1e-9)
+    return got, nodes["plant"], nodes["driver"], nodes["relay"]
+
+
+def _feedback_text(plant) -> str:
+    fb = plant.feedback_figures()
+    return (f"plant feedback: {fb['samples_accepted']} accepted, refused {_kv(fb['refused'])}, "
+            f"{fb['gaps']} gaps (lost, reported), {fb['resends_waiting']} states resent "
+            f"waiting; last refusal: {fb['last_refusal'] or 'none'}")
+
+
+def _joint_row(name: str, injected: str, faults: dict, expected: str) -> tuple:
+    row = Row(name, "lockstep, driver in the loop", injected, expected)
+    got, plant, driver, relay = _hil_mission(row, joint_faults=faults)
+    row.outcome = (f"{_release_text(got)}; relay: {_kv(relay.counts)}; {_feedback_text(plant)}")
+    return row, plant.feedback_figures(), relay.counts
+
+
+def hil_drop_samples() -> Row:
+    row, fb, counts = _joint_row(
+        "HIL: 20 % of /joint_states samples dropped", "joint relay drop_probability 0.2",
+        {"drop_probability": 0.2, "seed": 7},
+        "the plant waits for each lost sample (resends its state, the driver answers again); "
+        "the nominal release")
+    row.check("samples dropped", counts["dropped"] > 100)
+    row.check("the plant resent states while waiting", fb["resends_waiting"] > 0)
+    row.check("every step taken with its own sample", fb["samples_used"]
+              == row.data["summary"]["control_steps"])
+    return row
+
+
+def hil_frozen_samples() -> Row:
+    row, fb, counts = _joint_row(
+        "HIL: /joint_states frozen (the same values, new stamps)",
+        "joint relay: 150 samples from step 400 with the position and velocity of step 399",
+        {"freeze_from_step": 400, "freeze_messages": 150},
+        "frozen samples refused as implausible, the loss reported; the plant waits; the "
+        "nominal release")
+    row.check("samples frozen", counts["frozen"] == 150)
+    row.check("frozen samples refused (implausible)", fb["refused"]["implausible"] > 0)
+    row.check("the wait reported as lost feedback, then regained",
+              fb["gaps"] >= 1 and not fb["lost_now"])
+    return row
+
+
+def hil_jump_sample() -> Row:
+    row, fb, counts = _joint_row(
+        "HIL: one /joint_states sample off by 50 m (encoder glitch)",
+        "joint relay: the first sample of step 600 +50 m", {"jump_at_step": 600, "jump_m": 50.0},
+        "the glitch refused (range or implausible), no re-anchor; the nominal release")
+    row.check("one sample jumped", counts["jumped"] == 1)
+    row.check("the glitch refused",
+              fb["refused"]["implausible"] + fb["refused"]["range"] == 1)
+    row.check("no re-anchor on it", fb["reanchors"] == 0)
+    return row
+
+
+def hil_nan_samples() -> Row:
+    row, fb, counts = _joint_row(
+        "HIL: NaN /joint_states samples", "joint relay: 20 samples from step 500 NaN",
+        {"nan_from_step": 500, "nan_messages": 20},
+        "NaN samples refused (not finite); the plant waits; the nominal release")
+    row.check("samples NaN", counts["nan"] == 20)
+    row.check("each refused as not finite", fb["refused"]["not_finite"] == 20)
+    return row
+
+
+def hil_driver_watchdog() -> Row:
+    row = Row("HIL: commands to the driver stop for 20 steps", "lockstep, driver in the loop",
+              "command relay loses the driver's commands stamped in steps 300..319 (plant and "
+              "controller unaffected); driver lockstep_resends 1",
+              "the driver's watchdog engages the brake after 3 periods; commands resume, brake "
+              "released; released once")
+    rates = {}
+
+    def record(msg):
+        rates[msg.step] = msg.reel_rate_mps
+
+    # Not the nominal release (the reel braked for 20 steps): released once at the vertical.
+    got, plant, driver, relay = _hil_mission(row, command_gap=(300, 20), driver_params={
+        "lockstep_resends": 1}, record_callback=record, nominal=False)
+    w = driver.watchdog
+    row.check("one driver watchdog trip", w.trips == 1 and not w.holding)
+    row.check("about 20 unanswered steps", 18 <= driver.counts["unanswered_steps"] <= 22)
+    row.check("commands lost", relay.counts["lost"] > 0)
+    braking = [abs(rates[k]) for k in range(304, 321) if k in rates]
+    row.check("reel braking while commands are lost",
+              bool(braking) and braking[-1] < braking[0]
+              and all(b <= a + 1e-9 for a, b in zip(braking, braking[1:], strict=False)))
+    row.outcome = (f"{_release_text(got)}; driver watchdog trips {w.trips}, unanswered steps "
+                   f"{driver.counts['unanswered_steps']}, commands lost {relay.counts['lost']}; "
+                   f"reel rate {braking[0] if braking else math.nan:.3f} -> "
+                   f"{braking[-1] if braking else math.nan:.3f} m/s while lost")
+    return row
+
+
+# In this process (test/test_faults.py runs them: the faults, HIL, then the attacks), as separate
 # processes (test/test_faults_processes.py), and all of them in the table's order.
 FAULTS = (nominal_lockstep, nominal_realtime, drop_states, delay_states,
           duplicate_reorder_states, duplicate_states_lockstep, nan_burst,
@@ -1014,7 +1174,9 @@ FAULTS = (nominal_lockstep, nominal_realtime, drop_states, delay_states,
 ATTACKS = (forged_crossing, forged_crossing_realtime, forged_wraparound_crossing,
            forged_states_while_pumping, forged_separations, single_messages_latch_nothing,
            replayed_states, second_commander, lifecycle_requests)
-IN_PROCESS = FAULTS + ATTACKS
+HIL = (hil_drop_samples, hil_frozen_samples, hil_jump_sample, hil_nan_samples,
+       hil_driver_watchdog)
+IN_PROCESS = FAULTS + HIL + ATTACKS
 PROCESSES = (kill_controller, kill_release_logic)
 SCENARIOS = IN_PROCESS + PROCESSES
 
@@ -1055,7 +1217,11 @@ The attack rows' checks were seen to fail with their defence taken out (the evid
 dynamics bound, the plant's separation interlock, the replay frame check, the one-commander
 rule, the state check, the controller's evidence gate); the lifecycle row's need the guarded
 lifecycle services (`nodes/lifecycle.py`: on these requests rclpy's own raise out of the
-executor).
+executor). The HIL rows run the reel driver (`nodes/reel_driver.py`) in the loop, the
+plant taking the reel from its `/joint_states` (`reel_source: joint_states`), with
+`faultlab.joint_relay` between the driver and the plant (dropped, frozen, jumping and NaN
+samples) or between the controller and the driver (commands lost); the plant's checks of each
+sample (`mission/reel_feedback.py`) and the driver's watchdog are what they try.
 
 {table(rows)}
 

@@ -51,6 +51,15 @@ def test_fault_scenario(scenario):
     assert row.ok, (row.failed(), row.outcome)
 
 
+# -- hardware in the loop (rows of docs/reliability.md): the reel driver in the loop, faults on
+# /joint_states and on its commands
+@pytest.mark.parametrize("scenario", campaign.HIL, ids=lambda f: f.__name__)
+def test_hil_fault_scenario(scenario):
+    row = scenario()
+    print(f"{row.name}: {row.outcome} ({row.wall_s:.1f} s)")
+    assert row.ok, (row.failed(), row.outcome)
+
+
 # -- the attacks (rows of docs/reliability.md): forged, replayed and intruding messages ----------
 @pytest.mark.parametrize("scenario", campaign.ATTACKS, ids=lambda f: f.__name__)
 def test_attack_scenario(scenario):
