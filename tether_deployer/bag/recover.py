@@ -48,6 +48,7 @@ from .writer import (
     CrashSafeWriter,
     disk_problem,
     dump_qos,
+    fsync_path,
     qos_profile,
 )
 
@@ -604,7 +605,7 @@ def _rewrite(path: Path, data_file: Path, storage: str, doc: dict, topics: list,
         (path / RECORDING_FILE).unlink()
         if data_file != target:
             data_file.unlink(missing_ok=True)
-        _fsync(path)
+        fsync_path(path)
     except BagWriteError as exc:
         raise ValueError(f"bag {path}: recover failed writing the recovered copy beside it: "
                          f"{exc.reason}; nothing changed") from None
@@ -635,11 +636,3 @@ def _count(file: Path, storage: str) -> int:
         return conn.execute("SELECT COUNT(*) FROM messages").fetchone()[0]
     finally:
         conn.close()
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)

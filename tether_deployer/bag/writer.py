@@ -386,7 +386,7 @@ class CrashSafeWriter:
             os.replace(tmp, self.path / RECORDING_FILE)
         finally:
             tmp.unlink(missing_ok=True)
-        _fsync_dir(self.path)
+        fsync_path(self.path)
 
     # -- writing ----------------------------------------------------------------------------
     def write(self, conn: _Connection, timestamp_ns: int, data: bytes) -> None:
@@ -441,7 +441,7 @@ class CrashSafeWriter:
                 os.fsync(f.fileno())
             os.replace(tmp, self.path / "metadata.yaml")
             (self.path / RECORDING_FILE).unlink(missing_ok=True)
-            _fsync_dir(self.path)
+            fsync_path(self.path)
         except (OSError, sqlite3.Error) as exc:
             (self.path / "metadata.yaml.tmp").unlink(missing_ok=True)
             self._closed = False
@@ -537,7 +537,8 @@ def mount_point(path: Path) -> str:
     return str(p)
 
 
-def _fsync_dir(path: Path) -> None:
+def fsync_path(path: Path) -> None:
+    """fsync a file or a folder (a folder: its entries, after a rename or an unlink)."""
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)
