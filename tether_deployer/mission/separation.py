@@ -91,9 +91,8 @@ class SeparationInterlock:
             if not math.isclose(mine, theirs, rel_tol=1e-12, abs_tol=1e-15):
                 return (f"{name} {theirs!r} is not the plant's {mine!r} at step {k}: not "
                         "computed from a state it published")
-        for what, s in (("named", state), ("current", current) if release_now else (None, None)):
-            if s is None:
-                continue
+        at_vertical = [("named", state)] + ([("current", current)] if release_now else [])
+        for what, s in at_vertical:
             if not s.alpha_rate_rad_s > 0.0:
                 return (f"alpha_rate {s.alpha_rate_rad_s:.3g} rad/s <= 0 at the {what} step "
                         f"{s.step} (the swing that raises the capsule)")

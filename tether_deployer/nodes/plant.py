@@ -784,7 +784,7 @@ class PlantNode(Node):
                 f"invalid reel command (mode {mode}, reel_rate_mps {rate}, "
                 f"brake_force_n {msg.brake_force_n}, model {sim.model}): holding the reel"))
             sim.command_hold(record=False)
-        if self.watchdog.valid_command(time.monotonic()):  # a valid command: it starts again
+        if self.watchdog.valid_command(now):  # a valid command: the watchdog starts again
             self.get_logger().info(f"reel commands resumed at step {sim.step_index}")
             self.diagnostics_pub.publish()
         if self.lockstep:
