@@ -38,6 +38,7 @@ from ..core.simulate import (
 )
 from ..mission.librations import turning_point_between
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
+from ..mission.separation import step_of_stamp
 from .reader import Bag
 
 CONFIG_KEY = "tether_deployer/mission_config"
@@ -101,9 +102,8 @@ def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, hold_co
     if separation is not None and attached:
         release_step = attached[-1]
         if time_mode == "lockstep":  # the plant releases at the state the stamp names
-            ns = _ns(separation.header.stamp)
-            k = round(ns * 1e-9 / dt)
-            if abs(round(k * dt * 1e9) - ns) <= 1000 and k in states:
+            k = step_of_stamp(_ns(separation.header.stamp), dt)
+            if k is not None and k in states:
                 release_step = k
     kept = [k for k in attached if release_step is None or k <= release_step]
 

@@ -24,6 +24,12 @@ from typing import NamedTuple
 STAMP_TOLERANCE_NS = 1000
 
 
+def step_of_stamp(stamp_ns: int, dt_s: float) -> int | None:
+    """The plant step whose time (k dt) the stamp is, to STAMP_TOLERANCE_NS, or None."""
+    k = round(stamp_ns * 1e-9 / dt_s)
+    return k if abs(round(k * dt_s * 1e9) - stamp_ns) <= STAMP_TOLERANCE_NS else None
+
+
 class PublishedState(NamedTuple):
     """What the plant published of one state, as the interlock compares it (SI)."""
 
@@ -52,30 +58,24 @@ class SeparationInterlock:
         self.refused = 0
         self.last_reason = ""
 
-    def step_of(self, stamp_ns: int) -> int | None:
-        """The step whose time the stamp is (to STAMP_TOLERANCE_NS), or None."""
-        k = round(stamp_ns * 1e-9 / self.dt_s)
-        return k if abs(round(k * self.dt_s * 1e9) - stamp_ns) <= STAMP_TOLERANCE_NS else None
-
     def check(self, request: SeparationRequest, attached: bool, published,
               current: PublishedState, release_now: bool) -> tuple[int | None, str]:
         """(step to release at, "") or (None, reason). published(step) -> PublishedState or
         None (not in the history); release_now: the release happens at the current state (real
         time), else at the named one (lockstep)."""
-        reason = self._reason(request, attached, published, current, release_now)
+        k = step_of_stamp(request.stamp_ns, self.dt_s)
+        reason = self._reason(k, request, attached, published, current, release_now)
         if reason:
             self.refused += 1
             self.last_reason = reason
             return None, reason
-        k = self.step_of(request.stamp_ns)
         return (current.step if release_now else k), ""
 
-    def _reason(self, request, attached, published, current, release_now) -> str:
+    def _reason(self, k, request, attached, published, current, release_now) -> str:
         if not attached:
             return "the capsule is not attached"
         if not all(math.isfinite(v) for v in request[1:]):
             return "a field is not finite"
-        k = self.step_of(request.stamp_ns)
         if k is None:
             return f"stamp {request.stamp_ns * 1e-9:.6f} s is not the time of a plant step"
         if k > current.step:
