@@ -15,7 +15,7 @@ least timeout_s of wall time) holds the reel until valid commands return.
 
 from __future__ import annotations
 
-STAMP_TOLERANCE_NS = 1000
+from .evidence import STAMP_TOLERANCE_NS
 
 
 class CommandGate:

@@ -32,7 +32,11 @@ SAFETY = 2.0  # on the acceleration bound
 EVIDENCE_KEYS = ("control_rate_hz", "orbit_radius_m", "eccentricity", "reel_rate_max_mps",
                  "reel_length_min_m", "deployment", "deploy_start_length_m",
                  "deploy_speed_max_mps")
-STAMP_TOLERANCE_S = 1.0e-6  # the stamp of state k against k dt
+# How far a stamp may be from the time it stands for (state k at k dt, a sample at its step's
+# time): message stamps are whole nanoseconds, k dt is rounded to them. One value for every
+# stamp rule in mission/.
+STAMP_TOLERANCE_NS = 1000
+STAMP_TOLERANCE_S = STAMP_TOLERANCE_NS * 1e-9
 
 
 class Sample(NamedTuple):

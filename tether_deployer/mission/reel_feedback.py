@@ -27,9 +27,10 @@ import math
 from collections import deque
 from typing import NamedTuple
 
+from .evidence import STAMP_TOLERANCE_NS
+
 ACCEL_MARGIN = 2.0
 RATE_MARGIN = 1.05
-STAMP_TOLERANCE_NS = 1000
 
 ACCEPTED = "accepted"
 DUPLICATE = "duplicate"

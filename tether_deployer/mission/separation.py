@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-STAMP_TOLERANCE_NS = 1000
+from .evidence import STAMP_TOLERANCE_NS
 
 
 def step_of_stamp(stamp_ns: int, dt_s: float) -> int | None:
