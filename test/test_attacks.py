@@ -195,3 +195,30 @@ def test_the_controller_takes_replayed_states_only_when_told_to(graph):
         graph.nodes.remove(controller)
         controller.destroy_node()
         assert graph.spin_until(lambda: states.get_subscription_count() == 0)
+
+
+def test_the_new_defence_parameters_refuse_bad_values_and_keep_the_old_ones(graph):
+    """The command gate's staleness is changeable at run time: out of range, NaN or the wrong
+    type is refused with a reason and the gate keeps its value; the interlock's and the
+    release logic's parameters are read-only and out-of-range values stop the node at start
+    with a message naming them."""
+    import pytest
+    from rclpy.exceptions import InvalidParameterValueException
+
+    plant = realtime_plant(graph)
+    for bad in (-1.0, math.nan, 1.0e7):
+        result = plant.set_parameters([Parameter("command_stale_periods", value=bad)])[0]
+        assert not result.successful and "command_stale_periods" in result.reason
+    assert plant.command_gate.stale_periods == 3.0
+    assert plant.set_parameters([Parameter("command_stale_periods", value=5.0)])[0].successful
+    assert plant.command_gate.stale_periods == 5.0
+    for name, value in (("separation_alpha_tolerance_rad", 1.0),
+                        ("separation_max_age_steps", 1000)):
+        with pytest.raises((InvalidParameterValueException, ValueError), match=name):
+            PlantNode(context=graph.context, node_name=f"bad_{name}",
+                      parameter_overrides=[Parameter(name, value=value)])
+    for name, value in (("arm_confirm_samples", 0), ("release_confirm_steps", 0),
+                        ("evidence_alpha_tolerance_rad", -1.0)):
+        with pytest.raises((InvalidParameterValueException, ValueError), match=name):
+            ReleaseLogicNode(context=graph.context, node_name=f"bad_{name}",
+                             parameter_overrides=[Parameter(name, value=value)])
