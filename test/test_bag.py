@@ -23,6 +23,7 @@ from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 
+from faultlab.campaign import SHORT
 from tether_deployer import cli
 from tether_deployer.bag import RECORDING_FILE, Bag, recover
 from tether_deployer.bag.mission import report
@@ -35,6 +36,8 @@ from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 ROOT = Path(__file__).resolve().parents[1]
 CFG = MissionConfig(control_rate_hz=0.5)
+# a short full-model mission (faultlab.campaign.SHORT) as `mission --set` arguments
+SHORT_SETS = tuple(f"{k}={v}" for k, v in SHORT.items())
 STATE_FIELDS = [name for name in TetherState.get_fields_and_field_types() if name != "header"]
 # the keys of core.simulate.MissionResult.summary(), plus the runner's that a bag gives too
 SUMMARY_KEYS = ("model", "status", "turning_points", "librations", "hold", "release",
@@ -516,6 +519,47 @@ def test_cli_mission_bag_report_agrees_with_what_it_printed(tmp_path, capsys):
     again = _run_cli("mission", "--set", "control_rate_hz=0.5", "--bag", str(bag))
     assert again.returncode == 2 and again.stderr.count("\n") == 1  # exists: not overwritten
     assert "exists" in again.stderr
+
+
+# the release record's entries that depend on the mother's radial rate, which TetherState does
+# not carry (bag.mission takes the orbit's; the plant's integrated one differs by ~1e-11 m/s)
+RADIAL_RATE_KEYS = ("capsule_velocity_mps", "entry", "delta_h_two_body_m", "perigee_radius_m",
+                    "perigee_altitude_m")
+
+
+def _flat(value):
+    if isinstance(value, dict):
+        return [x for v in value.values() for x in _flat(v)]
+    if isinstance(value, list):
+        return [x for v in value for x in _flat(v)]
+    return [value]
+
+
+@pytest.mark.parametrize("fidelity", [("gravity=exact_j2",), ("model=beads", "tether_segments=4")],
+                         ids=["exact_j2", "beads"])
+def test_bag_of_an_exact_gravity_or_beads_mission_reports_its_release(tmp_path, capsys,
+                                                                      fidelity):
+    """The bag's report is the mission's on the dynamics its config chose (core.fidelity): at
+    exact gravity the mother's own orbit radius and true-anomaly rate (with J2 its theta_dot is
+    0.15 % above the linearised orbit's: 18 km of perigee), and a beads mission has a report."""
+    bag = tmp_path / "bag"
+    sets = [x for kv in (*SHORT_SETS, *fidelity) for x in ("--set", kv)]
+    proc = _run_cli("mission", *sets, "--bag", str(bag), "--json", timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    printed = json.loads(proc.stdout)
+    assert printed["status"] == "released"
+    assert cli.main(["report", str(bag), "--json"]) == 0
+    reported = json.loads(capsys.readouterr().out)
+    for key in SUMMARY_KEYS:
+        if key != "release":
+            assert reported[key] == printed[key], key
+    release, expected = reported["release"], printed["release"]
+    assert release.keys() == expected.keys()
+    for key, value in expected.items():
+        if key in RADIAL_RATE_KEYS:
+            assert _flat(release[key]) == pytest.approx(_flat(value), rel=1e-9, abs=1e-9), key
+        else:
+            assert release[key] == value, key
 
 
 def test_sigkilled_mission_leaves_a_closed_bag(tmp_path):

@@ -9,7 +9,10 @@ float64 field of TetherState; its time is k dt exactly as the plant computes it.
 below is the plant's, value for value:
   samples     every attached state up to the release step (a repeated state counted once);
   release     core.simulate.release_record of the release step's state (lockstep: the step of
-              the Separation's stamp; realtime: the last attached state);
+              the Separation's stamp; realtime: the last attached state), on the dynamics the
+              config chose (core.fidelity.dynamics_for) with the mother's published orbit
+              radius and true-anomaly rate; its radial rate, which TetherState lacks, is the
+              orbit's (at exact gravity the plant's own differs from it by ~1e-11 m/s);
   hold        the state of the MODE_HOLD command that starts the hold that lasts
               (mission.swing.lasting_hold over the commands answering attached states;
               lockstep: its state_step);
@@ -29,7 +32,7 @@ import math
 import numpy as np
 
 from ..core.config import MissionConfig
-from ..core.models import make_dynamics
+from ..core.fidelity import dynamics_for
 from ..core.simulate import (
     STATUS_OVER_THE_TOP,
     STATUS_REEL_LIMIT,
@@ -98,7 +101,7 @@ def mission_result(path) -> tuple[MissionResult, dict]:
 
 def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, commands: list):
     dt = 1.0 / cfg.control_rate_hz
-    dyn = make_dynamics(cfg.model, cfg.orbit, cfg.tether, cfg.capsule_mass_kg)
+    dyn = dynamics_for(cfg)  # the model and gravity the mission was flown on
     steps = sorted(states)
     attached = [k for k in steps if states[k].capsule_attached]
     release_step = None
@@ -134,7 +137,12 @@ def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, command
     release = None
     if release_step is not None:
         m = states[release_step]
-        release = release_record(dyn, t_of(release_step), y_of(m), m.reel_rate_mps)
+        # the mother's R and theta_dot as the plant published them (exact gravity: its own, not
+        # the linearised orbit's); its R_dot is not in TetherState: the orbit's, as the
+        # release logic's Separation takes it (nodes.release_logic.separation_from_state)
+        kinematics = (m.orbit_radius_m, cfg.orbit.kinematics(m.true_anomaly_rad)[1],
+                      m.true_anomaly_rate_rad_s)
+        release = release_record(dyn, t_of(release_step), y_of(m), m.reel_rate_mps, kinematics)
         release["step"] = int(release_step)
         turning = [tp for tp in turning if tp["time_s"] <= release["time_s"]]
 

@@ -158,9 +158,13 @@ def mission_summary(model: str, status: str, turning_points: list, hold, release
     }
 
 
-def release_record(dyn, time_s: float, y, reel_rate: float) -> dict:
-    """Everything known about a release from state y; shared by simulate and the plant."""
-    if hasattr(dyn, "mother_kinematics"):  # exact gravity: the mother's own state
+def release_record(dyn, time_s: float, y, reel_rate: float, kinematics=None) -> dict:
+    """Everything known about a release from state y; shared by simulate, the plant and a bag.
+    kinematics: the mother's (R, R_dot, theta_dot) when y does not hold them (a bag's state,
+    bag.mission); by default the mother's own (exact gravity) or the orbit's at y[0]."""
+    if kinematics is not None:
+        r, r_dot, theta_dot = kinematics
+    elif hasattr(dyn, "mother_kinematics"):  # exact gravity: the mother's own state
         r, r_dot, theta_dot = dyn.mother_kinematics(y)
     else:
         r, r_dot, theta_dot, _ = dyn.orbit.kinematics(y[0])
