@@ -7,6 +7,7 @@ import pytest
 
 from tether_deployer import cli
 from tether_deployer.core import config
+from tether_deployer.outputs import check_output_dir
 
 
 def run(capsys, *argv):
@@ -228,10 +229,10 @@ def test_mission_bag_target_is_checked_before_the_mission(capsys, no_runs, bag, 
 
 def test_check_output_dir_leaves_nothing_behind_and_accepts_what_will_work(tmp_path):
     target = tmp_path / "a" / "b" / "c"
-    assert cli.check_output_dir(str(target), "--out") == target
+    assert check_output_dir(str(target), "--out") == target
     assert list(tmp_path.iterdir()) == []  # created to try, removed again
     (tmp_path / "empty").mkdir()
-    cli.check_output_dir(str(tmp_path / "empty"), "--bag", empty=True)
+    check_output_dir(str(tmp_path / "empty"), "--bag", empty=True)
     assert list((tmp_path / "empty").iterdir()) == []
 
 

@@ -62,7 +62,7 @@ def _load(args):
 
 
 def cmd_montecarlo(args) -> int:
-    from ..cli import check_output_dir
+    from ..outputs import check_output_dir
     from . import dispersions as disp
     from . import engine, figures, summary
 
