@@ -29,6 +29,7 @@ from ..core.plant import run_sampled_mission
 from ..core.simulate import simulate
 from .sensing import sensing_study
 from .study_beads import beads_study
+from .tables import markdown_table as _table
 
 BASE = MissionConfig()
 DH_TARGET_M = -330e3
@@ -38,12 +39,6 @@ KM = 1e-3
 def _release(summary: dict, key: str, scale: float = 1.0, digits: int = 1) -> str:
     release = summary.get("release")
     return f"{release[key] * scale:.{digits}f}" if release else "-"
-
-
-def _table(head: list[str], rows: list[list]) -> str:
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
 
 
 def length_for_perigee_change(dh_m: float = DH_TARGET_M) -> tuple[str, dict]:

@@ -18,6 +18,7 @@ from ..core import beads
 from ..core.config import MissionConfig
 from ..core.fidelity import dynamics_for
 from ..core.simulate import simulate
+from .tables import markdown_table as _table
 
 BASE = MissionConfig()
 KM = 1e-3
@@ -89,8 +90,6 @@ HEAD = ["case", "status", "hold [s]", "release [s]", "amplitude at release [deg]
 
 
 def beads_study(out: Path, segments=(5, 10, 20, 40)) -> tuple[str, dict]:
-    from .studies import _table
-
     rows, data, watches = [], {}, {}
     cases = [("full model, massless, linear gravity", BASE),
              ("full model, massless, exact gravity", BASE.replace(gravity="exact")),
