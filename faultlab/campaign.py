@@ -30,44 +30,19 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 
 from tether_deployer.core.config import MissionConfig
 
+from .rows import REALTIME_SPEEDUP, SHORT, Probe, Row, short_config
+from .rows import attacked_mission as _attacked_mission
+from .rows import row_mission as _mission
+from .sensing import SENSING
+
 ROOT = Path(__file__).resolve().parents[1]
-SHORT = {"model": "full", "control_rate_hz": 0.5, "initial_amplitude_deg": 60.0,
-         "target_amplitude_deg": 65.0}
-REALTIME_SPEEDUP = 400.0
 PROCESS_SPEEDUP = 200.0
 MAX_GAP_STEPS = 3  # the release logic's release_max_gap_steps default
-
-
-@dataclass
-class Row:
-    name: str
-    mode: str
-    injected: str
-    expected: str
-    outcome: str = ""
-    checks: list = field(default_factory=list)  # (description, bool)
-    wall_s: float = 0.0
-    data: dict = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        return bool(self.checks) and all(ok for _, ok in self.checks)
-
-    def check(self, description: str, ok: bool) -> None:
-        self.checks.append((description, bool(ok)))
-
-    def failed(self) -> list[str]:
-        return [d for d, ok in self.checks if not ok]
-
-
-def short_config(**changes) -> MissionConfig:
-    return MissionConfig(**{**SHORT, **changes})
 
 
 def _release_checks(row: Row, got: dict, cfg: MissionConfig, max_steps: float) -> None:
@@ -93,16 +68,6 @@ def _release_text(got: dict) -> str:
     return (f"released once at t = {sep['stamp_s']:.0f} s, alpha {sep['alpha_rad']:.2e} rad, "
             f"alpha_rate {sep['alpha_rate_rad_s']:.2e} rad/s, amplitude "
             f"{math.degrees(sep['amplitude_rad']):.2f} deg")
-
-
-def _mission(row: Row, cfg: MissionConfig, **kwargs) -> dict:
-    from tether_deployer.nodes.runner import run_mission
-
-    start = time.monotonic()
-    got = run_mission(cfg, **kwargs)
-    row.wall_s = time.monotonic() - start
-    row.data["summary"] = got
-    return got
 
 
 # -- in-process scenarios -------------------------------------------------------------------------
@@ -342,40 +307,6 @@ def state_tuple(m) -> tuple:
 # fire and a latched-off release would show.
 NOMINAL = "the nominal release step and true anomaly (lockstep)"
 UINT64_MAX = 2**64 - 1
-
-
-@dataclass
-class Probe:
-    """The mission's nodes and the attacker node, for a scenario's callbacks; notes: what the
-    scenario did and saw, for its checks and outcome."""
-
-    plant: object = None
-    controller: object = None
-    release: object = None
-    node: object = None
-    notes: dict = field(default_factory=dict)
-
-
-def _attacked_mission(row: Row, cfg: MissionConfig, on_state, setup=None,
-                      time_mode: str = "lockstep", **kwargs) -> tuple[dict, Probe]:
-    """run_mission with a Probe: setup(probe) once the nodes exist (publishers, clients),
-    on_state(probe, msg) after every state the plant publishes (msg is reused: copy)."""
-    from rclpy.node import Node
-
-    probe = Probe()
-
-    def on_nodes(plant, controller, release, context):
-        probe.plant, probe.controller, probe.release = plant, controller, release
-        probe.node = Node("attacker", context=context)
-        if setup is not None:
-            setup(probe)
-        return [probe.node]
-
-    if time_mode != "lockstep":
-        kwargs.update(time_mode=time_mode, speedup=REALTIME_SPEEDUP, wall_timeout_s=60)
-    got = _mission(row, cfg, on_nodes=on_nodes,
-                   record_callback=lambda m: on_state(probe, m), **kwargs)
-    return got, probe
 
 
 @functools.cache
@@ -1289,8 +1220,7 @@ ATTACKS = (forged_crossing, forged_crossing_realtime, forged_wraparound_crossing
            replayed_states, second_commander, lifecycle_requests)
 HIL = (hil_drop_samples, hil_frozen_samples, hil_jump_sample, hil_nan_samples,
        hil_delayed_samples, hil_driver_watchdog)
-# the estimator in the loop: bad sensor readings, divergence (faultlab/sensing.py)
-from .sensing import SENSING  # noqa: E402 - its rows use this module's helpers at call time
+# the estimator in the loop: bad sensor readings, divergence (faultlab/sensing.py): SENSING
 
 IN_PROCESS = FAULTS + HIL + ATTACKS + SENSING
 PROCESSES = (kill_controller, kill_release_logic, kill_reel_driver)

@@ -1,7 +1,7 @@
 """Fault rows of the estimator in the loop (docs/reliability.md): bad sensor readings, and an
 angle sensor that jumps so far the filter diverges.
 
-The mission is the campaign's short one (faultlab.campaign.SHORT) flown on config/sensors.yaml's
+The mission is the campaign's short one (faultlab.rows.SHORT) flown on config/sensors.yaml's
 sensor suite through the estimator node (state_source estimate). A probe node publishes bad
 readings onto the plant's sensor topics next to the real ones; the divergence row moves the
 plant's own exit-angle sensor (its bias, in nodes.sensors' model) by 0.3 rad for good.
@@ -16,11 +16,7 @@ from sensor_msgs.msg import JointState
 from tether_deployer.nodes.sensors import EXIT_ANGLE_TOPIC
 from tether_deployer.reports.sensing import sensor_suite
 
-
-def _campaign():
-    from . import campaign  # at call time: campaign lists these rows (SENSING) in its own
-
-    return campaign
+from .rows import Row, attacked_mission, short_config
 
 BAD_AT_STEP = 300
 JUMP_AT_STEP = 500
@@ -28,7 +24,7 @@ JUMP_RAD = 0.3
 
 
 def _estimated_config(**changes):
-    cfg = _campaign().short_config()
+    cfg = short_config()
     return cfg.replace(state_source="estimate", **{**sensor_suite(cfg), **changes})
 
 
@@ -56,11 +52,10 @@ def bad_sensor_readings():
     kinds = {"not_finite": "NaN", "stale": "stamped 60 s ago", "out_of_order": "stamped 3 s ago "
              "(before the fused horizon)", "gate": "0.5 rad off the truth",
              "saturated": "at the sensor's +1.396 rad limit"}
-    c = _campaign()
-    row = c.Row("bad sensor readings (estimator in the loop)", "lockstep",
-              "at step 300, one exit-angle reading each: " + ", ".join(kinds.values()),
-              "each refused and counted by its kind, never fused; no divergence; released "
-              "once at the vertical")
+    row = Row("bad sensor readings (estimator in the loop)", "lockstep",
+            "at step 300, one exit-angle reading each: " + ", ".join(kinds.values()),
+            "each refused and counted by its kind, never fused; no divergence; released "
+            "once at the vertical")
     cfg = _estimated_config()
 
     def setup(probe):
@@ -75,7 +70,7 @@ def bad_sensor_readings():
                              (now, m.alpha_rad + 0.5), (now, 1.396)):
             pub.publish(_angle_msg(stamp, value))
 
-    got, _probe = c._attacked_mission(row, cfg, on_state, setup)
+    got, _probe = attacked_mission(row, cfg, on_state, setup)
     est = got.get("estimator") or {}
     rejected = est.get("rejected", {})
     for kind in kinds:
@@ -92,13 +87,12 @@ def bad_sensor_readings():
 
 
 def estimator_divergence():
-    c = _campaign()
-    row = c.Row("angle sensor jumps: the estimator diverges", "lockstep",
-              f"at step {JUMP_AT_STEP} the exit-angle sensor's bias jumps by {JUMP_RAD} rad "
-              "and stays (relative GNSS off: nothing else sees the angle)",
-              f"the gate refuses {20} readings in a row: the estimator says it diverged "
-              "(/diagnostics ERROR, NaN estimates); the controller holds the reel; the release "
-              "logic stays disarmed: no release")
+    row = Row("angle sensor jumps: the estimator diverges", "lockstep",
+            f"at step {JUMP_AT_STEP} the exit-angle sensor's bias jumps by {JUMP_RAD} rad "
+            "and stays (relative GNSS off: nothing else sees the angle)",
+            f"the gate refuses {20} readings in a row: the estimator says it diverged "
+            "(/diagnostics ERROR, NaN estimates); the controller holds the reel; the release "
+            "logic stays disarmed: no release")
     cfg = _estimated_config(sensor_gnss_dropout=1.0, time_limit_orbits=1.0)
 
     def on_state(probe, m):
@@ -108,7 +102,7 @@ def estimator_divergence():
             probe.notes["armed_after"] = probe.release.trigger.armed
             probe.notes["reel_rate"] = m.reel_rate_mps
 
-    got, probe = c._attacked_mission(row, cfg, on_state)
+    got, probe = attacked_mission(row, cfg, on_state)
     est = got.get("estimator") or {}
     f = got["faults"]
     row.check("diverged", est.get("diverged") is True)

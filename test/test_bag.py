@@ -23,7 +23,7 @@ from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 
-from faultlab.campaign import SHORT
+from faultlab.rows import SHORT
 from tether_deployer import cli
 from tether_deployer.bag import RECORDING_FILE, Bag, recover
 from tether_deployer.bag.mission import report
@@ -36,7 +36,7 @@ from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 ROOT = Path(__file__).resolve().parents[1]
 CFG = MissionConfig(control_rate_hz=0.5)
-# a short full-model mission (faultlab.campaign.SHORT) as `mission --set` arguments
+# a short full-model mission (faultlab.rows.SHORT) as `mission --set` arguments
 SHORT_SETS = tuple(f"{k}={v}" for k, v in SHORT.items())
 STATE_FIELDS = [name for name in TetherState.get_fields_and_field_types() if name != "header"]
 # the keys of core.simulate.MissionResult.summary(), plus the runner's that a bag gives too
