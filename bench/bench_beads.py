@@ -1,7 +1,7 @@
 """The high-fidelity plant beside today's full model, in the same run: the default mission on
 the full model (linearised gravity), on the full model at exact gravity, and on the beads model
 (N = 20, the realistic tether mass) through simulate and through the plant's lockstep loop
-(core.plant.run_sampled_mission, what `mission` and the plant node step). Speed as real time
+(flight.plant.run_sampled_mission, what `mission` and the plant node step). Speed as real time
 (simulated mission time / wall time) and as a ratio to the full model's simulate.
 `python bench/bench_beads.py` prints the rows alone."""
 
@@ -15,8 +15,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tether_deployer.core.config import MissionConfig  # noqa: E402
-from tether_deployer.core.plant import run_sampled_mission  # noqa: E402
-from tether_deployer.core.simulate import simulate  # noqa: E402
+from tether_deployer.flight.plant import run_sampled_mission  # noqa: E402
+from tether_deployer.flight.simulate import simulate  # noqa: E402
 
 REAL_TIME_GOAL = 1000.0  # issue 15: the default mission, N = 20, at 1,000x real time
 

@@ -93,7 +93,7 @@ def run_plain(samples: int) -> float:
 
 def simulate_full_s(repeat: int = 3) -> float:
     from tether_deployer.core.config import load as load_config
-    from tether_deployer.core.simulate import simulate
+    from tether_deployer.flight.simulate import simulate
 
     cfg = load_config(CONFIG)
     times = []
@@ -111,7 +111,7 @@ def descent_accuracy() -> tuple[float, float]:
 
     from tether_deployer.core import descent as D
     from tether_deployer.core.config import MissionConfig
-    from tether_deployer.core.simulate import simulate
+    from tether_deployer.flight.simulate import simulate
 
     cfg = MissionConfig(model="reduced")
     rel = simulate(cfg).summary()["release"]

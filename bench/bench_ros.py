@@ -211,7 +211,7 @@ def latency_probe(command: list[str], rate_hz: float = 100.0,
     try:
         probe = Node("latency_probe", context=context)
         from tether_deployer.core.config import load
-        from tether_deployer.core.plant import PlantSimulator
+        from tether_deployer.flight.plant import PlantSimulator
         from tether_deployer.nodes.plant import fill_state
         from tether_deployer.nodes.topics import (
             COMMAND_QOS,

@@ -1,4 +1,4 @@
-"""Benchmark of the batch integrator (core/batch.py) against the plain way: a loop of solve_ivp.
+"""Benchmark of the batch integrator (flight/batch.py) against the plain way: a loop of solve_ivp.
 
 `rows()` gives rows in bench/run.py's table format (case with its unit, median, goal,
 baseline, vs baseline, goal met). The missions: 1,000 reduced-model missions, a full grid of 40
@@ -30,11 +30,11 @@ from scipy.integrate import solve_ivp
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tether_deployer.core.averaging import amplitude_estimate_rad  # noqa: E402
-from tether_deployer.core.batch import DEFAULT_STEP_S, missions, simulate_batch  # noqa: E402
 from tether_deployer.core.config import MissionConfig  # noqa: E402
 from tether_deployer.core.models import ReducedDynamics  # noqa: E402
 from tether_deployer.core.reel import braking_rate_mps  # noqa: E402
-from tether_deployer.core.simulate import simulate  # noqa: E402
+from tether_deployer.flight.batch import DEFAULT_STEP_S, missions, simulate_batch  # noqa: E402
+from tether_deployer.flight.simulate import simulate  # noqa: E402
 from tether_deployer.mission.swing import swing_law_rate_mps  # noqa: E402
 
 SPEEDUP_GOAL = 50.0

@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from tether_deployer.core.config import MissionConfig  # noqa: E402
 from tether_deployer.core.models import make_dynamics  # noqa: E402
-from tether_deployer.core.simulate import simulate  # noqa: E402
+from tether_deployer.flight.simulate import simulate  # noqa: E402
 from tether_deployer.mission.swing import swing_law_rate_mps  # noqa: E402
 
 GOALS_MS = {"reduced": 20.0, "full": 300.0}

@@ -137,7 +137,7 @@ def duplicate_reorder_states() -> Row:
 def duplicate_states_lockstep() -> Row:
     row = _relay_row("duplicated states", "relay duplicate_probability 0.3",
                      {"duplicate_probability": 0.3, "seed": 5}, "lockstep")
-    from tether_deployer.core.plant import run_sampled_mission
+    from tether_deployer.flight.plant import run_sampled_mission
 
     ref = run_sampled_mission(short_config()).release
     got = row.data["summary"]["release"]
@@ -188,7 +188,7 @@ def nan_burst() -> Row:
 
 
 def nan_burst_at_the_crossing() -> Row:
-    from tether_deployer.core.plant import run_sampled_mission
+    from tether_deployer.flight.plant import run_sampled_mission
 
     step = run_sampled_mission(short_config()).release["step"]
     row = _relay_row("NaN burst over the release crossing",
@@ -312,7 +312,7 @@ UINT64_MAX = 2**64 - 1
 @functools.cache
 def nominal_release() -> dict:
     """The short mission's release in lockstep (the nodes agree with it exactly)."""
-    from tether_deployer.core.plant import run_sampled_mission
+    from tether_deployer.flight.plant import run_sampled_mission
 
     return run_sampled_mission(short_config()).release
 
@@ -1047,7 +1047,7 @@ HIL_PLANT = {"reel_source": "joint_states", "lockstep_resend_s": 0.01,
 
 @functools.lru_cache(maxsize=1)
 def _nominal_release() -> dict:
-    from tether_deployer.core.plant import run_sampled_mission
+    from tether_deployer.flight.plant import run_sampled_mission
 
     return run_sampled_mission(short_config()).release
 

@@ -39,7 +39,7 @@ CFG = MissionConfig(control_rate_hz=0.5)
 # a short full-model mission (faultlab.rows.SHORT) as `mission --set` arguments
 SHORT_SETS = tuple(f"{k}={v}" for k, v in SHORT.items())
 STATE_FIELDS = [name for name in TetherState.get_fields_and_field_types() if name != "header"]
-# the keys of core.simulate.MissionResult.summary(), plus the runner's that a bag gives too
+# the keys of flight.simulate.MissionResult.summary(), plus the runner's that a bag gives too
 SUMMARY_KEYS = ("model", "status", "turning_points", "librations", "hold", "release",
                 "length_min_m", "length_max_m", "reel_length_min_m", "reel_length_max_m",
                 "tension_min_n", "tension_max_n", "amplitude_max_deg", "orbits",

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tether_deployer.core import batch, models
+from tether_deployer.core import models
 from tether_deployer.core.averaging import amplitude_estimate_rad
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.reel import braking_rate_mps
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight import batch
+from tether_deployer.flight.simulate import simulate
 from tether_deployer.mission.swing import swing_law_rate_mps
 
 TOL_RAD = 1e-6

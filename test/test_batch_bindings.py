@@ -1,4 +1,4 @@
-"""core.batch's vectorised forms bound to the scalar rules they mirror, input by input.
+"""flight.batch's vectorised forms bound to the scalar rules they mirror, input by input.
 
 Every test draws a few thousand seeded inputs, with the edge cases of its rule among them (exact
 zeros of alpha_rate of both signs, values at the clamp limits, the amplitude at the target
@@ -18,12 +18,13 @@ import math
 import numpy as np
 import pytest
 
-from tether_deployer.core import averaging, batch, models, perigee
+from tether_deployer.core import averaging, models, perigee
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.constants import EARTH_RADIUS_M
 from tether_deployer.core.orbit import KeplerOrbit
-from tether_deployer.core.plant import HALF_PI
 from tether_deployer.core.reel import braking_rate_mps
+from tether_deployer.flight import batch
+from tether_deployer.flight.plant import HALF_PI
 from tether_deployer.mission.librations import is_turning_point, librations_complete
 from tether_deployer.mission.release import is_release_crossing
 from tether_deployer.mission.swing import hold_reached, swing_law_rate_mps
@@ -74,7 +75,7 @@ def alpha_rates(rng, n, scale=4e-3):
 
 
 def mission_set(rng, n, orbits=None):
-    """A batch mission set (core.batch._Set) of n missions on the given orbits (default: the
+    """A batch mission set (flight.batch._Set) of n missions on the given orbits (default: the
     paper's circular one), its per-mission parameters drawn at random."""
     cfgs = ([MissionConfig()] * n if orbits is None else
             [MissionConfig(orbit_radius_m=o.semi_major_axis_m, eccentricity=o.eccentricity,
@@ -92,7 +93,7 @@ def mission_set(rng, n, orbits=None):
 
 def test_kepler_kinematics_is_the_orbits_own():
     """Exact for e > 0: the same operations in the same order as KeplerOrbit.kinematics, on the
-    orbit's own p and h (what core.batch._arrays takes). For e = 0 the scalar one returns its
+    orbit's own p and h (what flight.batch._arrays takes). For e = 0 the scalar one returns its
     constants (a, 0, sqrt(mu / a^3), 0) and the vectorised form computes p / 1, h / p * 0 * sin,
     h / R^2, so theta_dot is within 1e-12 relative (R exact, the zeros zeros)."""
     rng = np.random.default_rng(1)
@@ -113,7 +114,7 @@ def test_kepler_kinematics_is_the_orbits_own():
 
 
 def test_the_mission_sets_orbit_parameters_are_the_orbits_own():
-    """core.batch._arrays: p, h, the time limit, the circular constants (theta_dot, n2 = mu/R^3
+    """flight.batch._arrays: p, h, the time limit, the circular constants (theta_dot, n2 = mu/R^3
     as models.libration_acceleration computes them) and the hold threshold sin^2(target) (as
     simulate's) from the scalar objects, bit for bit."""
     rng = np.random.default_rng(2)
@@ -186,7 +187,7 @@ def test_libration_acceleration_is_the_models():
 
 @pytest.mark.parametrize("eccentric", [False, True])
 def test_the_right_hand_side_is_the_reduced_dynamics(eccentric):
-    """core.batch._rhs of a mission set (pumping, braking and stopped missions) against
+    """flight.batch._rhs of a mission set (pumping, braking and stopped missions) against
     ReducedDynamics.derivatives with the reel rate of the scalar laws (swing_law_rate_mps,
     braking_rate_mps, 0 at rest): theta_dot, alpha_dot and the reel rate bit for bit, alpha_ddot
     as in test_libration_acceleration_is_the_models."""
@@ -250,7 +251,7 @@ def clamp_inputs(rng, n):
 def test_swing_law_rate_is_mission_swing():
     """Exact: -lambda alpha_dot clamped by min/max, the scalar one by comparisons; the same
     result for every float (the clamp's value at the limit, -0.0 at lambda = 0 or alpha_dot =
-    0). Both forms in core.batch: swing_law_rate and the in-place one of _reel_rate (-lambda
+    0). Both forms in flight.batch: swing_law_rate and the in-place one of _reel_rate (-lambda
     stored, (-lambda) alpha_dot = -(lambda alpha_dot) exactly)."""
     rng = np.random.default_rng(6)
     rate, lam, limit = clamp_inputs(rng, N)
@@ -286,7 +287,7 @@ def test_clamp_switches_are_where_the_swing_law_clamps():
 
 def test_braking_rate_is_the_reels():
     """Exact, the sign of zero included: |u| - a max(0, t), then copysign where > 0, else +0.0
-    (core.batch used to give -0.0 at rest from a negative rate; now the scalar's +0.0). Edge
+    (flight.batch used to give -0.0 at rest from a negative rate; now the scalar's +0.0). Edge
     cases: elapsed < 0, 0, exactly the stop time |u| / a and beyond, u = +-0.0."""
     rng = np.random.default_rng(8)
     u = rng.uniform(-5.0, 5.0, N)
@@ -409,7 +410,7 @@ def test_the_start_of_mission_hold_is_the_scalar_rule():
 # the release, the end events
 
 def test_the_release_is_the_mission_release_crossing():
-    """The release over a step (core.batch._hits, row RELEASE) is exactly armed and
+    """The release over a step (flight.batch._hits, row RELEASE) is exactly armed and
     mission.release.is_release_crossing(alpha before, alpha after, alpha_dot after); before, it
     was a sign change of _g_release (alpha if armed and alpha_dot > 0, else -1), which also fires
     where alpha_dot turns positive above the vertical (a turning point at alpha > 0, as on an
@@ -445,7 +446,7 @@ def test_the_release_is_the_mission_release_crossing():
 
 def test_over_the_top_and_the_reel_limits_are_the_scalar_tests():
     """_g_over = |alpha| - pi/2 and _g_reel = max(lmin - l, l - lmax), simulate's g_over and
-    g_reel, exactly; their signs are core.plant's over-the-top test |alpha| >= pi/2 and the
+    g_reel, exactly; their signs are flight.plant's over-the-top test |alpha| >= pi/2 and the
     bag's reel-limit status not (lmin < l < lmax), exactly (x - y >= 0 iff x >= y in IEEE
     arithmetic)."""
     rng = np.random.default_rng(12)
@@ -519,7 +520,7 @@ def test_release_outcome_is_the_perigees():
 
 
 def test_the_recorded_amplitudes_and_release_are_the_scalar_ones():
-    """What core.batch records once per mission comes from the scalar functions: the release
+    """What flight.batch records once per mission comes from the scalar functions: the release
     amplitude is amplitude_estimate_rad of the release state on the mission's orbit (bit for
     bit), the orbit kinematics of perigee and delta_h are KeplerOrbit.kinematics'
     (delta_h_two_body + R = perigee radius, perigee altitude above EARTH_RADIUS_M)."""

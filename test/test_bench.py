@@ -11,7 +11,7 @@ import bench_ros  # noqa: E402
 
 
 def test_the_latency_probe_states_are_answered_by_the_suite_controller_and_the_bare_one():
-    """The probe publishes the plant's own samples (core.plant, nodes.plant.fill_state): the
+    """The probe publishes the plant's own samples (flight.plant, nodes.plant.fill_state): the
     controller accepts them (a probe state without the 'orbital' frame, or stamped with the
     wall clock, is refused and the row came out 'no answers')."""
     runs = bench_ros.latency_runs(rate_hz=50.0, duration_s=2.0, rounds=1)

@@ -135,7 +135,7 @@ def no_runs(monkeypatch):
     def ran(*_a, **_k):
         pytest.fail("the command started its work before refusing its input")
 
-    from tether_deployer.core import simulate as simulate_module
+    from tether_deployer.flight import simulate as simulate_module
 
     monkeypatch.setattr(simulate_module, "simulate", ran)
     for module, names in (("tether_deployer.nodes.runner", ("run_mission",)),
@@ -173,7 +173,7 @@ def test_extreme_values_are_refused_in_one_line_before_any_run(capsys, no_runs, 
 def test_an_integrator_failure_is_one_line_naming_the_config_and_status_1(capsys, monkeypatch):
     import warnings
 
-    from tether_deployer.core import simulate as simulate_module
+    from tether_deployer.flight import simulate as simulate_module
 
     def failing(cfg, *_a, **_k):
         warnings.warn("lsoda: Excess work done on this call (perhaps wrong Dfun type).",

@@ -8,7 +8,7 @@ from scipy.integrate import quad, solve_ivp
 
 from tether_deployer.core import averaging as av
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.simulate import simulate
 
 
 def test_period_and_energy_rate_match_direct_quadrature():

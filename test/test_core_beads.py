@@ -12,7 +12,7 @@ from tether_deployer.core.beads import BeadsDynamics, node_count
 from tether_deployer.core.beads_kernel import beads_jacobian
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.fidelity import dynamics_for
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.simulate import simulate
 
 
 def _beads(**changes):
@@ -198,10 +198,10 @@ def test_a_failed_beads_integration_is_one_line_naming_the_config(capsys, monkey
 
 
 def test_the_plant_steps_beads_and_publishes_its_3d_state():
-    """core.plant on beads: the capsule's published position is the beads' own (3-D, at
+    """flight.plant on beads: the capsule's published position is the beads' own (3-D, at
     distance length_m, out of the plane by -l sin beta), the tension vector is its segment's
     pull toward the tether, the orbit radius the mother's."""
-    from tether_deployer.core.plant import PlantSimulator
+    from tether_deployer.flight.plant import PlantSimulator
 
     plant = PlantSimulator(MissionConfig(model="beads", tether_segments=5,
                                          initial_out_of_plane_deg=5.0))

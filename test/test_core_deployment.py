@@ -7,7 +7,7 @@ import pytest
 
 from tether_deployer.core.config import MissionConfig, load
 from tether_deployer.core.deployment import equilibrium_angle_rad, handover_weight
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.simulate import simulate
 
 STATIC = dict(deployment="static", deploy_start_length_m=500.0, deploy_rate_gain=0.3,
               deploy_approach_gain=0.5, handover_length_m=50.0, handover_s=600.0)
@@ -62,7 +62,7 @@ def test_static_then_swing_config_loads_and_bad_gains_are_refused():
 
 
 def test_batch_refuses_a_deployment_rather_than_ignore_it():
-    from tether_deployer.core.batch import simulate_batch
+    from tether_deployer.flight.batch import simulate_batch
 
     with pytest.raises(ValueError, match="deployment"):
         simulate_batch([MissionConfig(**STATIC)])
@@ -164,7 +164,7 @@ def test_dynamic_hand_over_has_no_jump_in_the_reel_rate(dynamic):
 def test_sampled_dynamic_mission_agrees_with_simulate(dynamic):
     """The node suite's loop without ROS (10 Hz RK4 plant, MissionSequencer) against the
     adaptive reference: the same release to 0.01 rad and 0.5 deg."""
-    from tether_deployer.core.plant import run_sampled_mission
+    from tether_deployer.flight.plant import run_sampled_mission
 
     sampled = run_sampled_mission(dynamic.config).summary()
     ref = dynamic.summary()
@@ -175,8 +175,8 @@ def test_sampled_dynamic_mission_agrees_with_simulate(dynamic):
 
 
 def test_reel_brake_mode_refuses_bad_forces_and_the_reduced_model():
-    from tether_deployer.core.plant import PlantSimulator
     from tether_deployer.core.reel import Reel, ReelLimits
+    from tether_deployer.flight.plant import PlantSimulator
 
     reel = Reel(ReelLimits(3.0, 0.05, 100.0, 60000.0))
     for bad in (-0.1, math.nan, math.inf):

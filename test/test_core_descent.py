@@ -33,7 +33,7 @@ from tether_deployer.core.constants import (
     MU_EARTH_M3_S2,
     STANDARD_GRAVITY_MPS2,
 )
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.simulate import simulate
 
 H, RHO0 = 7000.0, 1.225
 

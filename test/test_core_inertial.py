@@ -13,7 +13,7 @@ from test_core_models import _inertial_reference
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.inertial import ExactFullDynamics
 from tether_deployer.core.models import FullDynamics
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.simulate import simulate
 from tether_deployer.mission.swing import swing_law_rate_mps
 
 

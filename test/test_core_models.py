@@ -13,7 +13,7 @@ from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.constants import MU_EARTH_M3_S2
 from tether_deployer.core.models import FullDynamics, Tether, paper_eq6_tension_n, reduced_tension_n
 from tether_deployer.core.orbit import KeplerOrbit
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.simulate import simulate
 from tether_deployer.mission.swing import swing_law_rate_mps
 
 FREE = dict(model="reduced", lambda_m=0.0, target_amplitude_deg=89.0)

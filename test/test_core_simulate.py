@@ -5,7 +5,7 @@ import math
 import pytest
 
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.simulate import simulate
 
 
 @pytest.fixture(scope="module")
@@ -69,8 +69,8 @@ def test_the_release_is_a_crossing_of_the_vertical_not_a_turning_point_above_it(
     an event function with the rate in it (g = alpha if alpha_dot > 0 else -1) jumped from -1
     to alpha there and released at t = 617 s with alpha = 0.0077 rad. The release is the rise
     of alpha through zero (mission.release.is_release_crossing): 8093.6 s here, as the sampled
-    loop (core.plant.run_sampled_mission) and the batch integrator find it."""
-    from tether_deployer.core.plant import run_sampled_mission
+    loop (flight.plant.run_sampled_mission) and the batch integrator find it."""
+    from tether_deployer.flight.plant import run_sampled_mission
 
     cfg = MissionConfig(model="reduced", eccentricity=0.05, orbit_radius_m=9.0e6,
                         initial_amplitude_deg=0.5, target_amplitude_deg=0.4)
@@ -174,7 +174,7 @@ def test_watching_the_integrators_steps_changes_no_sample_and_no_event(model, mo
     the release are the same, byte for byte, as without."""
     import numpy as np
 
-    from tether_deployer.core import simulate as simulate_module
+    from tether_deployer.flight import simulate as simulate_module
 
     class Unwatched:
         on_internal = None
@@ -238,7 +238,7 @@ def test_no_private_scipy_attributes():
     import inspect
     import re
 
-    from tether_deployer.core import simulate as simulate_module
+    from tether_deployer.flight import simulate as simulate_module
 
     source = inspect.getsource(simulate_module)
     assert not re.search(r"\._integrator\b|solver\._|\._y\b|scipy[\w.]*\._", source)

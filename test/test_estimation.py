@@ -12,7 +12,6 @@ from scipy.stats import chi2
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.estimation import EstimatorSettings, LibrationEKF
 from tether_deployer.core.observer import Observer
-from tether_deployer.core.plant import PlantSimulator, apply_command, run_sampled_mission
 from tether_deployer.core.schema import sensor_key as k
 from tether_deployer.core.sensors import (
     Channel,
@@ -22,6 +21,7 @@ from tether_deployer.core.sensors import (
     exit_angle_rad,
     specs_from_config,
 )
+from tether_deployer.flight.plant import PlantSimulator, apply_command, run_sampled_mission
 from tether_deployer.mission.phases import MissionSequencer
 
 # a realistic suite (config/sensors.yaml's, at 1 Hz): angle 0.1 deg, 0.01 deg steps, drifting;

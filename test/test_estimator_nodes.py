@@ -1,5 +1,5 @@
 """The estimator node in the loop (nodes.estimator, nodes.sensors): the mission through the
-nodes on the plant's sensors against the same mission of core.plant.run_sampled_mission."""
+nodes on the plant's sensors against the same mission of flight.plant.run_sampled_mission."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from test_estimation import SUITE
 
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.plant import run_sampled_mission
+from tether_deployer.flight.plant import run_sampled_mission
 from tether_deployer.nodes.runner import run_mission
 
 

@@ -122,7 +122,7 @@ def test_hil_reports_the_controllers_phase_records_of_a_static_deployment():
     """stage1 / deployed come from the controller's process (its summary_file, written at
     each phase change): the hand-over of a static deployment as the sampled loop has it."""
     from tether_deployer.core.config import load
-    from tether_deployer.core.plant import run_sampled_mission
+    from tether_deployer.flight.plant import run_sampled_mission
 
     cfg = load(ROOT / "config" / "static_then_swing.yaml", {"control_rate_hz": 0.5})
     got = run_hil(cfg)

@@ -12,8 +12,8 @@ import pytest
 
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.deployment import handover_weight, static_law_rate_mps
-from tether_deployer.core.plant import run_sampled_mission
 from tether_deployer.core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, braking_rate_mps
+from tether_deployer.flight.plant import run_sampled_mission
 from tether_deployer.mission.commands import CommandGate, ReelWatchdog
 from tether_deployer.mission.evidence import (
     ACCEPTED,

@@ -21,7 +21,7 @@ from rclpy.context import Context
 from rclpy.node import Node
 
 from tether_deployer.core.config import load
-from tether_deployer.core.plant import run_sampled_mission
+from tether_deployer.flight.plant import run_sampled_mission
 from tether_deployer.nodes.topics import SEPARATION_QOS, SEPARATION_TOPIC, STATE_QOS, STATE_TOPIC
 from tether_deployer_msgs.msg import Separation, TetherState
 

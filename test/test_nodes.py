@@ -21,9 +21,9 @@ from std_msgs.msg import Float64MultiArray
 
 from tether_deployer.core import schema
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.plant import run_sampled_mission
 from tether_deployer.core.reel import MODE_HOLD
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.plant import run_sampled_mission
+from tether_deployer.flight.simulate import simulate
 from tether_deployer.nodes.controller import CONTROLLER_KEYS, ControllerNode
 from tether_deployer.nodes.params import mission_overrides
 from tether_deployer.nodes.plant import PlantNode
@@ -374,7 +374,7 @@ def _changed(p: schema.Param, value):
 def test_a_mission_key_the_plant_node_does_not_declare_leaves_its_dynamics_unchanged(base):
     """PLANT_KEYS is what the plant node is given: every other key must be one the plant's
     simulation never reads (else a config would be silently ignored by the nodes)."""
-    from tether_deployer.core.plant import PlantSimulator
+    from tether_deployer.flight.plant import PlantSimulator
     from tether_deployer.nodes.plant import PLANT_KEYS
 
     def trajectory(cfg):

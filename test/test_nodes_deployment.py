@@ -2,8 +2,8 @@
 the hand-over to the swing law and the release, recorded in a bag and read back.
 
 The two mission configs run as they are, except at 1 Hz control (about 60,000 and 124,000
-lockstep steps) to keep the suite short. References: core.plant.run_sampled_mission (the same
-loop without ROS: lockstep must agree exactly) and core.simulate.simulate (the adaptive
+lockstep steps) to keep the suite short. References: flight.plant.run_sampled_mission (the same
+loop without ROS: lockstep must agree exactly) and flight.simulate.simulate (the adaptive
 integrator with located events: the same release to 0.02 rad and 0.1 deg).
 """
 
@@ -15,8 +15,8 @@ from tether_deployer import cli
 from tether_deployer.bag import Bag
 from tether_deployer.bag.mission import report
 from tether_deployer.core.config import load
-from tether_deployer.core.plant import run_sampled_mission
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.plant import run_sampled_mission
+from tether_deployer.flight.simulate import simulate
 from tether_deployer.nodes.recorder import run_recorded_mission
 from tether_deployer_msgs.msg import ReelCommand
 

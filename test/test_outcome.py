@@ -11,9 +11,9 @@ from scipy.special import ellipk
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.config import load as load_config
 from tether_deployer.core.perigee import free_libration_release
-from tether_deployer.core.plant import run_sampled_mission
 from tether_deployer.core.prediction import next_crossing, predicted_release
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.plant import run_sampled_mission
+from tether_deployer.flight.simulate import simulate
 from tether_deployer.mission.outcome import PerigeeRule, perigee_reached
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"

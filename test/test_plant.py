@@ -1,6 +1,6 @@
-"""core.reel and core.plant (ROS-free): the sampled plant against the reference integrator.
+"""core.reel and flight.plant (ROS-free): the sampled plant against the reference integrator.
 
-The reference is core.simulate.simulate (adaptive DOP853 / LSODA, continuous-time swing law,
+The reference is flight.simulate.simulate (adaptive DOP853 / LSODA, continuous-time swing law,
 events located exactly). The plant is a fixed-step RK4 with the command held over each control
 period; at 1 Hz (dt = 1 s against a libration period of about 3,100 s) the tolerances below are
 those stated in docs/interfaces.md.
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.plant import (
+from tether_deployer.core.reel import MODE_HOLD, Reel, ReelLimits, braking_rate_mps
+from tether_deployer.flight.plant import (
     LONGITUDINAL_STEP_LIMIT,
     STATUS_RUNNING,
     PlantSimulator,
@@ -20,8 +21,7 @@ from tether_deployer.core.plant import (
     _rk4_6,
     run_sampled_mission,
 )
-from tether_deployer.core.reel import MODE_HOLD, Reel, ReelLimits, braking_rate_mps
-from tether_deployer.core.simulate import STATUS_REEL_LIMIT, STATUS_RELEASED, simulate
+from tether_deployer.flight.simulate import STATUS_REEL_LIMIT, STATUS_RELEASED, simulate
 
 LIMITS = ReelLimits(rate_max_mps=3.0, accel_max_mps2=0.05, length_min_m=100.0,
                     length_max_m=60000.0)
@@ -219,7 +219,7 @@ def test_summary_mode_keeps_bounded_memory_and_the_same_summary(late_release):
     """record="summary" (what the nodes use) keeps the extrema and a short window instead of
     every sample, and gives the summary of record=True exactly, also when a release decided
     on an earlier sample cuts samples off."""
-    from tether_deployer.core.plant import PlantSimulator
+    from tether_deployer.flight.plant import PlantSimulator
 
     cfg = MissionConfig(control_rate_hz=1.0, time_limit_orbits=0.6)
     full, lean = PlantSimulator(cfg, record=True), PlantSimulator(cfg, record="summary",

@@ -6,9 +6,9 @@ import random
 import pytest
 
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.plant import PlantSimulator, apply_command
 from tether_deployer.core.reel import Reel, ReelLimits, braking_rate_mps
 from tether_deployer.core.reel_motor import MotorParams, ReelMotor
+from tether_deployer.flight.plant import PlantSimulator, apply_command
 from tether_deployer.mission.evidence import Sample
 from tether_deployer.mission.phases import MissionSequencer
 from tether_deployer.mission.release import FIRE, ReleaseLogic

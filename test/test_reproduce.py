@@ -4,7 +4,7 @@ import re
 
 import pytest
 
-from tether_deployer.core.simulate import simulate
+from tether_deployer.flight.simulate import simulate
 from tether_deployer.reports.reproduce import CONTROLLED, build_table, lambda_for_amplitude
 
 

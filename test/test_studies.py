@@ -6,7 +6,7 @@ import random
 import pytest
 
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.core.plant import run_sampled_mission
+from tether_deployer.flight.plant import run_sampled_mission
 from tether_deployer.reports.studies import length_for_perigee_change
 
 CFG = MissionConfig(model="reduced", control_rate_hz=1.0)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from tether_deployer import cli
-from tether_deployer.core import batch
 from tether_deployer.core.config import MissionConfig
+from tether_deployer.flight import batch
 from tether_deployer.reports.sweep import RESULT_COLUMNS, sweep
 
 VARIES = [("lambda_m", 300.0, 750.0, 3), ("initial_amplitude_deg", 30.0, 50.0, 2)]

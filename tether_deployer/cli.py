@@ -171,12 +171,12 @@ def _emit_summary(args, summary: dict) -> int:
 
 
 def run_simulate(cfg, name: str, command: str = "simulate"):
-    """core.simulate.simulate(cfg), its integrator's failure as RunFailed in one line naming the
+    """flight.simulate.simulate(cfg), its integrator's failure as RunFailed in one line naming the
     config and the integrator's own warning (scipy's, e.g. 'lsoda: Excess work done on this
     call'); warnings of a run that succeeds go to stderr one line each."""
     import warnings
 
-    from .core.simulate import simulate
+    from .flight.simulate import simulate
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

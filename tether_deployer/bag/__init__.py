@@ -4,7 +4,7 @@ writer   CrashSafeWriter: rosbags Writer (MCAP by default, sqlite3 by option), m
          message definitions embedded, rosidl's RIHS01 hashes; durable every flush interval
 reader   Bag: read any rosbag2 bag rosbags reads; one-line ValueError naming the bag on failure
 recover  recover(): complete a bag whose recorder was killed
-mission  mission_result() / report(): core.simulate.MissionResult and its summary from a bag
+mission  mission_result() / report(): flight.simulate.MissionResult and its summary from a bag
 types    message definitions and type hashes (rosbags typestore + tether_deployer_msgs)
 See docs/bags.md.
 """

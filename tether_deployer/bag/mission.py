@@ -1,14 +1,14 @@
-"""A mission rebuilt from its bag: core.simulate.MissionResult, and its summary (`report`).
+"""A mission rebuilt from its bag: flight.simulate.MissionResult, and its summary (`report`).
 
 The bag holds what the plant published (tether/state, one TetherState per plant step), the
 separation, the reel commands and, in custom_data, the mission configuration. The plant's own
-record (core.plant.PlantSimulator.result()) is made of the same samples: the state vector of
+record (flight.plant.PlantSimulator.result()) is made of the same samples: the state vector of
 step k is (true anomaly, alpha, alpha_rate, reel length) for the reduced model and (true
 anomaly, alpha, alpha_rate, length, length rate, reel length) for the full one, every value a
 float64 field of TetherState; its time is k dt exactly as the plant computes it. So the result
 below is the plant's, value for value:
   samples     every attached state up to the release step (a repeated state counted once);
-  release     core.simulate.release_record of the release step's state (lockstep: the step of
+  release     flight.simulate.release_record of the release step's state (lockstep: the step of
               the Separation's stamp; realtime: the last attached state), on the dynamics the
               config chose (core.fidelity.dynamics_for) with the mother's published orbit
               radius and true-anomaly rate; its radial rate, which TetherState lacks, is the
@@ -33,7 +33,7 @@ import numpy as np
 
 from ..core.config import MissionConfig
 from ..core.fidelity import dynamics_for
-from ..core.simulate import (
+from ..flight.simulate import (
     STATUS_OVER_THE_TOP,
     STATUS_REEL_LIMIT,
     STATUS_RELEASED,

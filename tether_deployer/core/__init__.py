@@ -2,7 +2,8 @@
 
 Everything here is in SI units (m, s, kg, N, rad). Importing this package never imports rclpy,
 so the models can be read, tested and benchmarked on their own. The mission's rules (swing
-law, hold, librations, phases, arming and release) are in tether_deployer.mission.
+law, hold, librations, phases, arming and release) are in tether_deployer.mission; the
+integrators that fly a mission under them in tether_deployer.flight.
 
 Modules:
     constants  -- Earth's gravitational parameter and radius used throughout
@@ -13,5 +14,4 @@ Modules:
     deployment -- the static and the brake-stage deployment laws
     reel       -- a reel with rate, acceleration and length limits (zero-order-hold input)
     config     -- mission configuration: loading, validation, overrides
-    simulate   -- a whole mission until release, with its summary
 """

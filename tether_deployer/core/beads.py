@@ -294,7 +294,7 @@ class BeadsDynamics(ElasticStateAccessors):
         return y
 
     def rk4_step(self, _f, y, reel_rate: float, h: float) -> list:
-        """core.plant's RK4 step (same signature as plant._rk4): advance, then remesh."""
+        """flight.plant's RK4 step (same signature as plant._rk4): advance, then remesh."""
         y = self.advance(y, reel_rate, h)
         if self.g_remesh(y) >= 0.0:
             y = self.remesh(y)

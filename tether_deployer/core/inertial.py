@@ -2,8 +2,8 @@
 
 Same two bodies and Kelvin-Voigt tether as models.FullDynamics, without its l << R expansion.
 Both bodies are moved in an Earth-centred inertial frame; the state is written in coordinates
-that make the libration angle a state variable, so that the mission machinery (core.simulate,
-core.plant) reads it exactly as it reads the linearised model's:
+that make the libration angle a state variable, so that the mission machinery (flight.simulate,
+flight.plant) reads it exactly as it reads the linearised model's:
 
     y = [theta, alpha, alpha_dot, l, l_dot, l0, R, R_dot, h]
 

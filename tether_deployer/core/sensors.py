@@ -154,7 +154,7 @@ class SensorSuite:
 
 
 def plant_truth(plant) -> dict:
-    """The true values every channel reads, from a core.plant.PlantSimulator (attached)."""
+    """The true values every channel reads, from a flight.plant.PlantSimulator (attached)."""
     length = plant.length_m
     return {
         "reel_length": plant.reel_length_m,

@@ -1,6 +1,6 @@
 """The mission's rules, each written once: no ROS, no integrator.
 
-Every integrator (core.simulate in continuous time, core.plant's sampled stepper, core.batch's
+Every integrator (flight.simulate in continuous time, flight.plant's sampled stepper, flight.batch's
 vectorized one) and every node takes its rules from here (docs/architecture.md):
 
   swing.py       the swing law dl0/dt = -lambda alpha_dot with its clamp, and the hold latch

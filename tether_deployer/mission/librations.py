@@ -2,7 +2,7 @@
 
 A complete libration is two turning points. On samples, a turning point lies between two
 consecutive samples whose alpha_dot goes from < 0 to >= 0 or from > 0 to <= 0; continuous time
-(core.simulate) finds the same zeros of alpha_dot as events.
+(flight.simulate) finds the same zeros of alpha_dot as events.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ top); a hold without the perigee reached waits, and the release arms at the firs
 that gives it.
 
 The prediction is a propagation (about a millisecond), so the sampled loops evaluate it every
-perigee_prediction_period_s and keep the verdict in between; core.simulate evaluates it as an
+perigee_prediction_period_s and keep the verdict in between; flight.simulate evaluates it as an
 event function on its own steps.
 """
 

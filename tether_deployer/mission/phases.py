@@ -2,7 +2,7 @@
 
 The laws of each phase are in core.deployment (static law, brake stage) and mission.swing (the
 swing law and its hold latch); this module decides which one commands, on sampled states.
-core.simulate applies the same laws and thresholds in continuous time (its event functions).
+flight.simulate applies the same laws and thresholds in continuous time (its event functions).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ PHASE_SWING = "swing"  # the paper's law (and its hold latch)
 class MissionSequencer:
     """The controller's phases on sampled states: deployment (cfg.deployment), hand-over, then
     the swing law with its hold latch (mission.swing.SwingController). What the controller node
-    and core.plant.run_sampled_mission run; core.simulate applies the same laws in continuous
+    and flight.plant.run_sampled_mission run; flight.simulate applies the same laws in continuous
     time.
 
     command() takes one sample (SI: time [s], the TetherState quantities) and returns a Command.

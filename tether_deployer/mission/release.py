@@ -3,7 +3,7 @@
 The release is armed when the amplitude estimate reaches the target (or after
 arm_after_librations complete librations) and fires at the next crossing of the local vertical
 with alpha_dot > 0: the capsule then moves backwards in the frame, which lowers its inertial
-speed (core.perigee). In continuous time (core.simulate) the crossing is the zero of alpha with
+speed (core.perigee). In continuous time (flight.simulate) the crossing is the zero of alpha with
 alpha_dot > 0; on samples it lies between two consecutive accepted samples (is_release_crossing).
 
 ReleaseTrigger is the rule on accepted samples (mission.evidence decides which ones count).

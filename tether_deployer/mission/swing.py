@@ -27,7 +27,7 @@ def lasting_hold(record, holds: bool, at):
     the start of the hold that lasts, the swing law's latch. holds: the command is a hold; at:
     its record if it starts one. A hold the reel leaves again (a rate or brake command) was
     not the latch: a controller holding for want of a trustworthy state sends the same
-    MODE_HOLD. The plant (core.plant) and a bag's mission (bag.mission) both keep it so."""
+    MODE_HOLD. The plant (flight.plant) and a bag's mission (bag.mission) both keep it so."""
     if not holds:
         return None
     return record if record is not None else at

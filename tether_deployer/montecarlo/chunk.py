@@ -14,9 +14,9 @@ import math
 import numpy as np
 
 from ..core import schema
-from ..core.batch import simulate_batch
 from ..core.config import MissionConfig
 from ..core.descent import DELIVERY_COLUMNS, Release, deliver
+from ..flight.batch import simulate_batch
 from .dispersions import Dispersion, draw_chunk
 
 MISSION_COLUMNS = ("status", "librations", "release_time_s", "release_amplitude_deg",
@@ -29,7 +29,7 @@ def _full_model(cfg: MissionConfig):
     """simulate's full model for one sample: (mission columns, Release or None)."""
     import warnings
 
-    from ..core.simulate import simulate
+    from ..flight.simulate import simulate
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

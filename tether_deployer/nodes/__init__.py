@@ -1,6 +1,6 @@
 """ROS 2 (rclpy) nodes of tether_deployer: thin wrappers around tether_deployer.core.
 
-    plant          -- the tethered system and its reel (core.plant.PlantSimulator)
+    plant          -- the tethered system and its reel (flight.plant.PlantSimulator)
     controller     -- the swing law with its hold latch (mission.swing.SwingController)
     release_logic  -- the release trigger and the Separation event (mission.release.ReleaseLogic)
     runner         -- all three in one process on one executor: run_mission(cfg) -> summary

@@ -1,4 +1,4 @@
-"""Plant node: the tethered system (core.plant.PlantSimulator) and its reel, on ROS 2 topics.
+"""Plant node: the tethered system (flight.plant.PlantSimulator) and its reel, on ROS 2 topics.
 
 Publishes tether/state (TetherState), tether/capsule_position (PointStamped, capsule relative to
 the mother satellite, orbital frame, m), tether/tension (Vector3Stamped, tether force on the
@@ -55,7 +55,7 @@ held from there. No sample for reel_feedback_timeout_s (wall): feedback lost: th
 evidence gate takes no crossing across the gap) until samples return; the first one re-anchors
 the reel length (the difference is reported as the gap's resync_m).
 
-summary_file (any mode): at exit the plant writes its mission summary (core.plant
+summary_file (any mode): at exit the plant writes its mission summary (flight.plant
 PlantSimulator.summary) and its counters there as JSON; halt_on_release stops stepping after
 the first state published without the capsule (as the one-process runner does).
 """
@@ -75,8 +75,8 @@ from visualization_msgs.msg import Marker
 from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
 from ..core.fidelity import FIDELITY_KEYS
-from ..core.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
+from ..flight.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..jsonable import to_json
 from ..mission.commands import CommandGate, ReelWatchdog
 from ..mission.lockstep import RESEND, STEP_UNANSWERED, LockstepProtocol
@@ -211,7 +211,7 @@ def _check(values: dict) -> None:
 
 
 class PlantNode(Node):
-    """See the module docstring. record: core.plant.PlantSimulator's (True: every sample for
+    """See the module docstring. record: flight.plant.PlantSimulator's (True: every sample for
     sim.result(); "summary": bounded memory, for sim.summary())."""
 
     NODE_NAME = "plant"

@@ -3,7 +3,7 @@
 run_mission builds the plant, controller and release-logic nodes in an isolated rclpy context
 (on its own DDS domain, discovery limited to this host unless the environment says otherwise),
 spins them on one executor until the separation is done (or the time limit / over the top), and
-returns the summary of core.simulate.MissionResult.summary() built from the plant's samples, plus
+returns the summary of flight.simulate.MissionResult.summary() built from the plant's samples, plus
 figures of the run. It can be called repeatedly in one process.
 
 Executor: rclpy.experimental.events_executor.EventsExecutor (default; measured several times
@@ -24,7 +24,7 @@ from rclpy.task import Future
 from rclpy.utilities import get_rmw_implementation_identifier
 
 from ..core.config import MissionConfig
-from ..core.plant import STATUS_RELEASED, STATUS_RUNNING
+from ..flight.plant import STATUS_RELEASED, STATUS_RUNNING
 from .controller import CONTROLLER_KEYS, ControllerNode, phase_records
 from .params import mission_overrides
 from .plant import PLANT_KEYS, PlantNode
@@ -47,7 +47,7 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
     """Run cfg's mission through the three nodes; the summary dict of MissionResult.summary().
 
     cfg: the mission (every node gets its keys as parameters). model: overrides cfg.model.
-    time_mode: 'lockstep' (deterministic; agrees with core.plant.run_sampled_mission exactly) or
+    time_mode: 'lockstep' (deterministic; agrees with flight.plant.run_sampled_mission exactly) or
     'realtime' (wall timers at speedup times real time). record_callback(TetherState) is called
     for every state the plant publishes. executor: 'events' or 'single'. domain_id: the DDS
     domain (default: a random one in 101..199 on which no other node is seen, so concurrent

@@ -2,7 +2,7 @@
 
 The points go from the mother satellite (the origin of the `orbital` frame) to the capsule, in
 metres: the nodes of the beads model (core.beads), or the straight line of the other models
-(core.plant.PlantSimulator.tether_shape_m). RViz and Foxglove draw it as it is; the line width
+(flight.plant.PlantSimulator.tether_shape_m). RViz and Foxglove draw it as it is; the line width
 is a fixed 20 m, about what shows at the 25-30 km scale of the mission.
 """
 

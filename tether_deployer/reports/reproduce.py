@@ -17,7 +17,7 @@ from ..core import averaging
 from ..core.config import MissionConfig
 from ..core.models import ReducedDynamics, paper_eq6_tension_n
 from ..core.perigee import free_libration_release
-from ..core.simulate import simulate
+from ..flight.simulate import simulate
 
 CONTROLLED = MissionConfig()  # the defaults are the paper's controlled case (config/aslanov2015)
 YES2 = MissionConfig(lambda_m=0.0, initial_length_m=30000.0, target_amplitude_deg=40.0)

@@ -1,11 +1,11 @@
 """Study 6: the release on what the spacecraft measures, and on eccentric orbits.
 
-Release accuracy against sensor quality: the sampled closed loop (core.plant.run_sampled_mission,
+Release accuracy against sensor quality: the sampled closed loop (flight.plant.run_sampled_mission,
 full model, 1 Hz) on the realistic suite of config/sensors.yaml with the exit-angle sensor's
 noise and the encoder's grade varied, with the estimator (state_source estimate) and without it
 (measured: today's logic on the raw angle and its difference). Each row against the truth-fed
 loop: alpha at the release, the release time, the amplitude and dh. Then the eccentric orbits:
-the amplitude rule and the perigee rule (core.simulate, and the perigee rule through the
+the amplitude rule and the perigee rule (flight.simulate, and the perigee rule through the
 estimator).
 """
 
@@ -16,9 +16,9 @@ from pathlib import Path
 
 from ..core.config import MissionConfig
 from ..core.config import load as load_config
-from ..core.plant import run_sampled_mission
 from ..core.schema import sensor_key as k
-from ..core.simulate import simulate
+from ..flight.plant import run_sampled_mission
+from ..flight.simulate import simulate
 
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 KM = 1e-3

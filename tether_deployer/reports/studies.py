@@ -9,8 +9,8 @@
 6. Sensors and estimation, and the perigee release rule on eccentric orbits (reports.sensing).
 7. A real tether: the swing law on the beads model (reports.study_beads).
 
-Studies 1 to 3 and 5 use the reference integrator (core.simulate); study 4 the sampled closed
-loop of the node suite without ROS (core.plant.run_sampled_mission), at 1 Hz control.
+Studies 1 to 3 and 5 use the reference integrator (flight.simulate); study 4 the sampled closed
+loop of the node suite without ROS (flight.plant.run_sampled_mission), at 1 Hz control.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ from scipy.optimize import brentq
 from ..core.config import MissionConfig, load
 from ..core.constants import EARTH_RADIUS_M
 from ..core.perigee import free_libration_release
-from ..core.plant import run_sampled_mission
-from ..core.simulate import simulate
+from ..flight.plant import run_sampled_mission
+from ..flight.simulate import simulate
 from .sensing import sensing_study
 from .study_beads import beads_study
 from .tables import markdown_table as _table
@@ -272,7 +272,7 @@ def _plot_deployment(result, out: Path) -> None:
             if event:
                 ax.axvline(event["time_s"] / 3600.0, color=style[0], ls="--", lw=0.8)
     axes[-1].set_xlabel("time [h] (green: brake stage on; red: hand-over to the swing law)")
-    fig.suptitle("config/dynamic_then_swing.yaml (core.simulate, full model)", fontsize=10)
+    fig.suptitle("config/dynamic_then_swing.yaml (flight.simulate, full model)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "deployment.png")
     plt.close(fig)

@@ -17,7 +17,7 @@ import numpy as np
 from ..core import beads
 from ..core.config import MissionConfig
 from ..core.fidelity import dynamics_for
-from ..core.simulate import simulate
+from ..flight.simulate import simulate
 from .tables import markdown_table as _table
 
 BASE = MissionConfig()
@@ -158,7 +158,7 @@ def _plot_shapes(watch, out: Path) -> None:
         ax.grid(True, alpha=0.3)
         if group:
             ax.legend(fontsize=6)
-    fig.suptitle("beads N = 20, default mission (core.simulate)", fontsize=10)
+    fig.suptitle("beads N = 20, default mission (flight.simulate)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "beads_shape.png")
     plt.close(fig)

@@ -1,7 +1,7 @@
 """`tether-deployer sweep`: a full-factorial grid of missions, a CSV of their outcomes, and plots.
 
-The reduced model runs through the batch integrator (core/batch.py), all missions at once; the
-full model runs `core.simulate.simulate` mission by mission over a pool of two processes.
+The reduced model runs through the batch integrator (flight/batch.py), all missions at once; the
+full model runs `flight.simulate.simulate` mission by mission over a pool of two processes.
 Writes into out_dir:
 
   sweep.csv              one row per mission: the varied keys, status, release amplitude [deg],
@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import batch
 from ..core.config import MissionConfig, coerce
-from ..core.simulate import simulate
+from ..flight import batch
+from ..flight.simulate import simulate
 
 MAX_MISSIONS = 200_000
 FULL_MODEL_WORKERS = 2

@@ -23,21 +23,21 @@ import numpy as np
 from scipy.integrate import ode
 from scipy.optimize import brentq, minimize_scalar
 
-from ..mission.librations import librations_complete, turning_point_record
-from ..mission.outcome import perigee_reached, predicted_perigee_altitude_m
-from ..mission.swing import swing_law_rate_mps
-from .averaging import amplitude_estimate_rad, amplitude_x
-from .config import MissionConfig
-from .deployment import (
+from ..core.averaging import amplitude_estimate_rad, amplitude_x
+from ..core.config import MissionConfig
+from ..core.deployment import (
     brake_stage_force_n,
     handover_weight,
     static_law_rate_mps,
     static_target_m,
 )
-from .entry import entry_interface
-from .fidelity import dynamics_for
-from .perigee import release_outcome
-from .reel import braking_rate_mps
+from ..core.entry import entry_interface
+from ..core.fidelity import dynamics_for
+from ..core.perigee import release_outcome
+from ..core.reel import braking_rate_mps
+from ..mission.librations import librations_complete, turning_point_record
+from ..mission.outcome import perigee_reached, predicted_perigee_altitude_m
+from ..mission.swing import swing_law_rate_mps
 
 RTOL = {"reduced": 3e-13, "full": 1e-9}  # reduced: energy to 1e-10 over 10 orbits
 ATOL = {"reduced": 1e-15, "full": 1e-10}

@@ -49,7 +49,7 @@ floating-point operations in the same order, else within 1e-12 (why, in brackets
                           within 1e-12 of the target
   _hits, _release_crossing  `mission.release.is_release_crossing` once armed: exact; _g_release
                           (simulate's g_release) only locates the crossing within the step
-  _g_over, _g_reel        `core.plant`'s |alpha| >= pi/2, the bag's reel-limit status, simulate's
+  _g_over, _g_reel        `flight.plant`'s |alpha| >= pi/2, the bag's reel-limit status, simulate's
                           g_over and g_reel: exact
   _turned                 `mission.librations.is_turning_point`: exact
   _librations_complete    `mission.librations.librations_complete`: exact
@@ -80,11 +80,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import DOP853
 
+from ..core.averaging import amplitude_estimate_rad
+from ..core.config import MissionConfig, coerce
+from ..core.constants import EARTH_RADIUS_M
+from ..core.perigee import paper_delta_h_m, paper_release_speed_mps
 from ..mission.swing import hold_reached
-from .averaging import amplitude_estimate_rad
-from .config import MissionConfig, coerce
-from .constants import EARTH_RADIUS_M
-from .perigee import paper_delta_h_m, paper_release_speed_mps
 from .simulate import (
     STATUS_OVER_THE_TOP,
     STATUS_REEL_LIMIT,

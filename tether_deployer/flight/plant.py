@@ -10,7 +10,7 @@ acceleration and length limits.
 
 Pure Python floats throughout (a state is a list of 4 or 6 floats): no numpy and no solve_ivp per
 step, so a step costs tens of microseconds. The adaptive reference integrator is
-core.simulate.simulate; test/test_plant.py checks this one against it.
+flight.simulate.simulate; test/test_plant.py checks this one against it.
 
 Outputs are sampled at the end of each step (all TetherState fields as plain floats, state()).
 The reduced (inextensible) model's tension depends on the reel acceleration: the sample uses the
@@ -19,7 +19,7 @@ what a tension sensor filtered at the control rate shows; the short ramps at the
 acceleration limit inside the period are not resolved in the reported tension (they are in the
 motion).
 
-Release: release() computes the release record with core.simulate.release_record from the
+Release: release() computes the release record with flight.simulate.release_record from the
 current state, or from an earlier sampled state still in the history (release(at_step=k)), so a
 release decided on state k gives the same result whenever it reaches the plant. After release the
 libration state is frozen (alpha, alpha_rate and length keep their release values, tension 0);
@@ -33,6 +33,11 @@ from collections import deque
 
 import numpy as np
 
+from ..core.averaging import amplitude_estimate_rad
+from ..core.config import MissionConfig
+from ..core.fidelity import dynamics_for
+from ..core.observer import Observer
+from ..core.reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from ..mission.evidence import Sample
 from ..mission.librations import turning_point_between
 from ..mission.outcome import PerigeeRule
@@ -40,11 +45,6 @@ from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequen
 from ..mission.release import FIRE, ReleaseLogic
 from ..mission.separation import PublishedState
 from ..mission.swing import lasting_hold
-from .averaging import amplitude_estimate_rad
-from .config import MissionConfig
-from .fidelity import dynamics_for
-from .observer import Observer
-from .reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from .simulate import (
     STATUS_OVER_THE_TOP,
     STATUS_REEL_LIMIT,
@@ -247,7 +247,7 @@ class PlantSimulator:
     def release(self, at_step: int | None = None) -> dict:
         """Release the capsule at the current sample or at an earlier one still in the history.
 
-        Returns the release record (core.simulate.release_record); calling it again returns the
+        Returns the release record (flight.simulate.release_record); calling it again returns the
         same record. A step not in the history (too old, or in the future) releases at the current
         sample.
         """
