@@ -53,6 +53,7 @@ $(STAMP_INSTALL): $(STAMP_VENV) $(PKG_FILES)
 
 lint: $(STAMP_VENV)
 	$(VENV)/bin/ruff check tether_deployer faultlab test bench tools
+	$(VENV)/bin/lint-imports
 
 test: setup lint
 	$(PY) -m pytest -q test
