@@ -31,7 +31,6 @@ from tether_deployer.core.config import MissionConfig
 from tether_deployer.nodes.recorder import run_recorded_mission
 from tether_deployer.nodes.runtime import make_executor
 from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC, STATE_QOS
-from tether_deployer.progress import Progress
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -669,11 +668,15 @@ class _Stream:
 
 
 def test_progress_bar_only_on_a_terminal():
+    """cli.progress_bar (tqdm): drawn on a terminal and full at the end even when the work ends
+    early (a mission released before its time limit); on anything else nothing is written."""
     for tty in (True, False):
         stream = _Stream(tty)
-        with Progress(100.0, "mission", stream=stream, min_interval_s=0.0) as bar:
-            for t in range(0, 101, 10):
-                bar.update(t)
+        with cli.progress_bar(100.0, "mission", file=stream) as to:
+            assert (to is not None) == tty
+            for t in range(0, 61, 10):
+                if to is not None:
+                    to(t)
         if tty:
             assert "\rmission [" in stream.text and "100.0%" in stream.text
             assert stream.text.endswith("\n")

@@ -25,6 +25,7 @@ nodes it builds, `simulate` and `sweep` ignore them (unknown keys are refused by
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
@@ -51,6 +52,23 @@ def _finite(name: str):
             raise argparse.ArgumentTypeError(f"{name}: must be finite, got {text!r}")
         return value
     return parse
+
+
+@contextlib.contextmanager
+def progress_bar(total: float, label: str, *, file=None):
+    """A tqdm bar on stderr (file) for a long command, drawn only when it is a terminal. Yields
+    to(value), which moves the bar to value (of total: simulated seconds, stages), or None when
+    nothing is drawn; on success the bar ends full (a mission may end before its time limit)."""
+    from tqdm import tqdm
+
+    with tqdm(total=total if total and total > 0 else 1.0, desc=label, disable=None,
+              file=file if file is not None else sys.stderr, ascii="-#",
+              bar_format="{desc} [{bar:30}] {percentage:5.1f}% ({elapsed}<{remaining})") as bar:
+        if bar.disable:
+            yield None
+            return
+        yield lambda value: bar.update(value - bar.n)
+        bar.update(bar.total - bar.n)
 
 
 def _print_summary(summary: dict) -> None:
@@ -246,8 +264,6 @@ def mission_arguments(cfg, node_values: dict, bag: bool) -> dict:
 
 
 def cmd_mission(args) -> int:
-    from .progress import Progress
-
     cfg, node_values = _load_config(args)
     try:
         kwargs = mission_arguments(cfg, node_values, args.bag is not None)
@@ -255,10 +271,10 @@ def cmd_mission(args) -> int:
         raise ValueError(f"{args.config}: {exc}" if args.config else str(exc)) from None
     if args.bag is not None:
         check_output_dir(args.bag, "--bag", empty=True)
-    with Progress(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as bar:
-        if bar.enabled:  # by simulated time against the time limit
-            kwargs["record_callback"] = lambda m: bar.update(m.header.stamp.sec
-                                                             + 1e-9 * m.header.stamp.nanosec)
+    with progress_bar(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as to:
+        if to is not None:  # by simulated time against the time limit
+            kwargs["record_callback"] = lambda m: to(m.header.stamp.sec
+                                                     + 1e-9 * m.header.stamp.nanosec)
         if args.bag is not None:
             from .nodes.recorder import run_recorded_mission
 
@@ -292,14 +308,13 @@ def cmd_plot(args) -> int:
 def cmd_replay(args) -> int:
     from .bag.reader import Bag
     from .nodes.replay import check_rate, replay
-    from .progress import Progress
 
     check_rate(args.rate)
     with Bag(args.bag) as bag:
         duration = (bag.end_ns - bag.start_ns) * 1e-9
-    with Progress(duration, "replay") as bar:
+    with progress_bar(duration, "replay") as to:
         counts = replay(args.bag, args.rate, clock=args.clock,
-                        wait_subscribers=args.wait_subscribers, progress=bar)
+                        wait_subscribers=args.wait_subscribers, progress=to)
     print(json.dumps(counts) if args.json else
           "replayed " + ", ".join(f"{n} on {t}" for t, n in counts.items()))
     return 0
@@ -326,11 +341,10 @@ def cmd_study(args) -> int:
 
 def cmd_reproduce(args) -> int:
     check_output_dir(args.out, "--out")
-    from .progress import Progress
     from .reports.reproduce import REPRODUCE_STAGES, reproduce
 
-    with Progress(REPRODUCE_STAGES, "reproduce") as bar:
-        table = reproduce(args.out, progress=bar.update)
+    with progress_bar(REPRODUCE_STAGES, "reproduce") as to:
+        table = reproduce(args.out, progress=to)
     print(table)
     return 0
 

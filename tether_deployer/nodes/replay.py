@@ -69,7 +69,8 @@ def replay(bag_path, rate: float = 1.0, *, clock: bool = False, wait_subscribers
 
     wait_subscribers: first wait (up to wait_timeout_s) until tether/state has this many
     subscribers. context: an initialised rclpy Context (default: rclpy's global one, initialised
-    here if needed, on ROS_DOMAIN_ID). progress: a progress.Progress over the bag's duration [s].
+    here if needed, on ROS_DOMAIN_ID). progress: called with the seconds of the bag replayed so
+    far (the `to` of cli.progress_bar), or None.
     """
     import rclpy
     from rclpy.node import Node
@@ -113,7 +114,7 @@ def replay(bag_path, rate: float = 1.0, *, clock: bool = False, wait_subscribers
             pubs[topic].publish(data)
             counts[topic] += 1
             if progress is not None:
-                progress.update((stamp - t0) * 1e-9)
+                progress((stamp - t0) * 1e-9)
         time.sleep(0.2)  # let the last messages reach RELIABLE subscribers
     finally:
         bag.close()
