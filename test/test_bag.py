@@ -534,13 +534,15 @@ def _flat(value):
     return [value]
 
 
-@pytest.mark.parametrize("fidelity", [("gravity=exact_j2",), ("model=beads", "tether_segments=4")],
-                         ids=["exact_j2", "beads"])
+@pytest.mark.parametrize("fidelity", [("gravity=exact", "eccentricity=0.01"), ("gravity=exact_j2",),
+                                      ("model=beads", "tether_segments=4")],
+                         ids=["exact-eccentric", "exact_j2", "beads"])
 def test_bag_of_an_exact_gravity_or_beads_mission_reports_its_release(tmp_path, capsys,
                                                                       fidelity):
     """The bag's report is the mission's on the dynamics its config chose (core.fidelity): at
-    exact gravity the mother's own orbit radius and true-anomaly rate (with J2 its theta_dot is
-    0.15 % above the linearised orbit's: 18 km of perigee), and a beads mission has a report."""
+    exact gravity the mother's own orbit radius and true-anomaly rate (on an eccentric orbit the
+    integrated one's, not Kepler's; with J2 its theta_dot is 0.15 % above the linearised
+    orbit's: 18 km of perigee), and a beads mission has a report (it raised ValueError)."""
     bag = tmp_path / "bag"
     sets = [x for kv in (*SHORT_SETS, *fidelity) for x in ("--set", kv)]
     proc = _run_cli("mission", *sets, "--bag", str(bag), "--json", timeout=120)
