@@ -24,6 +24,11 @@ current state, or from an earlier sampled state still in the history (release(at
 release decided on state k gives the same result whenever it reaches the plant. After release the
 libration state is frozen (alpha, alpha_rate and length keep their release values, tension 0);
 time, the true anomaly and the reel go on.
+
+Invariants (core.invariants): after every step the state is checked (everything finite, the
+tether's length positive, the reel within its length limits and a margin); the first violation
+is kept in `violation` and the status becomes STATUS_INVALID_STATE (run_sampled_mission ends
+there; the plant node stops stepping, holds the reel and reports).
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ from ..mission.swing import lasting_hold
 from .averaging import amplitude_estimate_rad
 from .config import MissionConfig
 from .fidelity import dynamics_for
+from .invariants import LENGTH_MARGIN_M, LengthEnvelope, state_violation
 from .observer import Observer
 from .reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from .simulate import (
@@ -57,6 +63,7 @@ from .simulate import (
 )
 
 STATUS_RUNNING = "running"
+STATUS_INVALID_STATE = "invalid_state"  # core.invariants: a state no reel or tether can be in
 LONGITUDINAL_STEP_LIMIT = 0.5  # substep * sqrt(EA / (m l)) must not exceed this
 HALF_PI = 0.5 * math.pi  # |alpha| from here: over the top
 
@@ -82,6 +89,9 @@ class PlantSimulator:
         if not (math.isfinite(self.dt) and self.dt > 0.0):
             raise ValueError(f"dt must be finite and > 0, got {dt}")
         self.reel = Reel(ReelLimits.from_config(cfg))
+        self.length_envelope = LengthEnvelope(self.reel.limits)  # core.invariants
+        self.invariant_margin_m = LENGTH_MARGIN_M
+        self.violation: str | None = None  # why the state is impossible (then it stops)
         self._stiffness_per_mass = cfg.tether_stiffness_n / cfg.capsule_mass_kg
         # substeps() is 1 from this stretched length up (most missions, always)
         self._one_substep_length_m = self._stiffness_per_mass * (
@@ -236,7 +246,17 @@ class PlantSimulator:
         self.saturated = saturated
         self._update_outputs()
         self._history.append((self.step_index, self.t, self._y_tuple, reel.rate_mps))
-        if self.attached:
+        envelope = self.length_envelope
+        envelope.update(reel.limits)
+        violation = state_violation(
+            self.length_m, self.reel_length_m,
+            (*self._y_tuple, self.reel_rate_mps, self.length_rate_mps, self.tension_n,
+             self.amplitude_estimate_rad, self.orbit_radius_m),
+            envelope.min_m, envelope.max_m, self.invariant_margin_m)
+        if violation is not None:  # the first one is kept: nothing after it is trusted
+            self.violation = self.violation or f"step {self.step_index}: {violation}"
+            self.status = STATUS_INVALID_STATE
+        elif self.attached:
             self._detect_turning_point(previous)
             if abs(y[1]) >= HALF_PI and self.status == STATUS_RUNNING:
                 self.status = STATUS_OVER_THE_TOP
@@ -513,7 +533,7 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
             release.gate.reset()
             release.trigger.armed = False
             plant.step()
-            if plant.t >= t_end:
+            if plant.t >= t_end or plant.violation:
                 break
             continue
         if release.on_sample(Sample(plant.step_index, plant.t, *seen), reached=armed) == FIRE:
