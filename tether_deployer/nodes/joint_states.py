@@ -16,6 +16,7 @@ KEEP_LAST 5 in realtime (the newest sample counts; matches a RELIABLE publisher 
 
 from __future__ import annotations
 
+import inspect
 import math
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -69,6 +70,28 @@ class JointMap:
 
     def to_reel(self, position: float, velocity: float) -> tuple[float, float]:
         return self.offset_m + position * self.scale, velocity * self.scale
+
+
+class WithMessageInfo:
+    """A subscription callback that gets the message and its rmw message info (a dict: the
+    publisher's publication_sequence_number, source_timestamp, ...): callback(msg, info).
+
+    rclpy asks the callable's signature whether it takes the info: this one says (msg, info).
+    rclpy 7.1's EventsExecutor then calls it with the (msg, info) tuple as ONE argument (its
+    SingleThreadedExecutor unpacks it; an unpacking callback gets a TypeError that surfaces as
+    "SystemError: null argument to internal routine"), so this takes either form."""
+
+    __signature__ = inspect.Signature([
+        inspect.Parameter("msg", inspect.Parameter.POSITIONAL_ONLY),
+        inspect.Parameter("info", inspect.Parameter.POSITIONAL_ONLY)])
+
+    def __init__(self, callback):
+        self.callback = callback
+
+    def __call__(self, *args):
+        if len(args) == 1:  # the EventsExecutor's (msg, info)
+            args = tuple(args[0])
+        return self.callback(*args)
 
 
 def read_joint(msg, name: str) -> tuple[float, float] | None:

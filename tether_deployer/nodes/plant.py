@@ -53,7 +53,17 @@ held from there. No sample for reel_feedback_timeout_s (wall): feedback lost: th
 (log, diagnostics), goes on stepping with the reel held where it was last estimated, publishes
 /clock but no tether/state (so the controller holds on absent states and the release logic's
 evidence gate takes no crossing across the gap) until samples return; the first one re-anchors
-the reel length (the difference is reported as the gap's resync_m).
+the reel length (the difference is reported as the gap's resync_m), if the reel could have
+reached it in the gap. A sample the reel could not have reached from the last accepted one is
+refused however many follow it. Each sample carries its publisher's sequence number (rmw
+message info): a second publisher on /joint_states is counted (count_publishers), logged and
+reported (`plant: reel feedback` WARN) and its samples are refused as another source
+(mission.reel_feedback).
+
+Invariants (core.invariants, checked by PlantSimulator after every step): a state not finite,
+a tether length <= 0 or a reel length outside the reel's limits (and a margin) stops the plant:
+it publishes nothing more (that state neither), holds the reel, logs and reports it (`plant:
+reel` ERROR, invalid_state) and the mission ends (status invalid_state).
 
 summary_file (any mode): at exit the plant writes its mission summary (core.plant
 PlantSimulator.summary) and its counters there as JSON; halt_on_release stops stepping after
@@ -88,6 +98,7 @@ from .joint_states import (
     JOINT_STATE_SUB_QOS,
     JOINT_STATES_TOPIC,
     JointMap,
+    WithMessageInfo,
     check_joint,
     read_joint,
 )
@@ -130,6 +141,7 @@ PLANT_KEYS += SENSOR_KEYS  # its sensors (nodes.sensors; published unless state_
 PLANT_KEYS += FIDELITY_KEYS  # gravity and the beads (core.fidelity)
 
 
+SEQUENCE_UNSUPPORTED = 2**64 - 1  # rmw: RMW_MESSAGE_INFO_SEQUENCE_NUMBER_UNSUPPORTED
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
 REEL_MODEL, REEL_JOINT_STATES = "model", "joint_states"
 REEL_SOURCES = (REEL_MODEL, REEL_JOINT_STATES)
@@ -302,6 +314,9 @@ class PlantNode(Node):
         p = self.params
         self.feedback = ReelFeedback(self.sim.reel.limits,
                                      p["reel_feedback_position_tolerance_m"], self.sim.dt)
+        # a measured length may lie the position tolerance beyond a limit (core.invariants)
+        self.sim.invariant_margin_m = max(self.sim.invariant_margin_m,
+                                          p["reel_feedback_position_tolerance_m"])
         self.feedback_started = False
         self.feedback_lost = False
         self.feedback_gaps: list[dict] = []  # each loss: step, wall and simulated s, resync_m
@@ -317,11 +332,15 @@ class PlantNode(Node):
         self._used_stamp: int | None = None
         self._lost_at: dict | None = None
         self._start_refusal = ""
+        self.joint_publishers = 0  # publishers counted on /joint_states (every 50 ms of wall)
+        self.joint_publishers_max = 0
+        self._joint_publishers_wall = 0.0
         if not self.feedback_mode:
             return
         self.joint = JointMap(p["reel_joint_type"], p["spool_radius_m"],
                               p["joint_position_offset_m"])
-        self.create_subscription(JointState, JOINT_STATES_TOPIC, self._on_joint_state,
+        self.create_subscription(JointState, JOINT_STATES_TOPIC,
+                                 WithMessageInfo(self._on_joint_state),
                                  JOINT_STATE_SUB_QOS[self.time_mode])
 
     @property
@@ -345,7 +364,9 @@ class PlantNode(Node):
     def diagnostics(self) -> list:
         s = self.sim
         name = self.get_name()
-        if self.watchdog_holding:
+        if s.violation is not None:
+            level, text = ERROR, f"impossible state: stepping stopped, reel held: {s.violation}"
+        elif self.watchdog_holding:
             level, text = WARN, "watchdog: no valid reel command, reel held"
         elif s.saturated:
             level, text = WARN, "reel saturated (rate, acceleration or length limit)"
@@ -358,7 +379,8 @@ class PlantNode(Node):
             "clamped_commands": self.clamped_commands, "watchdog_trips": self.watchdog_trips,
             "watchdog_holding": self.watchdog_holding,
             "missed_steps": self.protocol.missed_steps,
-            "command_timeout_periods": self.params["command_timeout_periods"]})
+            "command_timeout_periods": self.params["command_timeout_periods"],
+            "invalid_state": s.violation or ""})
         first = self.slack_episodes[0] if self.slack_episodes else None
         tether = diagnostic_status(
             f"{name}: tether", WARN if self._slack else OK,
@@ -394,6 +416,7 @@ class PlantNode(Node):
             "samples_received": self.samples_received, "samples_accepted": f.accepted,
             "samples_used": self.samples_used, "duplicates": f.duplicates,
             "refused": dict(f.refused), "reanchors": f.reanchors,
+            "publishers": self.joint_publishers, "publishers_max": self.joint_publishers_max,
             "joint_missing": self._joint_missing, "lost_now": self.feedback_lost,
             "gaps": len(gaps), "gap_total_s": sum(g["wall_s"] for g in gaps),
             "gap_max_s": max((g["wall_s"] for g in gaps), default=0.0),
@@ -410,6 +433,10 @@ class PlantNode(Node):
         elif not self.feedback_started:
             level, text = WARN, "waiting for reel feedback" + (
                 f": {self._start_refusal}" if self._start_refusal else "")
+        elif self._count_joint_publishers() > 1 or f.refused["source"]:
+            level, text = WARN, (f"{self.joint_publishers} publishers on {JOINT_STATES_TOPIC} "
+                                 f"({f.refused['source']} samples of another source refused): "
+                                 "following the reel's own stream")
         else:
             level, text = OK, "reel feedback valid"
         newest = f.newest
@@ -434,6 +461,7 @@ class PlantNode(Node):
             self.diagnostics_pub.set_period(self.params["diagnostics_period_s"])
         if changed & REEL_KEYS:
             self.sim.reel.limits = ReelLimits.from_config(self.params.mission_config())
+            self.feedback.limits = self.sim.reel.limits  # the samples' checks follow them
         self.protocol.resends_allowed = self.params["lockstep_resends"]
         self.protocol.resend_s = self.params["lockstep_resend_s"]
         self.watchdog.timeout_periods = self.params["command_timeout_periods"]
@@ -575,9 +603,26 @@ class PlantNode(Node):
             self._wait_wall = self._resend_wall = time.monotonic()
             self._try_feedback_step()
             return
-        self.sim.step()
-        self._publish()
-        self.protocol.published(time.monotonic(), self._done())
+        if self._step():
+            self._publish()
+            self.protocol.published(time.monotonic(), self._done())
+
+    def _step(self, reel_motion: tuple[float, float] | None = None) -> bool:
+        """One plant step; False if it left the plant in an impossible state (core.invariants):
+        then the plant stops stepping, holds the reel, reports (log, /diagnostics ERROR) and
+        publishes nothing more (the impossible state neither)."""
+        sim = self.sim
+        sim.step(reel_motion=reel_motion)
+        if sim.violation is None:
+            return True
+        self.finished = True
+        sim.command_hold(record=False)
+        self.protocol.published(time.monotonic(), True)  # nothing more to wait for
+        self.get_logger().error(f"impossible plant state: stepping stops, reel held: "
+                                f"{sim.violation}")
+        self.diagnostics_pub.publish()
+        self._notify("finished")
+        return False
 
     # -- reel feedback -------------------------------------------------------------------------
     def _next_stamp_ns(self) -> int:
@@ -594,9 +639,9 @@ class PlantNode(Node):
             self.feedback_waits += 1
         self._answered = False
         self._used(sample)
-        self.sim.step(reel_motion=(sample.length_m, sample.rate_mps))
-        self._publish()
-        self.protocol.published(time.monotonic(), self._done())
+        if self._step((sample.length_m, sample.rate_mps)):
+            self._publish()
+            self.protocol.published(time.monotonic(), self._done())
 
     def _wait_for_sample(self) -> None:
         """Lockstep, waiting for the sample: resend the state (a restarted driver learns where
@@ -639,6 +684,7 @@ class PlantNode(Node):
 
     def _lose_feedback(self) -> None:
         self.feedback_lost = True
+        self.feedback.lose()  # the next reachable sample re-anchors (a restarted driver too)
         self._lost_at = {"step": self.sim.step_index, "time_s": self.sim.t,
                          "wall": self._feedback_wall}
         self.get_logger().error(
@@ -661,7 +707,23 @@ class PlantNode(Node):
             + ("" if self.lockstep else f" (reel length resynced by {resync:+.3f} m)"))
         self.diagnostics_pub.publish()
 
-    def _on_joint_state(self, msg: JointState) -> None:
+    def _count_joint_publishers(self) -> int:
+        """The publishers on /joint_states, counted again every AUX_MATCH_REFRESH_S of wall
+        time; a second one is reported (log, /diagnostics) when it appears."""
+        now = time.monotonic()
+        if now >= self._joint_publishers_wall:
+            self._joint_publishers_wall = now + AUX_MATCH_REFRESH_S
+            count = self.count_publishers(JOINT_STATES_TOPIC)
+            if count > 1 and count > self.joint_publishers:
+                self.get_logger().warning(
+                    f"{count} publishers on {JOINT_STATES_TOPIC}: only the reel's own stream "
+                    "(its publication sequence numbers) is taken, the others' samples refused")
+                self.diagnostics_pub.publish()
+            self.joint_publishers = count
+            self.joint_publishers_max = max(self.joint_publishers_max, count)
+        return self.joint_publishers
+
+    def _on_joint_state(self, msg: JointState, info: dict) -> None:
         self.samples_received += 1
         joint = read_joint(msg, self.params["reel_joint_name"])
         if joint is None:
@@ -678,8 +740,12 @@ class PlantNode(Node):
             rate = (length - newest.length_m) / ((stamp_ns - newest.stamp_ns) * 1e-9)
         else:
             length, rate = self.joint.to_reel(position, velocity)
+        sequence = info.get("publication_sequence_number")  # the publisher's own count
+        if sequence is not None and not 0 < sequence < SEQUENCE_UNSUPPORTED:
+            sequence = None  # the rmw gives none
         kind, reason = self.feedback.offer(ReelSample(stamp_ns, length, rate),
-                                           round(self.sim.t * 1e9))
+                                           round(self.sim.t * 1e9), sequence,
+                                           self._count_joint_publishers())
         if kind == REFUSED:
             self._throttle.warning("feedback", f"reel feedback sample refused: {reason}")
             return
@@ -706,7 +772,8 @@ class PlantNode(Node):
             horizon = self.params["reel_feedback_extrapolation_periods"] * sim.dt
             motion = self.feedback.estimate(self._next_stamp_ns(), horizon)
             self._used(self.feedback.newest)
-        sim.step(reel_motion=motion)
+        if not self._step(motion):
+            return
         if self.feedback_lost:
             self._publish_clock()
         else:
@@ -736,7 +803,8 @@ class PlantNode(Node):
                 "clamped_commands": self.clamped_commands,
                 "rejected_separations": self.rejected_separations,
                 "saturated_steps": self.saturated_steps, "slack_steps": self.slack_steps,
-                "slack_episodes": list(self.slack_episodes)},
+                "slack_episodes": list(self.slack_episodes),
+                "invalid_state": s.violation},
         })
         if self.feedback_mode:
             out["reel_feedback"] = self.feedback_figures()
@@ -768,8 +836,8 @@ class PlantNode(Node):
         if self.feedback_mode:
             self._realtime_feedback_step()
             return
-        self.sim.step()
-        self._publish()
+        if self._step():
+            self._publish()
 
     # -- subscriptions -----------------------------------------------------------------------------
     def _on_command(self, msg: ReelCommand) -> None:
