@@ -8,8 +8,9 @@ and writes /joint_states. Faults, by the sample's step (its stamp / the control 
 - freeze_from_step, freeze_messages: from the first sample of step >= freeze_from_step on, this
   many samples carry the position and velocity of the last sample before (a frozen encoder:
   the stamps go on, the values do not);
-- jump_at_step, jump_m: the first sample of step >= jump_at_step has its position off by jump_m
-  of tether (an encoder glitch); jump_m 0 = none;
+- jump_at_step, jump_m, jump_messages: the first jump_messages samples of step >= jump_at_step
+  have their position off by jump_m of tether (an encoder glitch; two or more: samples that
+  continue each other, off the reel); jump_m 0 = none;
 - nan_from_step, nan_messages: this many samples from step >= nan_from_step on get NaN position
   and velocity;
 - delay_from_step, delay_steps, delay_s: the samples of steps delay_from_step ..
@@ -18,6 +19,10 @@ and writes /joint_states. Faults, by the sample's step (its stamp / the control 
 CommandGapRelayNode between the controller and the driver (the driver's reel/command remapped
 to RELAYED_COMMAND_TOPIC) loses every command stamped in steps gap_from_step ..
 gap_from_step + gap_steps - 1 (commands stop, then resume). Counts in `counts`.
+ForgedJointStatesNode is a second publisher on /joint_states (an intruder): from the first
+sample of the reel's own stream of step >= from_step on it answers each of the next `forged`
+with a copy stamped 1 ms later whose position is off by offset_m of tether (so its samples
+continue each other and are newer than the reel's).
 """
 
 from __future__ import annotations
@@ -47,7 +52,7 @@ DRIVER_COMMAND_REMAP = ["-r", f"{COMMAND_TOPIC}:={RELAYED_COMMAND_TOPIC}"]
 class JointFaultRelayNode(Node):
     def __init__(self, *, dt_s: float, spool_radius_m: float = 0.1, drop_probability=0.0,
                  freeze_from_step=0, freeze_messages=0, jump_at_step=0, jump_m=0.0,
-                 nan_from_step=0, nan_messages=0, delay_from_step=0, delay_steps=0,
+                 jump_messages=1, nan_from_step=0, nan_messages=0, delay_from_step=0, delay_steps=0,
                  delay_s=0.0, seed=1, **kwargs):
         super().__init__("joint_fault_relay", **kwargs)
         self.dt_ns = round(dt_s * 1e9)
@@ -55,6 +60,7 @@ class JointFaultRelayNode(Node):
         self.drop_probability = drop_probability
         self.freeze = (freeze_from_step, freeze_messages)
         self.jump = (jump_at_step, jump_m)
+        self.jump_messages = jump_messages
         self.nan = (nan_from_step, nan_messages)
         self.delay = (delay_from_step, delay_from_step + delay_steps, delay_s)
         self._delayed: deque = deque()  # (wall time due, sample), in order
@@ -84,7 +90,7 @@ class JointFaultRelayNode(Node):
             self.counts["frozen"] += 1
         elif not (f_n and step >= f_from):
             self._last = (msg.position[0], msg.velocity[0])
-        if j_m and step >= j_at and not self.counts["jumped"]:
+        if j_m and step >= j_at and self.counts["jumped"] < self.jump_messages:
             msg.position[0] += j_m / self.scale
             self.counts["jumped"] += 1
         if n_n and step >= n_from and self.counts["nan"] < n_n:
@@ -118,5 +124,35 @@ class CommandGapRelayNode(Node):
         if self.gap[0] <= step < self.gap[1]:
             self.counts["lost"] += 1
             return
+        self._pub.publish(msg)
+        self.counts["sent"] += 1
+
+
+FORGED_DELAY_NS = 1_000_000  # a forged sample is stamped this much after the reel's
+
+
+class ForgedJointStatesNode(Node):
+    def __init__(self, *, dt_s: float, from_step: int, forged: int, offset_m: float,
+                 spool_radius_m: float = 0.1, **kwargs):
+        super().__init__("joint_states_intruder", **kwargs)
+        self.from_ns = from_step * round(dt_s * 1e9)
+        self.forged, self.offset = forged, offset_m / spool_radius_m  # joint units (revolute)
+        self.counts = {"seen": 0, "sent": 0}
+        self._own: set[int] = set()  # stamps of its own samples (it hears them too)
+        self._pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, JOINT_STATE_PUB_QOS)
+        self.create_subscription(JointState, JOINT_STATES_TOPIC, self._on_sample,
+                                 JOINT_STATE_PUB_QOS)
+
+    def _on_sample(self, msg: JointState) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
+        if stamp in self._own:
+            return
+        self.counts["seen"] += 1
+        if stamp < self.from_ns or self.counts["sent"] >= self.forged:
+            return
+        stamp += FORGED_DELAY_NS
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        msg.position[0] += self.offset
+        self._own.add(stamp)
         self._pub.publish(msg)
         self.counts["sent"] += 1
