@@ -20,9 +20,10 @@ CommandGapRelayNode between the controller and the driver (the driver's reel/com
 to RELAYED_COMMAND_TOPIC) loses every command stamped in steps gap_from_step ..
 gap_from_step + gap_steps - 1 (commands stop, then resume). Counts in `counts`.
 ForgedJointStatesNode is a second publisher on /joint_states (an intruder): from the first
-sample of the reel's own stream of step >= from_step on it answers each of the next `forged`
-with a copy stamped 1 ms later whose position is off by offset_m of tether (so its samples
-continue each other and are newer than the reel's).
+sample of the reel's own stream of step >= from_step on it answers each with `burst` samples
+stamped 1, 2, ... ms later, whose position is off by offset_m of tether and moves on at the
+sample's velocity (so they continue each other and are newer than the reel's), `forged` in
+all.
 """
 
 from __future__ import annotations
@@ -133,10 +134,11 @@ FORGED_DELAY_NS = 1_000_000  # a forged sample is stamped this much after the re
 
 class ForgedJointStatesNode(Node):
     def __init__(self, *, dt_s: float, from_step: int, forged: int, offset_m: float,
-                 spool_radius_m: float = 0.1, **kwargs):
+                 burst: int = 2, spool_radius_m: float = 0.1, **kwargs):
         super().__init__("joint_states_intruder", **kwargs)
         self.from_ns = from_step * round(dt_s * 1e9)
         self.forged, self.offset = forged, offset_m / spool_radius_m  # joint units (revolute)
+        self.burst = burst
         self.counts = {"seen": 0, "sent": 0}
         self._own: set[int] = set()  # stamps of its own samples (it hears them too)
         self._pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, JOINT_STATE_PUB_QOS)
@@ -148,11 +150,15 @@ class ForgedJointStatesNode(Node):
         if stamp in self._own:
             return
         self.counts["seen"] += 1
-        if stamp < self.from_ns or self.counts["sent"] >= self.forged:
+        if stamp < self.from_ns:
             return
-        stamp += FORGED_DELAY_NS
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-        msg.position[0] += self.offset
-        self._own.add(stamp)
-        self._pub.publish(msg)
-        self.counts["sent"] += 1
+        position, velocity = msg.position[0] + self.offset, msg.velocity[0]
+        for i in range(1, self.burst + 1):
+            if self.counts["sent"] >= self.forged:
+                return
+            forged = stamp + i * FORGED_DELAY_NS
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(forged, 1_000_000_000)
+            msg.position[0] = position + velocity * i * FORGED_DELAY_NS * 1e-9
+            self._own.add(forged)
+            self._pub.publish(msg)
+            self.counts["sent"] += 1

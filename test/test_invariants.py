@@ -70,3 +70,30 @@ def test_a_limit_moved_past_the_reel_is_no_violation(model):
         sim.command_rate(1.0)
         sim.step()
     assert sim.violation is None
+
+
+def test_the_plant_node_stops_on_an_impossible_state_holds_the_reel_and_reports(graph):
+    """A numerical blow-up (NaN in the integrated state) in the running plant node: it stops
+    stepping at that step, publishes no state of it, holds the reel and reports ERROR."""
+    from rclpy.parameter import Parameter
+
+    from tether_deployer.nodes.diagnostics import ERROR
+    from tether_deployer.nodes.plant import PlantNode
+
+    plant = graph.add(PlantNode(context=graph.context, parameter_overrides=[
+        Parameter(k, value=v) for k, v in {
+            "time_mode": "realtime", "control_rate_hz": 10.0, "speedup": 20.0,
+            "diagnostics_period_s": 0.2, "command_timeout_periods": 1.0e6}.items()]))
+    assert graph.spin_until(lambda: plant.sim.step_index > 20)
+    assert not plant.sim.reel.holding  # (no watchdog: it never holds for want of commands)
+    published = plant.published["state"]
+    plant.sim.y[2] = math.nan
+    assert graph.spin_until(lambda: plant.finished)
+    stopped_at = plant.sim.step_index
+    assert plant.published["state"] <= published + 1  # (one step may have gone out before)
+    assert graph.spin_until(lambda: (graph.status("plant: reel") or (0,))[0] == ERROR, 5.0)
+    graph.spin_until(lambda: False, 0.5)
+    assert plant.sim.step_index == stopped_at and plant.sim.reel.holding
+    level, message, values = graph.status("plant: reel")
+    assert "impossible state" in message and "not finite" in values["invalid_state"]
+    assert plant.sim.status == STATUS_INVALID_STATE

@@ -93,7 +93,7 @@ def test_two_forged_samples_20_km_below_the_reel_that_continue_each_other_move_n
 
 def test_a_second_publisher_on_joint_states_is_detected_refused_and_reported():
     """An intruder publishes on /joint_states beside the driver from step 300: ten samples,
-    each 20 km below the reel, stamped 1 ms after the reel's and continuing each other. The
+    in pairs 20 km below the reel, stamped 1 and 2 ms after the reel's, continuing each other. The
     plant counts the second publisher, reports it (WARN), refuses its samples as another
     source and releases at the nominal crossing."""
     got, plant, intruder, states, statuses = realtime_hil(
