@@ -1123,8 +1123,10 @@ def _nominal_release() -> dict:
 
 def _hil_mission(row: Row, joint_faults: dict | None = None, command_gap: tuple | None = None,
                  driver_params: dict | None = None, record_callback=None,
-                 nominal: bool = True) -> tuple:
-    """The short mission with the driver in the loop; (summary, plant, driver, relay)."""
+                 nominal: bool = True, intruder: dict | None = None) -> tuple:
+    """The short mission with the driver in the loop; (summary, plant, driver, relay).
+    intruder: a faultlab.joint_relay.ForgedJointStatesNode's keywords (a second publisher on
+    /joint_states beside the driver), returned as the relay."""
     from rclpy.parameter import Parameter
 
     from tether_deployer.nodes.params import mission_overrides
@@ -1134,6 +1136,7 @@ def _hil_mission(row: Row, joint_faults: dict | None = None, command_gap: tuple 
         DRIVER_COMMAND_REMAP,
         DRIVER_JOINT_REMAP,
         CommandGapRelayNode,
+        ForgedJointStatesNode,
         JointFaultRelayNode,
     )
 
@@ -1151,6 +1154,8 @@ def _hil_mission(row: Row, joint_faults: dict | None = None, command_gap: tuple 
             remap += DRIVER_COMMAND_REMAP
             extra.append(CommandGapRelayNode(context=context, dt_s=dt, gap_from_step=command_gap[0],
                                              gap_steps=command_gap[1]))
+        if intruder is not None:
+            extra.append(ForgedJointStatesNode(context=context, dt_s=dt, **intruder))
         params = {"time_mode": "lockstep", **(driver_params or {})}
         nodes["driver"] = ReelDriverNode(
             context=context, cli_args=["--ros-args", *remap] if remap else None,
@@ -1181,6 +1186,7 @@ def _feedback_text(plant) -> str:
 def _joint_row(name: str, injected: str, faults: dict, expected: str) -> tuple:
     row = Row(name, "lockstep, driver in the loop", injected, expected)
     got, plant, driver, relay = _hil_mission(row, joint_faults=faults)
+    row.data["invalid_state"] = plant.sim.violation  # core.invariants: None while possible
     row.outcome = (f"{_release_text(got)}; relay: {_kv(relay.counts)}; {_feedback_text(plant)}")
     return row, plant.feedback_figures(), relay.counts
 
@@ -1221,6 +1227,48 @@ def hil_jump_sample() -> Row:
     row.check("the glitch refused",
               fb["refused"]["implausible"] + fb["refused"]["range"] == 1)
     row.check("no re-anchor on it", fb["reanchors"] == 0)
+    return row
+
+
+def hil_forged_samples_20km() -> Row:
+    row, fb, counts = _joint_row(
+        "HIL: two /joint_states samples 20 km below the reel, continuing each other",
+        "joint relay: the first two samples of step 600 -20 km of tether (the attack of "
+        "issue 23, which re-anchored the plant's reel)",
+        {"jump_at_step": 600, "jump_m": -20000.0, "jump_messages": 2},
+        "both refused (beyond the reel's reach from the last accepted sample), no re-anchor, "
+        "the plant's state stays possible; the nominal release")
+    row.check("two samples forged", counts["jumped"] == 2)
+    row.check("both refused as implausible", fb["refused"]["implausible"] == 2)
+    row.check("no re-anchor on them", fb["reanchors"] == 0)
+    row.check("the plant's state stayed possible (no invariant stop)",
+              row.data["invalid_state"] is None)
+    return row
+
+
+def hil_second_joint_states_publisher() -> Row:
+    row = Row("HIL: a second publisher on /joint_states", "lockstep, driver in the loop",
+              "an intruder node publishes on /joint_states beside the driver: from step 300 "
+              "ten samples in pairs 20 km below the reel (stamped 1 and 2 ms after the reel's, "
+              "continuing each other)",
+              "the second publisher counted and reported (plant: reel feedback WARN), each of "
+              "its samples refused as another source (publication sequence numbers); the "
+              "nominal release")
+    from tether_deployer.nodes.diagnostics import WARN
+
+    got, plant, _driver, intruder = _hil_mission(row, intruder={
+        "from_step": 300, "forged": 10, "offset_m": -20000.0})
+    fb = plant.feedback_figures()
+    noticed = intruder.noticed[-1] if intruder.noticed else (None, "none")
+    row.check("ten samples forged", intruder.counts["sent"] == 10)
+    row.check("two publishers counted", fb["publishers_max"] == 2)
+    row.check("each refused as another source",
+              fb["refused"]["source"] == 10 and fb["refused"]["implausible"] == 0)
+    row.check("reported on /diagnostics (WARN)", noticed[0] == WARN
+              and "2 publishers" in noticed[1])
+    row.check("no re-anchor", fb["reanchors"] == 0)
+    row.outcome = (f"{_release_text(got)}; intruder sent {intruder.counts['sent']}; "
+                   f"{_feedback_text(plant)}; diagnostics: {noticed[1]}")
     return row
 
 
@@ -1287,8 +1335,9 @@ FAULTS = (nominal_lockstep, nominal_realtime, drop_states, delay_states,
 ATTACKS = (forged_crossing, forged_crossing_realtime, forged_wraparound_crossing,
            forged_states_while_pumping, forged_separations, single_messages_latch_nothing,
            replayed_states, second_commander, lifecycle_requests)
-HIL = (hil_drop_samples, hil_frozen_samples, hil_jump_sample, hil_nan_samples,
-       hil_delayed_samples, hil_driver_watchdog)
+HIL = (hil_drop_samples, hil_frozen_samples, hil_jump_sample, hil_forged_samples_20km,
+       hil_second_joint_states_publisher, hil_nan_samples, hil_delayed_samples,
+       hil_driver_watchdog)
 # the estimator in the loop: bad sensor readings, divergence (faultlab/sensing.py)
 from .sensing import SENSING  # noqa: E402 - its rows use this module's helpers at call time
 

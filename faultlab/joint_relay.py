@@ -23,7 +23,8 @@ ForgedJointStatesNode is a second publisher on /joint_states (an intruder): from
 sample of the reel's own stream of step >= from_step on it answers each with `burst` samples
 stamped 1, 2, ... ms later, whose position is off by offset_m of tether and moves on at the
 sample's velocity (so they continue each other and are newer than the reel's), `forged` in
-all.
+all. It reads /diagnostics too: `noticed` holds (level, message) of each report of the plant's
+reel feedback that counts more than one publisher (whether it was seen).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import random
 import time
 from collections import deque
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -41,7 +43,7 @@ from tether_deployer.nodes.joint_states import (
     JOINT_STATES_TOPIC,
 )
 from tether_deployer.nodes.runtime import stamp_to_ns
-from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC
+from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC, DIAGNOSTICS_QOS
 from tether_deployer_msgs.msg import ReelCommand
 
 RAW_JOINT_STATES_TOPIC = "/joint_states_raw"
@@ -139,11 +141,18 @@ class ForgedJointStatesNode(Node):
         self.from_ns = from_step * round(dt_s * 1e9)
         self.forged, self.offset = forged, offset_m / spool_radius_m  # joint units (revolute)
         self.burst = burst
+        self.noticed: list[tuple] = []
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics,
+                                 DIAGNOSTICS_QOS)
         self.counts = {"seen": 0, "sent": 0}
         self._own: set[int] = set()  # stamps of its own samples (it hears them too)
         self._pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, JOINT_STATE_PUB_QOS)
         self.create_subscription(JointState, JOINT_STATES_TOPIC, self._on_sample,
                                  JOINT_STATE_PUB_QOS)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        self.noticed.extend((s.level, s.message) for s in msg.status
+                            if s.name.endswith(": reel feedback") and "publishers on" in s.message)
 
     def _on_sample(self, msg: JointState) -> None:
         stamp = stamp_to_ns(msg.header.stamp)
