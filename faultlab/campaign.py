@@ -1384,10 +1384,11 @@ rule, the state check, the controller's evidence gate); the lifecycle row's need
 lifecycle services (`nodes/lifecycle.py`: on these requests rclpy's own raise out of the
 executor). The HIL rows run the reel driver (`nodes/reel_driver.py`) in the loop, the
 plant taking the reel from its `/joint_states` (`reel_source: joint_states`), with
-`faultlab.joint_relay` between the driver and the plant (dropped, frozen, jumping and NaN
-samples) or between the controller and the driver (commands lost); the plant's checks of each
-sample (`mission/reel_feedback.py`) and the driver's watchdog are what they try. The sensing
-rows fly the mission on config/sensors.yaml's sensors through the estimator node
+`faultlab.joint_relay` between the driver and the plant (dropped, frozen, jumping, forged and
+NaN samples), a second publisher on `/joint_states` beside it, or between the controller and
+the driver (commands lost); the plant's checks of each sample (`mission/reel_feedback.py`: the
+reel's reach, its publisher's sequence numbers) and the driver's watchdog are what they try.
+The sensing rows fly the mission on config/sensors.yaml's sensors through the estimator node
 (`faultlab/sensing.py`): bad readings put onto the sensor topics, or the plant's own angle
 sensor jumping.
 
