@@ -433,7 +433,7 @@ class PlantNode(Node):
         elif not self.feedback_started:
             level, text = WARN, "waiting for reel feedback" + (
                 f": {self._start_refusal}" if self._start_refusal else "")
-        elif self._count_joint_publishers() > 1 or f.refused["source"]:
+        elif self._count_joint_publishers(report=False) > 1 or f.refused["source"]:
             level, text = WARN, (f"{self.joint_publishers} publishers on {JOINT_STATES_TOPIC} "
                                  f"({f.refused['source']} samples of another source refused): "
                                  "following the reel's own stream")
@@ -707,20 +707,21 @@ class PlantNode(Node):
             + ("" if self.lockstep else f" (reel length resynced by {resync:+.3f} m)"))
         self.diagnostics_pub.publish()
 
-    def _count_joint_publishers(self) -> int:
+    def _count_joint_publishers(self, report: bool = True) -> int:
         """The publishers on /joint_states, counted again every AUX_MATCH_REFRESH_S of wall
-        time; a second one is reported (log, /diagnostics) when it appears."""
+        time; a second one is reported when it appears (log; report: /diagnostics at once)."""
         now = time.monotonic()
         if now >= self._joint_publishers_wall:
             self._joint_publishers_wall = now + AUX_MATCH_REFRESH_S
-            count = self.count_publishers(JOINT_STATES_TOPIC)
-            if count > 1 and count > self.joint_publishers:
+            count, before = self.count_publishers(JOINT_STATES_TOPIC), self.joint_publishers
+            self.joint_publishers = count
+            self.joint_publishers_max = max(self.joint_publishers_max, count)
+            if count > 1 and count > before:
                 self.get_logger().warning(
                     f"{count} publishers on {JOINT_STATES_TOPIC}: only the reel's own stream "
                     "(its publication sequence numbers) is taken, the others' samples refused")
-                self.diagnostics_pub.publish()
-            self.joint_publishers = count
-            self.joint_publishers_max = max(self.joint_publishers_max, count)
+                if report:
+                    self.diagnostics_pub.publish()
         return self.joint_publishers
 
     def _on_joint_state(self, msg: JointState, info: dict) -> None:
