@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -20,6 +21,7 @@ from tether_deployer.core.sensors import (
     Measurement,
     SensorSuite,
     exit_angle_rad,
+    plant_truth,
     specs_from_config,
 )
 from tether_deployer.mission.phases import MissionSequencer
@@ -187,14 +189,21 @@ def test_bad_readings_are_refused_counted_never_fed(case, kind):
     assert np.array_equal(ekf.x, x) and np.array_equal(ekf.p, p)
 
 
-def test_divergence_declared_on_a_run_of_gated_readings_and_on_a_bad_covariance():
+def test_divergence_declared_on_time_without_an_accepted_reading_and_on_a_bad_covariance():
+    """divergence_samples angle periods (1 s here) with every reading gated: diverged, and its
+    state dropped; the same number of gated readings at one stamp spans no time: not."""
     ekf = ekf_after()
+    for _ in range(5 * ekf.s.divergence_samples):
+        ekf.feed(Measurement("exit_angle", 49.5, 49.5, 0.3, 1e-3), 49.5)
+    ekf.advance(49.5, 0.0)
+    assert ekf.rejected["gate"] == 5 * ekf.s.divergence_samples and not ekf.diverged
     for i in range(ekf.s.divergence_samples):
         t = 50.0 + i
         ekf.feed(Measurement("reel_length", t, t, 25000.0, 0.0), t)
         ekf.feed(Measurement("exit_angle", t, t, 0.3, 1e-3), t)  # the sensor jumped away
         ekf.advance(t, 0.0)
         assert ekf.diverged == (i == ekf.s.divergence_samples - 1)
+    assert ekf.x is None and ekf.estimate(70.0) is None
     ekf = ekf_after()
     ekf.p[1, 1] = -1.0  # not positive definite
     ekf.advance(50.0, 0.0)
@@ -216,3 +225,170 @@ def test_the_estimator_in_the_loop_matches_the_truth_fed_loop():
     assert est["amplitude_deg"] == pytest.approx(truth["amplitude_deg"], abs=1.0)
     raw = run_sampled_mission(noisy.replace(state_source="measured")).release
     assert raw["amplitude_deg"] < truth["amplitude_deg"] - 20.0  # fires on noise
+
+
+# -- refused readings are not evidence; a diverged filter recovers ---------------------------
+BURST = 25  # the attack of issue 23: 25 forged readings at one stamp
+DRIFT = 60  # forged readings of a slow drift, half a sigma a reading
+FAR = {"exit_angle": 0.5, "gnss": 0.5, "tension": -1.0, "reel_length": 1000.0,
+       "reel_rate": 5.0}  # how far off a forged reading is: rad, rad, N (to 0), m, m/s
+
+
+def _forged(m: Measurement, stamp: float, off: float) -> Measurement:
+    """m moved by off (its channel's unit; the GNSS fix turned by off rad), stamped stamp."""
+    if m.channel == "gnss":
+        x, y = m.value
+        dist, angle = math.hypot(x, y), math.atan2(-y, -x) + off
+        value = (-dist * math.cos(angle), -dist * math.sin(angle))
+    elif m.channel == "tension":
+        value = max(0.0, m.value + off)
+    else:
+        value = m.value + off
+    return dataclasses.replace(m, stamp_s=stamp, arrival_s=max(stamp, m.arrival_s), value=value)
+
+
+def _burst(kind: str, m: Measurement, now: float) -> tuple[list, list]:
+    """(before, after): forged readings delivered before and after the genuine one m."""
+    far = FAR[m.channel]
+    if kind == "same_stamp":  # 25 at one stamp: the present (fresh for the delayed channels)
+        return [], [_forged(m, now, far) for _ in range(BURST)]
+    if kind == "alternating":  # the genuine reading again and a forged one, 25 times
+        return [], [r for _ in range(BURST) for r in (m, _forged(m, m.stamp_s, far))]
+    # a slow drift at fresh stamps between m and the one before it: half a sigma a reading
+    # (the angle and the GNSS: in the gate at first), far off at the end
+    sigma = m.sigma / math.hypot(*m.value) if m.channel == "gnss" else m.sigma
+    step = 0.5 * sigma if m.channel in ("exit_angle", "gnss") else far / DRIFT
+    forged = [_forged(m, m.stamp_s - 1.0 + (i + 1) / (DRIFT + 1), (i + 1) * step)
+              for i in range(DRIFT)]
+    return (forged, []) if m.channel in ("reel_length", "reel_rate") else ([], forged)
+
+
+def _paired(cfg, steps: int, attack):
+    """A libration at a held reel read by the suite; the twin Observer takes the readings as
+    delivered, the attacked one attack(i, now, readings) -> the readings to deliver instead.
+    (twin, attacked, steps): steps yields (i, what the attacked one sees, plant) each step."""
+    plant, twin, attacked = PlantSimulator(cfg), Observer(cfg), Observer(cfg)
+
+    def run():
+        for i in range(steps):
+            readings = twin.suite.sample(plant.t, plant_truth(plant))
+            at = (plant.t, plant.true_anomaly_rad, plant.orbit_radius_m)
+            twin.observe_readings(*at, readings)
+            yield i, attacked.observe_readings(*at, attack(i, plant.t, readings)), plant
+            plant.command_hold(record=False)
+            plant.step()
+
+    return twin, attacked, run()
+
+
+BURST_AT = 300  # converged by then (the suite at 1 Hz)
+
+
+@pytest.mark.parametrize("kind", ["same_stamp", "alternating", "slow_drift"])
+@pytest.mark.parametrize("channel", ["exit_angle", "gnss", "tension", "reel_length",
+                                     "reel_rate"])
+def test_a_burst_of_forged_readings_never_latches_the_estimator(channel, kind):
+    """Issue 23: forged readings on any channel, in any pattern, are refused and counted (or,
+    inside the gate, fused like any reading): the filter never declares itself diverged on
+    them and its estimate stays trusted. Refused ones move nothing: the state and covariance
+    stay the twin's (that never saw them) to rounding, and each is counted by its kind."""
+    cfg = MissionConfig(control_rate_hz=1.0, model="reduced", state_source="estimate",
+                        sensor_seed=4, **SUITE)
+    sent = []
+
+    def attack(i, now, readings):
+        if i < BURST_AT or sent:
+            return readings
+        m = next((r for r in readings if r.channel == channel), None)
+        if m is None:
+            return readings
+        before, after = _burst(kind, m, now)
+        sent.extend(before + after)
+        n = readings.index(m)
+        return readings[:n] + before + [m] + after + readings[n + 1:]
+
+    rejected = None
+    twin, attacked, steps = _paired(cfg, BURST_AT + 60, attack)
+    for i, seen, _plant in steps:
+        if not sent:
+            rejected = dict(attacked.ekf.rejected)
+        assert not attacked.ekf.diverged, (i, attacked.ekf.last_reason)
+        if i >= BURST_AT:
+            assert seen is not None, i  # trusted throughout
+    assert sent, "no reading of the channel to forge"
+    got = {k: v - rejected[k] for k, v in attacked.ekf.rejected.items()}
+    e, ref = attacked.last, twin.last
+    if kind == "slow_drift":
+        # the drifting readings inside the gate are fused (a forgery the filter cannot tell),
+        # the rest refused: the estimate stays within a tenth of the angle sensor's sigma
+        assert e.alpha_rad == pytest.approx(ref.alpha_rad, abs=0.1 * SUITE[k("exit_angle",
+                                                                           "noise")])
+        if channel in ("exit_angle", "gnss"):
+            assert got["gate"] >= DRIFT // 2
+        return
+    assert np.allclose(attacked.ekf.x, twin.ekf.x, rtol=1e-9, atol=1e-15)
+    assert np.allclose(attacked.ekf.p, twin.ekf.p, rtol=1e-9, atol=1e-30)
+    assert attacked.ekf.accepted == twin.ekf.accepted
+    kind_refused = "gate" if kind == "same_stamp" and channel in ("exit_angle", "gnss") \
+        else "repeat"
+    assert got == {**dict.fromkeys(got, 0), kind_refused: len(sent)}
+
+
+@pytest.mark.parametrize("case", ["angle_only", "broken_run", "with_gnss"])
+def test_a_diverged_filter_recovers_after_the_run_and_is_not_trusted_meanwhile(case):
+    """A filter whose state is genuinely wrong (alpha 0.3 rad off, as after a fault) refuses
+    every reading; with none accepted for divergence_samples angle periods it declares itself
+    diverged, drops its state and re-initialises; it is trusted again (observe_readings not
+    None: the loop's controller acts and its release logic may arm) only once
+    divergence_samples consecutive readings of each channel that sees alpha (the angle; the
+    GNSS when it is on, every 10 s) agreed, and the new start has converged. A disagreeing
+    reading in the run (a forged one) restarts it."""
+    gnss = case == "with_gnss"
+    cfg = MissionConfig(control_rate_hz=1.0, model="reduced", state_source="estimate",
+                        sensor_seed=4, **{**SUITE, **({} if gnss else {k("gnss", "dropout"):
+                                                                       1.0})})
+    n = cfg.estimator_divergence_samples
+    marks: dict[str, int] = {}
+
+    def attack(i, now, readings):
+        if case == "broken_run" and marks.get("reinit") is not None and \
+                i == marks["reinit"] + n // 2:
+            m = next(r for r in readings if r.channel == "exit_angle")
+            marks["forged"] = i
+            return readings + [_forged(m, now, 0.5)]
+        return readings
+
+    _twin, attacked, steps = _paired(cfg, BURST_AT + (400 if gnss else 150), attack)
+    ekf = attacked.ekf
+    for i, seen, plant in steps:
+        if i == BURST_AT:
+            ekf.x[0] += 0.3  # the filter's own state corrupted: every reading now disagrees
+        if ekf.diverged and "diverged" not in marks:
+            marks["diverged"] = i
+        if "diverged" in marks and "reinit" not in marks and ekf.x is not None:
+            marks["reinit"] = i
+        if "diverged" in marks and not ekf.diverged and "recovered" not in marks:
+            marks["recovered"] = i
+        if "recovered" in marks and seen is not None and "trusted" not in marks:
+            marks["trusted"] = i
+        if "diverged" in marks and "trusted" not in marks:
+            assert seen is None, i  # disarmed: nothing to act on while untrusted
+        if "trusted" in marks:
+            assert seen is not None and not ekf.diverged, i
+            e = attacked.last
+            assert abs(e.alpha_rad - plant.alpha_rad) < 5.0 * math.sqrt(e.covariance[0, 0])
+            assert abs(seen[2] - plant.amplitude_estimate_rad) < 4.0 * e.amplitude_sigma_rad
+    assert {"diverged", "reinit", "recovered", "trusted"} <= set(marks), marks
+    # declared after divergence_samples angle periods without an accepted reading (the last
+    # accepted one is a fusion delay, 2 s, and a latency behind the corruption)
+    assert n <= marks["diverged"] - BURST_AT + 3 <= n + 3, marks
+    assert ekf.divergences == 1 and ekf.epoch == 1
+    run = marks["recovered"] - marks["reinit"]
+    if case == "angle_only":  # the n-th agreeing angle reading, 1 s apart
+        assert run == n - 1, marks
+        assert ekf.restarts == 0
+    elif case == "broken_run":  # the run starts again after the forged reading
+        assert ekf.restarts >= 1
+        assert n - 1 <= marks["recovered"] - marks["forged"] <= n + 2, marks
+    else:  # n GNSS fixes, 10 s apart (5 % lost), after the angle's n
+        assert run >= 10 * (n - 1), marks

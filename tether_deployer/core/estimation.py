@@ -25,9 +25,26 @@ walk.
 Readings are fused in stamp order up to a horizon `fusion_delay_s` behind the present (the
 largest latency of the suite), and the estimate is that state predicted to the present. A
 reading is refused and counted, never fed, when it is not finite, saturated, out of order
-(stamped before the fused horizon), stale (older than stale_s on arrival) or outside the gate
-(NIS above gate_nis). The filter declares itself diverged when its covariance is not positive
-definite or `divergence_samples` consecutive readings fail the gate.
+(stamped before the fused horizon, or before the last reading taken on its channel), a repeat
+(stamped at the last reading taken on its channel: one sample is evidence once), stale (older
+than stale_s on arrival) or outside the gate (NIS above gate_nis).
+
+A refused reading is never evidence, of anything: it is counted by kind (`rejected`) and that is
+all. Divergence is judged on what was accepted: the filter declares itself diverged when its
+covariance is not positive definite or when no exit-angle or GNSS reading has been accepted for
+`divergence_samples` periods of the fastest of them (`evidence_timeout_s`, in stamp time: a
+burst of refused readings, at one stamp or many, spans no time of its own and moves nothing;
+time the measured tension says slack does not count, no angle reading is expected then).
+
+Recovery (one rule, here, for the sampled loop and the estimator node alike): a diverged filter
+drops its state and re-initialises from the next reading, as it started; it stays diverged
+(the estimate untrusted: NaN, the release disarmed) until `divergence_samples` consecutive
+readings of each channel that sees alpha (`alpha_channels`: the exit angle and the GNSS, those
+enabled) have passed the gate of the re-initialised filter: readings that agree with each other
+within their noise (sqrt(gate_nis) of their innovation's sigma), through the dynamics. One that
+does not restarts the run from itself (counted in `restarts`; a refusal is not evidence for the
+new start either way, it only delays it). Then `epoch` counts one more start, and
+core.observer trusts the estimate again once it has converged, as at the start.
 """
 
 from __future__ import annotations
@@ -42,7 +59,8 @@ from .models import libration_acceleration
 from .orbit import KeplerOrbit
 from .sensors import ChannelSpec, Measurement
 
-REJECT_KINDS = ("not_finite", "saturated", "out_of_order", "stale", "gate", "slack")
+REJECT_KINDS = ("not_finite", "saturated", "out_of_order", "repeat", "stale", "gate", "slack")
+ALPHA_CHANNELS = ("exit_angle", "gnss")  # the readings that see alpha (the rest are inputs)
 ALPHA_RATE_PRIOR_RAD_S = 2.0e-3  # ~ the peak libration rate at 75 deg in a low orbit
 STEP_MAX_S = 1.0  # the prediction's RK4 step
 
@@ -61,6 +79,13 @@ class EstimatorSettings:
     length_sigma_m: float = 0.0  # the reel length readings' noise
     length_walk_m_per_sqrt_s: float = 0.0  # their random-walk bias
     input_period_s: float = 1.0  # between reel length readings
+    alpha_period_s: float = 1.0  # the fastest enabled alpha channel's period
+    alpha_channels: tuple[str, ...] = ("exit_angle",)  # the enabled ones (recovery needs each)
+
+    @property
+    def evidence_timeout_s(self) -> float:
+        """No accepted alpha reading for this long (taut): diverged."""
+        return self.divergence_samples * self.alpha_period_s
 
     @classmethod
     def from_config(cls, cfg, specs: dict[str, ChannelSpec]) -> EstimatorSettings:
@@ -69,11 +94,14 @@ class EstimatorSettings:
         encoder = specs["reel_length"]
         delay = (max((s.latency_s for s in specs.values() if s.dropout < 1.0), default=0.0)
                  + 1.0 / (encoder.rate_hz or cfg.control_rate_hz))
+        alpha = tuple(c for c in ALPHA_CHANNELS if specs[c].dropout < 1.0)
+        period = min((1.0 / (specs[c].rate_hz or cfg.control_rate_hz) for c in alpha),
+                     default=1.0 / cfg.control_rate_hz)
         return cls(cfg.estimator_accel_noise_rad2_s3, cfg.estimator_gate_nis,
                    cfg.estimator_divergence_samples, cfg.estimator_taut_tension_n,
                    cfg.estimator_stale_s, delay, specs["exit_angle"], specs["gnss"],
                    specs["reel_rate"], encoder.sigma, encoder.bias_walk,
-                   1.0 / (encoder.rate_hz or cfg.control_rate_hz))
+                   1.0 / (encoder.rate_hz or cfg.control_rate_hz), period, alpha)
 
 
 @dataclass(frozen=True)
@@ -148,8 +176,15 @@ class LibrationEKF:
         self.buffer: list[Measurement] = []
         self.rejected = dict.fromkeys(REJECT_KINDS, 0)
         self.accepted = 0
-        self.gated_run = 0
         self.diverged = False
+        self.divergences = 0  # times declared diverged
+        self.diverged_reason = ""
+        self.epoch = 0  # starts after a divergence (recoveries)
+        self.restarts = 0  # re-initialisation runs broken by a disagreeing reading
+        self.run: dict[str, int] = {}  # while diverged: the run of agreeing readings by channel
+        self.taken: dict[str, float] = {}  # each channel's last reading taken (its stamp)
+        self.evidence_s: float | None = None  # the last accepted alpha reading (or slack)
+        self.started = False  # a fused horizon exists (readings before it are out of order)
         self.nis: list[float] = []  # every fused reading's NIS (for the consistency test)
         self.last_reason = ""
 
@@ -166,9 +201,17 @@ class LibrationEKF:
         if m.channel in ("reel_length", "reel_rate"):
             self._take_input(m)  # the input, read ahead of the fused horizon
             return True
-        if self.x is not None and m.stamp_s < self.t - 1e-9:
+        if self.started and m.stamp_s < self.t - 1e-9:
             return self._refuse("out_of_order", m)
         self.buffer.append(m)
+        return True
+
+    def _in_sequence(self, m: Measurement) -> bool:
+        """m is stamped after the last reading taken on its channel, else refused (counted):
+        a repeat (the same stamp) or out of order."""
+        last = self.taken.get(m.channel)
+        if last is not None and m.stamp_s <= last + 1e-9:
+            return self._refuse("repeat" if m.stamp_s >= last - 1e-9 else "out_of_order", m)
         return True
 
     def _refuse(self, kind: str, m: Measurement) -> bool:
@@ -209,24 +252,30 @@ class LibrationEKF:
                        key=lambda m: m.stamp_s)
         self.buffer = [m for m in self.buffer if m.stamp_s > horizon + 1e-9]
         for m in ready:
-            if self.x is not None and m.stamp_s < self.t - 1e-9:
+            if self.started and m.stamp_s < self.t - 1e-9:
                 self._refuse("out_of_order", m)
+                continue
+            if not self._in_sequence(m):
                 continue
             self._predict_to(m.stamp_s)
             theta_dot = self.orbit.kinematics(theta_now)[2]
             self._use(m, theta_now - theta_dot * (now_s - m.stamp_s))
         self._predict_to(horizon)
         self._check_covariance()
+        self._check_evidence()
 
     def _use(self, m: Measurement, theta_now: float | None) -> None:
         if m.channel in ("reel_length", "reel_rate"):
             return  # inputs: taken on arrival (feed)
         if m.channel == "tension":
             self.tension = m.value
+            self.taken[m.channel] = m.stamp_s
             return
         if m.channel == "exit_angle":
             if self.tension is not None and self.tension < self.s.taut_tension_n:
                 self._refuse("slack", m)
+                if self.evidence_s is not None:
+                    self.evidence_s = max(self.evidence_s, m.stamp_s)  # none expected
                 return
             z, h, sigma = m.value, np.array([1.0, 0.0, 1.0]), m.sigma
         else:  # gnss
@@ -266,11 +315,11 @@ class LibrationEKF:
         return t_to
 
     def _take_input(self, m: Measurement) -> None:
+        if not self._in_sequence(m):
+            return
+        self.taken[m.channel] = m.stamp_s
         if m.channel == "reel_rate":
             self.rate_reading = (m.stamp_s, m.value)
-            return
-        if self.lengths and m.stamp_s <= self.lengths[-1][0]:
-            self._refuse("out_of_order", m)
             return
         self.lengths.append((m.stamp_s, m.value))
         while len(self.lengths) > 2 and self.lengths[1][0] <= self.t - 1e-9:
@@ -282,6 +331,13 @@ class LibrationEKF:
         self.p = np.diag([max(sigma, 1e-9) ** 2, ALPHA_RATE_PRIOR_RAD_S**2, bias_sigma**2])
         self.t = m.stamp_s
         self.theta = theta_now
+        self.started = True
+        self.taken[m.channel] = m.stamp_s
+        self.evidence_s = m.stamp_s
+        if self.diverged:  # a new start: the run begins with this reading
+            self.run = dict.fromkeys(self.s.alpha_channels, 0)
+            self.run[m.channel] = 1
+            self._recovered_if_run_done()
 
     def _update(self, m: Measurement, z: float, h: np.ndarray, sigma: float) -> None:
         innovation = z - float(h @ self.x)
@@ -289,29 +345,60 @@ class LibrationEKF:
         s = float(h @ ph) + max(sigma, 1e-12) ** 2
         nis = innovation * innovation / s
         if nis > self.s.gate_nis:
-            self.gated_run += 1
-            if self.gated_run >= self.s.divergence_samples:
-                self.diverged = True
-            self._refuse("gate", m)
+            if self.diverged:  # re-initialising: it breaks the run; a new start from it
+                self.restarts += 1
+                self.last_reason = f"{m.channel} at {m.stamp_s:.3f} s: restarts the run"
+                self._initialize(m, z, sigma, self.theta)
+                return
+            self._refuse("gate", m)  # counted, and nothing else: not evidence
             return
-        self.gated_run = 0
         k = ph / s
         self.x = self.x + k * innovation
         ikh = np.eye(3) - np.outer(k, h)  # Joseph form: stays symmetric and positive
         self.p = ikh @ self.p @ ikh.T + np.outer(k, k) * max(sigma, 1e-12) ** 2
         self.accepted += 1
         self.nis.append(nis)
+        self.taken[m.channel] = m.stamp_s
+        self.evidence_s = max(self.evidence_s or m.stamp_s, m.stamp_s)
+        if self.diverged:
+            self.run[m.channel] = self.run.get(m.channel, 0) + 1
+            self._recovered_if_run_done()
+
+    # -- divergence and recovery -----------------------------------------------------------
+    def _diverge(self, reason: str) -> None:
+        """Untrusted from here: the state is dropped, the next alpha reading starts anew."""
+        self.diverged = True
+        self.divergences += 1
+        self.diverged_reason = self.last_reason = reason
+        self.x = self.p = None
+        self.run = dict.fromkeys(self.s.alpha_channels, 0)
+
+    def _recovered_if_run_done(self) -> None:
+        if all(n >= self.s.divergence_samples for n in self.run.values()):
+            self.diverged = False
+            self.epoch += 1
+            self.run = {}
+            self.last_reason = (f"re-initialised: {self.s.divergence_samples} consecutive "
+                                f"agreeing readings of {', '.join(self.s.alpha_channels)}")
 
     def _check_covariance(self) -> None:
         if self.p is None:
             return
         if not np.all(np.isfinite(self.p)):
-            self.diverged = True
+            self._diverge(f"covariance not finite at {self.t:.3f} s")
             return
         try:
             np.linalg.cholesky(self.p[:2, :2])
         except np.linalg.LinAlgError:
-            self.diverged = True
+            self._diverge(f"covariance not positive definite at {self.t:.3f} s")
+
+    def _check_evidence(self) -> None:
+        """Diverged when no alpha reading was accepted for evidence_timeout_s of stamp time."""
+        if self.diverged or self.x is None or self.evidence_s is None:
+            return
+        if self.t - self.evidence_s >= self.s.evidence_timeout_s - 1e-9:
+            self._diverge(f"no alpha reading accepted for {self.t - self.evidence_s:.3f} s "
+                          f"(from {self.evidence_s:.3f} s)")
 
     # -- the present -----------------------------------------------------------------------
     def estimate(self, now_s: float) -> Estimate | None:

@@ -4,7 +4,9 @@ state_source (MissionConfig): "truth" reads the plant's own alpha and alpha_dot 
 "measured" feeds today's logic the raw readings (alpha is the latest exit angle, or the GNSS
 angle with no angle sensor; alpha_dot the difference of the last two over their stamps);
 "estimate" runs core.estimation.LibrationEKF on the readings, and is seen once the filter has
-converged (amplitude sigma under 1 deg; before that its amplitude can be anything). The
+converged (amplitude sigma under 1 deg; before that its amplitude can be anything), and not
+while it is diverged: after a divergence the filter re-initialises itself (its recovery rule,
+core.estimation) and is seen again once that new start has converged in the same way. The
 amplitude is always core.averaging.amplitude_estimate_rad of what is seen, at the mother's
 radius (its own orbit).
 """
@@ -33,8 +35,8 @@ def evidence_tolerances(cfg) -> tuple[float, float]:
 
 class Observer:
     """observe(plant) once per control step -> (alpha, alpha_rate, amplitude) or None (nothing
-    to go on yet); diverged says the filter gave up (the controller holds, the release
-    disarms)."""
+    trustworthy to go on: not converged yet, or diverged and re-initialising); diverged says
+    the filter gave up its state (the controller holds, the release disarms)."""
 
     def __init__(self, cfg):
         self.cfg = cfg
@@ -47,12 +49,16 @@ class Observer:
         self.last: Estimate | None = None
         self.dt = 1.0 / cfg.control_rate_hz
         self._ready = False
+        self._epoch = 0  # the filter's start that _ready is about
 
     @property
     def ready(self) -> bool:
-        """The filter has converged once (its amplitude sigma under 1 deg): until then the
-        controller holds and the release logic sees nothing."""
-        if not self._ready and self.last is not None:
+        """The filter's current start (the first, or the last re-initialisation after a
+        divergence) has converged (its amplitude sigma under 1 deg): until then the controller
+        holds and the release logic sees nothing."""
+        if self._epoch != self.ekf.epoch:
+            self._epoch, self._ready = self.ekf.epoch, False
+        if not self._ready and self.last is not None and not self.ekf.diverged:
             self._ready = self.last.amplitude_sigma_rad <= READY_AMPLITUDE_SIGMA_RAD
         return self._ready
 
@@ -88,7 +94,7 @@ class Observer:
             self.ekf.feed(m, t)
         self.ekf.advance(t, theta)
         self.last = self.ekf.estimate(t)
-        if self.last is None or not self.ready:
+        if self.last is None or self.ekf.diverged or not self.ready:
             return None
         e = self.last
         return (e.alpha_rad, e.alpha_rate_rad_s,

@@ -14,10 +14,12 @@ alpha, alpha_rate, length and amplitude are not read. For each state it publishe
                                     (alpha, alpha_rate, angle bias) row-major, then the
                                     amplitude's standard deviation [rad]
   /diagnostics                      accepted readings, refused by kind, NIS mean, diverged
+                                    (divergences, re-initialisations, broken runs)
 
-The filter is core.observer.Observer's (one copy for the sampled loop and this node). Lifecycle
-like the controller: active after configure + activate (autostart); configure starts a fresh
-filter (the way back from a divergence: deactivate, cleanup, configure, activate).
+The filter is core.observer.Observer's (one copy for the sampled loop and this node), and so is
+its recovery rule (core.estimation: a diverged filter re-initialises from a run of agreeing
+readings; NaN is published until that new start has converged). Lifecycle like the
+controller: active after configure + activate (autostart); configure starts a fresh filter.
 """
 
 from __future__ import annotations
@@ -95,7 +97,7 @@ class EstimatorNode(GuardedLifecycleNode):
 
     # -- lifecycle -----------------------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """A fresh filter (after a divergence: deactivate, cleanup, configure, activate)."""
+        """A fresh filter (the operator's way to start over; a divergence recovers by itself)."""
         self.observer = Observer(self.cfg)
         self._pending = []
         self._last_step = None
@@ -124,7 +126,9 @@ class EstimatorNode(GuardedLifecycleNode):
         if not self.active:
             level, text = WARN, "inactive"
         elif self.observer.diverged:
-            level, text = ERROR, f"diverged: {ekf.last_reason}"
+            run = ", ".join(f"{c} {n}/{ekf.s.divergence_samples}" for c, n in ekf.run.items())
+            level, text = ERROR, (f"diverged: {ekf.diverged_reason}; re-initialising "
+                                  f"(agreeing readings: {run or 'none yet'})")
         elif not self.observer.ready:
             level, text = WARN, "converging: no estimate published yet"
         else:
@@ -132,7 +136,9 @@ class EstimatorNode(GuardedLifecycleNode):
         values = {"accepted": ekf.accepted, "readings": self.readings,
                   "not_sensor_messages": self.not_ours,
                   "nis_mean_last_1000": sum(nis) / len(nis) if nis else "",
-                  "diverged": self.observer.diverged, "last_reason": ekf.last_reason}
+                  "diverged": self.observer.diverged, "divergences": ekf.divergences,
+                  "reinitialisations": ekf.epoch, "broken_runs": ekf.restarts,
+                  "diverged_reason": ekf.diverged_reason, "last_reason": ekf.last_reason}
         values.update({f"rejected_{k}": v for k, v in ekf.rejected.items()})
         return [diagnostic_status(f"{self.get_name()}: estimate", level, text, values)]
 
@@ -158,7 +164,12 @@ class EstimatorNode(GuardedLifecycleNode):
                                               readings) if msg.capsule_attached else None
         if self.observer.diverged and not diverged_before:
             self.get_logger().error(f"estimator diverged at step {msg.step}: "
-                                    f"{self.observer.ekf.last_reason}; publishing NaN")
+                                    f"{self.observer.ekf.diverged_reason}; publishing NaN "
+                                    "until it has re-initialised and converged")
+            self.diagnostics_pub.publish()
+        elif diverged_before and not self.observer.diverged:
+            self.get_logger().warning(f"estimator re-initialised at step {msg.step}: "
+                                      f"{self.observer.ekf.last_reason}; NaN until converged")
             self.diagnostics_pub.publish()
         out = self._out
         for name in ("header", "step", "length_rate_mps", "reel_length_m", "reel_rate_mps",
