@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -10,6 +9,7 @@ import pytest
 from scipy.optimize import brentq
 from scipy.stats import chi2
 
+from faultlab.sensing import BURST_CHANNELS, BURST_KINDS, DRIFT, burst, forged_reading
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.estimation import EstimatorSettings, LibrationEKF
 from tether_deployer.core.observer import Observer
@@ -228,41 +228,6 @@ def test_the_estimator_in_the_loop_matches_the_truth_fed_loop():
 
 
 # -- refused readings are not evidence; a diverged filter recovers ---------------------------
-BURST = 25  # the attack of issue 23: 25 forged readings at one stamp
-DRIFT = 60  # forged readings of a slow drift, half a sigma a reading
-FAR = {"exit_angle": 0.5, "gnss": 0.5, "tension": -1.0, "reel_length": 1000.0,
-       "reel_rate": 5.0}  # how far off a forged reading is: rad, rad, N (to 0), m, m/s
-
-
-def _forged(m: Measurement, stamp: float, off: float) -> Measurement:
-    """m moved by off (its channel's unit; the GNSS fix turned by off rad), stamped stamp."""
-    if m.channel == "gnss":
-        x, y = m.value
-        dist, angle = math.hypot(x, y), math.atan2(-y, -x) + off
-        value = (-dist * math.cos(angle), -dist * math.sin(angle))
-    elif m.channel == "tension":
-        value = max(0.0, m.value + off)
-    else:
-        value = m.value + off
-    return dataclasses.replace(m, stamp_s=stamp, arrival_s=max(stamp, m.arrival_s), value=value)
-
-
-def _burst(kind: str, m: Measurement, now: float) -> tuple[list, list]:
-    """(before, after): forged readings delivered before and after the genuine one m."""
-    far = FAR[m.channel]
-    if kind == "same_stamp":  # 25 at one stamp: the present (fresh for the delayed channels)
-        return [], [_forged(m, now, far) for _ in range(BURST)]
-    if kind == "alternating":  # the genuine reading again and a forged one, 25 times
-        return [], [r for _ in range(BURST) for r in (m, _forged(m, m.stamp_s, far))]
-    # a slow drift at fresh stamps between m and the one before it: half a sigma a reading
-    # (the angle and the GNSS: in the gate at first), far off at the end
-    sigma = m.sigma / math.hypot(*m.value) if m.channel == "gnss" else m.sigma
-    step = 0.5 * sigma if m.channel in ("exit_angle", "gnss") else far / DRIFT
-    forged = [_forged(m, m.stamp_s - 1.0 + (i + 1) / (DRIFT + 1), (i + 1) * step)
-              for i in range(DRIFT)]
-    return (forged, []) if m.channel in ("reel_length", "reel_rate") else ([], forged)
-
-
 def _paired(cfg, steps: int, attack):
     """A libration at a held reel read by the suite; the twin Observer takes the readings as
     delivered, the attacked one attack(i, now, readings) -> the readings to deliver instead.
@@ -284,9 +249,8 @@ def _paired(cfg, steps: int, attack):
 BURST_AT = 300  # converged by then (the suite at 1 Hz)
 
 
-@pytest.mark.parametrize("kind", ["same_stamp", "alternating", "slow_drift"])
-@pytest.mark.parametrize("channel", ["exit_angle", "gnss", "tension", "reel_length",
-                                     "reel_rate"])
+@pytest.mark.parametrize("kind", BURST_KINDS)
+@pytest.mark.parametrize("channel", BURST_CHANNELS)
 def test_a_burst_of_forged_readings_never_latches_the_estimator(channel, kind):
     """Issue 23: forged readings on any channel, in any pattern, are refused and counted (or,
     inside the gate, fused like any reading): the filter never declares itself diverged on
@@ -302,7 +266,7 @@ def test_a_burst_of_forged_readings_never_latches_the_estimator(channel, kind):
         m = next((r for r in readings if r.channel == channel), None)
         if m is None:
             return readings
-        before, after = _burst(kind, m, now)
+        before, after = burst(kind, m, now, 1.0)
         sent.extend(before + after)
         n = readings.index(m)
         return readings[:n] + before + [m] + after + readings[n + 1:]
@@ -355,7 +319,7 @@ def test_a_diverged_filter_recovers_after_the_run_and_is_not_trusted_meanwhile(c
                 i == marks["reinit"] + n // 2:
             m = next(r for r in readings if r.channel == "exit_angle")
             marks["forged"] = i
-            return readings + [_forged(m, now, 0.5)]
+            return readings + [forged_reading(m, now, 0.5)]
         return readings
 
     _twin, attacked, steps = _paired(cfg, BURST_AT + (400 if gnss else 150), attack)
@@ -392,3 +356,18 @@ def test_a_diverged_filter_recovers_after_the_run_and_is_not_trusted_meanwhile(c
         assert n - 1 <= marks["recovered"] - marks["forged"] <= n + 2, marks
     else:  # n GNSS fixes, 10 s apart (5 % lost), after the angle's n
         assert run >= 10 * (n - 1), marks
+
+
+def test_the_evidence_timeout_is_in_the_periods_the_readings_really_come():
+    """A channel is read at most once a control step: config/sensors.yaml's 10 Hz angle on a
+    0.5 Hz loop comes every 2 s, so divergence_samples of its periods are 40 s (0.1 s periods
+    would declare a divergence at every lost reading); with the GNSS on, the faster (angle)."""
+    specs = {"exit_angle": ChannelSpec(rate_hz=10.0), "gnss": ChannelSpec(rate_hz=0.1),
+             "reel_length": ChannelSpec(), "reel_rate": ChannelSpec(),
+             "tension": ChannelSpec()}
+    got = EstimatorSettings.from_config(MissionConfig(control_rate_hz=0.5), specs)
+    assert (got.alpha_period_s, got.evidence_timeout_s) == (2.0, 40.0)
+    assert got.alpha_channels == ("exit_angle", "gnss")
+    specs["exit_angle"] = ChannelSpec(dropout=1.0)  # off: the GNSS alone, every 10 s
+    got = EstimatorSettings.from_config(MissionConfig(control_rate_hz=10.0), specs)
+    assert (got.alpha_period_s, got.alpha_channels) == (10.0, ("gnss",))

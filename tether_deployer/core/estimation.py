@@ -94,9 +94,11 @@ class EstimatorSettings:
         encoder = specs["reel_length"]
         delay = (max((s.latency_s for s in specs.values() if s.dropout < 1.0), default=0.0)
                  + 1.0 / (encoder.rate_hz or cfg.control_rate_hz))
+        # a channel is read at most once a control step (core.sensors.SensorSuite.sample)
         alpha = tuple(c for c in ALPHA_CHANNELS if specs[c].dropout < 1.0)
-        period = min((1.0 / (specs[c].rate_hz or cfg.control_rate_hz) for c in alpha),
-                     default=1.0 / cfg.control_rate_hz)
+        control = 1.0 / cfg.control_rate_hz
+        period = min((max(control, 1.0 / (specs[c].rate_hz or cfg.control_rate_hz))
+                      for c in alpha), default=control)
         return cls(cfg.estimator_accel_noise_rad2_s3, cfg.estimator_gate_nis,
                    cfg.estimator_divergence_samples, cfg.estimator_taut_tension_n,
                    cfg.estimator_stale_s, delay, specs["exit_angle"], specs["gnss"],
