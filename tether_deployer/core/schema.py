@@ -313,8 +313,9 @@ PARAMETERS += (
             "estimator: refuse a reading whose normalized innovation squared exceeds this "
             "(16: chi-square, 1 degree of freedom, p = 6e-5)"),
     _number("estimator_divergence_samples", _I, "1", 20, "[1, 1e6]", True,
-            "estimator: this many consecutive gated readings (or a covariance not positive "
-            "definite) declare the filter diverged"),
+            "estimator: this many angle periods with no reading accepted (or a covariance "
+            "not positive definite) declare the filter diverged; it re-initialises after this "
+            "many consecutive agreeing readings of each angle channel (core.estimation)"),
     _number("estimator_taut_tension_n", _F, "N", 0.05, "[0, 1e4]", True,
             "estimator: exit-angle readings are used only while the measured tension is at "
             "least this (a slack tether bows away from the capsule)"),
