@@ -42,8 +42,8 @@ drops its state and re-initialises from the next reading, as it started; it stay
 readings of each channel that sees alpha (`alpha_channels`: the exit angle and the GNSS, those
 enabled) have passed the gate of the re-initialised filter: readings that agree with each other
 within their noise (sqrt(gate_nis) of their innovation's sigma), through the dynamics. One that
-does not restarts the run from itself (counted in `restarts`; a refusal is not evidence for the
-new start either way, it only delays it). Then `epoch` counts one more start, and
+does not restarts the run from itself (counted in `restarts`: a disagreeing reading can delay
+the trust, never grant it). Then `epoch` counts one more start, and
 core.observer trusts the estimate again once it has converged, as at the start.
 """
 
