@@ -21,6 +21,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import re
+import stat
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -345,23 +348,53 @@ def _loader():
             finally:
                 self.depth -= 1
 
+    # YAML 1.1 (PyYAML) reads 1.0e3 and 1e3 as text; YAML 1.2 and ROS 2 read them as floats
+    ParameterFileLoader.add_implicit_resolver(
+        "tag:yaml.org,2002:float", _FLOAT_1_2, list("-+.0123456789"))
     return ParameterFileLoader
 
 
-def read_document(path: str | Path):
+#: YAML 1.2's core-schema floats with an exponent (1.0e3, 1e3, -2.5E-4, .5e1), which YAML 1.1
+#: lacks (it needs a dot and a signed exponent).
+_FLOAT_1_2 = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+
+
+def _read_regular_file(path: Path, what: str) -> bytes:
+    """The bytes of a regular file of at most MAX_FILE_BYTES; ValueError naming it otherwise.
+    Opened without blocking (a FIFO would wait for a writer) and checked on the open file
+    (a device such as /dev/zero never ends), read at most MAX_FILE_BYTES + 1 bytes."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        try:
+            st = os.fstat(fd)
+            mode = st.st_mode
+            if stat.S_ISREG(mode):
+                with os.fdopen(os.dup(fd), "rb") as f:
+                    data = f.read(MAX_FILE_BYTES + 1)
+        finally:
+            os.close(fd)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(mode):
+        kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
+                if stat.S_ISSOCK(mode) else "not a file")
+        raise ValueError(f"{path}: {kind}, not a regular file (a {what} is a file of at most "
+                         f"{MAX_FILE_BYTES:,} bytes)")
+    if len(data) > MAX_FILE_BYTES:
+        raise ValueError(f"{path}: {max(len(data), st.st_size):,} bytes, more than "
+                         f"a {what}'s {MAX_FILE_BYTES:,}")
+    return data
+
+
+def read_document(path: str | Path, what: str = "config"):
     """A parameter file's YAML document; ValueError naming the file if it cannot be read, is
-    not UTF-8, too large, not YAML, or uses anchors, aliases or deep nesting."""
+    not a regular file, not UTF-8, too large, not YAML, or uses anchors, aliases or deep
+    nesting. Floats as YAML 1.2 reads them (1.0e3 too)."""
     import yaml
 
     path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ValueError(f"{path}: {size:,} bytes, more than a parameter file's "
-                             f"{MAX_FILE_BYTES:,}")
-        data = path.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read config ({exc.strerror or exc})") from None
+    data = _read_regular_file(path, what)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
