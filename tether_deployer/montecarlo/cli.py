@@ -1,18 +1,37 @@
 """`tether-deployer montecarlo`: the parser and the command (added by tether_deployer/cli.py).
 
 Everything is checked before any work (exit 2, one line naming it): the config, the
-dispersions file, --samples against dispersions.MAX_SAMPLES, --workers, --chunk, --seed, the
-output folder, the scheduler's address (one line naming it when it does not answer).
+dispersions file, --samples against dispersions.MAX_SAMPLES, --workers against
+engine.max_workers(), --chunk against engine.MAX_TASKS, --seed, the scheduler's address
+(tcp:// only; one line naming it when it does not answer), the output folder: it must be empty
+unless --overwrite, which moves what it holds into previous-<UTC time>/ inside it, only once
+the cluster has answered (nothing of an earlier run is deleted).
+
+summary.json says `complete` true or false, from the run's start (a marker written as soon as
+the cluster answers) to its end: an interrupted run (SIGINT: exit 130, SIGTERM: exit 143), or
+one whose cluster lost every worker or a chunk (exit 1, one line), gets a summary of the rows
+written with the chunks and sample ranges missing, and the cluster closed.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import signal
 import sys
+import time
 from pathlib import Path
 
+#: Where --overwrite moves an earlier run's files (inside --out, with the time it moved them).
+PREVIOUS = "previous-"
+EXIT_SIGNALLED = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
-def _positive_int(name: str, low: int = 1):
+
+class Terminated(BaseException):
+    """SIGTERM during the run (a BaseException, as KeyboardInterrupt: no library swallows it)."""
+
+
+def _positive_int(name: str, low: int = 1, check=None):
     import argparse
 
     def parse(text: str) -> int:
@@ -23,12 +42,28 @@ def _positive_int(name: str, low: int = 1):
                                              f"{text!r}") from None
         if value < low:
             raise argparse.ArgumentTypeError(f"{name}: must be >= {low}, got {value}")
+        if check is not None:
+            try:
+                check(value)
+            except ValueError as exc:
+                raise argparse.ArgumentTypeError(str(exc)) from None
         return value
     return parse
 
 
+def _scheduler(text: str) -> str:
+    import argparse
+
+    from .engine import check_scheduler
+
+    try:
+        return check_scheduler(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def add_parser(sub) -> None:
-    from .engine import DEFAULT_CHUNK
+    from .engine import DEFAULT_CHUNK, MAX_TASKS, check_workers, max_workers
 
     p = sub.add_parser("montecarlo", help="dispersion of the delivery: many missions with the "
                                           "entry to the ground, on Dask")
@@ -39,17 +74,21 @@ def add_parser(sub) -> None:
                    "config/dispersions.yaml)")
     p.add_argument("--samples", type=int, required=True, help="number of samples")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive_int("--workers"),
-                       help="LocalCluster worker processes (default: the machine's cores)")
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="an existing Dask cluster, e.g. tcp://host:8786")
+    where.add_argument("--workers", type=_positive_int("--workers", check=check_workers),
+                       help="LocalCluster worker processes (default: the machine's cores; at "
+                            f"most {max_workers()}, 4 per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS", type=_scheduler,
+                       help="an existing Dask cluster, tcp://HOST:PORT")
     p.add_argument("--seed", type=_positive_int("--seed", 0), default=0)
     p.add_argument("--model", choices=("reduced", "full"), default="reduced",
                    help="reduced (default): the batch integrator; full: simulate per sample")
     p.add_argument("--chunk", type=_positive_int("--chunk"), default=DEFAULT_CHUNK,
-                   help=f"samples per task (default {DEFAULT_CHUNK})")
+                   help=f"samples per task (default {DEFAULT_CHUNK}; at most {MAX_TASKS:,} "
+                        "tasks)")
     p.add_argument("--out", required=True, help="output folder: samples/*.parquet, "
                    "summary.json, figures")
+    p.add_argument("--overwrite", action="store_true", help="take an --out that holds "
+                   f"files: move them into {PREVIOUS}<UTC time>/ inside it first")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--json", action="store_true", help="the summary as JSON on stdout")
     p.set_defaults(func=cmd_montecarlo)
@@ -61,12 +100,61 @@ def _load(args):
     return config.from_command_line(args.config, args.set)
 
 
-def cmd_montecarlo(args) -> int:
+def _check_out(args) -> Path:
     from ..cli import check_output_dir
+
+    try:
+        return check_output_dir(args.out, "--out", empty=not args.overwrite)
+    except ValueError as exc:
+        if args.overwrite or "not empty" not in str(exc):
+            raise
+        raise ValueError(f"{exc}; --overwrite moves what it holds into {PREVIOUS}<UTC time>/ "
+                         "inside it") from None
+
+
+def _move_aside(out: Path) -> Path | None:
+    """Everything in out but earlier previous-* folders, into a new out/previous-<UTC time>/
+    (renames: nothing copied, nothing deleted); None if out holds nothing else."""
+    entries = [p for p in out.iterdir() if not p.name.startswith(PREVIOUS)]
+    if not entries:
+        return None
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    dest, k = out / f"{PREVIOUS}{stamp}", 1
+    while dest.exists():
+        dest, k = out / f"{PREVIOUS}{stamp}-{k}", k + 1
+    dest.mkdir()
+    for p in entries:
+        p.rename(dest / p.name)
+    return dest
+
+
+@contextlib.contextmanager
+def _signals():
+    """SIGINT raises KeyboardInterrupt and SIGTERM Terminated, once: a second signal while the
+    run closes its cluster and writes its summary is ignored."""
+    fired = []
+
+    def handler(signum, _frame):
+        if fired:
+            return
+        fired.append(signum)
+        raise KeyboardInterrupt if signum == signal.SIGINT else Terminated
+
+    old = {s: signal.signal(s, handler) for s in EXIT_SIGNALLED}
+    try:
+        yield fired
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def cmd_montecarlo(args) -> int:
+    from ..cli import RunFailed
     from . import dispersions as disp
     from . import engine, figures, summary
 
     disp.check_samples(args.samples)
+    engine.check_chunks(args.samples, args.chunk)
     cfg = _load(args)
     if args.model == "reduced" and cfg.deployment != "none":
         raise ValueError(f"deployment: {cfg.deployment!r} needs --model full (the batch "
@@ -76,27 +164,66 @@ def cmd_montecarlo(args) -> int:
         for d in spec:
             if d.key == "deployment":
                 raise ValueError("deployment: not dispersed")
-    out = check_output_dir(args.out, "--out")
+    out = _check_out(args)
+    state = engine.RunState()
+    run_info = {"model": args.model, "seed": args.seed, "chunk": args.chunk,
+                "config": args.config or "defaults",
+                "config_path": str(Path(args.config).resolve()) if args.config else None,
+                "set": list(args.set), "dispersions": args.dispersions,
+                "dispersions_path": str(Path(args.dispersions).resolve()),
+                "scheduler": args.scheduler or "LocalCluster", "command_line": sys.argv,
+                "versions": engine.versions()}
+    head = {"resolved_config": cfg.as_dict(),
+            "dispersions": {d.key: d.as_dict() for d in spec}}
+
+    def partial(why: str) -> Path:
+        """summary.json of the rows written so far, complete: false."""
+        result = dict(state.completeness(args.samples), ended=why, samples_requested=args.samples)
+        if state.written:
+            result.update(summary.summarize(state.samples_dir, [d.key for d in spec],
+                                            args.samples))
+            result.update(state.completeness(args.samples))
+        result.update(head, run=dict(run_info, workers=len(state.workers_ran),
+                                     workers_at_start=state.workers_at_start,
+                                     wall_time_s=state.wall_time_s,
+                                     moved_aside=str(moved) if moved else None))
+        return summary.write(result, out)
+
     out.mkdir(parents=True, exist_ok=True)
-    try:
-        run = engine.run(cfg.as_dict(), spec, args.samples, out, seed=args.seed,
-                         workers=args.workers, scheduler=args.scheduler, chunk=args.chunk,
-                         model=args.model)
-    except KeyboardInterrupt:
-        parts = sorted((out / "samples").glob("part-*.parquet"))
-        print(f"tether-deployer: montecarlo: interrupted; {len(parts)} finished chunks are "
-              f"readable in {out / 'samples'}", file=sys.stderr)
-        raise
-    result = summary.summarize(run["samples_dir"], [d.key for d in spec], args.samples)
-    result.update(run=dict(run, model=args.model, seed=args.seed, chunk=args.chunk,
-                           config=args.config or "defaults", dispersions=args.dispersions,
-                           scheduler=args.scheduler or "LocalCluster"),
-                  dispersions={d.key: {"distribution": d.distribution, "mean": d.mean,
-                                       "sigma": d.sigma, "low": d.low, "high": d.high,
-                                       "source": d.source} for d in spec})
-    if not args.no_figures:
-        result["figures"] = figures.figures(run["samples_dir"], result, out)
-    result["summary_json"] = str(summary.write(result, out))
+    moved = None
+    with _signals():
+        try:
+            with engine.Cluster(args.scheduler, args.workers) as cluster:
+                if args.overwrite:
+                    moved = _move_aside(out)
+                state.chunks = engine.chunks(args.samples, args.chunk)
+                partial("running")
+                run = engine.run(cfg.as_dict(), spec, args.samples, out, seed=args.seed,
+                                 chunk=args.chunk, model=args.model, cluster=cluster,
+                                 state=state)
+            result = summary.summarize(run["samples_dir"], [d.key for d in spec], args.samples)
+            result.update(state.completeness(args.samples), ended="complete", **head,
+                          run=dict(run_info, **{k: run[k] for k in (
+                              "workers", "workers_at_start", "wall_time_s", "chunks",
+                              "samples_dir")}, moved_aside=str(moved) if moved else None))
+            if not args.no_figures:
+                result["figures"] = figures.figures(run["samples_dir"], result, out)
+            result["summary_json"] = str(summary.write(result, out))
+        except (KeyboardInterrupt, Terminated) as exc:
+            sig = signal.SIGINT if isinstance(exc, KeyboardInterrupt) else signal.SIGTERM
+            path = partial(f"interrupted ({sig.name})")
+            done = state.completeness(args.samples)
+            print(f"tether-deployer: montecarlo: interrupted ({sig.name}); "
+                  f"{done['chunks_written']} of {done['chunks_total']} chunks "
+                  f"({done['samples_written']} samples) are readable in {out / 'samples'}, "
+                  f"{path} says complete: false", file=sys.stderr)
+            return EXIT_SIGNALLED[sig]
+        except engine.RunEnded as exc:
+            path = partial(f"failed: {exc}")
+            done = state.completeness(args.samples)
+            raise RunFailed(f"montecarlo: {exc}; {done['chunks_written']} of "
+                            f"{done['chunks_total']} chunks written, {path} says complete: "
+                            "false") from None
     if args.json:
         print(json.dumps(summary.jsonable(result), indent=2))
     else:

@@ -46,6 +46,11 @@ class Dispersion:
     high: float = math.nan
     source: str = ""
 
+    def as_dict(self) -> dict:
+        """The dispersion as summary.json and the Parquet metadata give it."""
+        return {"distribution": self.distribution, "mean": self.mean, "sigma": self.sigma,
+                "low": self.low, "high": self.high, "source": self.source}
+
     def value(self, u):
         """The values at cumulative probabilities u in (0, 1) (an array)."""
         u = np.asarray(u, dtype=float)
@@ -88,10 +93,13 @@ def parse(data, base_values: dict, name: str = "dispersions") -> tuple[Dispersio
         if not isinstance(spec, dict) or "distribution" not in spec:
             raise ValueError(f"{where}: expected a mapping with a distribution")
         dist = spec["distribution"]
-        if dist not in DISTRIBUTIONS:
+        if not isinstance(dist, str) or dist not in DISTRIBUTIONS:
             raise ValueError(f"{where}: distribution: unknown {dist!r} (known: "
                              f"{', '.join(DISTRIBUTIONS)})")
         required, optional = DISTRIBUTIONS[dist]
+        for field in spec:
+            if not isinstance(field, str):
+                raise ValueError(f"{where}: {field!r}: a field name must be text")
         fields = set(spec) - {"distribution"}
         for field in sorted(fields - required - optional):
             raise ValueError(f"{where}: {field}: unknown field for {dist} (takes "
@@ -129,10 +137,10 @@ def parse(data, base_values: dict, name: str = "dispersions") -> tuple[Dispersio
 
 def load(path, base_values: dict) -> tuple[Dispersion, ...]:
     """parse() of a YAML file, read as the parameter files are (core.config.read_document: no
-    anchors or aliases, at most 1 MiB, UTF-8)."""
+    anchors or aliases, a regular file of at most 1 MiB, UTF-8, 1.0e3 a float)."""
     from ..core.config import read_document
 
-    return parse(read_document(path), base_values, str(path))
+    return parse(read_document(path, "dispersions file"), base_values, str(path))
 
 
 def check_samples(samples: int) -> None:

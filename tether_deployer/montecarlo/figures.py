@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .summary import ELLIPSE_PROBABILITY, local_km, read
+from .summary import ELLIPSE_PROBABILITY, local_km, numpy_columns, read
 
 HISTOGRAMS = (("delta_h_m", 1e-3, "delta h [km]"), ("perigee_altitude_m", 1e-3,
               "perigee altitude [km]"), ("entry_flight_path_angle_deg", 1.0,
@@ -31,8 +31,7 @@ def figures(folder, summary: dict, out: Path) -> list[str]:
     plt = _plt()
     out = Path(out)
     names = [h[0] for h in HISTOGRAMS] + ["landing_latitude_deg", "landing_longitude_deg"]
-    table = read(folder, names)
-    cols = {n: table.column(n).to_numpy(zero_copy_only=False).astype(float) for n in names}
+    cols = numpy_columns(read(folder, names))
     paths = []
 
     fig, axes = plt.subplots(2, 4, figsize=(16, 7))

@@ -26,6 +26,23 @@ def read(folder, columns=None):
     return ds.dataset(str(folder), format="parquet").to_table(columns=columns)
 
 
+def numpy_columns(table) -> dict:
+    """{name: numpy array} of a Table: numbers as floats with NaN for null, text as objects
+    with None for null."""
+    import pyarrow as pa
+
+    out = {}
+    for name in table.column_names:
+        col = table.column(name)
+        if pa.types.is_dictionary(col.type):
+            col = col.cast(pa.string())
+        if pa.types.is_string(col.type):
+            out[name] = np.array(col.to_pylist(), dtype=object)
+        else:
+            out[name] = col.to_numpy().astype(float)
+    return out
+
+
 def _finite(x):
     x = np.asarray(x, dtype=float)
     return x[np.isfinite(x)]
@@ -100,11 +117,11 @@ def local_km(lat_deg, lon_deg, lat0, lon0):
 def summarize(folder, dispersion_keys, samples: int) -> dict:
     """summary.json's content from the rows in folder."""
     table = read(folder, ["sample", "failure", "librations", *REPORTED, *dispersion_keys])
-    cols = {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
-    failure = cols["failure"].astype(str)
+    cols = numpy_columns(table)
+    failure = cols["failure"]
     n = int(failure.size)
-    reasons, counts = np.unique(failure[failure != ""], return_counts=True)
-    landed = failure == ""
+    landed = np.array([f is None for f in failure], dtype=bool)
+    reasons, counts = np.unique(failure[~landed].astype(str), return_counts=True)
     lat, lon = cols["landing_latitude_deg"][landed], cols["landing_longitude_deg"][landed]
     footprint = ellipse(cols["downrange_m"] / 1e3, cols["crossrange_m"] / 1e3)
     if footprint:
@@ -166,8 +183,15 @@ def jsonable(obj):
 
 
 def write(summary: dict, out: Path) -> Path:
+    """out/summary.json, whole or not at all (a temporary file, then renamed)."""
     import json
+    import os
 
     path = Path(out) / "summary.json"
-    path.write_text(json.dumps(jsonable(summary), indent=2) + "\n")
+    tmp = path.with_name(f".summary.json.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(json.dumps(jsonable(summary), indent=2) + "\n")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
