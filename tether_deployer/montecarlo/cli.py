@@ -31,7 +31,7 @@ class Terminated(BaseException):
     """SIGTERM during the run (a BaseException, as KeyboardInterrupt: no library swallows it)."""
 
 
-def _positive_int(name: str, low: int = 1, check=None):
+def _positive_int(name: str, low: int = 1):
     import argparse
 
     def parse(text: str) -> int:
@@ -42,28 +42,12 @@ def _positive_int(name: str, low: int = 1, check=None):
                                              f"{text!r}") from None
         if value < low:
             raise argparse.ArgumentTypeError(f"{name}: must be >= {low}, got {value}")
-        if check is not None:
-            try:
-                check(value)
-            except ValueError as exc:
-                raise argparse.ArgumentTypeError(str(exc)) from None
         return value
     return parse
 
 
-def _scheduler(text: str) -> str:
-    import argparse
-
-    from .engine import check_scheduler
-
-    try:
-        return check_scheduler(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
 def add_parser(sub) -> None:
-    from .engine import DEFAULT_CHUNK, MAX_TASKS, check_workers, max_workers
+    from .engine import DEFAULT_CHUNK, MAX_TASKS, max_workers
 
     p = sub.add_parser("montecarlo", help="dispersion of the delivery: many missions with the "
                                           "entry to the ground, on Dask")
@@ -74,10 +58,10 @@ def add_parser(sub) -> None:
                    "config/dispersions.yaml)")
     p.add_argument("--samples", type=int, required=True, help="number of samples")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive_int("--workers", check=check_workers),
+    where.add_argument("--workers", type=_positive_int("--workers"),
                        help="LocalCluster worker processes (default: the machine's cores; at "
                             f"most {max_workers()}, 4 per core)")
-    where.add_argument("--scheduler", metavar="ADDRESS", type=_scheduler,
+    where.add_argument("--scheduler", metavar="ADDRESS",
                        help="an existing Dask cluster, tcp://HOST:PORT")
     p.add_argument("--seed", type=_positive_int("--seed", 0), default=0)
     p.add_argument("--model", choices=("reduced", "full"), default="reduced",
@@ -155,6 +139,10 @@ def cmd_montecarlo(args) -> int:
 
     disp.check_samples(args.samples)
     engine.check_chunks(args.samples, args.chunk)
+    if args.workers is not None:
+        engine.check_workers(args.workers)
+    if args.scheduler is not None:
+        engine.check_scheduler(args.scheduler)
     cfg = _load(args)
     if args.model == "reduced" and cfg.deployment != "none":
         raise ValueError(f"deployment: {cfg.deployment!r} needs --model full (the batch "

@@ -181,8 +181,11 @@ class Cluster:
 
         # distributed's own log (a lost scheduler: its reconnect's tracebacks) is replaced by
         # the run's one line (RunEnded)
-        self._log_level = logging.getLogger("distributed").level
-        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        self._log_levels = {name: logging.getLogger(name).level
+                            for name in ["distributed", *logging.root.manager.loggerDict]
+                            if name.startswith("distributed")}
+        for name in self._log_levels:
+            logging.getLogger(name).setLevel(logging.CRITICAL)
         if self.scheduler is not None:
             address = check_scheduler(self.scheduler)
             try:
@@ -209,7 +212,8 @@ class Cluster:
             if self.cluster is not None:
                 self.cluster.close()
         finally:
-            logging.getLogger("distributed").setLevel(getattr(self, "_log_level", 0))
+            for name, level in getattr(self, "_log_levels", {}).items():
+                logging.getLogger(name).setLevel(level)
 
     def __exit__(self, *exc) -> None:
         self.close()
