@@ -4,19 +4,17 @@ Parquet rows, an interrupted run's chunks readable."""
 
 import json
 import math
-import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 import yaml
 
 from tether_deployer import cli
+from tether_deployer.core import config
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.montecarlo import dispersions as disp
 from tether_deployer.montecarlo import engine, summary
@@ -156,22 +154,32 @@ def test_one_worker_gives_the_rows_of_two_and_of_no_dask(two_worker_run, tmp_pat
     # no Dask, the same chunks: the same rows, bit for bit
     dask_rows = rows_of(out2 / "samples")
     plain = engine.run_in_process(MissionConfig().as_dict(), spec, 200, seed=11, chunk=50)
-    same(dask_rows, {k: plain[k].tolist() for k in dask_rows})
+    same(dask_rows, plain.sort_by("sample").to_pydict())
     # other chunks: the same inputs and outcomes; the numbers within 1e-10 (9e-13 measured:
     # the batch integrator's stage sums are BLAS products over the whole batch, rounded by
     # the batch's size, 2e-15 of the release time, grown by the flight to the ground)
-    other = engine.run_in_process(MissionConfig().as_dict(), spec, 200, seed=11, chunk=200)
-    for k, x in dask_rows.items():
-        x, y = np.asarray(x), other[k]
+    other = summary.numpy_columns(engine.run_in_process(MissionConfig().as_dict(), spec, 200,
+                                                        seed=11, chunk=200))
+    for k, x in summary.numpy_columns(pq.read_table(str(out2 / "samples")).sort_by(
+            "sample")).items():
         if x.dtype.kind == "f":
-            assert np.allclose(x, y, rtol=1e-10, atol=0.0, equal_nan=True), k
+            assert np.allclose(x, other[k], rtol=1e-10, atol=0.0, equal_nan=True), k
         else:
-            assert x.tolist() == y.tolist(), k
+            assert x.tolist() == other[k].tolist(), k
 
     # the summary is its own rows' statistics
     on_disk = json.loads((out2 / "summary.json").read_text())
     assert on_disk["percentiles"] == printed["percentiles"]
-    landed = np.array(dask_rows["failure"]) == ""
+    # the resolved config and the config's absolute path, in summary.json and every file
+    resolved = json.loads(json.dumps(config.load(ROOT / "config" / "aslanov2015.yaml").as_dict()))
+    assert on_disk["resolved_config"] == resolved
+    assert on_disk["run"]["config_path"] == str(ROOT / "config" / "aslanov2015.yaml")
+    assert on_disk["complete"] is True and on_disk["chunks_missing"] == 0
+    assert on_disk["run"]["workers_at_start"] == 2 and 1 <= on_disk["run"]["workers"] <= 2
+    meta = pq.read_schema(next((out2 / "samples").glob("*.parquet"))).metadata
+    assert json.loads(meta[b"tether_deployer.config"]) == resolved
+    assert json.loads(meta[b"tether_deployer.seed"]) == 11
+    landed = np.array([f is None for f in dask_rows["failure"]])
     assert printed["landed"] == int(landed.sum()) and printed["samples_written"] == 200
     dh = np.array(dask_rows["delta_h_m"], float)
     assert printed["percentiles"]["delta_h_m"]["p50"] == pytest.approx(
@@ -196,24 +204,52 @@ def test_the_footprint_ellipse_holds_its_probability_of_a_normal_cloud():
     assert e["semi_major"] == pytest.approx(math.sqrt(-2 * math.log(0.01) * lam[1]), rel=0.02)
 
 
-def test_an_interrupted_run_leaves_its_finished_chunks_readable(tmp_path):
-    out = tmp_path / "out"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "tether_deployer", "montecarlo", "--dispersions",
-         str(DISPERSIONS), "--samples", "100000", "--chunk", "100", "--workers", "1",
-         "--out", str(out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True)
-    deadline = time.monotonic() + 60.0
-    while time.monotonic() < deadline and len(list((out / "samples").glob("*.parquet"))) < 2:
-        time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
-    assert "finished chunks are readable" in err
-    parts = sorted((out / "samples").glob("part-*.parquet"))
-    assert len(parts) >= 2 and not list((out / "samples").glob("*.tmp"))
-    table = pq.read_table(str(out / "samples"))
-    assert table.num_rows == 100 * len(parts)
-    assert sorted(table.column("sample").to_pylist()) == sorted(
-        set(table.column("sample").to_pylist()))
+def test_missing_values_are_nulls_with_types_and_the_run_in_the_file_metadata(tmp_path):
+    """Missing outputs were NaN (duckdb's count() counts them), failure '' for a landing,
+    librations a float, the files without the seed, config or versions."""
+    spec = disp.parse({"parameters": {
+        "capsule_mass_kg": {"distribution": "normal", "sigma": 6.0},  # some invalid_sample
+        "lambda_m": {"distribution": "uniform", "low": 0.0, "high": 800.0},  # no_release
+        "tether_segments": {"distribution": "uniform", "low": 1, "high": 40}}}, BASE)
+    base = dict(BASE, time_limit_orbits=3.0)
+    cols = run_chunk(base, spec, 3, 0, 60)
+    table = engine.table_of(cols, engine.file_metadata(base, spec, seed=3, model="reduced",
+                                                       chunk=60, samples=60))
+    pq.write_table(table, tmp_path / "part.parquet")
+    back = pq.read_table(tmp_path / "part.parquet")
+    failed = cols["failure"] != ""
+    # nulls, counted by pyarrow.compute, where the arrays held NaN or ''
+    assert 0 < failed.sum() < 60
+    assert pc.count(back["failure"]).as_py() == failed.sum()
+    assert back["failure"].null_count == (~failed).sum()
+    assert back["landing_latitude_deg"].null_count == failed.sum()
+    assert pc.count(back["landing_latitude_deg"]).as_py() == (~failed).sum()
+    no_release = cols["failure"] == "no_release"
+    assert back["release_time_s"].null_count == (failed & ~no_release).sum() + no_release.sum()
+    invalid = cols["failure"] == "invalid_sample"
+    assert back["status"].null_count == invalid.sum() > 0
+    assert back["failure_detail"].null_count == (~failed).sum()
+    # types: integers as integers, statuses dictionary-encoded
+    assert back.schema.field("librations").type == pa.int64()
+    assert back.schema.field("sample").type == pa.int64()
+    assert back.schema.field("tether_segments").type == pa.int64()
+    for name in ("status", "delivery", "failure"):
+        assert pa.types.is_dictionary(back.schema.field(name).type), name
+    assert back.schema.field("failure_detail").type == pa.string()
+    # the numbers of the valid samples are the arrays' own
+    lib = back["librations"].to_numpy(zero_copy_only=False)
+    ok = ~invalid
+    assert np.array_equal(lib[ok], cols["librations"][ok])
+    assert np.array_equal(back["downrange_m"].to_numpy(zero_copy_only=False)[~failed],
+                          cols["downrange_m"][~failed])
+    # the run in the schema, each value JSON
+    meta = {k.decode(): json.loads(v) for k, v in pq.read_schema(
+        tmp_path / "part.parquet").metadata.items() if k.startswith(b"tether_deployer.")}
+    assert meta["tether_deployer.seed"] == 3
+    assert meta["tether_deployer.config"]["time_limit_orbits"] == 3.0
+    assert meta["tether_deployer.config"] == json.loads(json.dumps(base))
+    assert meta["tether_deployer.dispersions"]["lambda_m"]["high"] == 800.0
+    versions = meta["tether_deployer.versions"]
+    assert versions["pyarrow"] == pa.__version__ and versions["numpy"] == np.__version__
+    assert "tether_deployer" in versions and versions["python"]
+    assert isinstance(meta["tether_deployer.command_line"], list)

@@ -199,8 +199,10 @@ def test_a_signal_over_an_earlier_run_ends_cleanly_and_marks_the_run_partial(tmp
     assert proc.returncode == code, err
     assert len(err.splitlines()) == 1 and f"interrupted ({sig.name})" in err, err
     assert "leaked" not in err
-    rows = pq.read_table(str(out / "samples")).num_rows
+    table = pq.read_table(str(out / "samples"))
+    rows = table.num_rows
     assert rows >= 200 and not list((out / "samples").glob("*.tmp"))
+    assert len(set(table.column("sample").to_pylist())) == rows
     done = json.loads((out / "summary.json").read_text())
     assert done["complete"] is False and done["ended"] == f"interrupted ({sig.name})"
     assert done["samples_written"] == rows == done["chunks_written"] * 100
