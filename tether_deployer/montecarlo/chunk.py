@@ -5,6 +5,7 @@ writes to Parquet; nothing here touches the output folder, so a remote cluster n
 file system. Each sample fails alone: a value the config refuses (invalid_sample), no release
 (no_release), a perigee above the interface (no_reentry), a skip-out, the full model's
 integrator (integrator_failed); the reason goes into the `failure` column, '' when landed.
+NaN and '' mean no value here; the Parquet rows hold them as nulls (engine.table_of).
 """
 
 from __future__ import annotations
