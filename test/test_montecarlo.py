@@ -68,6 +68,7 @@ def test_an_unreachable_scheduler_is_named_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
     assert "--scheduler tcp://127.0.0.1:9: unreachable" in err
+    assert not (tmp_path / "o").exists()  # nothing made before the cluster answers
 
 
 def test_the_draws_follow_their_distributions_and_depend_on_seed_and_index_only():

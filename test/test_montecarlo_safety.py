@@ -71,12 +71,17 @@ def test_a_fifo_is_refused_without_waiting_for_a_writer(tmp_path, which):
     assert f"{files[which]}: a FIFO, not a regular file" in proc.stderr
 
 
-def test_every_config_command_refuses_a_fifo_by_the_same_check(tmp_path, capsys):
-    """The check is core.config.read_document's, which every --config goes through."""
+@pytest.mark.parametrize("argv", [["simulate"], ["sweep", "--vary", "lambda_m=700:800:2",
+                                                "--out", "OUT"]])
+def test_every_config_command_refuses_a_fifo_by_the_same_check(tmp_path, argv):
+    """The check is core.config.read_document's, which every --config goes through (a child
+    process with a time limit: the old code waited for a writer)."""
     path = fifo(tmp_path)
-    refused(capsys, ["simulate", "--config", path], f"{path}: a FIFO, not a regular file")
-    refused(capsys, ["sweep", "--config", path, "--vary", "lambda_m=700:800:2", "--out",
-                     str(tmp_path / "s")], f"{path}: a FIFO, not a regular file")
+    argv = [str(tmp_path / "o") if a == "OUT" else a for a in argv]
+    proc = subprocess.run([sys.executable, "-m", "tether_deployer", *argv, "--config", path],
+                          env=ENV, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1, proc.stderr
+    assert f"{path}: a FIFO, not a regular file" in proc.stderr
 
 
 @pytest.mark.parametrize("address, message", [

@@ -177,11 +177,11 @@ def cmd_montecarlo(args) -> int:
                                      moved_aside=str(moved) if moved else None))
         return summary.write(result, out)
 
-    out.mkdir(parents=True, exist_ok=True)
     moved = None
     with _signals():
         try:
             with engine.Cluster(args.scheduler, args.workers) as cluster:
+                out.mkdir(parents=True, exist_ok=True)
                 if args.overwrite:
                     moved = _move_aside(out)
                 state.chunks = engine.chunks(args.samples, args.chunk)
@@ -199,6 +199,11 @@ def cmd_montecarlo(args) -> int:
             result["summary_json"] = str(summary.write(result, out))
         except (KeyboardInterrupt, Terminated) as exc:
             sig = signal.SIGINT if isinstance(exc, KeyboardInterrupt) else signal.SIGTERM
+            if not state.chunks:  # before the run began (starting the cluster): nothing
+                # of it to mark, and an earlier run's summary is still in place
+                print(f"tether-deployer: montecarlo: interrupted ({sig.name}) before the run "
+                      "began; nothing written", file=sys.stderr)
+                return EXIT_SIGNALLED[sig]
             path = partial(f"interrupted ({sig.name})")
             done = state.completeness(args.samples)
             print(f"tether-deployer: montecarlo: interrupted ({sig.name}); "
