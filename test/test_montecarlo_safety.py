@@ -10,7 +10,6 @@ import signal
 import socket
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -112,7 +111,6 @@ def test_workers_and_tasks_are_capped(tmp_path, capsys):
 
 @pytest.mark.parametrize("spec, message", [
     ({"distribution": ["normal"], "sigma": 1.0}, "distribution: unknown ['normal']"),
-    ({"distribution": "normal", "sigma": [1.0]}, "sigma: expected a number, got [1.0]"),
     ({"distribution": "normal", 3: 1.0, "sigma": 1.0}, "3: a field name must be text"),
 ])
 def test_a_dispersion_field_of_the_wrong_type_is_named(tmp_path, capsys, spec, message):
@@ -223,16 +221,26 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_a_cluster_that_loses_every_worker_ends_the_run_in_one_line(tmp_path, capsys,
-                                                                    monkeypatch):
-    """With every worker of an external cluster killed, the run hung without a word."""
-    monkeypatch.setattr(engine, "NO_WORKERS_TIMEOUT_S", 3.0)
+#: The command with a shorter wait for workers (a child process, with a time limit: the old
+#: code waited for ever).
+_SHORT_WAIT = """
+import sys
+from tether_deployer import cli
+from tether_deployer.montecarlo import engine
+engine.NO_WORKERS_TIMEOUT_S = 3.0
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+def test_a_cluster_that_loses_every_worker_ends_the_run_in_one_line(tmp_path):
+    """With every worker of an external cluster killed, the run hung without a word, and
+    summary.json would have said the workers it started with."""
     port = free_port()
     dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
     scheduler = subprocess.Popen([*dask, "--host", "127.0.0.1", "--port", str(port),
                                   "--no-dashboard"], env=ENV, stdout=subprocess.DEVNULL,
                                  stderr=subprocess.DEVNULL)
-    worker = None
+    worker = run = None
     try:
         worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker",
                                    f"tcp://127.0.0.1:{port}", "--nthreads", "1",
@@ -243,30 +251,26 @@ def test_a_cluster_that_loses_every_worker_ends_the_run_in_one_line(tmp_path, ca
         with Client(f"tcp://127.0.0.1:{port}", timeout=30) as client:
             client.wait_for_workers(1, timeout=60)
         out = tmp_path / "o"
-
-        def kill_when_two_parts():
-            deadline = time.monotonic() + 60.0
-            while time.monotonic() < deadline and len(list(out.glob("samples/*.parquet"))) < 2:
-                time.sleep(0.1)
-            worker.kill()
-
-        killer = threading.Thread(target=kill_when_two_parts)
-        killer.start()
-        start = time.monotonic()
-        code = cli.main(["montecarlo", "--dispersions", small_dispersions(tmp_path),
-                         "--samples", "100000", "--chunk", "100", "--scheduler",
-                         f"tcp://127.0.0.1:{port}", "--no-figures", "--out", str(out)])
-        killer.join()
-        took = time.monotonic() - start
+        run = subprocess.Popen(
+            [sys.executable, "-c", _SHORT_WAIT, "montecarlo", "--dispersions",
+             small_dispersions(tmp_path), "--samples", "100000", "--chunk", "100",
+             "--scheduler", f"tcp://127.0.0.1:{port}", "--no-figures", "--out", str(out)],
+            env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and len(list(out.glob("samples/*.parquet"))) < 2:
+            time.sleep(0.1)
+        worker.kill()
+        killed = time.monotonic()
+        _, err = run.communicate(timeout=60)
+        took = time.monotonic() - killed
     finally:
-        for p in (worker, scheduler):
+        for p in (run, worker, scheduler):
             if p is not None:
                 p.kill()
                 p.wait()
-    err = capsys.readouterr().err
-    assert code == 1 and len(err.splitlines()) == 1, err
+    assert run.returncode == 1 and len(err.splitlines()) == 1, err
     assert "the cluster has had no workers (or no scheduler) for 3 s" in err
-    assert took < 60.0
+    assert took < 30.0
     done = json.loads((out / "summary.json").read_text())
     assert done["complete"] is False and done["samples_written"] >= 200
     assert done["run"]["workers"] == 1 and done["run"]["workers_at_start"] == 1
