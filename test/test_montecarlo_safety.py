@@ -182,22 +182,27 @@ def test_overwrite_moves_the_earlier_run_aside_and_the_new_one_is_complete(tmp_p
     assert not list(out.glob(".summary.json*"))
 
 
-@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("sig, code, group", [(signal.SIGINT, 130, True),
+                                             (signal.SIGTERM, 143, False)])
 def test_a_signal_over_an_earlier_run_ends_cleanly_and_marks_the_run_partial(tmp_path, sig,
-                                                                             code):
+                                                                             code, group):
     """SIGINT left the earlier run's summary (all its samples) beside the new rows; SIGTERM
-    killed the run silently, with no marker and a leaked-semaphore warning."""
+    killed the run silently, with no marker and a leaked-semaphore warning. SIGINT goes to the
+    whole process group, as a terminal's Ctrl-C does (the workers too)."""
     out = tmp_path / "out"
     earlier_run(out)
     proc = subprocess.Popen(
         [sys.executable, "-m", "tether_deployer", "montecarlo", "--dispersions",
          small_dispersions(tmp_path), "--samples", "100000", "--chunk", "100", "--workers",
          "1", "--overwrite", "--no-figures", "--out", str(out)], env=ENV,
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 60.0
     while time.monotonic() < deadline and len(list((out / "samples").glob("*.parquet"))) < 2:
         time.sleep(0.1)
-    proc.send_signal(sig)
+    if group:
+        os.killpg(proc.pid, sig)
+    else:
+        proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, err
     assert len(err.splitlines()) == 1 and f"interrupted ({sig.name})" in err, err

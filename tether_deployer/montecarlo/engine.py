@@ -61,6 +61,11 @@ CATEGORY_COLUMNS = ("status", "delivery", "failure")
 DEPENDENCIES = ("numpy", "scipy", "pyarrow", "dask", "distributed", "numba", "PyYAML")
 
 
+#: distributed's log level during a run: nothing (its closing chatter after a Ctrl-C, a lost
+#: scheduler's reconnect tracebacks); the run says what happened in one line.
+_SILENT = logging.CRITICAL + 1
+
+
 class Unreachable(ValueError):
     """The scheduler address did not answer."""
 
@@ -185,7 +190,7 @@ class Cluster:
                             for name in ["distributed", *logging.root.manager.loggerDict]
                             if name.startswith("distributed")}
         for name in self._log_levels:
-            logging.getLogger(name).setLevel(logging.CRITICAL)
+            logging.getLogger(name).setLevel(_SILENT)
         if self.scheduler is not None:
             address = check_scheduler(self.scheduler)
             try:
@@ -198,7 +203,8 @@ class Cluster:
         n = self.workers or os.cpu_count() or 1
         try:
             self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+                                        dashboard_address=None, silence_logs=_SILENT,
+                                        preload=[f"{__package__}.worker_setup"])
             self.client = Client(self.cluster)
         except BaseException:
             self.close()
