@@ -5,6 +5,10 @@
   chunk        one task: the samples of a chunk through the mission (batch integrator, or
                simulate's full model per sample) and the entry to the ground (core.descent)
   engine       the driver: Dask (a LocalCluster, or a scheduler's address), Parquet per chunk
+               (typed columns, nulls, the run in the schema metadata), the run's state; the
+               caps (workers, tasks, scheduler schemes)
+  worker_setup preloaded into LocalCluster workers: they leave SIGINT to the driver
+  cli          the command: --overwrite, the completeness marker, SIGINT/SIGTERM
   summary      percentiles, the 99 % footprint ellipse, failure fractions, rank correlations
   figures      histograms, the footprint on latitude/longitude, the sensitivities
 """
