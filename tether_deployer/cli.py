@@ -32,14 +32,10 @@ import sys
 from pathlib import Path
 
 from .jsonable import to_json  # noqa: F401  (cli.to_json: what the commands print)
-from .outputs import check_output_dir
+from .outputs import RunFailed, check_output_dir
 
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 1
-
-
-class RunFailed(Exception):
-    """A run that failed on valid input (exit status EXIT_RUN_FAILED); the message is one line."""
 
 
 def _finite(name: str):

@@ -1,9 +1,15 @@
-"""The output folders of the commands (cli.py and montecarlo/cli.py), checked before any work."""
+"""The output folders of the commands (cli.py and montecarlo/cli.py), checked before any work,
+and the failure both raise."""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+
+
+class RunFailed(Exception):
+    """A run that failed on valid input (exit status 1, cli.EXIT_RUN_FAILED); the message is one
+    line. Here, not in cli.py, so montecarlo/cli.py raises it without importing cli.py."""
 
 
 def check_output_dir(path: str, option: str, *, empty: bool = False) -> Path:
