@@ -224,10 +224,12 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     removed). The *_parameters are more parameters of one node. monitor: called about every
     50 ms while the mission runs with a HilRun (its watcher; kill(name) and start(name) of a
     node: the fault campaign's kill-and-restart). end_to_end: the watcher follows every state
-    and sample (lockstep: the end-to-end latency; a monitor gets it too)."""
+    and sample (lockstep: the end-to-end latency; a monitor gets it too). domain_id: the DDS
+    domain, else ROS_DOMAIN_ID if the user set it (discovery as they set it), else a free one
+    (nodes.runner.choose_domain; the summary's domain_source says which)."""
     from rclpy.utilities import get_rmw_implementation_identifier
 
-    from .nodes.runner import free_domain
+    from .nodes.runner import choose_domain, discovery_environment, discovery_range
     from .nodes.topics import TIME_MODES
 
     if time_mode not in TIME_MODES:
@@ -240,8 +242,9 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         raise ValueError("deployment: 'dynamic' commands the friction brake (MODE_BRAKE), which "
                          "the reel emulator does not model (its payout needs the tether's "
                          "dynamics): use 'none' or 'static' with hil")
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    domain = free_domain() if domain_id is None else domain_id
+    domain, domain_source = choose_domain(domain_id)  # ROS_DOMAIN_ID if the user set it
+    discovery = discovery_environment(domain_source)
+    os.environ.update(discovery)  # the watcher, in this process (as run_mission does)
     tmp = None
     if logs is None:
         tmp = tempfile.mkdtemp(prefix="hil-")
@@ -267,8 +270,7 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     params_file = workdir / "hil_params.yaml"
     params_file.write_text(yaml.safe_dump(parameters_document(cfg, time_mode, speedup,
                                                               sections), sort_keys=False))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    env.pop("ROS_LOCALHOST_ONLY", None)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))  # discovery: the user's, as set
     from .nodes.reel_driver import driver_specs
 
     rate_hz = (driver_parameters or {}).get("publish_rate_hz", driver_specs()["publish_rate_hz"][0])
@@ -348,6 +350,7 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     summary = _summary(record, watcher, codes, time_mode, domain, start, end,
                        get_rmw_implementation_identifier(), duration_s)
     summary["hil"]["logs"] = None if tmp is not None else str(workdir)
+    summary.update(domain_source=domain_source, discovery_range=discovery_range(discovery))
     if tmp is not None:
         shutil.rmtree(tmp, ignore_errors=True)
     return summary

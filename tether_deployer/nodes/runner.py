@@ -33,6 +33,10 @@ from .runtime import make_executor, spin_until
 from .topics import LOCKSTEP, STATE_TOPIC, TIME_MODES
 
 DOMAIN_RANGE = (101, 199)
+# ROS_DOMAIN_ID's range: the rmw's (Fast DDS and Cyclone DDS map a domain to UDP ports, and
+# refuse one above 232; docs.ros.org "The ROS_DOMAIN_ID").
+DOMAIN_ID_MAX = 232
+DISCOVERY_VARIABLES = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_LOCALHOST_ONLY")
 DRAIN_S = 0.1  # wall seconds spun after the end, so that messages in flight arrive
 
 
@@ -51,7 +55,8 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
     'realtime' (wall timers at speedup times real time). record_callback(TetherState) is called
     for every state the plant publishes. executor: 'events' or 'single'. domain_id: the DDS
     domain (default: a random one in 101..199 on which no other node is seen, so concurrent
-    runs and other ROS graphs on the host do not mix). ros2_control_controller_name: passed to
+    runs and other ROS graphs on the host do not mix), or ROS_DOMAIN_ID when the environment
+    sets it (see choose_domain). ros2_control_controller_name: passed to
     the controller. on_nodes(plant, controller, release, context) is called once the nodes
     exist and may return more nodes (in that context) to spin with them, e.g. an observer.
     wall_timeout_s: give up (status 'wall_timeout') after this many wall seconds. The
@@ -67,16 +72,19 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
 
     Added to the summary: control_steps (plant steps), messages (published by the three nodes),
     messages_by_topic, wall_time_s, real_time_factor (simulated / wall seconds), steps_per_s,
-    rmw, executor, time_mode, domain_id, separation (the Separation message's fields, or None),
+    rmw, executor, time_mode, domain_id, domain_source and discovery_range (choose_domain),
+    separation (the Separation message's fields, or None),
     faults (what the plant, controller, release logic and relay refused, clamped or injected,
     and the slack episodes).
     """
     if time_mode not in TIME_MODES:
         raise ValueError(f"time_mode must be one of {', '.join(TIME_MODES)}, got {time_mode!r}")
     cfg = cfg.replace(model=model or cfg.model)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    if domain_id is None:
-        domain_id = free_domain()
+    domain_id, domain_source = choose_domain(domain_id)
+    discovery = discovery_environment(domain_source)
+    # rcl reads the discovery range from the environment at init; a picked domain's LOCALHOST
+    # stays set for the process (as it always has: later probes and runs stay on this host)
+    os.environ.update(discovery)
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     nodes = []
@@ -192,6 +200,8 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
         "executor": executor,
         "time_mode": time_mode,
         "domain_id": domain_id,
+        "domain_source": domain_source,
+        "discovery_range": discovery_range(discovery),
         "separation": _separation_dict(release.separation),
         "faults": {
             "watchdog_trips": plant.watchdog_trips, "missed_steps": plant.protocol.missed_steps,
@@ -217,6 +227,60 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
             "nis_mean": sum(ekf.nis) / len(ekf.nis) if ekf.nis else None,
             "sensor_messages": plant.sensors.published if plant.sensors else 0}
     return summary
+
+
+def domain_from_environment() -> int | None:
+    """ROS_DOMAIN_ID as the user set it (None if unset or empty, as rcl takes it); ValueError
+    in one line if it is not a whole number in 0..DOMAIN_ID_MAX."""
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return None
+    try:
+        domain = int(text)
+    except ValueError:
+        domain = None
+    if domain is None or not 0 <= domain <= DOMAIN_ID_MAX:
+        raise ValueError(f"ROS_DOMAIN_ID: must be a whole number in 0..{DOMAIN_ID_MAX} (the "
+                         f"rmw's range), got {text!r}")
+    return domain
+
+
+def choose_domain(domain_id: int | None = None) -> tuple[int, str]:
+    """(the DDS domain of a run, where it came from): domain_id if given ('argument'), else
+    ROS_DOMAIN_ID if the environment sets it ('ROS_DOMAIN_ID': the user's domain, on which
+    their tools see the run), else a free one (free_domain: 'picked'). ValueError (one line)
+    for a bad ROS_DOMAIN_ID or domain_id."""
+    if domain_id is not None:
+        if isinstance(domain_id, bool) or not isinstance(domain_id, int) or not (
+                0 <= domain_id <= DOMAIN_ID_MAX):
+            raise ValueError(f"domain_id: must be a whole number in 0..{DOMAIN_ID_MAX}, got "
+                             f"{domain_id!r}")
+        return domain_id, "argument"
+    user = domain_from_environment()
+    if user is not None:
+        return user, "ROS_DOMAIN_ID"
+    return free_domain(), "picked"
+
+
+def discovery_environment(domain_source: str) -> dict:
+    """The discovery variables to set for a run (on top of the environment): none if the user
+    set ROS_AUTOMATIC_DISCOVERY_RANGE or ROS_LOCALHOST_ONLY (theirs, as set) or chose the
+    domain (ROS 2's default range then, as their other tools have it); on a picked domain,
+    discovery on this host only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)."""
+    if domain_source != "picked" or any(os.environ.get(k) for k in DISCOVERY_VARIABLES):
+        return {}
+    return {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+
+
+def discovery_range(discovery: dict) -> str:
+    """The discovery setting a run had (for its summary): the range variable, else
+    ROS_LOCALHOST_ONLY=..., else 'default' (ROS 2's: SUBNET)."""
+    env = {**os.environ, **discovery}
+    if env.get("ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        return env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+    if env.get("ROS_LOCALHOST_ONLY"):
+        return f"ROS_LOCALHOST_ONLY={env['ROS_LOCALHOST_ONLY']}"
+    return "default"
 
 
 def free_domain(tries: int = 10, listen_s: float = 0.3) -> int:
