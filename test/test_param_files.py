@@ -213,3 +213,109 @@ controller:
     assert summary["messages_by_topic"]["ros2_control"] == summary["messages_by_topic"]["command"]
     assert summary["messages_by_topic"]["command"] > 0
 
+
+
+# -- one file for every command ------------------------------------------------------------------
+# mission keys, node-level keys under /** and node sections (with and without the slash) of
+# every node: hil and montecarlo refused the /** node keys (`time_mode: unknown parameter`)
+# and the sections (`section '/plant': no node 'plant' takes parameters from this file`)
+EVERY_COMMAND = """\
+/**:
+  ros__parameters:
+    model: reduced
+    control_rate_hz: 1.0
+    time_limit_orbits: 0.05
+    time_mode: lockstep
+    command_timeout_periods: 5.0
+{extra}/plant:
+  ros__parameters:
+    publish_clock: false
+controller:
+  ros__parameters:
+    state_timeout_periods: 5.0
+release_logic:
+  ros__parameters:
+    auto_arm: true
+reel_driver:
+  ros__parameters:
+    counts_per_rev: 4096
+estimator:
+  ros__parameters:
+    diagnostics_period_s: 2.0
+"""
+
+
+def _commands(path, out):
+    return {
+        "simulate": ["simulate", "--config", str(path), "--json"],
+        "sweep": ["sweep", "--config", str(path), "--vary", "lambda_m=600:700:2", "--out",
+                  str(out / "sweep"), "--json"],
+        "montecarlo": ["montecarlo", "--config", str(path), "--dispersions",
+                       str(ROOT / "config" / "dispersions.yaml"), "--samples", "2",
+                       "--workers", "1", "--no-figures", "--out", str(out / "mc"), "--json"],
+        "mission": ["mission", "--config", str(path), "--json"],
+        "hil": ["hil", "--config", str(path), "--logs", str(out / "hil"), "--json"]}
+
+
+def _run(args):
+    return subprocess.run([sys.executable, "-m", "tether_deployer", *args], capture_output=True,
+                          text=True, timeout=300, cwd=ROOT)
+
+
+def test_one_file_runs_every_command(tmp_path, capsys):
+    path = write(tmp_path, "every.yaml", EVERY_COMMAND.format(extra=""))
+    commands = _commands(path, tmp_path)
+    for name in ("simulate", "sweep", "montecarlo"):  # no ROS: in this process
+        assert cli.main(commands[name]) == 0, (name, capsys.readouterr().err)
+        assert json.loads(capsys.readouterr().out)
+    mission = _run(commands["mission"])  # the nodes: real processes (rclpy's logging)
+    assert mission.returncode == 0, mission.stderr[-3000:]
+    assert json.loads(mission.stdout)["control_steps"] > 0
+    hil = _run(commands["hil"])
+    assert hil.returncode == 0, hil.stderr[-3000:]
+    got = json.loads(hil.stdout)
+    assert got["time_mode"] == "lockstep" and got["hil"]["exit_codes"] == {
+        "plant": 0, "controller": 0, "release_logic": 0, "reel_driver": 0}
+    import yaml
+
+    written = yaml.safe_load((tmp_path / "hil" / "hil_params.yaml").read_text())
+    assert written["/reel_driver"]["ros__parameters"] == {  # /** and its own section
+        "command_timeout_periods": 5.0, "counts_per_rev": 4096}
+    assert written["/plant"]["ros__parameters"]["publish_clock"] is False
+    assert written["/plant"]["ros__parameters"]["reel_source"] == "joint_states"  # hil's
+    # the file hil wrote for its nodes is a config hil takes (its own summary files: warned)
+    again = _run(["hil", "--config", str(tmp_path / "hil" / "hil_params.yaml"), "--logs",
+                  str(tmp_path / "hil2"), "--json"])
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert json.loads(again.stdout)["control_steps"] == got["control_steps"]
+    warned = [line for line in again.stderr.splitlines() if "warning: hil" in line]
+    assert warned and all("summary_file: set by hil" in line for line in warned), again.stderr
+
+
+@pytest.mark.parametrize("command", ["simulate", "sweep", "montecarlo", "mission", "hil"])
+def test_a_key_no_node_takes_is_refused_by_every_command(tmp_path, capsys, command):
+    path = write(tmp_path, "bad.yaml", EVERY_COMMAND.format(extra="    nobody_takes_this: 1\n"))
+    assert cli.main(_commands(path, tmp_path)[command]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nobody_takes_this: unknown parameter" in err, err
+    assert str(path) in err, err
+
+
+def test_every_node_takes_the_same_file(tmp_path, graph):
+    """`--ros-args --params-file` of the one file: each node starts on it and takes its section
+    and the /** keys it declares."""
+    import importlib
+
+    from tether_deployer.nodes.params import NODE_MODULES
+
+    path = write(tmp_path, "every.yaml", EVERY_COMMAND.format(extra=""))
+    expect = {"plant": ("publish_clock", False), "controller": ("state_timeout_periods", 5.0),
+              "release_logic": ("auto_arm", True), "reel_driver": ("counts_per_rev", 4096),
+              "estimator": ("diagnostics_period_s", 2.0), "recorder": ("time_mode", "lockstep")}
+    for module_name, _specs, class_name in NODE_MODULES:
+        cls = getattr(importlib.import_module(f"tether_deployer.nodes.{module_name}"), class_name)
+        node = graph.add(cls(context=graph.context,
+                             cli_args=["--ros-args", "--params-file", str(path)]))
+        key, value = expect[cls.NODE_NAME]
+        assert node.get_parameter(key).value == value, cls.NODE_NAME
+        assert node.get_parameter("control_rate_hz").value == 1.0, cls.NODE_NAME

@@ -18,8 +18,9 @@ a value, a file, an output folder that cannot be written); 1 the run failed on g
 line: e.g. `simulate: config X: integrator failed at t = ... s (...)`); 130 interrupted.
 
 Config files are ROS 2 parameter files: the mission keys (core.schema) under `/**`, and the
-nodes' own keys there or in a node's section (`controller:`); `mission` passes those to the
-nodes it builds, `simulate` and `sweep` ignore them (unknown keys are refused by name).
+nodes' own keys there or in a node's section (`controller:`); one file serves every command
+(load_config): `mission` and `hil` pass those to the nodes they run, `simulate`, `sweep` and
+`montecarlo` ignore them (a key no node takes is refused by name).
 """
 
 from __future__ import annotations
@@ -150,16 +151,22 @@ def _node_keys() -> dict:
     return node_parameter_keys()
 
 
-def _load_config(args):
-    """(MissionConfig, {node: node-level raw values}) from --config, --set and --model."""
+def load_config(path: str | None, set_items: list[str], model: str | None = None):
+    """(MissionConfig, {node: node-level raw values}) of a command's --config FILE, --set
+    KEY=VALUE items and --model: the one loader of every command (simulate, mission, sweep,
+    hil, montecarlo), so one file serves them all; each takes the nodes' values it uses."""
     from .core import config
 
-    overrides = dict(config.parse_set(item) for item in args.set)
-    if args.model:
-        overrides["model"] = args.model
-    if args.config:
-        return config.load_file(args.config, overrides, node_keys=_node_keys)
+    overrides = dict(config.parse_set(item) for item in set_items)
+    if model:
+        overrides["model"] = model
+    if path:
+        return config.load_file(path, overrides, node_keys=_node_keys)
     return config.from_mapping(overrides), {}
+
+
+def _load_config(args):
+    return load_config(args.config, args.set, args.model)
 
 
 def _config_name(args) -> str:
@@ -257,9 +264,8 @@ def mission_arguments(cfg, node_values: dict, bag: bool) -> dict:
     and brake rule), before any node starts. ValueError naming node and key."""
     from .nodes import params
 
-    specs = params.node_specs()
-    values = {node: params.check_node_parameters(node, v, specs[node])
-              for node, v in node_values.items()}
+    values = params.check_file_parameters(node_values)
+    values.pop("reel_driver", None)  # not run by `mission` (hil runs it)
     for (node, key), why in MISSION_SETS.items():
         if key in values.get(node, {}):
             raise ValueError(f"{node}: {key}: not taken from a file by `mission` ({why})")
@@ -270,18 +276,16 @@ def mission_arguments(cfg, node_values: dict, bag: bool) -> dict:
                              "launch for that)")
     kwargs: dict = {}
     for key in MISSION_SHARED:
-        given = {node: v.pop(key) for node, v in values.items() if key in v}
-        if len(set(given.values())) > 1:
-            raise ValueError(f"{key}: the nodes must agree, got "
-                             + ", ".join(f"{node} {v!r}" for node, v in given.items()))
-        if given:
-            kwargs[key] = next(iter(given.values()))
+        value = params.agreed_value(values, key)
+        if value is not None:
+            kwargs[key] = value
     params.check_ros2_control({**cfg.as_dict(), **kwargs})
     recorder = values.pop("recorder", {})
     if bag:
         kwargs.update(recorder)  # flush_interval_s, writer_process
     for node, name in (("plant", "plant_parameters"), ("controller", "controller_parameters"),
-                       ("release_logic", "release_parameters")):
+                       ("release_logic", "release_parameters"),
+                       ("estimator", "estimator_parameters")):
         if values.get(node):
             kwargs[name] = values[node]
     return kwargs

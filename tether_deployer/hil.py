@@ -217,7 +217,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
             plant_parameters: dict | None = None, controller_parameters: dict | None = None,
             release_parameters: dict | None = None, logs: str | Path | None = None,
             domain_id: int | None = None, startup_timeout_s: float = 60.0,
-            monitor=None, end_to_end: bool = False) -> dict:
+            monitor=None, end_to_end: bool = False,
+            file_parameters: dict | None = None) -> dict:
     """cfg's mission with the reel driver in the loop, four processes; the summary (see the
     module docstring). duration_s: stop after this many wall seconds (status 'wall_timeout'
     if not released by then). logs: a folder for the nodes' logs (default: a temporary one,
@@ -226,7 +227,10 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     node: the fault campaign's kill-and-restart). end_to_end: the watcher follows every state
     and sample (lockstep: the end-to-end latency; a monitor gets it too). domain_id: the DDS
     domain, else ROS_DOMAIN_ID if the user set it (discovery as they set it), else a free one
-    (nodes.runner.choose_domain; the summary's domain_source says which)."""
+    (nodes.runner.choose_domain; the summary's domain_source says which). file_parameters:
+    {node: values} of a parameter file's node-level keys (cli.load_config, checked by
+    nodes.params.check_file_parameters), under the *_parameters; the keys hil sets itself
+    (_file_sections) are hil's, a file's other value for one is warned about."""
     from rclpy.utilities import get_rmw_implementation_identifier
 
     from .nodes.runner import choose_domain, discovery_environment, discovery_range
@@ -257,14 +261,17 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     for stale in (summary_file, phases_file):
         if stale.exists():
             stale.unlink()
+    forced = {"plant": {"reel_source": "joint_states", "lockstep_wait_subscribers": 4,
+                        "summary_file": str(summary_file), "halt_on_release": True},
+              "controller": {"summary_file": str(phases_file)}}
+    given = _file_sections(file_parameters, forced, time_mode, speedup)
     sections = {
-        "plant": {"reel_source": "joint_states", "lockstep_wait_subscribers": 4,
-                  "summary_file": str(summary_file), "halt_on_release": True,
-                  "realtime_wait_for_command": True,
+        "plant": {"realtime_wait_for_command": True, **given["plant"], **forced["plant"],
                   **(plant_parameters or {})},
-        "controller": {"summary_file": str(phases_file), **(controller_parameters or {})},
-        "release_logic": release_parameters,
-        "reel_driver": driver_parameters}
+        "controller": {**given["controller"], **forced["controller"],
+                       **(controller_parameters or {})},
+        "release_logic": {**given["release_logic"], **(release_parameters or {})},
+        "reel_driver": {**given["reel_driver"], **(driver_parameters or {})}}
     import yaml
 
     params_file = workdir / "hil_params.yaml"
@@ -273,7 +280,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))  # discovery: the user's, as set
     from .nodes.reel_driver import driver_specs
 
-    rate_hz = (driver_parameters or {}).get("publish_rate_hz", driver_specs()["publish_rate_hz"][0])
+    rate_hz = sections["reel_driver"].get("publish_rate_hz",
+                                          driver_specs()["publish_rate_hz"][0])
     watcher = _Watcher(domain, time_mode, 1.0 / cfg.control_rate_hz, 1.0 / float(rate_hz),
                        follow=end_to_end or monitor is not None)
     procs: dict[str, subprocess.Popen] = {}
@@ -354,6 +362,25 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     if tmp is not None:
         shutil.rmtree(tmp, ignore_errors=True)
     return summary
+
+
+def _file_sections(file_parameters: dict | None, forced: dict, time_mode: str,
+                   speedup: float) -> dict[str, dict]:
+    """{node: a file's values for it} of the four nodes, without the keys hil sets itself
+    (forced, per node; time_mode, speedup and diagnostics_period_s for all): a file's other
+    value for one of those is named in a warning on stderr (hil's own file, from an earlier
+    run with other --logs, has its summary files)."""
+    every = {"time_mode": time_mode, "speedup": float(speedup),
+             "diagnostics_period_s": DIAGNOSTICS_PERIOD_S}
+    out = {}
+    for node in NODES:
+        values = dict((file_parameters or {}).get(node, {}))
+        for key, value in {**every, **forced.get(node, {})}.items():
+            if key in values and values.pop(key) != value:
+                print(f"tether-deployer: warning: hil: {node}: {key}: set by hil for the nodes "
+                      f"it runs ({value!r}); the file's value is not used", file=sys.stderr)
+        out[node] = values
+    return out
 
 
 def _summary(record: dict, w: _Watcher, codes: dict, time_mode: str, domain: int,
@@ -450,9 +477,11 @@ def add_parser(sub) -> None:
     p.add_argument("--config", help="mission config (a ROS 2 parameter file)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override one config value (repeatable)")
-    p.add_argument("--time-mode", choices=("lockstep", "realtime"), default="lockstep")
-    p.add_argument("--speedup", type=float, default=1.0,
-                   help="realtime: simulated seconds per wall second (default 1)")
+    p.add_argument("--time-mode", choices=("lockstep", "realtime"),
+                   help="default: the file's time_mode, else lockstep")
+    p.add_argument("--speedup", type=float,
+                   help="realtime: simulated seconds per wall second (default: the file's "
+                        "speedup, else 1)")
     p.add_argument("--duration-s", type=float, default=None,
                    help="stop after this many wall seconds if not released by then")
     p.add_argument("--driver", action="append", default=[], metavar="KEY=VALUE",
@@ -469,18 +498,30 @@ def add_parser(sub) -> None:
 
 
 def _load_config(args):
-    from .core import config
+    """(cfg, run_hil's time_mode, speedup and file_parameters) of --config and --set (the one
+    loader of every command, cli.load_config), the file's node values checked as the nodes
+    would; --time-mode and --speedup over the file's."""
+    from .cli import load_config
+    from .nodes import params
 
-    return config.from_command_line(args.config, args.set)
+    cfg, node_values = load_config(args.config, args.set)
+    try:
+        values = params.check_file_parameters(node_values)
+        shared = {key: params.agreed_value(values, key, NODES) for key in ("time_mode",
+                                                                            "speedup")}
+    except ValueError as exc:
+        raise ValueError(f"{args.config}: {exc}") from None
+    return cfg, {"time_mode": args.time_mode or shared["time_mode"] or "lockstep",
+                 "speedup": args.speedup if args.speedup is not None else
+                 (shared["speedup"] or 1.0), "file_parameters": values}
 
 
 def cmd_hil(args) -> int:
-    cfg = _load_config(args)
-    summary = run_hil(cfg, time_mode=args.time_mode, speedup=args.speedup,
-                      duration_s=args.duration_s,
+    cfg, kwargs = _load_config(args)
+    summary = run_hil(cfg, duration_s=args.duration_s,
                       driver_parameters=_key_values(args.driver, "--driver"),
                       plant_parameters=_key_values(args.plant, "--plant"), logs=args.logs,
-                      end_to_end=args.end_to_end_latency)
+                      end_to_end=args.end_to_end_latency, **kwargs)
     if args.json:
         print(json.dumps(to_json(summary), indent=2))
     else:

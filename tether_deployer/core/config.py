@@ -288,12 +288,6 @@ def parse_set(item: str) -> tuple[str, object]:
     return key, coerce(key, raw.strip())
 
 
-def from_command_line(path: str | None, set_items: list[str]) -> MissionConfig:
-    """The config of a command's --config FILE (optional) and its --set KEY=VALUE items."""
-    overrides = dict(parse_set(item) for item in set_items)
-    return load(path, overrides) if path else from_mapping(overrides)
-
-
 def from_mapping(values: dict, base: MissionConfig | None = None) -> MissionConfig:
     """A config from a flat mapping of keys to raw values, over base (default: the defaults)."""
     changes = {str(k): coerce(str(k), v) for k, v in values.items()}

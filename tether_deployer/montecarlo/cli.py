@@ -56,9 +56,10 @@ def add_parser(sub) -> None:
 
 
 def _load(args):
-    from ..core import config
+    from ..cli import load_config  # the one loader: the nodes' keys in the file are not ours
 
-    return config.from_command_line(args.config, args.set)
+    cfg, _node_values = load_config(args.config, args.set)
+    return cfg
 
 
 def cmd_montecarlo(args) -> int:

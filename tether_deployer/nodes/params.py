@@ -227,10 +227,14 @@ def check_ros2_control(values: dict) -> None:
 
 # -- the nodes' keys in parameter files --------------------------------------------------------
 #: The nodes that read the mission's parameter file: (module, specs function, node class).
+#: Every node of every command (mission, hil: the reel driver; state_source: the estimator), so
+#: that one file serves them all; each command takes the values of the nodes it runs.
 NODE_MODULES = (("plant", "plant_specs", "PlantNode"),
                 ("controller", "controller_specs", "ControllerNode"),
                 ("release_logic", "release_specs", "ReleaseLogicNode"),
-                ("recorder", "recorder_specs", "RecorderNode"))
+                ("recorder", "recorder_specs", "RecorderNode"),
+                ("estimator", "estimator_specs", "EstimatorNode"),
+                ("reel_driver", "driver_specs", "ReelDriverNode"))
 
 
 def node_specs() -> dict[str, dict]:
@@ -293,3 +297,22 @@ def check_node_parameters(node: str, values: dict, specs: dict | None = None) ->
         raise ValueError(f"{node}: time_mode: must be one of {', '.join(TIME_MODES)}, "
                          f"got {out['time_mode']!r}")
     return out
+
+
+def check_file_parameters(node_values: dict[str, dict]) -> dict[str, dict]:
+    """Every node's node-level values from a parameter file (core.config.split_parameters),
+    checked and converted as each node would (check_node_parameters)."""
+    specs = node_specs()
+    return {node: check_node_parameters(node, v, specs[node]) for node, v in node_values.items()}
+
+
+def agreed_value(values: dict[str, dict], key: str, nodes: Iterable[str] | None = None):
+    """Take key out of these nodes' values (default: all) and return the one value they give
+    it (None if none does): a value every node must share (time_mode, speedup). ValueError
+    'KEY: the nodes must agree, got ...' if they differ."""
+    given = {node: v.pop(key) for node, v in values.items()
+             if (nodes is None or node in nodes) and key in v}
+    if len(set(given.values())) > 1:
+        raise ValueError(f"{key}: the nodes must agree, got "
+                         + ", ".join(f"{node} {v!r}" for node, v in given.items()))
+    return next(iter(given.values())) if given else None

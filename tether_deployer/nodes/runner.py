@@ -47,7 +47,8 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
                 state_relay=None, relayed: tuple = ("controller", "release_logic"),
                 plant_parameters: dict | None = None,
                 controller_parameters: dict | None = None,
-                release_parameters: dict | None = None) -> dict:
+                release_parameters: dict | None = None,
+                estimator_parameters: dict | None = None) -> dict:
     """Run cfg's mission through the three nodes; the summary dict of MissionResult.summary().
 
     cfg: the mission (every node gets its keys as parameters). model: overrides cfg.model.
@@ -67,7 +68,7 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
     `diagnostics_pub`; e.g. faultlab.relay.mission_relay({"drop_probability": 0.2}) (test
     tooling, outside the package); None: none. relayed: which of the two read the relay
     (the other reads the plant's topic). plant_parameters, controller_parameters,
-    release_parameters: more parameters of one node (name -> value), e.g.
+    release_parameters, estimator_parameters: more parameters of one node (name -> value), e.g.
     {"command_timeout_periods": 5.0}.
 
     Added to the summary: control_steps (plant steps), messages (published by the three nodes),
@@ -124,7 +125,8 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
             from .estimator import ESTIMATOR_KEYS, EstimatorNode
 
             estimator = EstimatorNode(context=context, parameter_overrides=(
-                mission_overrides(cfg, ESTIMATOR_KEYS) + common[:1]))
+                mission_overrides(cfg, ESTIMATOR_KEYS) + common[:1]
+                + _params(estimator_parameters)))
         nodes = [plant, controller, release] + ([relay] if relay else []) + (
             [estimator] if estimator else [])
         if on_nodes is not None:
