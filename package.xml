@@ -26,7 +26,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-  <!-- rosbags and mcap (tether_deployer/bag) have no rosdep key: README, "Building with colcon" -->
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- no rosdep key (README, "Building with colcon"; pip at requirements.txt's pins): rosbags and
+       mcap (tether_deployer/bag; rosbags has only an unpinned pip key), dask, distributed,
+       pyarrow (montecarlo), ambiance (core.atmosphere) -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -21,10 +21,11 @@ ROSDEP_KEYS = {
     "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib", "rosbags": None, "mcap": None,
     # tether-deployer montecarlo and the entry to the ground: pip, at requirements.txt's pins
-    "dask": None, "distributed": None, "pyarrow": None, "tqdm": None, "ambiance": None,
+    "dask": None, "distributed": None, "pyarrow": None, "ambiance": None,
+    "tqdm": "python3-tqdm",  # montecarlo's progress (package.xml lacked it)
     "numba": "python3-numba",  # core.beads_kernel (core.beads falls back to numpy without it)
 }
-NO_ROSDEP_KEY = ("rosbags", "mcap", "dask", "distributed", "pyarrow", "tqdm", "ambiance")
+NO_ROSDEP_KEY = ("rosbags", "mcap", "dask", "distributed", "pyarrow", "ambiance")
 
 
 def imported_modules() -> set[str]:
@@ -70,3 +71,69 @@ def test_the_readme_installs_what_has_no_rosdep_key_at_the_pinned_versions():
     assert (f"pip install rosbags=={pins['rosbags']} mcap=={pins['mcap']}" in colcon)
     for name in NO_ROSDEP_KEY:
         assert f"{name}=={pins[name]}" in colcon, name
+
+
+def test_the_readme_names_every_python_package_rosdep_installs():
+    """The README's rosdep list omitted numba."""
+    readme = (ROOT / "README.md").read_text()
+    colcon = " ".join(readme[readme.index("## Building with colcon"):].split())
+    listed = colcon[colcon.index("`rosdep` installs what `package.xml` names"):]
+    listed = listed[:listed.index(")")]
+    for key in sorted(k for k in exec_depends() if k.startswith("python3-")):
+        assert "-" + key.removeprefix("python3-") in listed, key  # python3-numpy, -scipy, ...
+
+
+def setup_data_files() -> dict[str, list[str]]:
+    """setup.py's data_files (what colcon installs into share/), setup() itself not run."""
+    import setuptools
+
+    got = {}
+    saved = setuptools.setup
+    setuptools.setup = lambda **kwargs: got.update(kwargs)
+    try:
+        code = compile((ROOT / "setup.py").read_text(), "setup.py", "exec")
+        cwd = Path.cwd()
+        import os
+
+        os.chdir(ROOT)  # its globs are relative, as colcon runs it
+        try:
+            exec(code, {"__name__": "__main__"})
+        finally:
+            os.chdir(cwd)
+    finally:
+        setuptools.setup = saved
+    return {dest: list(files) for dest, files in got["data_files"]}
+
+
+def test_colcon_installs_every_config_file_with_the_foxglove_layout():
+    """setup.py took config/*.yaml only: the Foxglove layout was not installed."""
+    installed = setup_data_files()["share/tether_deployer/config"]
+    present = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "config").iterdir()
+                     if p.is_file())
+    assert "config/foxglove_layout.json" in installed
+    assert sorted(installed) == present
+
+
+# the topics of config/foxglove_layout.json and their types
+LAYOUT_TYPES = {"/tether/state": ("tether_deployer_msgs.msg", "TetherState"),
+                "/reel/command": ("tether_deployer_msgs.msg", "ReelCommand"),
+                "/reel_velocity_controller/commands": ("std_msgs.msg", "Float64MultiArray"),
+                "/joint_states": ("sensor_msgs.msg", "JointState"),
+                "/diagnostics": ("diagnostic_msgs.msg", "DiagnosticArray")}
+
+
+def test_the_foxglove_layout_plots_on_one_time_base():
+    """Its plots mixed header stamps in simulated time (tether/state) with wall time
+    (/diagnostics), and took headerStamp of a Float64MultiArray, which has no header."""
+    import importlib
+    import json
+
+    layout = json.loads((ROOT / "config" / "foxglove_layout.json").read_text())
+    paths = [p for panel in layout["configById"].values() for p in panel.get("paths", [])]
+    assert paths
+    assert {p["timestampMethod"] for p in paths} == {"receiveTime"}  # the log time, for all
+    for p in paths:
+        topic = "/" + p["value"].lstrip("/").split(".")[0]
+        module, name = LAYOUT_TYPES[topic]
+        msg = getattr(importlib.import_module(module), name)()
+        assert p["timestampMethod"] != "headerStamp" or hasattr(msg, "header"), p["value"]
