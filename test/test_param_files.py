@@ -301,12 +301,16 @@ def test_a_key_no_node_takes_is_refused_by_every_command(tmp_path, capsys, comma
     assert str(path) in err, err
 
 
-def test_every_node_takes_the_same_file(tmp_path, graph):
+def test_every_node_takes_the_same_file(tmp_path, graph, monkeypatch):
     """`--ros-args --params-file` of the one file: each node starts on it and takes its section
     and the /** keys it declares."""
     import importlib
 
+    from rclpy.parameter import Parameter
+
     from tether_deployer.nodes.params import NODE_MODULES
+
+    monkeypatch.chdir(tmp_path)  # (the recorder's bag, below)
 
     path = write(tmp_path, "every.yaml", EVERY_COMMAND.format(extra=""))
     expect = {"plant": ("publish_clock", False), "controller": ("state_timeout_periods", 5.0),
@@ -314,7 +318,8 @@ def test_every_node_takes_the_same_file(tmp_path, graph):
               "estimator": ("diagnostics_period_s", 2.0), "recorder": ("time_mode", "lockstep")}
     for module_name, _specs, class_name in NODE_MODULES:
         cls = getattr(importlib.import_module(f"tether_deployer.nodes.{module_name}"), class_name)
-        node = graph.add(cls(context=graph.context,
+        bag = [Parameter("bag", value=str(tmp_path / "bag"))] if module_name == "recorder" else []
+        node = graph.add(cls(context=graph.context, parameter_overrides=bag,
                              cli_args=["--ros-args", "--params-file", str(path)]))
         key, value = expect[cls.NODE_NAME]
         assert node.get_parameter(key).value == value, cls.NODE_NAME
