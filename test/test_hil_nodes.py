@@ -6,7 +6,9 @@ import math
 import time
 
 import pytest
+from builtin_interfaces.msg import Time
 from rclpy.parameter import Parameter
+from std_msgs.msg import Header
 
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.nodes.params import mission_overrides
@@ -147,3 +149,58 @@ def test_the_realtime_start_up_switches_refuse_a_value_of_the_wrong_type_by_name
                     cls(context=context, parameter_overrides=[Parameter(name, value=bad)])
     finally:
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize("time_mode, first", [("realtime", "state"), ("realtime", "clock"),
+                                              ("lockstep", "state")])
+def test_a_command_before_the_driver_syncs_to_the_plant_trips_no_watchdog(graph, time_mode,
+                                                                           first):
+    """A command that reaches a starting driver before the plant's time (its first state or
+    /clock, here at t = 100 s) released the brake at t = 0 and the sync then counted the
+    1,000 periods from 0 to 100 s as periods without a command: a trip at start-up. The
+    watchdog counts from the plant's time on: it still trips when the commands stop."""
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+
+    from tether_deployer.nodes.topics import (
+        CLOCK_QOS,
+        CLOCK_TOPIC,
+        COMMAND_QOS,
+        COMMAND_TOPIC,
+        STATE_QOS,
+        STATE_TOPIC,
+    )
+    from tether_deployer_msgs.msg import ReelCommand, TetherState
+
+    cfg = MissionConfig(control_rate_hz=10.0)
+    driver = graph.add(ReelDriverNode(context=graph.context, parameter_overrides=(
+        mission_overrides(cfg, DRIVER_KEYS) + [Parameter("time_mode", value=time_mode),
+                                               Parameter("speedup", value=1.0)])))
+    node = graph.add(Node("plant_and_controller", context=graph.context))
+    commands = node.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
+    states = node.create_publisher(TetherState, STATE_TOPIC, STATE_QOS[time_mode])
+    clock = node.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+    assert graph.spin_until(lambda: commands.get_subscription_count() > 0
+                            and states.get_subscription_count() > 0
+                            and (first != "clock" or clock.get_subscription_count() > 0))
+    command = ReelCommand(mode=ReelCommand.MODE_RATE, reel_rate_mps=0.1, sequence=1)
+    commands.publish(command)  # stamped 0: the driver's own time, it knows no other yet
+    assert graph.spin_until(lambda: driver.counts["accepted"] == 1)
+
+    def plant_at(t_s):
+        if first == "clock":
+            clock.publish(Clock(clock=Time(sec=t_s)))
+        else:
+            states.publish(TetherState(header=Header(stamp=Time(sec=t_s)), reel_length_m=25000.0,
+                                       tension_n=0.1, capsule_attached=True))
+
+    plant_at(100)
+    assert graph.spin_until(lambda: driver._clock_anchor is not None or driver._synced)
+    graph.spin_until(lambda: False, 0.5)
+    assert driver.watchdog.trips == 0 and not driver.motor.brake_engaged
+    if time_mode == "lockstep":  # the answer to t = 0, taken before the sync, is not applied
+        # at 100 s: the driver waits there for the answer to the state at 100 s
+        assert driver.counts["late"] == 1 and driver.motor.t_s == 100.0
+    if time_mode == "realtime":  # the plant goes on for 2 s (20 periods) without a command
+        plant_at(102)
+        assert graph.spin_until(lambda: driver.watchdog.trips == 1, 5.0)

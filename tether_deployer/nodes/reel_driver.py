@@ -35,7 +35,8 @@ Time: the model runs on the plant's time, never on its own.
   publish_on_command (and latency_s 0) a sample goes out at once, so the answer does not wait
   for the timer (up to one publish period: 10 ms at 100 Hz).
 sync_from_state: a driver that starts behind the plant (restarted) takes the reel length, rate
-and time from the first state it sees.
+and time from the first state it sees. Its watchdog counts from the plant's time it first
+learns (a state or /clock): a command that came before is no start-up trip.
 
 Latency: for the first command answering each state, the wall time from the driver's receipt
 of that state to the first sample published after the command acted (after latency_s), in its
@@ -422,6 +423,11 @@ class ReelDriverNode(Node):
         m.length_m, m.rate_mps, m.setpoint.rate_mps = float(length), float(rate), float(rate)
         m.t_s = stamp_ns * 1e-9
         self._t_ns = stamp_ns
+        if self._answer is not None and self._answer[2] != stamp_ns:
+            # lockstep: a command taken before the driver knew the plant's time answers a
+            # state gone by (the gate had only the driver's own time to judge it by)
+            self._answer = None
+            self.counts["late"] += 1
         self.counts["syncs"] += 1
         self.get_logger().warning(f"synced to the plant: t = {stamp_ns * 1e-9:.3f} s, reel "
                                   f"length {length:.3f} m, rate {rate:.4f} m/s")
@@ -459,7 +465,12 @@ class ReelDriverNode(Node):
 
     def _anchor(self, stamp_ns: int) -> None:
         """Realtime: the plant's time is stamp_ns now (from /clock or a newer tether/state: the
-        state a command answers may come before its /clock)."""
+        state a command answers may come before its /clock). The first one is where the
+        driver learns the plant's time: its watchdog counts control periods from there (the
+        time before it is not time without commands; a command taken before it tripped the
+        watchdog at start-up for every period from 0 to the plant's time)."""
+        if self._clock_anchor is None:
+            self._period_ns = max(self._period_ns, stamp_ns)
         if self._clock_anchor is None or stamp_ns > self._clock_anchor[0]:
             self._clock_anchor = (stamp_ns, time.monotonic())
 
