@@ -171,8 +171,8 @@ def test_mission_passes_the_files_node_keys_to_the_nodes_it_builds(tmp_path, cap
     ("/**:\n  ros__parameters:\n    speedup: 50.0\nplant:\n  ros__parameters:\n"
      "    speedup: 20.0\n", ["speedup: the nodes must agree"]),
     ("release_logic:\n  ros__parameters:\n    autostart: false\n", ["release_logic: autostart"]),
-    ("plant:\n  ros__parameters:\n    lockstep_wait_subscribers: 5\n",
-     ["plant: lockstep_wait_subscribers: not taken from a file"]),
+    ("plant:\n  ros__parameters:\n    reel_source: joint_states\n",
+     ["plant: reel_source: 'joint_states' needs the reel driver", "hil"]),
     ("/**:\n  ros__parameters:\n    deployment: dynamic\n"
      "    ros2_control_controller_name: reel_velocity_controller\n",
      ["ros2_control_controller_name: the ros2_control output is a velocity command"]),
@@ -188,6 +188,22 @@ def test_mission_refuses_node_values_the_nodes_would_refuse_before_they_start(
     assert len(err.splitlines()) == 1 and str(path) in err, err
     for needle in needles:
         assert needle in err, err
+
+
+def test_mission_warns_of_a_key_it_sets_itself_and_runs(tmp_path, capsys, monkeypatch):
+    """`plant: lockstep_wait_subscribers` (in hil's own file) was refused: the plant takes it,
+    `mission` sets it for its nodes in one process."""
+    from tether_deployer.nodes import runner
+
+    got = {}
+    monkeypatch.setattr(runner, "run_mission", lambda cfg, **kw: got.update(kw) or {"s": 1})
+    path = write(tmp_path, "hil.yaml", "plant:\n  ros__parameters:\n"
+                                       "    lockstep_wait_subscribers: 4\n"
+                                       "    halt_on_release: true\n")
+    assert cli.main(["mission", "--config", str(path), "--json"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "plant: lockstep_wait_subscribers: not taken" in err, err
+    assert got["plant_parameters"] == {"halt_on_release": True}
 
 
 def test_a_real_mission_takes_the_controllers_section(tmp_path):

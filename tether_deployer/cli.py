@@ -250,7 +250,8 @@ def cmd_simulate(args) -> int:
     return _emit_summary(args, summary)
 
 
-# Node-level keys `mission` does not take from a file: it sets them for its nodes in one process.
+# Node-level keys `mission` sets itself for the nodes it runs in one process: a file's value (e.g.
+# hil's own file) is not used, and a warning says so.
 MISSION_SETS = {("plant", "lockstep_wait_subscribers"): "set by the mission command for the "
                                                         "nodes it runs in one process",
                 ("recorder", "bag"): "give --bag", ("recorder", "storage"): "give --storage"}
@@ -268,7 +269,13 @@ def mission_arguments(cfg, node_values: dict, bag: bool) -> dict:
     values.pop("reel_driver", None)  # not run by `mission` (hil runs it)
     for (node, key), why in MISSION_SETS.items():
         if key in values.get(node, {}):
-            raise ValueError(f"{node}: {key}: not taken from a file by `mission` ({why})")
+            values[node].pop(key)
+            print(f"tether-deployer: warning: mission: {node}: {key}: not taken from a file by "
+                  f"`mission` ({why}); the file's value is not used", file=sys.stderr)
+    if values.get("plant", {}).get("reel_source", "model") != "model":
+        raise ValueError(f"plant: reel_source: {values['plant']['reel_source']!r} needs the reel "
+                         "driver in the loop, which `mission` does not run: use `tether-deployer "
+                         "hil`")
     for node in ("controller", "release_logic"):
         if values.get(node, {}).get("autostart") is False:
             raise ValueError(f"{node}: autostart: false needs an operator to configure and "
