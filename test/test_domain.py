@@ -20,7 +20,8 @@ from tether_deployer.nodes.runner import free_domain
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION_NODES = {"plant", "controller", "release_logic"}
-# realtime at 100x: about 2.7 wall seconds of mission, for the listener to see its nodes
+# realtime at 40x: about 7 wall seconds of mission, for the listener to see its nodes (on a
+# loaded machine discovery took longer than the 2.7 s of 100x once)
 SHORT = """\
 /**:
   ros__parameters:
@@ -28,7 +29,7 @@ SHORT = """\
     control_rate_hz: 1.0
     time_limit_orbits: 0.05
     time_mode: realtime
-    speedup: 100.0
+    speedup: 40.0
 """
 
 
