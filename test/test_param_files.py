@@ -171,8 +171,8 @@ def test_mission_passes_the_files_node_keys_to_the_nodes_it_builds(tmp_path, cap
     ("/**:\n  ros__parameters:\n    speedup: 50.0\nplant:\n  ros__parameters:\n"
      "    speedup: 20.0\n", ["speedup: the nodes must agree"]),
     ("release_logic:\n  ros__parameters:\n    autostart: false\n", ["release_logic: autostart"]),
-    ("plant:\n  ros__parameters:\n    lockstep_wait_subscribers: 5\n",
-     ["plant: lockstep_wait_subscribers: not taken from a file"]),
+    ("plant:\n  ros__parameters:\n    reel_source: joint_states\n",
+     ["plant: reel_source: 'joint_states' needs the reel driver", "hil"]),
     ("/**:\n  ros__parameters:\n    deployment: dynamic\n"
      "    ros2_control_controller_name: reel_velocity_controller\n",
      ["ros2_control_controller_name: the ros2_control output is a velocity command"]),
@@ -188,6 +188,22 @@ def test_mission_refuses_node_values_the_nodes_would_refuse_before_they_start(
     assert len(err.splitlines()) == 1 and str(path) in err, err
     for needle in needles:
         assert needle in err, err
+
+
+def test_mission_warns_of_a_key_it_sets_itself_and_runs(tmp_path, capsys, monkeypatch):
+    """`plant: lockstep_wait_subscribers` (in hil's own file) was refused: the plant takes it,
+    `mission` sets it for its nodes in one process."""
+    from tether_deployer.nodes import runner
+
+    got = {}
+    monkeypatch.setattr(runner, "run_mission", lambda cfg, **kw: got.update(kw) or {"s": 1})
+    path = write(tmp_path, "hil.yaml", "plant:\n  ros__parameters:\n"
+                                       "    lockstep_wait_subscribers: 4\n"
+                                       "    halt_on_release: true\n")
+    assert cli.main(["mission", "--config", str(path), "--json"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "plant: lockstep_wait_subscribers: not taken" in err, err
+    assert got["plant_parameters"] == {"halt_on_release": True}
 
 
 def test_a_real_mission_takes_the_controllers_section(tmp_path):
@@ -213,3 +229,114 @@ controller:
     assert summary["messages_by_topic"]["ros2_control"] == summary["messages_by_topic"]["command"]
     assert summary["messages_by_topic"]["command"] > 0
 
+
+
+# -- one file for every command ------------------------------------------------------------------
+# mission keys, node-level keys under /** and node sections (with and without the slash) of
+# every node: hil and montecarlo refused the /** node keys (`time_mode: unknown parameter`)
+# and the sections (`section '/plant': no node 'plant' takes parameters from this file`)
+EVERY_COMMAND = """\
+/**:
+  ros__parameters:
+    model: reduced
+    control_rate_hz: 1.0
+    time_limit_orbits: 0.05
+    time_mode: lockstep
+    command_timeout_periods: 5.0
+{extra}/plant:
+  ros__parameters:
+    publish_clock: false
+controller:
+  ros__parameters:
+    state_timeout_periods: 5.0
+release_logic:
+  ros__parameters:
+    auto_arm: true
+reel_driver:
+  ros__parameters:
+    counts_per_rev: 4096
+estimator:
+  ros__parameters:
+    diagnostics_period_s: 2.0
+"""
+
+
+def _commands(path, out):
+    return {
+        "simulate": ["simulate", "--config", str(path), "--json"],
+        "sweep": ["sweep", "--config", str(path), "--vary", "lambda_m=600:700:2", "--out",
+                  str(out / "sweep"), "--json"],
+        "montecarlo": ["montecarlo", "--config", str(path), "--dispersions",
+                       str(ROOT / "config" / "dispersions.yaml"), "--samples", "2",
+                       "--workers", "1", "--no-figures", "--out", str(out / "mc"), "--json"],
+        "mission": ["mission", "--config", str(path), "--json"],
+        "hil": ["hil", "--config", str(path), "--logs", str(out / "hil"), "--json"]}
+
+
+def _run(args):
+    return subprocess.run([sys.executable, "-m", "tether_deployer", *args], capture_output=True,
+                          text=True, timeout=300, cwd=ROOT)
+
+
+def test_one_file_runs_every_command(tmp_path, capsys):
+    path = write(tmp_path, "every.yaml", EVERY_COMMAND.format(extra=""))
+    commands = _commands(path, tmp_path)
+    for name in ("simulate", "sweep", "montecarlo"):  # no ROS: in this process
+        assert cli.main(commands[name]) == 0, (name, capsys.readouterr().err)
+        assert json.loads(capsys.readouterr().out)
+    mission = _run(commands["mission"])  # the nodes: real processes (rclpy's logging)
+    assert mission.returncode == 0, mission.stderr[-3000:]
+    assert json.loads(mission.stdout)["control_steps"] > 0
+    hil = _run(commands["hil"])
+    assert hil.returncode == 0, hil.stderr[-3000:]
+    got = json.loads(hil.stdout)
+    assert got["time_mode"] == "lockstep" and got["hil"]["exit_codes"] == {
+        "plant": 0, "controller": 0, "release_logic": 0, "reel_driver": 0}
+    import yaml
+
+    written = yaml.safe_load((tmp_path / "hil" / "hil_params.yaml").read_text())
+    assert written["/reel_driver"]["ros__parameters"] == {  # /** and its own section
+        "command_timeout_periods": 5.0, "counts_per_rev": 4096}
+    assert written["/plant"]["ros__parameters"]["publish_clock"] is False
+    assert written["/plant"]["ros__parameters"]["reel_source"] == "joint_states"  # hil's
+    # the file hil wrote for its nodes is a config hil takes (its own summary files: warned)
+    again = _run(["hil", "--config", str(tmp_path / "hil" / "hil_params.yaml"), "--logs",
+                  str(tmp_path / "hil2"), "--json"])
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert json.loads(again.stdout)["control_steps"] == got["control_steps"]
+    warned = [line for line in again.stderr.splitlines() if "warning: hil" in line]
+    assert warned and all("summary_file: set by hil" in line for line in warned), again.stderr
+
+
+@pytest.mark.parametrize("command", ["simulate", "sweep", "montecarlo", "mission", "hil"])
+def test_a_key_no_node_takes_is_refused_by_every_command(tmp_path, capsys, command):
+    path = write(tmp_path, "bad.yaml", EVERY_COMMAND.format(extra="    nobody_takes_this: 1\n"))
+    assert cli.main(_commands(path, tmp_path)[command]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nobody_takes_this: unknown parameter" in err, err
+    assert str(path) in err, err
+
+
+def test_every_node_takes_the_same_file(tmp_path, graph, monkeypatch):
+    """`--ros-args --params-file` of the one file: each node starts on it and takes its section
+    and the /** keys it declares."""
+    import importlib
+
+    from rclpy.parameter import Parameter
+
+    from tether_deployer.nodes.params import NODE_MODULES
+
+    monkeypatch.chdir(tmp_path)  # (the recorder's bag, below)
+
+    path = write(tmp_path, "every.yaml", EVERY_COMMAND.format(extra=""))
+    expect = {"plant": ("publish_clock", False), "controller": ("state_timeout_periods", 5.0),
+              "release_logic": ("auto_arm", True), "reel_driver": ("counts_per_rev", 4096),
+              "estimator": ("diagnostics_period_s", 2.0), "recorder": ("time_mode", "lockstep")}
+    for module_name, _specs, class_name in NODE_MODULES:
+        cls = getattr(importlib.import_module(f"tether_deployer.nodes.{module_name}"), class_name)
+        bag = [Parameter("bag", value=str(tmp_path / "bag"))] if module_name == "recorder" else []
+        node = graph.add(cls(context=graph.context, parameter_overrides=bag,
+                             cli_args=["--ros-args", "--params-file", str(path)]))
+        key, value = expect[cls.NODE_NAME]
+        assert node.get_parameter(key).value == value, cls.NODE_NAME
+        assert node.get_parameter("control_rate_hz").value == 1.0, cls.NODE_NAME
