@@ -32,6 +32,7 @@ import math
 import sys
 from pathlib import Path
 
+from .inputs import load_config
 from .jsonable import to_json  # noqa: F401  (cli.to_json: what the commands print)
 from .outputs import RunFailed, check_output_dir
 
@@ -110,31 +111,6 @@ def _print_summary(summary: dict) -> None:
     for key in ("control_steps", "messages", "wall_time_s", "real_time_factor", "rmw", "bag"):
         if key in summary:
             print(f"  {key}: {summary[key]}")
-
-
-def _node_keys() -> dict:
-    """The nodes' own keys (nodes.params: imports the nodes, so rclpy; only when a file has
-    keys that are not mission keys)."""
-    try:
-        from .nodes.params import node_parameter_keys
-    except ImportError as exc:
-        raise ValueError(f"the file has node-level keys, which need the ROS 2 nodes to be "
-                         f"recognised ({exc})") from None
-    return node_parameter_keys()
-
-
-def load_config(path: str | None, set_items: list[str], model: str | None = None):
-    """(MissionConfig, {node: node-level raw values}) of a command's --config FILE, --set
-    KEY=VALUE items and --model: the one loader of every command (simulate, mission, sweep,
-    hil, montecarlo), so one file serves them all; each takes the nodes' values it uses."""
-    from .core import config
-
-    overrides = dict(config.parse_set(item) for item in set_items)
-    if model:
-        overrides["model"] = model
-    if path:
-        return config.load_file(path, overrides, node_keys=_node_keys)
-    return config.from_mapping(overrides), {}
 
 
 def _load_config(args):

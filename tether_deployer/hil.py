@@ -228,7 +228,7 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     and sample (lockstep: the end-to-end latency; a monitor gets it too). domain_id: the DDS
     domain, else ROS_DOMAIN_ID if the user set it (discovery as they set it), else a free one
     (nodes.runner.choose_domain; the summary's domain_source says which). file_parameters:
-    {node: values} of a parameter file's node-level keys (cli.load_config, checked by
+    {node: values} of a parameter file's node-level keys (inputs.load_config, checked by
     nodes.params.check_file_parameters), under the *_parameters; the keys hil sets itself
     (_file_sections) are hil's, a file's other value for one is warned about."""
     from rclpy.utilities import get_rmw_implementation_identifier
@@ -499,9 +499,9 @@ def add_parser(sub) -> None:
 
 def _load_config(args):
     """(cfg, run_hil's time_mode, speedup and file_parameters) of --config and --set (the one
-    loader of every command, cli.load_config), the file's node values checked as the nodes
+    loader of every command, inputs.load_config), the file's node values checked as the nodes
     would; --time-mode and --speedup over the file's."""
-    from .cli import load_config
+    from .inputs import load_config
     from .nodes import params
 
     cfg, node_values = load_config(args.config, args.set)

@@ -79,7 +79,7 @@ def add_parser(sub) -> None:
 
 
 def _load(args):
-    from ..cli import load_config  # the one loader: the nodes' keys in the file are not ours
+    from ..inputs import load_config  # the one loader: the nodes' keys in the file are not ours
 
     cfg, _node_values = load_config(args.config, args.set)
     return cfg
