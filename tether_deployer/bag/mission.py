@@ -1,7 +1,8 @@
 """A mission rebuilt from its bag: core.simulate.MissionResult, and its summary (`report`).
 
 The bag holds what the plant published (tether/state, one TetherState per plant step), the
-separation, the reel commands and, in custom_data, the mission configuration. The plant's own
+separation, the reel commands and the mission configuration (bag.record: custom_data, else the
+/tether_deployer/config message, else the MCAP Metadata record). The plant's own
 record (core.plant.PlantSimulator.result()) is made of the same samples: the state vector of
 step k is (true anomaly, alpha, alpha_rate, reel length) for the reduced model and (true
 anomaly, alpha, alpha_rate, length, length rate, reel length) for the full one, every value a
@@ -23,7 +24,6 @@ mission printed (test/test_bag.py checks it).
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -43,9 +43,8 @@ from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
 from ..mission.separation import step_of_stamp
 from ..mission.swing import lasting_hold
 from .reader import Bag
+from .record import mission_record
 
-CONFIG_KEY = "tether_deployer/mission_config"
-TIME_MODE_KEY = "tether_deployer/time_mode"
 STATE_TYPE = "tether_deployer_msgs/msg/TetherState"
 SEPARATION_TYPE = "tether_deployer_msgs/msg/Separation"
 COMMAND_TYPE = "tether_deployer_msgs/msg/ReelCommand"
@@ -57,13 +56,11 @@ def _ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def load_config(bag: Bag) -> MissionConfig:
-    text = bag.custom_data.get(CONFIG_KEY)
-    if not text:
-        raise ValueError(f"bag {bag.path}: no mission configuration (custom_data "
-                         f"{CONFIG_KEY}); was it recorded by tether_deployer's recorder?")
+def load_config(bag: Bag, record: dict | None = None) -> MissionConfig:
+    """The bag's MissionConfig (from bag.record.mission_record, or the record given)."""
+    record = mission_record(bag) if record is None else record
     try:
-        return MissionConfig(**json.loads(text))
+        return MissionConfig(**record["config"])
     except (TypeError, ValueError) as exc:
         raise ValueError(f"bag {bag.path}: bad mission configuration: {exc}") from None
 
@@ -73,8 +70,9 @@ def mission_result(path) -> tuple[MissionResult, dict]:
     'time_mode', 'states' (distinct steps recorded), 'missing_steps', 'separation' (dict or
     None), 'control_steps' (the last step recorded)."""
     with Bag(path) as bag:
-        cfg = load_config(bag)
-        time_mode = bag.custom_data.get(TIME_MODE_KEY, "lockstep")
+        record = mission_record(bag)
+        cfg = load_config(bag, record)
+        time_mode = record["time_mode"]
         topics_by_type: dict[str, list[str]] = {}
         for name, (msgtype, _count) in bag.topics.items():
             topics_by_type.setdefault(msgtype, []).append(name)

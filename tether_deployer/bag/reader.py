@@ -55,6 +55,22 @@ class Bag:
         self.custom_data = info["custom_data"]
         self.hashes = info["hashes"]
 
+    def mcap_metadata(self, name: str) -> dict[str, str]:
+        """The MCAP Metadata record `name` of the bag's .mcap files ({} if none, or not MCAP),
+        read with the `mcap` library (its summary, else a scan of the file)."""
+        from mcap.reader import make_reader
+
+        for file in sorted(self.path.glob("*.mcap")):
+            try:
+                with open(file, "rb") as f:
+                    for record in make_reader(f).iter_metadata():
+                        if record.name == name:
+                            return dict(record.metadata)
+            except Exception as exc:  # noqa: BLE001 - the mcap library raises several kinds
+                raise ValueError(f"bag {self.path}: cannot read {file.name}'s metadata: "
+                                 f"{_one_line(exc)}") from None
+        return {}
+
     def connections(self, topics=None):
         return [c for c in self._reader.connections if topics is None or c.topic in topics]
 

@@ -31,7 +31,8 @@ class WriterProcess:
     """Same interface as CrashSafeWriter (add_topic, write, flush, close, counts, path)."""
 
     def __init__(self, path, storage: str = "mcap", *, flush_interval_s: float = 0.5,
-                 custom_data: dict | None = None, topics: list[tuple[str, str, dict]] = ()):
+                 custom_data: dict | None = None, topics: list[tuple[str, str, dict]] = (),
+                 mcap_metadata: dict | None = None):
         from pathlib import Path
 
         from .writer import STORAGES
@@ -53,6 +54,7 @@ class WriterProcess:
             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         self._send({"path": str(self.path), "storage": storage,
                     "flush_interval_s": flush_interval_s, "custom_data": custom_data or {},
+                    "mcap_metadata": mcap_metadata or {},
                     "topics": [list(t) for t in topics]})
         for name, _type, _qos in topics:
             self.counts[name] = 0
@@ -144,7 +146,8 @@ def main() -> int:
         return 1
     try:
         writer = CrashSafeWriter(setup["path"], setup["storage"],
-                                 custom_data=setup["custom_data"], flush_interval_s=1e9)
+                                 custom_data=setup["custom_data"], flush_interval_s=1e9,
+                                 mcap_metadata=setup.get("mcap_metadata"))
         conns = [writer.add_topic(name, msgtype, qos_profile(**qos) if qos is not None else None)
                  for name, msgtype, qos in setup["topics"]]
         writer.flush()

@@ -173,13 +173,15 @@ class DurableFile:
 
 
 class _McapStorage:
-    def __init__(self, file: Path, open_file, ros_distro: str):
+    def __init__(self, file: Path, open_file, ros_distro: str, records: dict):
         from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
         self.file = open_file(file)
         self.writer = Writer(self.file, chunk_size=CHUNK_SIZE, compression=CompressionType.NONE)
         self.writer.start(profile="ros2", library=f"tether_deployer; {LIBRARY_IDENTIFIER}")
         self.writer.add_metadata("rosbag2", {"ROS_DISTRO": ros_distro})
+        for name, values in records.items():
+            self.writer.add_metadata(name, values)
         self.schemas: dict[str, int] = {}
 
     def fileno(self) -> int:
@@ -303,13 +305,16 @@ class CrashSafeWriter:
     """Writes raw CDR messages into a new rosbag2 bag folder; see the module docstring.
 
     path: the bag folder (must not exist, or be empty). storage: 'mcap' (default) or 'sqlite3'.
-    custom_data: str -> str, stored in metadata.yaml's custom_data. open_file(path) -> a binary
-    file object (write, tell, flush, fileno, close) for the MCAP file: default DurableFile.
+    custom_data: str -> str, stored in metadata.yaml's custom_data. mcap_metadata: {name:
+    {str: str}}, MCAP only: more Metadata records, written at the start (sqlite3 has none).
+    open_file(path) -> a binary file object (write, tell, flush, fileno, close) for the MCAP
+    file: default DurableFile.
     """
 
     def __init__(self, path: str | Path, storage: str = "mcap", *, flush_interval_s: float = 0.5,
                  custom_data: dict[str, str] | None = None, version: int = METADATA_VERSION,
-                 ros_distro: str = ROS_DISTRO, open_file=DurableFile):
+                 ros_distro: str = ROS_DISTRO, open_file=DurableFile,
+                 mcap_metadata: dict[str, dict[str, str]] | None = None):
         if storage not in STORAGES:
             raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
         self.path = Path(path)
@@ -332,7 +337,9 @@ class CrashSafeWriter:
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             if storage == "mcap":
-                self._store = _McapStorage(self.file, open_file, ros_distro)
+                records = {str(n): {str(k): str(v) for k, v in r.items()}
+                           for n, r in (mcap_metadata or {}).items()}
+                self._store = _McapStorage(self.file, open_file, ros_distro, records)
             else:
                 self._store = _SqliteStorage(self.file, self.version, ros_distro)
             try:

@@ -42,9 +42,8 @@ from .params import (
 )
 from .runtime import autostart, run_node, stamp_to_ns
 from .sensors import SENSOR_KEYS, TOPICS, TYPES, measurement_from
-from .topics import ESTIMATE_TOPIC, LOCKSTEP, STATE_QOS, STATE_TOPIC
+from .topics import COVARIANCE_TOPIC, ESTIMATE_TOPIC, LOCKSTEP, STATE_QOS, STATE_TOPIC
 
-COVARIANCE_TOPIC = f"{ESTIMATE_TOPIC}/covariance"
 ESTIMATOR_KEYS = SENSOR_KEYS + (
     "estimator_accel_noise_rad2_s3", "estimator_gate_nis", "estimator_divergence_samples",
     "estimator_taut_tension_n", "estimator_stale_s") + tuple(

@@ -20,15 +20,12 @@ import math
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .topics import LOCKSTEP, REALTIME
+from .topics import JOINT_STATES_QOS, JOINT_STATES_TOPIC, LOCKSTEP, REALTIME  # noqa: F401 - re-exported
 
-JOINT_STATES_TOPIC = "/joint_states"
 REVOLUTE, PRISMATIC = "revolute", "prismatic"
 JOINT_TYPES = (REVOLUTE, PRISMATIC)
 
-JOINT_STATE_PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                                 reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.VOLATILE)
+JOINT_STATE_PUB_QOS = JOINT_STATES_QOS  # nodes.topics' table (SUITE_TOPICS)
 JOINT_STATE_SUB_QOS = {
     LOCKSTEP: JOINT_STATE_PUB_QOS,
     REALTIME: QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,

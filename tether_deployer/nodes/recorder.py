@@ -1,22 +1,27 @@
 """Recorder node: every topic of the suite into a rosbag2 bag that survives a crash (bag.writer).
 
-Subscribes (raw: the CDR bytes as they arrived, written to the bag without decoding)
-  /tether/state, /tether/capsule_position, /tether/tension   as the plant offers them (time_mode)
-  /tether/shape                                               RELIABLE, VOLATILE
-  /reel/command                                               RELIABLE, VOLATILE
-  /separation                                                 RELIABLE, TRANSIENT_LOCAL
-  /clock                                                      BEST_EFFORT
-  /diagnostics                                                RELIABLE (recorded if published)
-  /<ros2_control_controller_name>/commands                    RELIABLE (if the name is set)
-each with a deep history (RECORD_DEPTH) so that a burst is queued, not dropped. Bag timestamps
-are the receive times (wall clock, ns since the epoch), as `ros2 bag record` stamps them; the
-messages' header stamps keep the simulated time. The mission configuration (the node's mission
-parameters, from the same parameter file as the other nodes) goes into the bag's custom_data
-(`tether_deployer/mission_config`, JSON), so `tether-deployer report BAG` needs nothing else.
+Subscribes (raw: the CDR bytes as they arrived, written to the bag without decoding) every topic
+of nodes.topics.SUITE_TOPICS (docs/bags.md has the table): the plant's state stream and viewer
+topics, its sensors, the estimate and its covariance, the reel commands (and
+/<ros2_control_controller_name>/commands if the name is set), the separation, /joint_states,
+/clock and /diagnostics; each with the reliability and durability its publisher offers and a
+deep history (RECORD_DEPTH) so that a burst is queued, not dropped. `topics` (comma-separated
+names: only these) and `exclude` choose fewer (nodes.topics.select_topics); a topic nobody
+publishes is in the bag with no messages. Bag timestamps are the receive times (wall clock, ns
+since the epoch), as `ros2 bag record` stamps them; the messages' header stamps keep the
+simulated time.
+
+The mission's record (bag.record): the configuration (the node's mission parameters, from the
+same parameter file as the other nodes), the time mode and the software versions go into the
+bag's custom_data, into an MCAP Metadata record, and as one std_msgs/String message on
+/tether_deployer/config, which the recorder also publishes latched (TRANSIENT_LOCAL) for live
+tools; so `tether-deployer report BAG` needs nothing else, also after a converter dropped the
+metadata.
 
 Parameters: bag (folder; default tether_bag_<UTC date_time>), storage ('mcap' | 'sqlite3'),
 flush_interval_s (0.5: at most this much is lost when the process is killed), time_mode,
-ros2_control_controller_name, and the mission keys of core.config.MissionConfig (read-only).
+ros2_control_controller_name, topics, exclude, writer_process, and the mission keys of
+core.config.MissionConfig (read-only).
 
 Each drain's messages go to the bag in receive-time order (bag.writer.TimeOrder: a message is
 written once every message stamped before it has been taken), so the MCAP file is in log-time
@@ -36,54 +41,50 @@ Stops on Ctrl-C / SIGTERM and closes the bag; after SIGKILL run `tether-deployer
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from collections import Counter
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PointStamped, Vector3Stamped
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64MultiArray
-from visualization_msgs.msg import Marker
+from rclpy.serialization import serialize_message
+from rclpy.utilities import get_rmw_implementation_identifier
+from std_msgs.msg import String
 
-from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
-
-from ..bag.mission import CONFIG_KEY, TIME_MODE_KEY
+from ..bag import record
 from ..bag.sink import WriterProcess
 from ..bag.writer import STORAGES, BagWriteError, CrashSafeWriter, TimeOrder, qos_profile
 from ..core.config import KEYS
 from .params import TIME_MODE_SPEC, ParameterSet, mission_specs
 from .runtime import run_node
-from .topics import (
-    CAPSULE_POSITION_TOPIC,
-    CLOCK_TOPIC,
-    COMMAND_TOPIC,
-    LOCKSTEP,
-    SEPARATION_TOPIC,
-    STATE_TOPIC,
-    TENSION_TOPIC,
-    TETHER_SHAPE_TOPIC,
-)
+from .topics import CONFIG_QOS, CONFIG_TOPIC, LOCKSTEP, Topic, message_class, select_topics
+from .topics import suite_topics as table_topics
 
 RECORD_DEPTH = 10000  # per topic: 1.25 s of a fast lockstep mission between drains
 DRAIN_PERIOD_S = 0.02  # wall
 ORDER_MARGIN_NS = 10_000_000  # a message stamped this long before a drain is in its queue
 WAIT_PUBLISHERS_S = 10.0  # run_recorded_mission: the longest wait for the mission's publishers
-DIAGNOSTICS_TOPIC = "/diagnostics"
 
 
 def _unused(_msg) -> None:
     """The subscriptions' callback, never called: no executor spins their node."""
 
 
+def topic_names(text) -> list[str]:
+    """The names of a `topics` / `exclude` parameter (comma- or space-separated text)."""
+    if not isinstance(text, str):
+        return [str(n) for n in text]
+    return [n for n in text.replace(",", " ").split() if n]
+
+
 def _storage_check(values: dict) -> None:
     if values.get("storage", "mcap") not in STORAGES:
         raise ValueError(f"storage: must be one of {', '.join(STORAGES)}, "
                          f"got {values['storage']!r}")
+    recorded_topics(values.get("ros2_control_controller_name", ""),
+                    topic_names(values.get("topics", "")),
+                    topic_names(values.get("exclude", "")))
 
 
 def recorder_specs() -> dict:
@@ -102,31 +103,60 @@ def recorder_specs() -> dict:
         "ros2_control_controller_name": ("", "also record /<name>/commands "
                                              "(std_msgs/Float64MultiArray); empty = off",
                                          None, True),
+        "topics": ("", "record only these topics of the suite (comma-separated names; "
+                       "/tether_deployer/config always); empty = all", None, True),
+        "exclude": ("", "do not record these topics of the suite (comma-separated names)",
+                    None, True),
     })
     return specs
 
 
-def suite_topics(time_mode: str, ros2_control_controller_name: str = "") -> list[tuple]:
-    """(topic, message class, type name, publisher's offered QoS as qos_profile kwargs)."""
-    state = ({"reliability": "reliable", "depth": 10} if time_mode == LOCKSTEP
-             else {"reliability": "best_effort", "depth": 5})
-    topics = [
-        (STATE_TOPIC, TetherState, "tether_deployer_msgs/msg/TetherState", state),
-        (CAPSULE_POSITION_TOPIC, PointStamped, "geometry_msgs/msg/PointStamped", state),
-        (TENSION_TOPIC, Vector3Stamped, "geometry_msgs/msg/Vector3Stamped", state),
-        (TETHER_SHAPE_TOPIC, Marker, "visualization_msgs/msg/Marker", {"depth": 1}),
-        (COMMAND_TOPIC, ReelCommand, "tether_deployer_msgs/msg/ReelCommand", {"depth": 10}),
-        (SEPARATION_TOPIC, Separation, "tether_deployer_msgs/msg/Separation",
-         {"durability": "transient_local", "depth": 1}),
-        (CLOCK_TOPIC, Clock, "rosgraph_msgs/msg/Clock", {"reliability": "best_effort",
-                                                         "depth": 1}),
-        (DIAGNOSTICS_TOPIC, DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray",
-         {"depth": 10}),
-    ]
-    if ros2_control_controller_name:
-        topics.append((f"/{ros2_control_controller_name.strip('/')}/commands", Float64MultiArray,
-                       "std_msgs/msg/Float64MultiArray", {"depth": 10}))
-    return topics
+def recorded_topics(ros2_control_controller_name: str = "", only=(), exclude=()) -> list[Topic]:
+    """The suite's topics the recorder records (nodes.topics.select_topics: a ValueError
+    naming a name that is not one)."""
+    return select_topics(table_topics(ros2_control_controller_name), only, exclude)
+
+
+def _offered(profile: QoSProfile) -> dict:
+    """A publisher's profile as qos_profile() kwargs (what the bag stores)."""
+    return {"reliability": ("best_effort" if profile.reliability == ReliabilityPolicy.BEST_EFFORT
+                            else "reliable"),
+            "durability": ("transient_local"
+                           if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                           else "volatile"),
+            "depth": int(profile.depth)}
+
+
+def suite_topics(time_mode: str, ros2_control_controller_name: str = "", only=(),
+                 exclude=()) -> list[tuple]:
+    """(topic, message class, type name, publisher's offered QoS as qos_profile kwargs) of
+    what the recorder records."""
+    return [(t.name, message_class(t.type), t.type, _offered(t.profile(time_mode)))
+            for t in recorded_topics(ros2_control_controller_name, only, exclude)]
+
+
+class RawQueue:
+    """Takes the messages waiting in a raw subscription's reader queue in bulk, without an
+    executor. The one place that calls rclpy's subscription handle (Subscription.handle's
+    take_message, what rclpy's own executors and wait_for_message call: not a documented API);
+    a callback per message through the executor (rclpy's public raw subscription) cost the
+    lockstep mission more (docs/bags.md). test/test_bag_topics.py pins it to the rclpy
+    versions it was checked with."""
+
+    __slots__ = ("sub",)
+
+    def __init__(self, sub):
+        self.sub = sub
+
+    def take_all(self, append, conn, now) -> None:
+        """append((conn, receive time [ns], CDR bytes)) for each waiting message, oldest
+        first; now() stamps them if the middleware gives no receive time."""
+        handle = self.sub.handle
+        take = handle.take_message
+        msg_type = self.sub.msg_type
+        with handle:
+            while (got := take(msg_type, True)) is not None:
+                append((conn, got[1]["received_timestamp"] or now(), got[0]))
 
 
 def _subscription_qos(offered: dict) -> QoSProfile:
@@ -148,20 +178,25 @@ class RecorderNode(Node):
         self.params = ParameterSet(self, recorder_specs(), extra_check=_storage_check)
         time_mode = self.params["time_mode"]
         bag = self.params["bag"] or time.strftime("tether_bag_%Y%m%d_%H%M%S", time.gmtime())
-        cfg = self.params.mission_config()
-        custom = {CONFIG_KEY: json.dumps(cfg.as_dict()), TIME_MODE_KEY: time_mode}
+        config = self.params.mission_config().as_dict()
+        versions = record.software_versions(rmw=get_rmw_implementation_identifier())
+        custom = record.custom_data(config, time_mode, versions)
+        chosen = suite_topics(time_mode, self.params["ros2_control_controller_name"],
+                              topic_names(self.params["topics"]),
+                              topic_names(self.params["exclude"]))
         topics = [(self.resolve_topic_name(topic), cls, type_name, offered)
-                  for topic, cls, type_name, offered in suite_topics(
-                      time_mode, self.params["ros2_control_controller_name"])]
+                  for topic, cls, type_name, offered in chosen]
+        mcap_metadata = {record.MCAP_METADATA_NAME: custom}
         if self.params["writer_process"]:
             self.writer = WriterProcess(
                 bag, self.params["storage"], flush_interval_s=self.params["flush_interval_s"],
-                custom_data=custom, topics=[(n, t, o) for n, _c, t, o in topics])
+                custom_data=custom, topics=[(n, t, o) for n, _c, t, o in topics],
+                mcap_metadata=mcap_metadata)
             conns = [self.writer.connection(n) for n, _c, _t, _o in topics]
         else:
             self.writer = CrashSafeWriter(
                 bag, self.params["storage"], flush_interval_s=self.params["flush_interval_s"],
-                custom_data=custom)
+                custom_data=custom, mcap_metadata=mcap_metadata)
             conns = [self.writer.add_topic(n, t, qos_profile(**o)) for n, _c, t, o in topics]
         self.path = self.writer.path
         self.counts = self.writer.counts
@@ -170,27 +205,40 @@ class RecorderNode(Node):
         self.shutdown_on_error = False  # the standalone recorder (main) ends when it fails
         self._order = TimeOrder()
         self._closed = False
+        # The mission's record: published latched for live tools, and written into the bag
+        # by the recorder itself (its first message), not through a subscription.
+        config_msg = String(data=record.config_text(config, time_mode, versions))
+        self._config_pub = self.create_publisher(String, CONFIG_TOPIC, CONFIG_QOS)
+        self._config_pub.publish(config_msg)
+        own = {self.resolve_topic_name(CONFIG_TOPIC)}
+        self._order.add([(conn, time.time_ns(), serialize_message(config_msg))
+                         for (name, _c, _t, _o), conn in zip(topics, conns, strict=True)
+                         if name in own])
         # The subscriptions live in a node that no executor spins: their messages wait in the
-        # DDS reader queues (RECORD_DEPTH) and _drain takes them in bulk on a timer. Dispatching
-        # each message to a callback costs the executor several microseconds, which slowed a
-        # lockstep mission by 20 to 30 percent; bulk takes cost about 15 (docs/bags.md).
+        # DDS reader queues (RECORD_DEPTH) and _drain takes them in bulk on a timer (RawQueue).
+        # Dispatching each message to a callback costs the executor several microseconds,
+        # which slowed a lockstep mission by 20 to 30 percent; bulk takes cost about 15
+        # (docs/bags.md).
         self._inner = Node(f"{self.get_name()}_subscriptions", namespace=self.get_namespace(),
                            context=self.context)
-        self._subs = [(self._inner.create_subscription(cls, name, _unused,
-                                                       _subscription_qos(offered), raw=True),
-                       conn)
-                      for (name, cls, _type, offered), conn in zip(topics, conns, strict=True)]
+        self._queues = [
+            (RawQueue(self._inner.create_subscription(cls, name, _unused,
+                                                      _subscription_qos(offered), raw=True)),
+             conn)
+            for (name, cls, _type, offered), conn in zip(topics, conns, strict=True)
+            if name not in own]
         self.writer.flush()
         self._next_flush = time.monotonic() + self.writer.flush_interval_s
         self._drain_timer = self.create_timer(DRAIN_PERIOD_S, self._drain)
-        self.get_logger().info(f"recording to {self.path} ({self.writer.storage}, "
-                               f"{time_mode}, flush every {self.writer.flush_interval_s:g} s)")
+        self.get_logger().info(f"recording {len(topics)} topics to {self.path} "
+                               f"({self.writer.storage}, {time_mode}, flush every "
+                               f"{self.writer.flush_interval_s:g} s)")
 
     def wait_for_publishers(self, expected: dict[str, int], timeout_s: float) -> dict[str, int]:
         """Wait until each recorded topic in expected {topic: publishers} has matched at least
         that many publishers (discovery runs in the middleware's threads: no spin needed), or
         timeout_s passed. Returns {topic: publishers matched} of those still short."""
-        subs = {sub.topic_name: sub for sub, _conn in self._subs}
+        subs = {queue.sub.topic_name: queue.sub for queue, _conn in self._queues}
         wanted = {t: n for t, n in expected.items() if t in subs and n > 0}
         deadline = time.monotonic() + timeout_s
         while True:
@@ -210,12 +258,8 @@ class RecorderNode(Node):
         watermark = now() - ORDER_MARGIN_NS
         taken = []
         append = taken.append
-        for sub, conn in self._subs:
-            take = sub.handle.take_message
-            msg_type = sub.msg_type
-            with sub.handle:
-                while (got := take(msg_type, True)) is not None:
-                    append((conn, got[1]["received_timestamp"] or now(), got[0]))
+        for queue, conn in self._queues:
+            queue.take_all(append, conn, now)
         self._order.add(taken)
         try:
             self.writer.write_many(self._order.release(watermark))
@@ -277,9 +321,11 @@ class RecorderNode(Node):
 
 def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LOCKSTEP,
                          ros2_control_controller_name: str = "", flush_interval_s: float = 0.5,
-                         writer_process: bool = True, **kwargs) -> dict:
+                         writer_process: bool = True, topics=(), exclude=(), **kwargs) -> dict:
     """nodes.runner.run_mission with a RecorderNode beside the three nodes (its on_nodes hook).
 
+    topics: record only these topics of the suite (names; empty: all); exclude: not these (a
+    name that is not one of the suite's is a ValueError, before any node starts).
     Returns the mission's summary plus 'bag' (the folder) and 'recorded' (messages per topic).
     kwargs go to run_mission (record_callback, model, speedup, ...).
     """
@@ -293,6 +339,8 @@ def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LO
         raise ValueError(f"bag {path}: exists already (not overwriting)")  # before any node
     if storage not in STORAGES:
         raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
+    topics, exclude = topic_names(topics), topic_names(exclude)
+    recorded_topics(ros2_control_controller_name, topics, exclude)  # a bad name: before nodes
     holder = {}
     model = kwargs.get("model")
     mission_cfg = cfg.replace(model=model) if model else cfg
@@ -304,13 +352,20 @@ def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LO
                 Parameter("time_mode", value=time_mode),
                 Parameter("flush_interval_s", value=float(flush_interval_s)),
                 Parameter("writer_process", value=writer_process),
-                Parameter("ros2_control_controller_name", value=ros2_control_controller_name)]))
+                Parameter("ros2_control_controller_name", value=ros2_control_controller_name),
+                Parameter("topics", value=",".join(topics)),
+                Parameter("exclude", value=",".join(exclude))]))
         recorder.print_errors = False  # raised below instead
         holder["recorder"] = recorder
         # The nodes do not spin yet: the first samples wait until the recorder has matched
-        # every publisher of the mission (discovery, even in one process, takes a moment).
+        # every publisher of the mission (discovery, even in one process, takes a moment):
+        # those of the three nodes, and those the graph knows of in this process already (the
+        # estimator's).
         expected = Counter(pub.topic_name for node in (plant, controller, release)
                            for pub in node.publishers)
+        for queue, _conn in recorder._queues:
+            name = queue.sub.topic_name
+            expected[name] = max(expected[name], recorder.count_publishers(name))
         short = recorder.wait_for_publishers(expected, WAIT_PUBLISHERS_S)
         if short:
             recorder.get_logger().warning(

@@ -26,12 +26,14 @@ from sensor_msgs.msg import JointState
 from ..core.schema import SENSOR_CHANNELS, SENSOR_FIELDS, sensor_key
 from ..core.sensors import Measurement, SensorSuite, plant_truth, specs_from_config
 from .runtime import stamp_to_ns
-from .topics import ORBITAL_FRAME
+from .topics import (  # the names: nodes.topics' table (SUITE_TOPICS)
+    ENCODER_TOPIC,
+    EXIT_ANGLE_TOPIC,
+    GNSS_TOPIC,
+    ORBITAL_FRAME,
+    TENSION_SENSOR_TOPIC,
+)
 
-ENCODER_TOPIC = "sensors/reel_encoder"
-TENSION_SENSOR_TOPIC = "sensors/tension"
-EXIT_ANGLE_TOPIC = "sensors/tether_exit_angle"
-GNSS_TOPIC = "sensors/capsule_gnss"
 TOPICS = {"reel_length": ENCODER_TOPIC, "reel_rate": ENCODER_TOPIC,
           "tension": TENSION_SENSOR_TOPIC, "exit_angle": EXIT_ANGLE_TOPIC, "gnss": GNSS_TOPIC}
 TYPES = {ENCODER_TOPIC: JointState, TENSION_SENSOR_TOPIC: WrenchStamped,

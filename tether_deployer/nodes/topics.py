@@ -1,15 +1,25 @@
-"""The topics of the node suite: their names, the frame and the QoS profile of each.
+"""The topics of the node suite: their names, types, the frame and the QoS profile of each.
 
 One place for what publisher and subscriber must agree on: a name spelled twice can drift, and
 a RELIABLE subscription does not match a BEST_EFFORT publisher, so every node, the recorder, the
 replay, the tests and the benchmarks take the names and profiles from here. The profile of
 tether/state depends on the time mode (LOCKSTEP or REALTIME), which every node takes as its
 time_mode parameter. The contracts behind them are in docs/interfaces.md.
+
+SUITE_TOPICS is the table of every topic a node of the suite publishes (name, type, the
+publisher's QoS, who publishes it): the recorder records what it lists (suite_topics), and
+test/test_bag_topics.py checks that every publisher of every node (in the ROS graph) is in it,
+so a new topic cannot be left out of the bags.
 """
 
 from __future__ import annotations
 
+import importlib
+from dataclasses import dataclass
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..bag.record import CONFIG_TOPIC
 
 LOCKSTEP = "lockstep"
 REALTIME = "realtime"
@@ -24,6 +34,16 @@ COMMAND_TOPIC = "reel/command"
 SEPARATION_TOPIC = "separation"
 CLOCK_TOPIC = "/clock"
 DIAGNOSTICS_TOPIC = "/diagnostics"
+# the plant's sensors (nodes.sensors), the estimator's output (nodes.estimator), the reel joint
+ENCODER_TOPIC = "sensors/reel_encoder"
+TENSION_SENSOR_TOPIC = "sensors/tension"
+EXIT_ANGLE_TOPIC = "sensors/tether_exit_angle"
+GNSS_TOPIC = "sensors/capsule_gnss"
+ESTIMATE_TOPIC = "tether/state_estimate"  # what the controller and release logic read instead
+COVARIANCE_TOPIC = f"{ESTIMATE_TOPIC}/covariance"
+JOINT_STATES_TOPIC = "/joint_states"
+# /<ros2_control_controller_name>/commands (the controller's forward_command_controller output)
+ROS2_CONTROL_COMMANDS_TOPIC = "/{name}/commands"
 ORBITAL_FRAME = "orbital"
 REPLAY_FRAME = f"{ORBITAL_FRAME}/replay"  # states published again by `replay`, marked
 
@@ -75,10 +95,108 @@ DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
 
-# What the controller and the release logic read (MissionConfig.state_source): the plant's
-# state, or the estimator's (nodes.estimator) on this topic.
-ESTIMATE_TOPIC = "tether/state_estimate"
+# /joint_states: RELIABLE, KEEP_LAST 10, VOLATILE from the reel driver (as ros2_control's
+# joint_state_broadcaster publishes it; nodes.joint_states has the subscribers' profiles).
+JOINT_STATES_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE)
+# /tether_deployer/config: the mission's configuration and versions, RELIABLE + TRANSIENT_LOCAL,
+# KEEP_LAST 1 (latched: a late subscriber, a bag, still gets it).
+CONFIG_QOS = SEPARATION_QOS
 
 
 def input_topic(state_source: str) -> str:
+    """What the controller and the release logic read (MissionConfig.state_source): the
+    plant's state, or the estimator's (nodes.estimator)."""
     return STATE_TOPIC if state_source == "truth" else ESTIMATE_TOPIC
+
+
+# -- the table of every topic the suite publishes -------------------------------------------------
+@dataclass(frozen=True)
+class Topic:
+    """A topic of the suite: name (relative names resolve in the node's namespace), type
+    ('pkg/msg/Type'), the publisher's QoS (one profile, or {time mode: profile}), who
+    publishes it, and `when` (a condition; '' = always)."""
+
+    name: str
+    type: str
+    qos: QoSProfile | dict
+    publisher: str
+    when: str = ""
+
+    def profile(self, time_mode: str) -> QoSProfile:
+        return self.qos[time_mode] if isinstance(self.qos, dict) else self.qos
+
+
+SUITE_TOPICS = (
+    Topic(STATE_TOPIC, "tether_deployer_msgs/msg/TetherState", STATE_QOS, "plant"),
+    Topic(CAPSULE_POSITION_TOPIC, "geometry_msgs/msg/PointStamped", STATE_QOS, "plant"),
+    Topic(TENSION_TOPIC, "geometry_msgs/msg/Vector3Stamped", STATE_QOS, "plant"),
+    Topic(TETHER_SHAPE_TOPIC, "visualization_msgs/msg/Marker", SHAPE_QOS, "plant"),
+    Topic(CLOCK_TOPIC, "rosgraph_msgs/msg/Clock", CLOCK_QOS, "plant"),
+    Topic(ENCODER_TOPIC, "sensor_msgs/msg/JointState", STATE_QOS, "plant",
+          "state_source not truth"),
+    Topic(TENSION_SENSOR_TOPIC, "geometry_msgs/msg/WrenchStamped", STATE_QOS, "plant",
+          "state_source not truth"),
+    Topic(EXIT_ANGLE_TOPIC, "sensor_msgs/msg/JointState", STATE_QOS, "plant",
+          "state_source not truth"),
+    Topic(GNSS_TOPIC, "geometry_msgs/msg/PoseWithCovarianceStamped", STATE_QOS, "plant",
+          "state_source not truth"),
+    Topic(ESTIMATE_TOPIC, "tether_deployer_msgs/msg/TetherState", STATE_QOS, "estimator",
+          "state_source not truth"),
+    Topic(COVARIANCE_TOPIC, "std_msgs/msg/Float64MultiArray", STATE_QOS, "estimator",
+          "state_source not truth"),
+    Topic(COMMAND_TOPIC, "tether_deployer_msgs/msg/ReelCommand", COMMAND_QOS, "controller"),
+    Topic(ROS2_CONTROL_COMMANDS_TOPIC, "std_msgs/msg/Float64MultiArray", COMMAND_QOS,
+          "controller", "ros2_control_controller_name set"),
+    Topic(SEPARATION_TOPIC, "tether_deployer_msgs/msg/Separation", SEPARATION_QOS,
+          "release_logic"),
+    Topic(JOINT_STATES_TOPIC, "sensor_msgs/msg/JointState", JOINT_STATES_QOS, "reel_driver",
+          "hil"),
+    Topic(DIAGNOSTICS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS_QOS,
+          "every node"),
+    Topic(CONFIG_TOPIC, "std_msgs/msg/String", CONFIG_QOS, "recorder"),
+)
+
+
+def suite_topics(ros2_control_controller_name: str = "") -> list[Topic]:
+    """SUITE_TOPICS with /<name>/commands named (left out when the name is empty)."""
+    name = ros2_control_controller_name.strip("/")
+    out = []
+    for t in SUITE_TOPICS:
+        if t.name == ROS2_CONTROL_COMMANDS_TOPIC:
+            if not name:
+                continue
+            t = Topic(t.name.format(name=name), t.type, t.qos, t.publisher, t.when)
+        out.append(t)
+    return out
+
+
+def absolute(name: str) -> str:
+    """A topic name as the nodes of the root namespace resolve it: '/tether/state'."""
+    return "/" + name.strip().strip("/")
+
+
+def select_topics(topics: list[Topic], only=(), exclude=(), *, keep=(CONFIG_TOPIC,)
+                  ) -> list[Topic]:
+    """The topics to record: `only` (names; empty = all) less `exclude`; the names in `keep`
+    are always kept. A name that is not one of topics' (or excludes a kept one) is a
+    ValueError naming it."""
+    known = {absolute(t.name): t for t in topics}
+    for what, names in (("topics", only), ("exclude", exclude)):
+        for name in names:
+            if absolute(name) not in known:
+                raise ValueError(f"{what}: {name!r} is not a topic of the suite (one of "
+                                 f"{', '.join(known)})")
+            if what == "exclude" and absolute(name) in map(absolute, keep):
+                raise ValueError(f"exclude: {name!r} is always recorded (the bag's record of "
+                                 f"its mission: `report` reads it)")
+    wanted = {absolute(n) for n in only} | {absolute(n) for n in keep} if only else set(known)
+    wanted -= {absolute(n) for n in exclude}
+    return [t for name, t in known.items() if name in wanted]
+
+
+def message_class(type_name: str):
+    """The rclpy message class of 'pkg/msg/Type'."""
+    pkg, _msg, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
