@@ -295,7 +295,18 @@ def cmd_mission(args) -> int:
         kwargs = mission_arguments(cfg, node_values, args.bag is not None)
     except ValueError as exc:
         raise ValueError(f"{args.config}: {exc}" if args.config else str(exc)) from None
+    if args.bag is None and (args.topics or args.exclude):
+        raise ValueError(f"{'--topics' if args.topics else '--exclude'}: needs --bag")
     if args.bag is not None:
+        from .nodes.recorder import recorded_topics, topic_names
+
+        for key in ("topics", "exclude"):  # the command line's, else the file's recorder keys
+            kwargs[key] = getattr(args, key) or topic_names(kwargs.get(key, ""))
+        try:  # a bad name: one line, before anything starts
+            recorded_topics(kwargs.get("ros2_control_controller_name", ""), kwargs["topics"],
+                            kwargs["exclude"])
+        except ValueError as exc:
+            raise ValueError(f"--{exc}") from None
         check_output_dir(args.bag, "--bag", empty=True)
     with Progress(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as bar:
         if bar.enabled:  # by simulated time against the time limit
@@ -428,6 +439,11 @@ def build_parser() -> argparse.ArgumentParser:
                            "rosbag2 bag folder (docs/bags.md)")
             p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
                            help="bag storage (default mcap)")
+            p.add_argument("--topics", nargs="+", action="extend", default=[], metavar="TOPIC",
+                           help="with --bag: record only these topics of the suite (default "
+                                "all; /tether_deployer/config always)")
+            p.add_argument("--exclude", nargs="+", action="extend", default=[], metavar="TOPIC",
+                           help="with --bag: do not record these topics of the suite")
         p.set_defaults(func=func)
 
     p = sub.add_parser("study", help="trade studies: length, lambda, orbit, tether, robustness")

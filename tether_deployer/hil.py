@@ -2,7 +2,7 @@
 
     tether-deployer hil --config FILE [--set KEY=VALUE]... [--time-mode lockstep|realtime]
                         [--speedup X] [--duration-s S] [--driver KEY=VALUE]...
-                        [--plant KEY=VALUE]... [--logs DIR] [--json]
+                        [--plant KEY=VALUE]... [--logs DIR] [--bag DIR [--storage S]] [--json]
 
 run_hil starts the plant (reel_source 'joint_states'), the controller, the release logic and the
 reel driver (nodes.reel_driver: the emulated reel, or the stand-in for a real one, docs/hil.md)
@@ -17,7 +17,10 @@ the plant and of the driver, and the latency
 from a tether/state to the first /joint_states sample reflecting the command that answers it
 (p50, p99, max; measured by the driver: from its receipt of the state to its publication of
 that sample; lockstep with end_to_end (--end-to-end-latency) also by the watcher: state k
-received to the sample stamped t_k + dt received).
+received to the sample stamped t_k + dt received). With bag (--bag DIR) a fifth process, the
+recorder (nodes.recorder, its own process writing the bag), records every topic of the suite,
+/joint_states and /<ros2_control_controller_name>/commands among them: started first, counted
+by the lockstep plant among the subscribers it waits for, stopped after the four (docs/bags.md).
 """
 
 from __future__ import annotations
@@ -201,6 +204,20 @@ class _Watcher:
         rclpy.try_shutdown(context=self.context)
 
 
+def _recorded(bag: Path, log: Path) -> dict:
+    """'bag' and 'recorded' (messages per topic, from the closed bag); 'recording_error': the
+    recorder's last line if the bag was not closed."""
+    from .bag.reader import Bag
+
+    try:
+        with Bag(bag) as b:
+            return {"bag": str(bag), "recorded": {t: n for t, (_type, n) in b.topics.items()}}
+    except ValueError as exc:
+        lines = log.read_text().strip().splitlines() if log.exists() else []
+        return {"bag": str(bag), "recorded": None,
+                "recording_error": f"{exc}" + (f" (recorder: {lines[-1]})" if lines else "")}
+
+
 def _number(text, kind=float):
     """A diagnostics value (text) as a number: an int where it is one; None if not a number."""
     try:
@@ -217,14 +234,17 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
             plant_parameters: dict | None = None, controller_parameters: dict | None = None,
             release_parameters: dict | None = None, logs: str | Path | None = None,
             domain_id: int | None = None, startup_timeout_s: float = 60.0,
-            monitor=None, end_to_end: bool = False) -> dict:
+            monitor=None, end_to_end: bool = False, bag: str | Path | None = None,
+            storage: str = "mcap") -> dict:
     """cfg's mission with the reel driver in the loop, four processes; the summary (see the
     module docstring). duration_s: stop after this many wall seconds (status 'wall_timeout'
     if not released by then). logs: a folder for the nodes' logs (default: a temporary one,
     removed). The *_parameters are more parameters of one node. monitor: called about every
     50 ms while the mission runs with a HilRun (its watcher; kill(name) and start(name) of a
     node: the fault campaign's kill-and-restart). end_to_end: the watcher follows every state
-    and sample (lockstep: the end-to-end latency; a monitor gets it too)."""
+    and sample (lockstep: the end-to-end latency; a monitor gets it too). bag: record the run
+    into this new bag folder (storage 'mcap' or 'sqlite3'); the summary then has 'bag' and
+    'recorded' (messages per topic, read back from the bag)."""
     from rclpy.utilities import get_rmw_implementation_identifier
 
     from .nodes.runner import free_domain
@@ -240,6 +260,15 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         raise ValueError("deployment: 'dynamic' commands the friction brake (MODE_BRAKE), which "
                          "the reel emulator does not model (its payout needs the tether's "
                          "dynamics): use 'none' or 'static' with hil")
+    recording = bag is not None
+    if recording:
+        from .bag.writer import STORAGES
+
+        if storage not in STORAGES:
+            raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
+        bag = Path(bag)
+        if bag.exists() and (not bag.is_dir() or any(bag.iterdir())):
+            raise ValueError(f"bag {bag}: exists already (not overwriting)")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     domain = free_domain() if domain_id is None else domain_id
     tmp = None
@@ -262,6 +291,14 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         "controller": {"summary_file": str(phases_file), **(controller_parameters or {})},
         "release_logic": release_parameters,
         "reel_driver": driver_parameters}
+    processes = NODES
+    if recording:  # the recorder: started first, and the lockstep plant waits for it too
+        processes = ("recorder",) + NODES
+        sections["plant"]["lockstep_wait_subscribers"] += 1
+        sections["recorder"] = {
+            "bag": str(bag), "storage": storage,
+            "ros2_control_controller_name": str((controller_parameters or {}).get(
+                "ros2_control_controller_name", ""))}
     import yaml
 
     params_file = workdir / "hil_params.yaml"
@@ -297,7 +334,7 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
 
     run = HilRun(watcher, kill_node, start_node)
     try:
-        for name in NODES:
+        for name in processes:
             start_node(name)
         deadline = None if duration_s is None else start + duration_s
 
@@ -305,7 +342,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
             now = time.monotonic()
             return (watcher.released_wall is not None
                     or watcher.status("plant: release").get("finished") == "true"
-                    or any(p.poll() is not None for n, p in procs.items() if n not in killed)
+                    or any(p.poll() is not None for n, p in procs.items()
+                           if n not in killed and n != "recorder")
                     or (deadline is not None and now >= deadline)
                     or (watcher.first_state_wall is None and now - start > startup_timeout_s))
         while not over():
@@ -321,16 +359,18 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
                            10 * DIAGNOSTICS_PERIOD_S)
         watcher.spin_until(lambda: False, 2 * DIAGNOSTICS_PERIOD_S)
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for name, p in procs.items():
-            try:
-                codes[name] = p.wait(timeout=STOP_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(timeout=10)
-                codes[name] = None
+        # the recorder last: it records the four until they have stopped
+        for group in ([n for n in procs if n != "recorder"], [n for n in procs if n == "recorder"]):
+            for name in group:
+                if procs[name].poll() is None:
+                    procs[name].send_signal(signal.SIGINT)
+            for name in group:
+                try:
+                    codes[name] = procs[name].wait(timeout=STOP_TIMEOUT_S)
+                except subprocess.TimeoutExpired:
+                    procs[name].kill()
+                    procs[name].wait(timeout=10)
+                    codes[name] = None
         for f in log_files.values():
             f.close()
         watcher.close()
@@ -338,7 +378,7 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         record = json.loads(summary_file.read_text())
     except (OSError, ValueError) as exc:
         logs_text = "\n".join(f"--- {n}\n" + (workdir / f"{n}.log").read_text()[-3000:]
-                              for n in NODES if (workdir / f"{n}.log").exists())
+                              for n in processes if (workdir / f"{n}.log").exists())
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
         raise RuntimeError(f"hil: no plant summary ({exc}); exit codes {codes}\n"
@@ -348,6 +388,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     summary = _summary(record, watcher, codes, time_mode, domain, start, end,
                        get_rmw_implementation_identifier(), duration_s)
     summary["hil"]["logs"] = None if tmp is not None else str(workdir)
+    if recording:
+        summary.update(_recorded(bag, workdir / "recorder.log"))
     if tmp is not None:
         shutil.rmtree(tmp, ignore_errors=True)
     return summary
@@ -461,6 +503,10 @@ def add_parser(sub) -> None:
                         "process receives them (a fifth reader of every message: slower)")
     p.add_argument("--logs", metavar="DIR", help="keep the nodes' logs and the parameter "
                                                  "file in DIR")
+    p.add_argument("--bag", metavar="DIR", help="record every topic into this new rosbag2 bag "
+                                                "folder (a recorder process; docs/bags.md)")
+    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
+                   help="bag storage (default mcap)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_hil)
 
@@ -473,15 +519,22 @@ def _load_config(args):
 
 def cmd_hil(args) -> int:
     cfg = _load_config(args)
+    if args.bag is not None:
+        from .cli import check_output_dir
+
+        check_output_dir(args.bag, "--bag", empty=True)
     summary = run_hil(cfg, time_mode=args.time_mode, speedup=args.speedup,
                       duration_s=args.duration_s,
                       driver_parameters=_key_values(args.driver, "--driver"),
                       plant_parameters=_key_values(args.plant, "--plant"), logs=args.logs,
-                      end_to_end=args.end_to_end_latency)
+                      end_to_end=args.end_to_end_latency, bag=args.bag, storage=args.storage)
     if args.json:
         print(json.dumps(to_json(summary), indent=2))
     else:
         _print(summary)
+    if summary.get("recording_error"):
+        print(f"tether-deployer hil: {summary['recording_error']}", file=sys.stderr)
+        return 1
     bad = {n: c for n, c in summary["hil"]["exit_codes"].items() if c != 0}
     if bad:
         print(f"tether-deployer hil: nodes did not exit cleanly: {bad}", file=sys.stderr)
@@ -508,3 +561,6 @@ def _print(s: dict) -> None:
               f"{lat['p99_ms']:.3f} ms, max {lat['max_ms']:.3f} ms ({lat['n']:.0f} commands)")
     print(f"  wall {s['wall_time_s']:.2f} s (mission {h['mission_wall_s'] or 0.0:.2f} s), "
           f"exit codes {h['exit_codes']}")
+    if s.get("recorded"):
+        print(f"  bag {s['bag']}: {sum(s['recorded'].values())} messages on "
+              f"{sum(1 for n in s['recorded'].values() if n)} topics")
