@@ -17,10 +17,12 @@ the plant and of the driver, and the latency
 from a tether/state to the first /joint_states sample reflecting the command that answers it
 (p50, p99, max; measured by the driver: from its receipt of the state to its publication of
 that sample; lockstep with end_to_end (--end-to-end-latency) also by the watcher: state k
-received to the sample stamped t_k + dt received). With bag (--bag DIR) a fifth process, the
-recorder (nodes.recorder, its own process writing the bag), records every topic of the suite,
-/joint_states and /<ros2_control_controller_name>/commands among them: started first, counted
-by the lockstep plant among the subscribers it waits for, stopped after the four (docs/bags.md).
+received to the sample stamped t_k + dt received). With bag (--bag DIR) the recorder
+(nodes.recorder.RecorderNode, in this process beside the watcher; its bag written by a child
+process, bag.sink) records every topic of the suite, /joint_states and
+/<ros2_control_controller_name>/commands among them. Nothing is lost to discovery: the plant
+is started last, once the recorder has matched the publishers of the other three, and in
+lockstep it waits for the recorder's tether/state subscription too (docs/bags.md).
 """
 
 from __future__ import annotations
@@ -204,18 +206,48 @@ class _Watcher:
         rclpy.try_shutdown(context=self.context)
 
 
-def _recorded(bag: Path, log: Path) -> dict:
-    """'bag' and 'recorded' (messages per topic, from the closed bag); 'recording_error': the
-    recorder's last line if the bag was not closed."""
-    from .bag.reader import Bag
+def _start_recorder(watcher, cfg, bag: Path, storage: str, time_mode: str, rc_name: str):
+    """A RecorderNode on the watcher's context and executor (its bag written by a child
+    process)."""
+    from rclpy.parameter import Parameter
 
-    try:
-        with Bag(bag) as b:
-            return {"bag": str(bag), "recorded": {t: n for t, (_type, n) in b.topics.items()}}
-    except ValueError as exc:
-        lines = log.read_text().strip().splitlines() if log.exists() else []
-        return {"bag": str(bag), "recorded": None,
-                "recording_error": f"{exc}" + (f" (recorder: {lines[-1]})" if lines else "")}
+    from .core.config import KEYS
+    from .nodes.params import mission_overrides
+    from .nodes.recorder import RecorderNode
+
+    recorder = RecorderNode(context=watcher.context, parameter_overrides=(
+        mission_overrides(cfg, KEYS) + [
+            Parameter("bag", value=str(bag)), Parameter("storage", value=storage),
+            Parameter("time_mode", value=time_mode), Parameter("writer_process", value=True),
+            Parameter("ros2_control_controller_name", value=rc_name)]))
+    recorder.print_errors = False  # in the summary (recording_error) instead
+    watcher.executor.add_node(recorder)
+    return recorder
+
+
+def _wait_for_publishers(recorder, rc_name: str) -> None:
+    """Until the recorder has matched the controller's, the release logic's and the reel
+    driver's publishers (at most WAIT_PUBLISHERS_S; a warning names those still short)."""
+    from collections import Counter
+
+    from .nodes.recorder import WAIT_PUBLISHERS_S
+    from .nodes.topics import (
+        COMMAND_TOPIC,
+        DIAGNOSTICS_TOPIC,
+        JOINT_STATES_TOPIC,
+        ROS2_CONTROL_COMMANDS_TOPIC,
+        SEPARATION_TOPIC,
+        absolute,
+    )
+
+    expected = Counter({absolute(COMMAND_TOPIC): 1, absolute(SEPARATION_TOPIC): 1,
+                        JOINT_STATES_TOPIC: 1, DIAGNOSTICS_TOPIC: 3})
+    if rc_name:
+        expected[ROS2_CONTROL_COMMANDS_TOPIC.format(name=rc_name.strip("/"))] = 1
+    short = recorder.wait_for_publishers(expected, WAIT_PUBLISHERS_S)
+    if short:
+        recorder.get_logger().warning("not all publishers matched: " + ", ".join(
+            f"{t} {n} of {expected[t]}" for t, n in sorted(short.items())))
 
 
 def _number(text, kind=float):
@@ -291,14 +323,9 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         "controller": {"summary_file": str(phases_file), **(controller_parameters or {})},
         "release_logic": release_parameters,
         "reel_driver": driver_parameters}
-    processes = NODES
-    if recording:  # the recorder: started first, and the lockstep plant waits for it too
-        processes = ("recorder",) + NODES
+    rc_name = str((controller_parameters or {}).get("ros2_control_controller_name", ""))
+    if recording:  # the lockstep plant waits for the recorder's subscription too
         sections["plant"]["lockstep_wait_subscribers"] += 1
-        sections["recorder"] = {
-            "bag": str(bag), "storage": storage,
-            "ros2_control_controller_name": str((controller_parameters or {}).get(
-                "ros2_control_controller_name", ""))}
     import yaml
 
     params_file = workdir / "hil_params.yaml"
@@ -333,17 +360,24 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         procs[name].wait(timeout=STOP_TIMEOUT_S)
 
     run = HilRun(watcher, kill_node, start_node)
+    recorder = None
     try:
-        for name in processes:
-            start_node(name)
+        if recording:
+            recorder = _start_recorder(watcher, cfg, bag, storage, time_mode, rc_name)
+            for name in NODES[1:]:
+                start_node(name)
+            _wait_for_publishers(recorder, rc_name)
+            start_node(NODES[0])  # the plant: the mission starts
+        else:
+            for name in NODES:
+                start_node(name)
         deadline = None if duration_s is None else start + duration_s
 
         def over() -> bool:
             now = time.monotonic()
             return (watcher.released_wall is not None
                     or watcher.status("plant: release").get("finished") == "true"
-                    or any(p.poll() is not None for n, p in procs.items()
-                           if n not in killed and n != "recorder")
+                    or any(p.poll() is not None for n, p in procs.items() if n not in killed)
                     or (deadline is not None and now >= deadline)
                     or (watcher.first_state_wall is None and now - start > startup_timeout_s))
         while not over():
@@ -359,18 +393,18 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
                            10 * DIAGNOSTICS_PERIOD_S)
         watcher.spin_until(lambda: False, 2 * DIAGNOSTICS_PERIOD_S)
     finally:
-        # the recorder last: it records the four until they have stopped
-        for group in ([n for n in procs if n != "recorder"], [n for n in procs if n == "recorder"]):
-            for name in group:
-                if procs[name].poll() is None:
-                    procs[name].send_signal(signal.SIGINT)
-            for name in group:
-                try:
-                    codes[name] = procs[name].wait(timeout=STOP_TIMEOUT_S)
-                except subprocess.TimeoutExpired:
-                    procs[name].kill()
-                    procs[name].wait(timeout=10)
-                    codes[name] = None
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for name, p in procs.items():
+            try:
+                codes[name] = p.wait(timeout=STOP_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=10)
+                codes[name] = None
+        if recorder is not None:  # after the four: what they published is in the bag
+            recorder.destroy_node()  # closes the bag
         for f in log_files.values():
             f.close()
         watcher.close()
@@ -378,7 +412,7 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         record = json.loads(summary_file.read_text())
     except (OSError, ValueError) as exc:
         logs_text = "\n".join(f"--- {n}\n" + (workdir / f"{n}.log").read_text()[-3000:]
-                              for n in processes if (workdir / f"{n}.log").exists())
+                              for n in NODES if (workdir / f"{n}.log").exists())
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
         raise RuntimeError(f"hil: no plant summary ({exc}); exit codes {codes}\n"
@@ -388,8 +422,11 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     summary = _summary(record, watcher, codes, time_mode, domain, start, end,
                        get_rmw_implementation_identifier(), duration_s)
     summary["hil"]["logs"] = None if tmp is not None else str(workdir)
-    if recording:
-        summary.update(_recorded(bag, workdir / "recorder.log"))
+    if recorder is not None:
+        summary["bag"] = str(recorder.path)
+        summary["recorded"] = {k: v for k, v in recorder.counts.items() if v}
+        if recorder.error:
+            summary["recording_error"] = recorder.error
     if tmp is not None:
         shutil.rmtree(tmp, ignore_errors=True)
     return summary
@@ -504,7 +541,7 @@ def add_parser(sub) -> None:
     p.add_argument("--logs", metavar="DIR", help="keep the nodes' logs and the parameter "
                                                  "file in DIR")
     p.add_argument("--bag", metavar="DIR", help="record every topic into this new rosbag2 bag "
-                                                "folder (a recorder process; docs/bags.md)")
+                                                "folder (docs/bags.md)")
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
                    help="bag storage (default mcap)")
     p.add_argument("--json", action="store_true")

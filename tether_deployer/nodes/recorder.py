@@ -58,7 +58,15 @@ from ..bag.writer import STORAGES, BagWriteError, CrashSafeWriter, TimeOrder, qo
 from ..core.config import KEYS
 from .params import TIME_MODE_SPEC, ParameterSet, mission_specs
 from .runtime import run_node
-from .topics import CONFIG_QOS, CONFIG_TOPIC, LOCKSTEP, Topic, message_class, select_topics
+from .topics import (
+    CONFIG_QOS,
+    CONFIG_TOPIC,
+    LOCKSTEP,
+    STATE_TOPIC,
+    Topic,
+    message_class,
+    select_topics,
+)
 from .topics import suite_topics as table_topics
 
 RECORD_DEPTH = 10000  # per topic: 1.25 s of a fast lockstep mission between drains
@@ -211,6 +219,7 @@ class RecorderNode(Node):
         self._config_pub = self.create_publisher(String, CONFIG_TOPIC, CONFIG_QOS)
         self._config_pub.publish(config_msg)
         own = {self.resolve_topic_name(CONFIG_TOPIC)}
+        state_topic = self.resolve_topic_name(STATE_TOPIC)
         self._order.add([(conn, time.time_ns(), serialize_message(config_msg))
                          for (name, _c, _t, _o), conn in zip(topics, conns, strict=True)
                          if name in own])
@@ -221,12 +230,15 @@ class RecorderNode(Node):
         # (docs/bags.md).
         self._inner = Node(f"{self.get_name()}_subscriptions", namespace=self.get_namespace(),
                            context=self.context)
+        # tether/state last: a lockstep plant in another process starts once it sees this
+        # subscription, and the others, made before it, have then been announced before it.
+        subscribed = sorted(((t, c) for t, c in zip(topics, conns, strict=True)
+                             if t[0] not in own), key=lambda tc: tc[0][0] == state_topic)
         self._queues = [
             (RawQueue(self._inner.create_subscription(cls, name, _unused,
                                                       _subscription_qos(offered), raw=True)),
              conn)
-            for (name, cls, _type, offered), conn in zip(topics, conns, strict=True)
-            if name not in own]
+            for (name, cls, _type, offered), conn in subscribed]
         self.writer.flush()
         self._next_flush = time.monotonic() + self.writer.flush_interval_s
         self._drain_timer = self.create_timer(DRAIN_PERIOD_S, self._drain)
