@@ -280,8 +280,9 @@ def test_mcap_doctor_strict_and_jazzys_conventions(mission_bag):
     with open(file, "rb") as f:
         reader = make_reader(f)
         assert reader.get_header().profile == "ros2"
+        # rosbag2's, then the mission's record (bag.record: as metadata.yaml's custom_data)
         assert [(m.name, m.metadata) for m in reader.iter_metadata()] == [
-            ("rosbag2", {"ROS_DISTRO": "jazzy"})]
+            ("rosbag2", {"ROS_DISTRO": "jazzy"}), ("tether_deployer", meta["custom_data"])]
         info = reader.get_summary()
         assert info.statistics.chunk_count >= 2
         for channel in info.channels.values():
