@@ -246,6 +246,8 @@ def test_a_bad_topic_name_is_one_line_and_exit_2(tmp_path, args):
                           env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert args[-1] in proc.stderr and not bag.exists()
+    assert "unrecognized" not in proc.stderr and ("not a topic of the suite" in proc.stderr
+                                                  or "always recorded" in proc.stderr)
 
 
 def test_topics_without_bag_is_refused(capsys):
