@@ -118,7 +118,7 @@ def test_the_table_has_every_topic_every_node_publishes(graph, time_mode):
                     out[name] = types
         return out
 
-    assert graph.spin_until(lambda: len(published()) >= 15)
+    assert graph.spin_until(lambda: len(published()) >= len(table) - 1)  # all but the config
     seen = published()
     missing = sorted(set(seen) - set(table))
     assert not missing, f"published but not in nodes.topics.SUITE_TOPICS: {missing}"
