@@ -2,7 +2,7 @@
 
     tether-deployer hil --config FILE [--set KEY=VALUE]... [--time-mode lockstep|realtime]
                         [--speedup X] [--duration-s S] [--driver KEY=VALUE]...
-                        [--plant KEY=VALUE]... [--logs DIR] [--json]
+                        [--plant KEY=VALUE]... [--logs DIR] [--bag DIR [--storage S]] [--json]
 
 run_hil starts the plant (reel_source 'joint_states'), the controller, the release logic and the
 reel driver (nodes.reel_driver: the emulated reel, or the stand-in for a real one, docs/hil.md)
@@ -17,7 +17,12 @@ the plant and of the driver, and the latency
 from a tether/state to the first /joint_states sample reflecting the command that answers it
 (p50, p99, max; measured by the driver: from its receipt of the state to its publication of
 that sample; lockstep with end_to_end (--end-to-end-latency) also by the watcher: state k
-received to the sample stamped t_k + dt received).
+received to the sample stamped t_k + dt received). With bag (--bag DIR) the recorder
+(nodes.recorder.RecorderNode, in this process beside the watcher; its bag written by a child
+process, bag.sink) records every topic of the suite, /joint_states and
+/<ros2_control_controller_name>/commands among them. Nothing is lost to discovery: the plant
+is started last, once the recorder has matched the publishers of the other three, and in
+lockstep it waits for the recorder's tether/state subscription too (docs/bags.md).
 """
 
 from __future__ import annotations
@@ -201,6 +206,50 @@ class _Watcher:
         rclpy.try_shutdown(context=self.context)
 
 
+def _start_recorder(watcher, cfg, bag: Path, storage: str, time_mode: str, rc_name: str):
+    """A RecorderNode on the watcher's context and executor (its bag written by a child
+    process)."""
+    from rclpy.parameter import Parameter
+
+    from .core.config import KEYS
+    from .nodes.params import mission_overrides
+    from .nodes.recorder import RecorderNode
+
+    recorder = RecorderNode(context=watcher.context, parameter_overrides=(
+        mission_overrides(cfg, KEYS) + [
+            Parameter("bag", value=str(bag)), Parameter("storage", value=storage),
+            Parameter("time_mode", value=time_mode), Parameter("writer_process", value=True),
+            Parameter("ros2_control_controller_name", value=rc_name)]))
+    recorder.print_errors = False  # in the summary (recording_error) instead
+    watcher.executor.add_node(recorder)
+    return recorder
+
+
+def _wait_for_publishers(recorder, rc_name: str) -> None:
+    """Until the recorder has matched the controller's, the release logic's and the reel
+    driver's publishers (at most WAIT_PUBLISHERS_S; a warning names those still short)."""
+    from collections import Counter
+
+    from .nodes.recorder import WAIT_PUBLISHERS_S
+    from .nodes.topics import (
+        COMMAND_TOPIC,
+        DIAGNOSTICS_TOPIC,
+        JOINT_STATES_TOPIC,
+        ROS2_CONTROL_COMMANDS_TOPIC,
+        SEPARATION_TOPIC,
+        absolute,
+    )
+
+    expected = Counter({absolute(COMMAND_TOPIC): 1, absolute(SEPARATION_TOPIC): 1,
+                        JOINT_STATES_TOPIC: 1, DIAGNOSTICS_TOPIC: 3})
+    if rc_name:
+        expected[ROS2_CONTROL_COMMANDS_TOPIC.format(name=rc_name.strip("/"))] = 1
+    short = recorder.wait_for_publishers(expected, WAIT_PUBLISHERS_S)
+    if short:
+        recorder.get_logger().warning("not all publishers matched: " + ", ".join(
+            f"{t} {n} of {expected[t]}" for t, n in sorted(short.items())))
+
+
 def _number(text, kind=float):
     """A diagnostics value (text) as a number: an int where it is one; None if not a number."""
     try:
@@ -218,7 +267,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
             release_parameters: dict | None = None, logs: str | Path | None = None,
             domain_id: int | None = None, startup_timeout_s: float = 60.0,
             monitor=None, end_to_end: bool = False,
-            file_parameters: dict | None = None) -> dict:
+            file_parameters: dict | None = None, bag: str | Path | None = None,
+            storage: str = "mcap") -> dict:
     """cfg's mission with the reel driver in the loop, four processes; the summary (see the
     module docstring). duration_s: stop after this many wall seconds (status 'wall_timeout'
     if not released by then). logs: a folder for the nodes' logs (default: a temporary one,
@@ -230,7 +280,9 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     (nodes.runner.choose_domain; the summary's domain_source says which). file_parameters:
     {node: values} of a parameter file's node-level keys (inputs.load_config, checked by
     nodes.params.check_file_parameters), under the *_parameters; the keys hil sets itself
-    (_file_sections) are hil's, a file's other value for one is warned about."""
+    (_file_sections) are hil's, a file's other value for one is warned about. bag: record the run
+    into this new bag folder (storage 'mcap' or 'sqlite3'); the summary then has 'bag' and
+    'recorded' (messages per topic, read back from the bag)."""
     from rclpy.utilities import get_rmw_implementation_identifier
 
     from .nodes.runner import choose_domain, discovery_environment, discovery_range
@@ -246,6 +298,15 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         raise ValueError("deployment: 'dynamic' commands the friction brake (MODE_BRAKE), which "
                          "the reel emulator does not model (its payout needs the tether's "
                          "dynamics): use 'none' or 'static' with hil")
+    recording = bag is not None
+    if recording:
+        from .bag.writer import STORAGES
+
+        if storage not in STORAGES:
+            raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
+        bag = Path(bag)
+        if bag.exists() and (not bag.is_dir() or any(bag.iterdir())):
+            raise ValueError(f"bag {bag}: exists already (not overwriting)")
     domain, domain_source = choose_domain(domain_id)  # ROS_DOMAIN_ID if the user set it
     discovery = discovery_environment(domain_source)
     os.environ.update(discovery)  # the watcher, in this process (as run_mission does)
@@ -272,6 +333,9 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
                        **(controller_parameters or {})},
         "release_logic": {**given["release_logic"], **(release_parameters or {})},
         "reel_driver": {**given["reel_driver"], **(driver_parameters or {})}}
+    rc_name = str(sections["controller"].get("ros2_control_controller_name", ""))
+    if recording:  # the lockstep plant waits for the recorder's subscription too
+        sections["plant"]["lockstep_wait_subscribers"] += 1
     import yaml
 
     params_file = workdir / "hil_params.yaml"
@@ -306,9 +370,17 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         procs[name].wait(timeout=STOP_TIMEOUT_S)
 
     run = HilRun(watcher, kill_node, start_node)
+    recorder = None
     try:
-        for name in NODES:
-            start_node(name)
+        if recording:
+            recorder = _start_recorder(watcher, cfg, bag, storage, time_mode, rc_name)
+            for name in NODES[1:]:
+                start_node(name)
+            _wait_for_publishers(recorder, rc_name)
+            start_node(NODES[0])  # the plant: the mission starts
+        else:
+            for name in NODES:
+                start_node(name)
         deadline = None if duration_s is None else start + duration_s
 
         def over() -> bool:
@@ -341,6 +413,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
                 p.kill()
                 p.wait(timeout=10)
                 codes[name] = None
+        if recorder is not None:  # after the four: what they published is in the bag
+            recorder.destroy_node()  # closes the bag
         for f in log_files.values():
             f.close()
         watcher.close()
@@ -359,6 +433,11 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
                        get_rmw_implementation_identifier(), duration_s)
     summary["hil"]["logs"] = None if tmp is not None else str(workdir)
     summary.update(domain_source=domain_source, discovery_range=discovery_range(discovery))
+    if recorder is not None:
+        summary["bag"] = str(recorder.path)
+        summary["recorded"] = {k: v for k, v in recorder.counts.items() if v}
+        if recorder.error:
+            summary["recording_error"] = recorder.error
     if tmp is not None:
         shutil.rmtree(tmp, ignore_errors=True)
     return summary
@@ -493,6 +572,10 @@ def add_parser(sub) -> None:
                         "process receives them (a fifth reader of every message: slower)")
     p.add_argument("--logs", metavar="DIR", help="keep the nodes' logs and the parameter "
                                                  "file in DIR")
+    p.add_argument("--bag", metavar="DIR", help="record every topic into this new rosbag2 bag "
+                                                "folder (docs/bags.md)")
+    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
+                   help="bag storage (default mcap)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_hil)
 
@@ -518,14 +601,22 @@ def _load_config(args):
 
 def cmd_hil(args) -> int:
     cfg, kwargs = _load_config(args)
+    if args.bag is not None:
+        from .outputs import check_output_dir
+
+        check_output_dir(args.bag, "--bag", empty=True)
     summary = run_hil(cfg, duration_s=args.duration_s,
                       driver_parameters=_key_values(args.driver, "--driver"),
                       plant_parameters=_key_values(args.plant, "--plant"), logs=args.logs,
-                      end_to_end=args.end_to_end_latency, **kwargs)
+                      end_to_end=args.end_to_end_latency, bag=args.bag, storage=args.storage,
+                      **kwargs)
     if args.json:
         print(json.dumps(to_json(summary), indent=2))
     else:
         _print(summary)
+    if summary.get("recording_error"):
+        print(f"tether-deployer hil: {summary['recording_error']}", file=sys.stderr)
+        return 1
     bad = {n: c for n, c in summary["hil"]["exit_codes"].items() if c != 0}
     if bad:
         print(f"tether-deployer hil: nodes did not exit cleanly: {bad}", file=sys.stderr)
@@ -552,3 +643,6 @@ def _print(s: dict) -> None:
               f"{lat['p99_ms']:.3f} ms, max {lat['max_ms']:.3f} ms ({lat['n']:.0f} commands)")
     print(f"  wall {s['wall_time_s']:.2f} s (mission {h['mission_wall_s'] or 0.0:.2f} s), "
           f"exit codes {h['exit_codes']}")
+    if s.get("recorded"):
+        print(f"  bag {s['bag']}: {sum(s['recorded'].values())} messages on "
+              f"{sum(1 for n in s['recorded'].values() if n)} topics")
