@@ -27,6 +27,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <!-- rosbags and mcap (tether_deployer/bag) have no rosdep key: README, "Building with colcon" -->
+  <!-- foxglove-sdk (nodes/live_view.py: the live view of mission and hil, option foxglove) has
+       no rosdep key either: pip only, pinned in requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 

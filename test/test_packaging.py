@@ -23,8 +23,10 @@ ROSDEP_KEYS = {
     # tether-deployer montecarlo and the entry to the ground: pip, at requirements.txt's pins
     "dask": None, "distributed": None, "pyarrow": None, "tqdm": None, "ambiance": None,
     "numba": "python3-numba",  # core.beads_kernel (core.beads falls back to numpy without it)
+    "foxglove": None,  # foxglove-sdk: the live view (nodes/live_view.py), pip only
 }
-NO_ROSDEP_KEY = ("rosbags", "mcap", "dask", "distributed", "pyarrow", "tqdm", "ambiance")
+NO_ROSDEP_KEY = ("rosbags", "mcap", "dask", "distributed", "pyarrow", "tqdm", "ambiance",
+                 "foxglove-sdk")
 
 
 def imported_modules() -> set[str]:

@@ -297,7 +297,10 @@ def cmd_mission(args) -> int:
         raise ValueError(f"{args.config}: {exc}" if args.config else str(exc)) from None
     if args.bag is not None:
         check_output_dir(args.bag, "--bag", empty=True)
-    with Progress(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as bar:
+    from .nodes.live_view import mission_view  # --foxglove: the live view, on the mission's domain
+
+    with mission_view(args.foxglove, kwargs) as live, \
+            Progress(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as bar:
         if bar.enabled:  # by simulated time against the time limit
             kwargs["record_callback"] = lambda m: bar.update(m.header.stamp.sec
                                                              + 1e-9 * m.header.stamp.nanosec)
@@ -309,6 +312,8 @@ def cmd_mission(args) -> int:
             from .nodes.runner import run_mission
 
             summary = run_mission(cfg, **kwargs)
+    if live is not None:
+        summary["live_view"] = live.summary()
     return _emit_summary(args, summary)
 
 
@@ -428,6 +433,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "rosbag2 bag folder (docs/bags.md)")
             p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
                            help="bag storage (default mcap)")
+            from .nodes.live_view import add_argument as add_foxglove  # --foxglove [PORT]
+            add_foxglove(p)
         p.set_defaults(func=func)
 
     p = sub.add_parser("study", help="trade studies: length, lambda, orbit, tether, robustness")

@@ -217,14 +217,16 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
             plant_parameters: dict | None = None, controller_parameters: dict | None = None,
             release_parameters: dict | None = None, logs: str | Path | None = None,
             domain_id: int | None = None, startup_timeout_s: float = 60.0,
-            monitor=None, end_to_end: bool = False) -> dict:
+            monitor=None, end_to_end: bool = False, foxglove_port: int | None = None) -> dict:
     """cfg's mission with the reel driver in the loop, four processes; the summary (see the
     module docstring). duration_s: stop after this many wall seconds (status 'wall_timeout'
     if not released by then). logs: a folder for the nodes' logs (default: a temporary one,
     removed). The *_parameters are more parameters of one node. monitor: called about every
     50 ms while the mission runs with a HilRun (its watcher; kill(name) and start(name) of a
     node: the fault campaign's kill-and-restart). end_to_end: the watcher follows every state
-    and sample (lockstep: the end-to-end latency; a monitor gets it too)."""
+    and sample (lockstep: the end-to-end latency; a monitor gets it too). foxglove_port: serve
+    the topics live to Foxglove on this port (0: a free one; nodes/live_view.py), in the
+    summary's live_view."""
     from rclpy.utilities import get_rmw_implementation_identifier
 
     from .nodes.runner import free_domain
@@ -296,7 +298,13 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         procs[name].wait(timeout=STOP_TIMEOUT_S)
 
     run = HilRun(watcher, kill_node, start_node)
+    live = None
     try:
+        if foxglove_port is not None:  # the live view (--foxglove), before any node starts
+            from .nodes.live_view import LiveView, joint_state_topics
+
+            live = LiveView(foxglove_port, domain_id=domain, announce=True,
+                            extra_topics=joint_state_topics())
         for name in NODES:
             start_node(name)
         deadline = None if duration_s is None else start + duration_s
@@ -334,6 +342,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         for f in log_files.values():
             f.close()
         watcher.close()
+        if live is not None:
+            live.close()
     try:
         record = json.loads(summary_file.read_text())
     except (OSError, ValueError) as exc:
@@ -348,6 +358,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     summary = _summary(record, watcher, codes, time_mode, domain, start, end,
                        get_rmw_implementation_identifier(), duration_s)
     summary["hil"]["logs"] = None if tmp is not None else str(workdir)
+    if live is not None:
+        summary["live_view"] = live.summary()
     if tmp is not None:
         shutil.rmtree(tmp, ignore_errors=True)
     return summary
@@ -462,6 +474,8 @@ def add_parser(sub) -> None:
     p.add_argument("--logs", metavar="DIR", help="keep the nodes' logs and the parameter "
                                                  "file in DIR")
     p.add_argument("--json", action="store_true")
+    from .nodes.live_view import add_argument as add_foxglove  # --foxglove [PORT]
+    add_foxglove(p)
     p.set_defaults(func=cmd_hil)
 
 
@@ -477,7 +491,7 @@ def cmd_hil(args) -> int:
                       duration_s=args.duration_s,
                       driver_parameters=_key_values(args.driver, "--driver"),
                       plant_parameters=_key_values(args.plant, "--plant"), logs=args.logs,
-                      end_to_end=args.end_to_end_latency)
+                      end_to_end=args.end_to_end_latency, foxglove_port=args.foxglove)
     if args.json:
         print(json.dumps(to_json(summary), indent=2))
     else:
