@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
 from websockets.sync.client import connect
 
 from tether_deployer import cli
@@ -53,16 +54,14 @@ def _recv_json(ws) -> dict:
             return json.loads(frame)
 
 
-def test_mission_serves_tether_state_to_a_websocket_client(tmp_path):
-    """A realtime mission (1000x: about 3 s of wall time) with --foxglove 0: the URL on stderr,
-    serverInfo and the advertised channels (every suite topic, CDR with its ros2msg schema), a
-    subscription to tether/state whose messageData frames decode (rclpy) to sane states
-    logged at their simulated stamps, and the port in the --json summary."""
-    cfg = MissionConfig(**SHORT)
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "tether_deployer", "mission", "--json", "--foxglove", "0",
-         "--config", _config(tmp_path, time_mode="realtime", speedup=1000.0)],
-        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _watch(argv: list[str], topics: tuple[str, ...], count: int):
+    """Run `tether-deployer ARGV --foxglove 0 --json` in a subprocess, connect to the URL it
+    prints on stderr, check serverInfo, subscribe to topics and collect count messageData
+    frames of each as (log time ns, CDR bytes). Returns (URL, port, the advertised channels by
+    topic, {topic: frames}, the --json summary)."""
+    proc = subprocess.Popen([sys.executable, "-m", "tether_deployer", *argv, "--json",
+                             "--foxglove", "0"],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     err: queue.Queue = queue.Queue()
     threading.Thread(target=_lines, args=(proc.stderr, err), daemon=True).start()
     try:
@@ -76,8 +75,7 @@ def test_mission_serves_tether_state_to_a_websocket_client(tmp_path):
                 continue
             got = re.search(r"live view on (ws://127\.0\.0\.1:(\d+))", line)
             url = got and got.group(1)
-        port = int(got.group(2))
-        states = []
+        frames: dict[str, list] = {t: [] for t in topics}
         with connect(url, subprotocols=SUBPROTOCOLS, proxy=None, open_timeout=10) as ws:
             assert ws.subprotocol in SUBPROTOCOLS
             info = _recv_json(ws)
@@ -85,45 +83,78 @@ def test_mission_serves_tether_state_to_a_websocket_client(tmp_path):
             advertised = _recv_json(ws)
             assert advertised["op"] == "advertise"
             channels = {c["topic"]: c for c in advertised["channels"]}
-            assert set(channels) == {"/" + t[0].lstrip("/") for t in suite_topics(LOCKSTEP)}
-            state = channels["/tether/state"]
-            assert (state["encoding"], state["schemaEncoding"], state["schemaName"]) == (
-                "cdr", "ros2msg", "tether_deployer_msgs/msg/TetherState")
-            assert state["schema"] == definition("tether_deployer_msgs/msg/TetherState")[0]
-            ws.send(json.dumps({"op": "subscribe",
-                                "subscriptions": [{"id": 7, "channelId": state["id"]}]}))
-            while len(states) < 20:
+            ids = dict(enumerate(topics, start=7))
+            ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                {"id": i, "channelId": channels[t]["id"]} for i, t in ids.items()]}))
+            while min(len(f) for f in frames.values()) < count:
                 frame = ws.recv(timeout=10)
                 if isinstance(frame, bytes) and frame[0] == MESSAGE_DATA:
                     sub_id, log_ns = struct.unpack_from("<IQ", frame, 1)
-                    assert sub_id == 7
-                    states.append((log_ns, deserialize_message(frame[13:], TetherState)))
+                    frames[ids[sub_id]].append((log_ns, frame[13:]))
         out, _ = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
     assert proc.returncode == 0
+    summary = json.loads(out)
+    live = summary["live_view"]
+    assert live["port"] == int(got.group(2)) and live["url"] == url and live["error"] is None
+    return channels, frames, summary
+
+
+def _stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def test_mission_serves_tether_state_to_a_websocket_client(tmp_path):
+    """A realtime mission (1000x: about 3 s of wall time) with --foxglove 0: the URL on stderr,
+    serverInfo and the advertised channels (every suite topic, CDR with its ros2msg schema), a
+    subscription to tether/state whose messageData frames decode (rclpy) to sane states
+    logged at their simulated stamps, and the port in the --json summary."""
+    cfg = MissionConfig(**SHORT)
+    channels, frames, summary = _watch(
+        ["mission", "--config", _config(tmp_path, time_mode="realtime", speedup=1000.0)],
+        ("/tether/state",), 20)
+    assert set(channels) == {"/" + t[0].lstrip("/") for t in suite_topics(LOCKSTEP)}
+    state = channels["/tether/state"]
+    assert (state["encoding"], state["schemaEncoding"], state["schemaName"]) == (
+        "cdr", "ros2msg", "tether_deployer_msgs/msg/TetherState")
+    assert state["schema"] == definition("tether_deployer_msgs/msg/TetherState")[0]
+    states = [(t, deserialize_message(data, TetherState)) for t, data in frames["/tether/state"]]
     for log_ns, msg in states:
         assert math.isfinite(msg.alpha_rad) and abs(msg.alpha_rad) < math.pi / 2
         assert cfg.reel_length_min_m <= msg.reel_length_m <= cfg.reel_length_max_m
         assert 0.0 < msg.length_m <= cfg.reel_length_max_m and msg.tension_n >= 0.0
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        assert log_ns == stamp_ns  # simulated time: the step k at k * dt
-        assert stamp_ns == round(msg.step / cfg.control_rate_hz * 1e9)
+        assert log_ns == _stamp_ns(msg)  # simulated time: the step k at k * dt
+        assert _stamp_ns(msg) == round(msg.step / cfg.control_rate_hz * 1e9)
     steps = [m.step for _t, m in states]
     assert steps == sorted(steps) and len(set(steps)) == len(steps)
-    summary = json.loads(out)
     assert summary["status"] == "released"
     live = summary["live_view"]
-    assert live["port"] == port and live["url"] == url and live["error"] is None
-    assert live["logged"] >= len(states)
-    assert live["received"]["/tether/state"] >= len(states)
+    assert live["logged"] >= len(states) and live["received"]["/tether/state"] >= len(states)
+    # nobody watched the others: not subscribed, nothing taken; /clock (the time) always
+    assert set(live["received"]) == {"/tether/state", "/clock"}
+
+
+def test_hil_serves_the_reel_joint_too():
+    """hil --foxglove: the view on the run's domain also serves the driver's /joint_states,
+    logged at the sample's stamp (simulated time)."""
+    _channels, frames, summary = _watch(["hil", "--set", "control_rate_hz=0.5", "--set",
+                                         "initial_amplitude_deg=60", "--set",
+                                         "target_amplitude_deg=65", "--set", "model=full"],
+                                        ("/joint_states", "/tether/state"), 5)
+    for log_ns, data in frames["/joint_states"]:
+        sample = deserialize_message(data, JointState)
+        assert sample.name == ["reel_joint"] and math.isfinite(sample.position[0])
+        assert log_ns == _stamp_ns(sample)
+    assert summary["status"] == "released"
+    assert summary["live_view"]["received"]["/joint_states"] >= 5
 
 
 def test_a_lockstep_mission_with_the_live_view_releases_as_without_it(tmp_path, capfd):
-    """The view only reads: the lockstep mission's release is the same, bit for bit, and the
-    view received the mission's states."""
+    """The view only reads: the lockstep mission's release is the same, bit for bit; with no
+    client it took only /clock (the time)."""
     config = _config(tmp_path)
     runs = []
     for extra in ([], ["--foxglove", "0"]):
@@ -134,8 +165,7 @@ def test_a_lockstep_mission_with_the_live_view_releases_as_without_it(tmp_path, 
     assert viewed["release"] == plain["release"] and viewed["status"] == "released"
     assert viewed["control_steps"] == plain["control_steps"]
     received = viewed["live_view"]["received"]
-    assert received["/tether/state"] >= viewed["control_steps"] // 2
-    assert received["/separation"] == 1
+    assert set(received) == {"/clock"} and viewed["live_view"]["logged"] == 0
 
 
 def _one_line(capfd, argv) -> str:
@@ -181,14 +211,3 @@ def test_a_port_in_use_is_one_line_before_the_mission(capfd, no_runs, command):
     assert line.startswith(f"tether-deployer: error: --foxglove {port}: cannot serve on "
                            f"127.0.0.1:{port}")
     assert "in use" in line
-
-
-def test_hil_serves_the_reel_joint_too():
-    """hil --foxglove: the view on the run's domain also serves the driver's /joint_states."""
-    from tether_deployer.hil import run_hil
-
-    got = run_hil(MissionConfig(**SHORT), foxglove_port=0)
-    assert got["status"] == "released"
-    received = got["live_view"]["received"]
-    assert received["/tether/state"] > 0 and received["/joint_states"] > 0
-    assert got["live_view"]["port"] > 0

@@ -10,11 +10,14 @@ plus any `extra_topics` (hil adds the reel driver's /joint_states).
 
 Each message is forwarded as it arrived (raw CDR bytes, never decoded): subscriptions in a node
 that no executor spins, taken in bulk every DRAIN_PERIOD_S by a thread of their own, as the
-recorder takes its (a callback per message would cost the mission's loop more). They are
-BEST_EFFORT (a viewer must not add the acknowledgements and resends of a reliable reader to the
-loop's publishers; a late sample is dropped, as Foxglove drops a slow client's backlog) except
-for a TRANSIENT_LOCAL topic (the Separation), kept RELIABLE + TRANSIENT_LOCAL so that a view
-started late still gets it.
+recorder takes its (a callback per message would cost the mission's loop more). A topic is
+subscribed only while a client subscribes to its channel (the thread looks each drain; /clock,
+the time, always): every reader costs the publishers a delivery per message, about 30 us of CPU
+in a lockstep mission (docs/hil.md, "Foxglove"), so a view nobody watches costs next to nothing,
+and one watching a panel or two pays only for their topics. They are BEST_EFFORT (a viewer must
+not add the acknowledgements and resends of a reliable reader to the loop's publishers; a late
+sample is dropped, as Foxglove drops a slow client's backlog) except for a TRANSIENT_LOCAL topic
+(the Separation), kept RELIABLE + TRANSIENT_LOCAL so that a view started late still gets it.
 
 Log time (the messageData timestamp Foxglove plots against): the message's own header stamp,
 which is the simulated time on the plant's, controller's and release logic's topics (and /clock);
@@ -92,7 +95,8 @@ class LiveView:
     port: TCP port (0: a free one). domain_id: the DDS domain (None: ROS_DOMAIN_ID).
     ros2_control_controller_name: also /<name>/commands. extra_topics: more (topic, message
     class, type name) to serve. announce: print the URL on stderr once serving.
-    received: messages taken per topic; logged: those forwarded while a client subscribed.
+    received: messages taken per topic (while watched; /clock always); logged: those
+    forwarded to a client.
     """
 
     def __init__(self, port: int = DEFAULT_PORT, *, host: str = DEFAULT_HOST,
@@ -132,7 +136,7 @@ class LiveView:
         from ..bag.types import definition
         from ..bag.writer import MESSAGE_ENCODING, SCHEMA_ENCODING
         from .recorder import suite_topics
-        from .topics import LOCKSTEP
+        from .topics import CLOCK_TOPIC, LOCKSTEP
 
         topics = [(name, cls, type_name, offered.get("durability") == "transient_local")
                   for name, cls, type_name, offered in suite_topics(LOCKSTEP, controller_name)]
@@ -143,7 +147,7 @@ class LiveView:
         self.received: dict[str, int] = {}
         self.logged = 0
         self.sim_ns = 0  # the newest simulated time seen
-        self._subs = []
+        self._topics: list[_Topic] = []
         schemas = {}
         for name, cls, type_name, transient in topics:
             name = self.node.resolve_topic_name(name)
@@ -159,10 +163,11 @@ class LiveView:
                              else ReliabilityPolicy.BEST_EFFORT),
                 durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
                             else DurabilityPolicy.VOLATILE))
-            sub = self.node.create_subscription(cls, name, _unused, qos, raw=True)
             first = next(iter(cls.get_fields_and_field_types().values()), "")
-            stamped = first in _STAMPED_FIRST_FIELDS and name not in NODE_CLOCK_TOPICS
-            self._subs.append((sub, channel, stamped, name))
+            self._topics.append(_Topic(
+                name, cls, qos, channel,
+                stamped=first in _STAMPED_FIRST_FIELDS and name not in NODE_CLOCK_TOPICS,
+                always=name == CLOCK_TOPIC))
             self.received[name] = 0
         self._stop = threading.Event()
         self.error: str | None = None
@@ -182,16 +187,29 @@ class LiveView:
             print(f"tether-deployer: live view stopped: {self.error}", file=sys.stderr)
 
     def drain(self) -> int:
-        """Forward every message waiting in the subscriptions; returns how many were taken."""
+        """Subscribe to what a client now watches, unsubscribe from what none does; forward
+        every message waiting; returns how many were taken."""
         n = 0
         sim_ns = self.sim_ns
-        for sub, channel, stamped, name in self._subs:
+        for topic in self._topics:
+            watched = topic.channel.has_sinks()
+            if topic.sub is None:
+                if not (watched or topic.always):
+                    continue
+                topic.sub = self.node.create_subscription(topic.cls, topic.name, _unused,
+                                                          topic.qos, raw=True)
+            elif not (watched or topic.always):
+                self.node.destroy_subscription(topic.sub)
+                topic.sub = None
+                continue
+            sub = topic.sub
             take = sub.handle.take_message
             msg_type = sub.msg_type
+            stamped = topic.stamped
             got_here = 0
             with sub.handle:
-                if channel.has_sinks():  # a client subscribed: forward each message
-                    log = channel.log
+                if watched:  # forward each message
+                    log = topic.channel.log
                     while (got := take(msg_type, True)) is not None:
                         got_here += 1
                         t = stamp_ns(got[0]) if stamped else None
@@ -201,7 +219,7 @@ class LiveView:
                             sim_ns = t
                         log(got[0], log_time=t)
                     self.logged += got_here
-                else:  # nobody watches: take them, keep the newest stamp (the time)
+                else:  # /clock, unwatched: only the newest stamp (the time)
                     last = None
                     while (got := take(msg_type, True)) is not None:
                         got_here += 1
@@ -209,7 +227,7 @@ class LiveView:
                     t = stamp_ns(last[0]) if stamped and last is not None else None
                     if t is not None and t > sim_ns:
                         sim_ns = t
-            self.received[name] += got_here
+            self.received[topic.name] += got_here
             n += got_here
         if sim_ns != self.sim_ns:
             self.sim_ns = sim_ns
@@ -245,6 +263,18 @@ class LiveView:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+class _Topic:
+    """One served topic: its channel, and its subscription while a client watches it (always
+    for /clock, the time)."""
+
+    __slots__ = ("name", "cls", "qos", "channel", "stamped", "always", "sub")
+
+    def __init__(self, name, cls, qos, channel, *, stamped: bool, always: bool):
+        self.name, self.cls, self.qos, self.channel = name, cls, qos, channel
+        self.stamped, self.always = stamped, always
+        self.sub = None
 
 
 def joint_state_topics() -> list[tuple]:
