@@ -12,12 +12,12 @@ Each message is forwarded as it arrived (raw CDR bytes, never decoded): subscrip
 that no executor spins, taken in bulk every DRAIN_PERIOD_S by a thread of their own, as the
 recorder takes its (a callback per message would cost the mission's loop more). A topic is
 subscribed only while a client subscribes to its channel (the thread looks each drain; /clock,
-the time, always): every reader costs the publishers a delivery per message, about 30 us of CPU
-in a lockstep mission (docs/hil.md, "Foxglove"), so a view nobody watches costs next to nothing,
-and one watching a panel or two pays only for their topics. They are BEST_EFFORT (a viewer must
-not add the acknowledgements and resends of a reliable reader to the loop's publishers; a late
-sample is dropped, as Foxglove drops a slow client's backlog) except for a TRANSIENT_LOCAL topic
-(the Separation), kept RELIABLE + TRANSIENT_LOCAL so that a view started late still gets it.
+the time, always): every reader costs the process a delivery per message (measured in
+docs/hil.md, "Foxglove"), so a view nobody watches costs next to nothing, and one watching a
+panel or two pays only for their topics. They are BEST_EFFORT (a viewer must not add the
+acknowledgements and resends of a reliable reader to the loop's publishers; a late sample is
+dropped, as Foxglove drops a slow client's backlog) except for a TRANSIENT_LOCAL topic (the
+Separation), kept RELIABLE + TRANSIENT_LOCAL so that a view started late still gets it.
 
 Log time (the messageData timestamp Foxglove plots against): the message's own header stamp,
 which is the simulated time on the plant's, controller's and release logic's topics (and /clock);
@@ -316,8 +316,10 @@ def main(argv: list[str] | None = None) -> int:
     """Serve the suite's topics on ROS_DOMAIN_ID until Ctrl-C / SIGTERM."""
     import signal
 
-    parser = argparse.ArgumentParser(prog="python -m tether_deployer.nodes.live_view",
-                                     description=__doc__.splitlines()[0])
+    from ..cli import _Parser  # the command line's parser: a bad argument is one line, exit 2
+
+    parser = _Parser(prog="python -m tether_deployer.nodes.live_view",
+                     description=__doc__.splitlines()[0])
     parser.add_argument("port", nargs="?", type=parse_port, default=DEFAULT_PORT)
     parser.add_argument("--host", default=DEFAULT_HOST,
                         help=f"address to listen on (default {DEFAULT_HOST}: this host only)")
