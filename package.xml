@@ -30,6 +30,8 @@
   <!-- no rosdep key (README, "Building with colcon"; pip at requirements.txt's pins): rosbags and
        mcap (tether_deployer/bag; rosbags has only an unpinned pip key), dask, distributed,
        pyarrow (montecarlo), ambiance (core.atmosphere) -->
+  <!-- foxglove-sdk (nodes/live_view.py: the live view of mission and hil, option foxglove) has
+       no rosdep key either: pip only, pinned in requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -24,8 +24,10 @@ ROSDEP_KEYS = {
     "dask": None, "distributed": None, "pyarrow": None, "ambiance": None,
     "tqdm": "python3-tqdm",  # montecarlo's progress (package.xml lacked it)
     "numba": "python3-numba",  # core.beads_kernel (core.beads falls back to numpy without it)
+    "foxglove": None,  # foxglove-sdk: the live view (nodes/live_view.py), pip only
 }
-NO_ROSDEP_KEY = ("rosbags", "mcap", "dask", "distributed", "pyarrow", "ambiance")
+NO_ROSDEP_KEY = ("rosbags", "mcap", "dask", "distributed", "pyarrow", "ambiance",
+                 "foxglove-sdk")
 
 
 def imported_modules() -> set[str]:

@@ -32,11 +32,11 @@ import math
 import sys
 from pathlib import Path
 
+from .command_line import EXIT_BAD_INPUT, OneLineParser
 from .inputs import load_config
 from .jsonable import to_json  # noqa: F401  (cli.to_json: what the commands print)
 from .outputs import RunFailed, check_output_dir
 
-EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 1
 
 
@@ -265,7 +265,10 @@ def cmd_mission(args) -> int:
         except ValueError as exc:
             raise ValueError(f"--{exc}") from None
         check_output_dir(args.bag, "--bag", empty=True)
-    with progress_bar(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as to:
+    from .nodes.live_view import mission_view  # --foxglove: the live view, on the mission's domain
+
+    with mission_view(args.foxglove, kwargs) as live, \
+            progress_bar(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as to:
         if to is not None:  # by simulated time against the time limit
             kwargs["record_callback"] = lambda m: to(m.header.stamp.sec
                                                      + 1e-9 * m.header.stamp.nanosec)
@@ -277,6 +280,8 @@ def cmd_mission(args) -> int:
             from .nodes.runner import run_mission
 
             summary = run_mission(cfg, **kwargs)
+    if live is not None:
+        summary["live_view"] = live.summary()
     return _emit_summary(args, summary)
 
 
@@ -363,15 +368,8 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error (and exit status 2) instead of usage plus error."""
-
-    def error(self, message):
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="tether-deployer", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="tether-deployer", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("perigee", help="perigee change of a release from a free libration")
@@ -399,6 +397,8 @@ def build_parser() -> argparse.ArgumentParser:
                                 "all; /tether_deployer/config always)")
             p.add_argument("--exclude", nargs="+", action="extend", default=[], metavar="TOPIC",
                            help="with --bag: do not record these topics of the suite")
+            from .nodes.live_view import add_argument as add_foxglove  # --foxglove [PORT]
+            add_foxglove(p)
         p.set_defaults(func=func)
 
     p = sub.add_parser("study", help="trade studies: length, lambda, orbit, tether, robustness")

@@ -268,7 +268,7 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
             domain_id: int | None = None, startup_timeout_s: float = 60.0,
             monitor=None, end_to_end: bool = False,
             file_parameters: dict | None = None, bag: str | Path | None = None,
-            storage: str = "mcap") -> dict:
+            storage: str = "mcap", foxglove_port: int | None = None) -> dict:
     """cfg's mission with the reel driver in the loop, four processes; the summary (see the
     module docstring). duration_s: stop after this many wall seconds (status 'wall_timeout'
     if not released by then). logs: a folder for the nodes' logs (default: a temporary one,
@@ -282,7 +282,9 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     nodes.params.check_file_parameters), under the *_parameters; the keys hil sets itself
     (_file_sections) are hil's, a file's other value for one is warned about. bag: record the run
     into this new bag folder (storage 'mcap' or 'sqlite3'); the summary then has 'bag' and
-    'recorded' (messages per topic, read back from the bag)."""
+    'recorded' (messages per topic, read back from the bag). foxglove_port: serve
+    the topics live to Foxglove on this port (0: a free one; nodes/live_view.py), in the
+    summary's live_view."""
     from rclpy.utilities import get_rmw_implementation_identifier
 
     from .nodes.runner import choose_domain, discovery_environment, discovery_range
@@ -371,7 +373,13 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
 
     run = HilRun(watcher, kill_node, start_node)
     recorder = None
+    live = None
     try:
+        if foxglove_port is not None:  # the live view (--foxglove), before any node starts
+            from .nodes.live_view import LiveView, joint_state_topics
+
+            live = LiveView(foxglove_port, domain_id=domain, announce=True,
+                            extra_topics=joint_state_topics())
         if recording:
             recorder = _start_recorder(watcher, cfg, bag, storage, time_mode, rc_name)
             for name in NODES[1:]:
@@ -418,6 +426,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         for f in log_files.values():
             f.close()
         watcher.close()
+        if live is not None:
+            live.close()
     try:
         record = json.loads(summary_file.read_text())
     except (OSError, ValueError) as exc:
@@ -438,6 +448,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         summary["recorded"] = {k: v for k, v in recorder.counts.items() if v}
         if recorder.error:
             summary["recording_error"] = recorder.error
+    if live is not None:
+        summary["live_view"] = live.summary()
     if tmp is not None:
         shutil.rmtree(tmp, ignore_errors=True)
     return summary
@@ -577,6 +589,8 @@ def add_parser(sub) -> None:
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
                    help="bag storage (default mcap)")
     p.add_argument("--json", action="store_true")
+    from .nodes.live_view import add_argument as add_foxglove  # --foxglove [PORT]
+    add_foxglove(p)
     p.set_defaults(func=cmd_hil)
 
 
@@ -609,6 +623,7 @@ def cmd_hil(args) -> int:
                       driver_parameters=_key_values(args.driver, "--driver"),
                       plant_parameters=_key_values(args.plant, "--plant"), logs=args.logs,
                       end_to_end=args.end_to_end_latency, bag=args.bag, storage=args.storage,
+                      foxglove_port=args.foxglove,
                       **kwargs)
     if args.json:
         print(json.dumps(to_json(summary), indent=2))
