@@ -1,5 +1,6 @@
 """Shared fixtures: an isolated ROS 2 graph for single-node tests (real rclpy, no mocks)."""
 
+import os
 import time
 
 import pytest
@@ -11,6 +12,11 @@ from rclpy.node import Node
 from tether_deployer.nodes.runner import free_domain
 from tether_deployer.nodes.runtime import make_executor
 from tether_deployer.nodes.topics import DIAGNOSTICS_QOS
+
+# mission and hil run on ROS_DOMAIN_ID when the user set it (nodes.runner.choose_domain): a
+# shell that exports it would put every mission of the suite on one domain, shared with the
+# user's own nodes. The suite's missions pick free domains; test_domain.py sets it per command.
+os.environ.pop("ROS_DOMAIN_ID", None)
 
 
 class Graph:
