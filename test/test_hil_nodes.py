@@ -204,3 +204,37 @@ def test_a_command_before_the_driver_syncs_to_the_plant_trips_no_watchdog(graph,
     if time_mode == "realtime":  # the plant goes on for 2 s (20 periods) without a command
         plant_at(102)
         assert graph.spin_until(lambda: driver.watchdog.trips == 1, 5.0)
+
+
+def test_a_lockstep_driver_joins_the_loop_only_once_it_hears_a_commander(graph):
+    """A command published before the driver's subscription has matched the commander is lost
+    for the driver (volatile), though the plant got it: the driver then stepped state 0 without
+    it on the plant's resends (brake on: the reel started late, and the hand-over came that
+    many steps late on a loaded machine). Until a commander is matched the driver publishes no
+    sample (the plant does not start) and steps no state unanswered; then it answers as before."""
+    from rclpy.node import Node
+
+    from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC, STATE_QOS, STATE_TOPIC
+    from tether_deployer_msgs.msg import ReelCommand, TetherState
+
+    cfg = MissionConfig(control_rate_hz=10.0)
+    driver = graph.add(ReelDriverNode(context=graph.context, parameter_overrides=(
+        mission_overrides(cfg, DRIVER_KEYS) + [Parameter("time_mode", value="lockstep")])))
+    node = graph.add(Node("plant_and_controller", context=graph.context))
+    states = node.create_publisher(TetherState, STATE_TOPIC, STATE_QOS["lockstep"])
+    assert graph.spin_until(lambda: states.get_subscription_count() > 0)
+    state = TetherState(header=Header(stamp=Time(sec=0)), reel_length_m=cfg.deploy_start_length_m,
+                        tension_n=0.1, capsule_attached=True)
+    for _ in range(3):  # the state and the plant's two resends, no commander to answer
+        states.publish(state)
+    assert graph.spin_until(lambda: driver._receipts == 3)
+    graph.spin_until(lambda: False, 0.3)  # 30 publish periods of the waiting driver
+    assert driver.counts["samples"] == 0 and driver.counts["unanswered_steps"] == 0
+    assert driver.motor.t_s == 0.0
+
+    commands = node.create_publisher(ReelCommand, COMMAND_TOPIC, COMMAND_QOS)
+    assert graph.spin_until(lambda: commands.get_subscription_count() > 0
+                            and driver.counts["samples"] > 0)  # the plant may start now
+    commands.publish(ReelCommand(mode=ReelCommand.MODE_RATE, reel_rate_mps=0.1, sequence=1))
+    assert graph.spin_until(lambda: driver.motor.t_s == pytest.approx(0.1))  # one step
+    assert driver.counts["accepted"] == 1 and driver.counts["unanswered_steps"] == 0

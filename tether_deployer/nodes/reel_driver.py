@@ -29,6 +29,9 @@ Time: the model runs on the plant's time, never on its own.
   last command held, a period for the watchdog). A state resent after the driver stepped is
   answered with the same sample again; the newest sample also goes out every
   1 / publish_rate_hz of wall time while the driver waits (a late-joining plant gets it).
+  It joins the loop once its command subscription has matched a commander: before, it publishes
+  no sample (the plant does not start) and steps no state unanswered (a command published
+  before the match never reaches it: the reel stayed braked through the first steps).
 - realtime: a wall timer at publish_rate_hz advances the model to the plant's time estimated
   from /clock (the newest /clock plus the wall time since, times speedup, at most one control
   period ahead) and publishes the sample; commands act on arrival (after latency_s), and with
@@ -228,10 +231,12 @@ class ReelDriverNode(Node):
         if p["command_source"] == "ros2_control":
             name = p["ros2_control_controller_name"].strip("/")
             self._command_topic = f"/{name}/commands"
-            self.create_subscription(Float64MultiArray, self._command_topic, self._on_array,
-                                     COMMAND_QOS)
+            self._command_sub = self.create_subscription(
+                Float64MultiArray, self._command_topic, self._on_array, COMMAND_QOS)
         else:
-            self.create_subscription(ReelCommand, COMMAND_TOPIC, self._on_command, COMMAND_QOS)
+            self._command_sub = self.create_subscription(ReelCommand, COMMAND_TOPIC,
+                                                         self._on_command, COMMAND_QOS)
+        self._hears_commander = not self.lockstep  # lockstep: once a commander is matched
         if not self.lockstep:
             self.create_subscription(Clock, CLOCK_TOPIC, self._on_clock, CLOCK_QOS)
         self._timer = self.create_timer(1.0 / p["publish_rate_hz"], self._tick)
@@ -407,7 +412,8 @@ class ReelDriverNode(Node):
             self._state_ns, self._receipts = stamp_ns, 0
         self._receipts += 1
         if stamp_ns == self._t_ns:
-            if self._answer is None and self._receipts > self.params["lockstep_resends"]:
+            if (self._answer is None and self._receipts > self.params["lockstep_resends"]
+                    and self._commander_matched()):
                 self._step(unanswered=True)
             else:
                 self._try_step()
@@ -488,9 +494,23 @@ class ReelDriverNode(Node):
             self.motor.advance_to(t_ns * 1e-9, self._tension_n)
             self._t_ns = t_ns
 
+    def _commander_matched(self) -> bool:
+        """Lockstep: the driver takes part in the loop only once its command subscription has
+        matched a commander (then for good: a commander that goes away later is a silent one).
+        Before, a command could not reach it (a volatile topic: one published before the match
+        is lost for this driver, though the plant got it), so it publishes no sample (the plant
+        does not start without one) and steps no state without its answer: else, on a loaded
+        machine, the mission started with commands the driver never heard and the reel stayed
+        braked for the first steps while the plant's resends counted them unanswered (the
+        hand-over came those steps late)."""
+        if not self._hears_commander and self._command_sub.get_publisher_count() > 0:
+            self._hears_commander = True
+        return self._hears_commander
+
     def _tick(self) -> None:
         if self.lockstep:
-            if time.monotonic() - self._last_step_wall >= 1.0 / self.params["publish_rate_hz"]:
+            if (time.monotonic() - self._last_step_wall >= 1.0 / self.params["publish_rate_hz"]
+                    and self._commander_matched()):
                 self._publish()  # waiting: the newest sample again
             return
         # The watchdog counts control periods of the plant's time (as the plant's own does): a
