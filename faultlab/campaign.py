@@ -35,6 +35,7 @@ from types import SimpleNamespace
 
 from tether_deployer.core.config import MissionConfig
 
+from .montecarlo import MONTECARLO
 from .rows import REALTIME_SPEEDUP, SHORT, Probe, Row, short_config
 from .rows import attacked_mission as _attacked_mission
 from .rows import row_mission as _mission
@@ -1273,7 +1274,8 @@ HIL = (hil_drop_samples, hil_frozen_samples, hil_jump_sample, hil_forged_samples
 
 IN_PROCESS = FAULTS + HIL + ATTACKS + SENSING
 PROCESSES = (kill_controller, kill_release_logic, kill_reel_driver)
-SCENARIOS = IN_PROCESS + PROCESSES
+# the Monte Carlo command's hardening (faultlab/montecarlo.py: the command as child processes)
+SCENARIOS = IN_PROCESS + PROCESSES + MONTECARLO
 
 
 def table(rows: list[Row]) -> str:
@@ -1320,7 +1322,11 @@ the driver (commands lost); the plant's checks of each sample (`mission/reel_fee
 reel's reach, its publisher's sequence numbers) and the driver's watchdog are what they try.
 The sensing rows fly the mission on config/sensors.yaml's sensors through the estimator node
 (`faultlab/sensing.py`): bad readings put onto the sensor topics, or the plant's own angle
-sensor jumping.
+sensor jumping. The Monte Carlo rows (`faultlab/montecarlo.py`, asserted by
+`test/test_montecarlo_safety.py`) run `tether-deployer montecarlo` itself as child processes
+with a time limit, on small runs (chunks of 100 samples, one worker, no figures): bad inputs,
+an earlier run's results in `--out`, SIGINT and SIGTERM during a run, a cluster that loses its
+only worker.
 
 {table(rows)}
 
