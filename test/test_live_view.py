@@ -154,7 +154,8 @@ def test_hil_serves_the_reel_joint_too():
 
 def test_a_lockstep_mission_with_the_live_view_releases_as_without_it(tmp_path, capfd):
     """The view only reads: the lockstep mission's release is the same, bit for bit; with no
-    client it took only /clock (the time)."""
+    client it took nothing but /clock (the time; a lockstep mission may end before the view's
+    /clock subscription has matched, so /clock may be missing too)."""
     config = _config(tmp_path)
     runs = []
     for extra in ([], ["--foxglove", "0"]):
@@ -165,7 +166,7 @@ def test_a_lockstep_mission_with_the_live_view_releases_as_without_it(tmp_path, 
     assert viewed["release"] == plain["release"] and viewed["status"] == "released"
     assert viewed["control_steps"] == plain["control_steps"]
     received = viewed["live_view"]["received"]
-    assert set(received) == {"/clock"} and viewed["live_view"]["logged"] == 0
+    assert set(received) <= {"/clock"} and viewed["live_view"]["logged"] == 0
 
 
 def _one_line(capfd, argv) -> str:
