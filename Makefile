@@ -55,8 +55,10 @@ lint: $(STAMP_VENV)
 	$(VENV)/bin/ruff check tether_deployer faultlab test bench tools
 	$(VENV)/bin/lint-imports
 
+# -n auto --dist loadfile: one worker a core, each test file on one worker (a file's missions,
+# flown once in its module fixtures, are not flown again by a second worker)
 test: setup lint
-	$(PY) -m pytest -q test
+	$(PY) -m pytest -q -n auto --dist loadfile --durations=15 test
 
 demo: setup
 	$(PY) -m tether_deployer mission --config config/aslanov2015.yaml
