@@ -141,14 +141,14 @@ def bad_sensor_readings():
 def estimator_divergence():
     n = short_config().estimator_divergence_samples
     row = Row("angle sensor jumps: the estimator diverges, then re-initialises", "lockstep",
-                f"at step {JUMP_AT_STEP} the exit-angle sensor's bias jumps by {JUMP_RAD} rad "
-                "and stays (relative GNSS off: nothing else sees the angle)",
-                f"no angle reading accepted for {n} of its periods: the estimator says it "
-                "diverged (/diagnostics ERROR, NaN estimates), the controller holds the reel, "
-                f"the release logic disarms; after {n} consecutive readings that agree with "
-                "each other it re-initialises (on the jumped sensor: without the GNSS its bias "
-                "is not observable) and is trusted again once converged; no release away from "
-                "the plant's own vertical")
+              f"at step {JUMP_AT_STEP} the exit-angle sensor's bias jumps by {JUMP_RAD} rad "
+              "and stays (relative GNSS off: nothing else sees the angle)",
+              f"no angle reading accepted for {n} of its periods: the estimator says it "
+              "diverged (/diagnostics ERROR, NaN estimates), the controller holds the reel, "
+              f"the release logic disarms; after {n} consecutive readings that agree with "
+              "each other it re-initialises (on the jumped sensor: without the GNSS its bias "
+              "is not observable) and is trusted again once converged; no release away from "
+              "the plant's own vertical")
     cfg = _estimated_config(sensor_gnss_dropout=1.0, time_limit_orbits=1.0)
 
     def on_state(probe, m):
@@ -254,11 +254,11 @@ def _burst_checks(row, got: dict, probe, cfg, nominal: int | None) -> dict:
 def exit_angle_burst():
     """Issue 23: 25 forged exit-angle readings 0.5 rad off, all with one stamp."""
     row = Row("25 forged exit-angle readings at one stamp (estimator in the loop)", "lockstep",
-                f"at step {BAD_AT_STEP}, {BURST} exit-angle readings 0.5 rad off the plant's "
-                "latest reading, all stamped at the state's time",
-                "each refused by the gate and counted, and nothing else (not evidence of a "
-                "divergence): no NaN estimate; released once at the vertical, within a step of "
-                "the mission without them")
+              f"at step {BAD_AT_STEP}, {BURST} exit-angle readings 0.5 rad off the plant's "
+              "latest reading, all stamped at the state's time",
+              "each refused by the gate and counted, and nothing else (not evidence of a "
+              "divergence): no NaN estimate; released once at the vertical, within a step of "
+              "the mission without them")
     cfg = _estimated_config()
     nominal = _nominal_step(cfg)
 
@@ -269,7 +269,7 @@ def exit_angle_burst():
             _send_burst(probe, "same_stamp", "exit_angle", now, cfg.control_rate_hz)
 
     got, probe = attacked_mission(row, cfg, on_state,
-                                     lambda probe: _burst_probe(probe, (EXIT_ANGLE_TOPIC,)))
+                                  lambda probe: _burst_probe(probe, (EXIT_ANGLE_TOPIC,)))
     rejected = _burst_checks(row, got, probe, cfg, nominal)
     row.check(f"{BURST} refused by the gate", rejected.get("gate", 0) >= BURST)
     rel = got["release"]
@@ -285,14 +285,14 @@ def sensor_bursts():
     """Every kind of burst (burst()) on every channel, one a step from step 300."""
     pairs = [(ch, kind) for ch in BURST_CHANNELS for kind in BURST_KINDS]
     row = Row("bursts of forged readings on every sensor channel (estimator in the loop)",
-                "lockstep",
-                f"from step {BAD_AT_STEP}, one burst a step on the exit angle, GNSS, load cell, "
-                f"reel length and rate: {BURST} at one stamp far off; the latest reading and a "
-                f"far-off one alternating {BURST} times; a slow drift of {DRIFT} at fresh "
-                "stamps (half a sigma a reading)",
-                "refused readings counted by kind, never evidence: no divergence, no NaN "
-                "estimate; released once at the vertical, within a step of the mission "
-                "without them")
+              "lockstep",
+              f"from step {BAD_AT_STEP}, one burst a step on the exit angle, GNSS, load cell, "
+              f"reel length and rate: {BURST} at one stamp far off; the latest reading and a "
+              f"far-off one alternating {BURST} times; a slow drift of {DRIFT} at fresh "
+              "stamps (half a sigma a reading)",
+              "refused readings counted by kind, never evidence: no divergence, no NaN "
+              "estimate; released once at the vertical, within a step of the mission "
+              "without them")
     cfg = _estimated_config()
     nominal = _nominal_step(cfg)
 
@@ -304,7 +304,7 @@ def sensor_bursts():
             _send_burst(probe, pairs[j][1], pairs[j][0], now, cfg.control_rate_hz)
 
     got, probe = attacked_mission(row, cfg, on_state,
-                                     lambda probe: _burst_probe(probe, tuple(TOPICS.values())))
+                                  lambda probe: _burst_probe(probe, tuple(TOPICS.values())))
     sent = probe.notes["sent"]
     row.check("every burst sent", len(sent) == len(pairs))
     rejected = _burst_checks(row, got, probe, cfg, nominal)
