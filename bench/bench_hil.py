@@ -207,8 +207,6 @@ def rows(quick: bool = False) -> list[list[str]]:
 
 
 if __name__ == "__main__":
-    head = ["case [unit]", "median", "goal", "baseline", "vs baseline", "goal met"]
-    table = rows(quick="--quick" in sys.argv)
-    print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
-    for r in table:
-        print("| " + " | ".join(r) + " |")
+    from run import markdown  # bench/run.py's table, this folder first on sys.path
+
+    print(markdown(rows(quick="--quick" in sys.argv)), end="")

@@ -19,6 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from tether_deployer.core.config import MissionConfig  # noqa: E402
 from tether_deployer.core.models import make_dynamics  # noqa: E402
+from tether_deployer.core.tables import markdown_table  # noqa: E402
 from tether_deployer.flight.simulate import simulate  # noqa: E402
 from tether_deployer.mission.swing import swing_law_rate_mps  # noqa: E402
 
@@ -63,11 +64,12 @@ def library_rows(repeat: int = 7) -> list[list[str]]:
     return rows
 
 
+#: The columns of every benchmark row (the bench_*.py modules' rows()).
+HEAD = ["case [unit]", "median", "goal", "baseline", "vs baseline", "goal met"]
+
+
 def markdown(rows: list[list[str]]) -> str:
-    head = ["case [unit]", "median", "goal", "baseline", "vs baseline", "goal met"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines) + "\n"
+    return markdown_table(HEAD, rows)
 
 
 def main() -> int:

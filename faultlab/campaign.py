@@ -34,6 +34,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from tether_deployer.core.config import MissionConfig
+from tether_deployer.core.tables import markdown_table
 
 from .montecarlo import MONTECARLO
 from .rows import REALTIME_SPEEDUP, SHORT, Probe, Row, short_config
@@ -1279,16 +1280,11 @@ SCENARIOS = IN_PROCESS + PROCESSES + MONTECARLO
 
 
 def table(rows: list[Row]) -> str:
-    def cell(text: str) -> str:
-        return str(text).replace("|", "\\|").replace("\n", " ")
-
-    lines = ["| # | fault | mode | injected | expected | outcome | result |",
-             "|---|---|---|---|---|---|---|"]
-    for i, r in enumerate(rows, 1):
-        result = "pass" if r.ok else "FAIL: " + "; ".join(r.failed())
-        lines.append(f"| {i} | {cell(r.name)} | {cell(r.mode)} | {cell(r.injected)} | "
-                     f"{cell(r.expected)} | {cell(r.outcome)} | {cell(result)} |")
-    return "\n".join(lines)
+    return markdown_table(
+        ["#", "fault", "mode", "injected", "expected", "outcome", "result"],
+        [[i, r.name, r.mode, r.injected, r.expected, r.outcome,
+          "pass" if r.ok else "FAIL: " + "; ".join(r.failed())] for i, r in enumerate(rows, 1)]
+    ).rstrip("\n")
 
 
 def report(rows: list[Row]) -> str:

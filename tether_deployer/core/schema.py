@@ -21,6 +21,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from . import tables
 from .constants import EARTH_RADIUS_M
 
 KINDS = ("float", "int", "str", "choice")
@@ -390,13 +391,11 @@ def _default_text(param: Param) -> str:
 
 def markdown_table() -> str:
     """The mission parameters as a markdown table (docs/interfaces.md)."""
-    rows = ["| parameter | type | unit | default | range | at run time | description |",
-            "|---|---|---|---|---|---|---|"]
-    for p in PARAMETERS:
-        rows.append(f"| `{p.name}` | {p.kind} | {p.unit or '-'} | {_default_text(p)} | "
-                    f"{p.range_text() or '-'} | {'read-only' if p.read_only else 'changeable'} "
-                    f"| {p.description} |")
-    return "\n".join(rows)
+    return tables.markdown_table(
+        ["parameter", "type", "unit", "default", "range", "at run time", "description"],
+        [[f"`{p.name}`", p.kind, p.unit or "-", _default_text(p), p.range_text() or "-",
+          "read-only" if p.read_only else "changeable", p.description] for p in PARAMETERS]
+    ).rstrip("\n")
 
 
 def table_in(text: str) -> str:

@@ -17,6 +17,7 @@ from ..core import averaging
 from ..core.config import MissionConfig
 from ..core.models import ReducedDynamics, paper_eq6_tension_n
 from ..core.perigee import free_libration_release
+from ..core.tables import markdown_table
 from ..flight.simulate import simulate
 
 CONTROLLED = MissionConfig()  # the defaults are the paper's controlled case (config/aslanov2015)
@@ -167,9 +168,8 @@ def build_table(runs: dict) -> list[dict]:
 
 
 def markdown(table: list[dict]) -> str:
-    lines = ["| quantity | paper | project | note |", "|---|---|---|---|"]
-    lines += [f"| {r['quantity']} | {r['paper']} | {r['project']} | {r['note']} |" for r in table]
-    return "\n".join(lines) + "\n"
+    return markdown_table(["quantity", "paper", "project", "note"],
+                          [[r["quantity"], r["paper"], r["project"], r["note"]] for r in table])
 
 
 def figures(runs: dict, out: Path) -> list[Path]:

@@ -17,6 +17,7 @@ from pathlib import Path
 from ..core.config import MissionConfig
 from ..core.config import load as load_config
 from ..core.schema import sensor_key as k
+from ..core.tables import markdown_table
 from ..flight.plant import run_sampled_mission
 from ..flight.simulate import simulate
 
@@ -89,27 +90,25 @@ def _cell(row: dict, key: str, fmt: str) -> str:
 def sensing_study(out: Path) -> tuple[str, dict]:
     grid, truth = sensor_grid()
     _plot(grid, out / "sensing.png")
-    lines = ["| input | relative GNSS | encoder | angle noise [deg] | alpha at release [deg] | "
-             "release time error [s] | amplitude error [deg] | dh error [km] |",
-             "|---|---|---|---|---|---|---|---|"]
-    for (source, gnss, encoder, noise), row in grid.items():
-        lines.append(f"| {source} | {'2 m, 0.1 Hz' if gnss else 'off'} | {encoder} | "
-                     f"{noise:g} | {_cell(row, 'alpha_deg', '.3f')} | "
-                     f"{_cell(row, 'time_error_s', '+.0f')} | "
-                     f"{_cell(row, 'amplitude_error_deg', '+.2f')} | "
-                     f"{_cell(row, 'delta_h_error_km', '+.2f')} |")
+    rows = [[source, "2 m, 0.1 Hz" if gnss else "off", encoder, f"{noise:g}",
+             _cell(row, "alpha_deg", ".3f"), _cell(row, "time_error_s", "+.0f"),
+             _cell(row, "amplitude_error_deg", "+.2f"), _cell(row, "delta_h_error_km", "+.2f")]
+            for (source, gnss, encoder, noise), row in grid.items()]
+    table = markdown_table(["input", "relative GNSS", "encoder", "angle noise [deg]",
+                            "alpha at release [deg]", "release time error [s]",
+                            "amplitude error [deg]", "dh error [km]"], rows)
     ecc = eccentric_rows()
-    lines2 = ["| case | status | orbits | amplitude at release [deg] | perigee altitude [km] | "
-              "entry flight-path angle [deg] |", "|---|---|---|---|---|---|"]
+    rows2 = []
     for name, s in ecc:
         r = s["release"] or {}
         entry = r.get("entry")
-        lines2.append(f"| {name} | {s['status']} | {s['orbits']:.2f} | "
-                      f"{r.get('amplitude_deg', math.nan):.1f} | "
-                      f"{r.get('perigee_altitude_m', math.nan) * KM:.1f} | "
-                      + (f"{math.degrees(entry['flight_path_angle_rad']):.2f}" if entry
-                         else "no entry (released below the entry interface)" if r else "-")
-                      + " |")
+        rows2.append([name, s["status"], f"{s['orbits']:.2f}",
+                      f"{r.get('amplitude_deg', math.nan):.1f}",
+                      f"{r.get('perigee_altitude_m', math.nan) * KM:.1f}",
+                      f"{math.degrees(entry['flight_path_angle_rad']):.2f}" if entry
+                      else "no entry (released below the entry interface)" if r else "-"])
+    table2 = markdown_table(["case", "status", "orbits", "amplitude at release [deg]",
+                             "perigee altitude [km]", "entry flight-path angle [deg]"], rows2)
     tr = truth["release"]
     text = ("## 6. Sensors and estimation; eccentric orbits\n\n"
             "Release accuracy against sensor quality (`sensing.png`): the sampled loop (full "
@@ -119,7 +118,7 @@ def sensing_study(out: Path) -> tuple[str, dict]:
             f"against the truth-fed loop (release at {tr['time_s']:.0f} s, alpha "
             f"{math.degrees(tr['alpha_rad']):.3f} deg: a 1 Hz sample after the crossing, "
             f"{tr['amplitude_deg']:.2f} deg, dh {tr['delta_h_two_body_m'] * KM:.2f} km).\n\n"
-            + "\n".join(lines) + "\n\n"
+            + table + "\n"
             "The raw readings fire on noise: the difference of two angle readings 1 s apart has "
             "a noise of sqrt(2) sigma per second, 2.5e-3 rad/s at 0.1 deg, above the peak "
             "libration rate, so the energy estimate crosses the target at once (study 4's "
@@ -129,7 +128,7 @@ def sensing_study(out: Path) -> tuple[str, dict]:
             "unobservable and stays in the angle).\n\n"
             "Eccentric orbits: the amplitude rule against the perigee rule (release_rule "
             "perigee, target -72 km, the circular mission's two-body perigee; the reel holds "
-            "at 80 deg at most).\n\n" + "\n".join(lines2) + "\n\n"
+            "at 80 deg at most).\n\n" + table2 + "\n"
             "On these orbits the first crossings already give the target perigee (the mother "
             "itself is low at perigee: 200 km at e = 0.01, 134 km at e = 0.02), so the perigee "
             "rule releases within half an orbit from the 40 deg libration, without pumping; at "

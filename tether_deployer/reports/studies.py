@@ -25,11 +25,11 @@ from scipy.optimize import brentq
 from ..core.config import MissionConfig, load
 from ..core.constants import EARTH_RADIUS_M
 from ..core.perigee import free_libration_release
+from ..core.tables import markdown_table as _table
 from ..flight.plant import run_sampled_mission
 from ..flight.simulate import simulate
 from .sensing import sensing_study
 from .study_beads import beads_study
-from .tables import markdown_table as _table
 
 BASE = MissionConfig()
 DH_TARGET_M = -330e3

@@ -17,8 +17,8 @@ import numpy as np
 from ..core import beads
 from ..core.config import MissionConfig
 from ..core.fidelity import dynamics_for
+from ..core.tables import markdown_table as _table
 from ..flight.simulate import simulate
-from .tables import markdown_table as _table
 
 BASE = MissionConfig()
 KM = 1e-3
