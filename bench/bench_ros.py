@@ -25,6 +25,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
 from tether_deployer.core.config import MissionConfig
+from tether_deployer.core.percentiles import percentile
 from tether_deployer.nodes.runner import run_mission
 from tether_deployer.nodes.runtime import make_executor, spin_until
 from tether_deployer_msgs.msg import ReelCommand, TetherState
@@ -268,11 +269,6 @@ def latency_probe(command: list[str], rate_hz: float = 100.0,
     return {"latencies": latencies, "intervals": intervals, "period": 1.0 / rate_hz}
 
 
-def _percentile(values: list[float], q: float) -> float:
-    v = sorted(values)
-    return v[int(q * (len(v) - 1))]
-
-
 def latency_runs(rate_hz: float = 100.0, duration_s: float = 8.0, rounds: int = 2,
                  suite: list[str] | None = None) -> dict[str, list[dict]]:
     """latency_probe of the bare answerer and of the suite's controller (realtime), alternated
@@ -306,7 +302,7 @@ def latency_stat(runs: list[dict], key: str, q: float) -> tuple[float, float, fl
     values = []
     for r in runs:
         data = r[key] if key == "latencies" else [abs(i - r["period"]) for i in r[key]]
-        values.append(1e3 * _percentile(data, q))
+        values.append(1e3 * float(percentile(data, 100.0 * q)))
     return statistics.median(values), min(values), max(values)
 
 

@@ -1,17 +1,22 @@
-"""One Markdown table writer (core/tables.py) for the repository: what it writes, and that no
-other module writes its own."""
+"""One Markdown table writer (core/tables.py) and one percentile rule (core/percentiles.py) for
+the repository: what they write, and that no other module writes its own."""
 
 import ast
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from tether_deployer.core.percentiles import METHOD, percentile
 from tether_deployer.core.tables import markdown_table
+from tether_deployer.montecarlo import summary
+from tether_deployer.nodes.reel_driver import percentiles_ms
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ("tether_deployer", "faultlab", "bench", "tools")
 WRITER = ROOT / "tether_deployer" / "core" / "tables.py"
+RULE = ROOT / "tether_deployer" / "core" / "percentiles.py"
 
 
 def _cells(line: str) -> list[str]:
@@ -70,3 +75,26 @@ def test_no_module_but_the_writer_writes_a_table_separator():
     found = [f"{path.relative_to(ROOT)}:{line}: {text!r}" for path in _modules()
              if path != WRITER for line, text in _strings(path) if separator.search(text)]
     assert not found, "\n".join(found)
+
+
+def test_no_module_but_the_rule_computes_a_percentile():
+    """numpy's percentile / quantile (nan- forms too) only in core/percentiles.py."""
+    call = re.compile(r"\b(np|numpy)\.(nan)?(percentile|quantile|median)\(")
+    found = [f"{path.relative_to(ROOT)}: {m.group(0)}" for path in _modules() if path != RULE
+             for m in call.finditer(path.read_text())]
+    assert not found, "\n".join(found)
+
+
+def test_the_driver_and_the_monte_carlo_summary_give_the_same_percentiles():
+    """The driver's latencies are interpolated like the summary's (numpy's linear method): the
+    median of four values is the mean of the middle two, p99 lies between the top two."""
+    values = [0.004, 0.001, 0.003, 0.002]
+    lat = percentiles_ms(values)
+    assert lat["n"] == 4 and lat["p50_ms"] == pytest.approx(2.5)
+    assert lat["p99_ms"] == pytest.approx(3.97) and lat["max_ms"] == pytest.approx(4.0)
+    stats = summary.percentiles(values)
+    assert stats["p50"] == pytest.approx(lat["p50_ms"] / 1e3)
+    assert stats["p99"] == pytest.approx(lat["p99_ms"] / 1e3)
+    assert METHOD == "linear"
+    assert percentile(values, 50.0) == np.percentile(values, 50.0, method="linear")
+    assert percentiles_ms([]) == {"n": 0, "p50_ms": None, "p99_ms": None, "max_ms": None}

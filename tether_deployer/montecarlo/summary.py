@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.percentiles import percentile
+
 PERCENTILES = (1.0, 5.0, 50.0, 95.0, 99.0)
 #: Reported with percentiles: the issue's five first, then the rest of the delivery.
 REPORTED = ("delta_h_m", "perigee_altitude_m", "entry_flight_path_angle_deg", "downrange_m",
@@ -54,7 +56,7 @@ def percentiles(values) -> dict:
         return {"count": 0}
     out = {"count": int(x.size), "mean": float(x.mean()), "std": float(x.std(ddof=1))
            if x.size > 1 else 0.0, "min": float(x.min()), "max": float(x.max())}
-    for p, v in zip(PERCENTILES, np.percentile(x, PERCENTILES).tolist(), strict=True):
+    for p, v in zip(PERCENTILES, percentile(x, PERCENTILES).tolist(), strict=True):
         out[f"p{p:g}"] = v
     return out
 

@@ -59,6 +59,7 @@ from std_msgs.msg import Float64MultiArray
 
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
+from ..core.percentiles import percentile
 from ..core.reel import MODE_HOLD, MODE_RATE, ReelLimits
 from ..core.reel_motor import MotorParams, ReelMotor
 from ..mission.commands import CommandGate, ReelWatchdog
@@ -157,13 +158,12 @@ def _check(values: dict) -> None:
 
 
 def percentiles_ms(values: list[float]) -> dict:
-    """n, p50, p99 and max of wall-time values [s], in ms (None when empty)."""
-    if not values:
+    """n, p50, p99 and max of wall-time values [s], in ms (None when empty); the percentiles
+    core.percentiles.percentile's."""
+    if not len(values):
         return {"n": 0, "p50_ms": None, "p99_ms": None, "max_ms": None}
-    v = sorted(values)
-    n = len(v)
-    return {"n": n, "p50_ms": 1e3 * v[round(0.50 * (n - 1))],
-            "p99_ms": 1e3 * v[round(0.99 * (n - 1))], "max_ms": 1e3 * v[-1]}
+    p50, p99, top = (1e3 * v for v in percentile(values, [50.0, 99.0, 100.0]).tolist())
+    return {"n": len(values), "p50_ms": p50, "p99_ms": p99, "max_ms": top}
 
 
 class ReelDriverNode(Node):
