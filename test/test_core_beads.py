@@ -220,3 +220,116 @@ def test_the_plant_steps_beads_and_publishes_its_3d_state():
     assert np.linalg.norm(force) == pytest.approx(tensions[-1], rel=1e-12)
     assert force @ pos <= 0.0  # toward the mother's side
     assert plant.orbit_radius_m == plant.y[6]
+
+
+def _straight_chain(dyn, y):
+    """The axial stiffness, damping and mass matrices of the straight chain of y, linearised
+    about its taut state: node i (after the mother, held fixed) between segments i and i + 1,
+    each a spring EA / L_i and dashpot C / L_i."""
+    rest = dyn.rest_lengths(y)
+    m = dyn.masses(y)
+    n = len(m)
+    k_seg, c_seg = dyn.stiffness_n / rest, dyn.damping_n_s / rest
+    stiff, damp = np.zeros((n, n)), np.zeros((n, n))
+    for i in range(n):  # segment i joins node i - 1 (the mother for i = 0) and node i
+        for mat, s in ((stiff, k_seg[i]), (damp, c_seg[i])):
+            mat[i, i] += s
+            if i:
+                mat[i - 1, i - 1] += s
+                mat[i, i - 1] -= s
+                mat[i - 1, i] -= s
+    return stiff, damp, np.diag(m)
+
+
+@pytest.mark.parametrize("segments", [2, 10, 20, 40])
+@pytest.mark.parametrize("reel_share", [0.5, 1.0, 1.99])
+def test_the_step_formula_bounds_the_chains_largest_eigenvalue(segments, reel_share):
+    """fastest_modes' omega = 2 sqrt(EA sum(1/L) / m) and rate = 2 C sum(1/L) / m at the worst
+    node against numpy's eigenvalues of M^-1 K and M^-1 C of the straight chain: never below
+    (RK4 stays stable) and at most 2x above (one light node between the mother and the heavy
+    capsule, N = 2: measured 1.80 to 2.00); on a chain of 10 or more segments omega is
+    sqrt(2) above to 2 % (measured 1.415 to 1.439) and the rate exact to 4 % (1.002 to
+    1.035): the steps are not needlessly short."""
+    dyn = _beads(tether_segments=segments)
+    ls = dyn.segment_length_m
+    y = np.array(dyn.initial_state(0.0, 0.0, 0.0, (segments - 1) * ls + reel_share * ls))
+    stiff, damp, mass = _straight_chain(dyn, y)
+    omega_exact = math.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(mass, stiff)).real))
+    rate_exact = np.max(np.linalg.eigvals(np.linalg.solve(mass, damp)).real)
+    rate, omega = dyn.fastest_modes(y)
+    assert 1.0 <= omega / omega_exact <= 2.0 + 1e-9, (omega, omega_exact)
+    assert 1.0 <= rate / rate_exact <= 2.0 + 1e-9, (rate, rate_exact)
+    if segments >= 10:
+        assert omega / omega_exact == pytest.approx(math.sqrt(2.0), rel=0.02)
+        assert rate / rate_exact == pytest.approx(1.0, rel=0.04)
+    assert dyn.rk4_substep_s(y) == pytest.approx(0.8 * min(2.785 / rate, 2.828 / omega),
+                                                 rel=1e-15)
+
+
+def test_a_near_massless_beads_tether_is_refused_at_once_naming_its_keys():
+    """Issue 25: 1e-9 kg/m on 10 segments ran for 11 minutes without output (an RK4 step of
+    ~3e-7 s). Now one line naming the keys that make it stiff and the estimate, exit 2, in
+    seconds (the old code did not end within the timeout)."""
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    start = time.monotonic()
+    run = subprocess.run([sys.executable, "-m", "tether_deployer", "simulate", "--config",
+                          "config/aslanov2015.yaml", "--set", "model=beads", "--set",
+                          "tether_segments=10", "--set", "tether_linear_density_kg_m=1e-9"],
+                         capture_output=True, text=True, timeout=60,
+                         cwd=Path(__file__).resolve().parent.parent)
+    elapsed = time.monotonic() - start
+    lines = run.stderr.strip().splitlines()
+    assert run.returncode == 2 and len(lines) == 1, run.stderr
+    for key in ("tether_linear_density_kg_m 1e-09", "tether_segments 10",
+                "tether_stiffness_n 19635", "beads_wall_budget_s 600 s", " min,"):
+        assert key in lines[0], lines[0]
+    assert elapsed < (15.0 if _loaded() else 5.0), elapsed  # measured 2.3 to 2.7 s at load 3
+
+
+def _loaded() -> bool:
+    """The machine busier than its cores (the 5 s of the issue are then given 10 more)."""
+    import os
+
+    return os.getloadavg()[0] > (os.cpu_count() or 1)
+
+
+def test_a_budget_too_small_refuses_a_normal_beads_run():
+    with pytest.raises(ValueError, match=r"tether_segments 4, .* more than "
+                                         r"beads_wall_budget_s 0.001 s"):
+        simulate(MissionConfig(model="beads", tether_segments=4, beads_wall_budget_s=1e-3))
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "nan", "1e7"])
+def test_a_bad_budget_is_refused_by_name(capsys, value):
+    from test_cli import one_line_error
+
+    line = one_line_error(capsys, ["simulate", "--config", "config/aslanov2015.yaml", "--set",
+                                   "model=beads", "--set", f"beads_wall_budget_s={value}"])
+    assert ("beads_wall_budget_s: must be in (0, 1e6] s, got " in line
+            or "beads_wall_budget_s: must be finite, got nan" in line), line
+
+
+def test_a_long_beads_run_moves_the_progress_bar(monkeypatch):
+    """simulate enters progress(time limit) for a beads run estimated longer than
+    PROGRESS_AFTER_S (here 0) and moves it by simulated time to the release."""
+    from contextlib import contextmanager
+
+    from tether_deployer.flight import simulate as flight
+
+    monkeypatch.setattr(flight, "PROGRESS_AFTER_S", 0.0)
+    seen, totals = [], []
+
+    @contextmanager
+    def progress(total_s):
+        totals.append(total_s)
+        yield seen.append
+
+    cfg = MissionConfig(model="beads", tether_segments=4)
+    result = flight.simulate(cfg, progress=progress)
+    assert totals == [cfg.time_limit_orbits * cfg.orbit.period_s]
+    assert len(seen) > 1000 and seen == sorted(seen)
+    assert seen[-1] == pytest.approx(result.release["time_s"], abs=1.0)

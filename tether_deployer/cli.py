@@ -178,7 +178,7 @@ def run_simulate(cfg, name: str, command: str = "simulate"):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            result = simulate(cfg)
+            result = simulate(cfg, progress=lambda total_s: progress_bar(total_s, command))
         except RuntimeError as exc:
             said = [" ".join(str(w.message).split()).rstrip(".") for w in caught]
             why = f" ({'; '.join(dict.fromkeys(said))})" if said else ""

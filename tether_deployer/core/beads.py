@@ -45,6 +45,7 @@ length(y) is the capsule's distance l from the mother.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -64,6 +65,10 @@ observers: list = []
 #: RK4's stability limit on the negative real axis is 2.785 (on the imaginary axis 2.828):
 #: the fixed steps are kept to this share of it, on the fastest mode's estimate (rk4_substeps)
 STABILITY_MARGIN = 0.8
+
+#: RK4 substeps timed at the start of a beads run to estimate its wall time (substep_cost_s):
+#: about 1 ms at the default N = 20 (4.5 us a substep, 20 nodes, measured 2026-12-18)
+CALIBRATION_SUBSTEPS = 200
 
 FIXED = 11  # the state's fixed part: theta .. beta_dot
 INSERT_AT = 2.0  # l1 / ls at which a node is inserted
@@ -249,12 +254,19 @@ class BeadsDynamics(ElasticStateAccessors):
         return out
 
     # -- fixed-step integration (simulate's and the plant's) ---------------------------------
-    def rk4_substeps(self, y, h: float) -> int:
-        """RK4 steps for an interval h: the Kelvin-Voigt damping's fastest (overdamped) mode
-        has the rate ~ 2 (c_a + c_b) / m at a node between segments of damping c = C / L, the
-        elastic mode's frequency ~ 2 sqrt((k_a + k_b) / m), k = EA / L; the shortest segment
-        (the reel's, down to ls / 2) and the lightest node set them. Checked against the
-        Jacobian's eigenvalues in test_core_beads."""
+    def fastest_modes(self, y) -> tuple[float, float]:
+        """(rate [1/s], omega [rad/s]): upper bounds of the chain's fastest overdamped and
+        elastic modes, which set the RK4 step (rk4_substep_s). At a node of mass m between
+        segments of stiffness k = EA / L and damping c = C / L,
+
+            omega = 2 sqrt((k_a + k_b) / m),    rate = 2 (c_a + c_b) / m,
+
+        taken at the worst node (the largest (1 / L_a + 1 / L_b) / m: the first node, next to
+        the reel's segment of ls / 2 to 2 ls, an inner node, or the capsule). On a straight
+        chain's inner node (k_seg = EA N / L, m_node = rho L / N) omega = 2 sqrt(2 k_seg /
+        m_node), sqrt(2) above the uniform chain's largest 2 sqrt(k_seg / m_node); the rate is
+        Gershgorin's bound on M^-1 C. Both are 1 to 2 times the straight chain's eigenvalues
+        of M^-1 K (its square root) and M^-1 C (test_core_beads, with numpy's eigvals)."""
         k = node_count(len(y))
         ls, rho = self.segment_length_m, self.rho
         l1 = y[5] - k * ls
@@ -264,28 +276,53 @@ class BeadsDynamics(ElasticStateAccessors):
                         1.0 / ls / (self.capsule_mass_kg + 0.5 * rho * ls))
         else:
             worst = 1.0 / l1 / (self.capsule_mass_kg + 0.5 * rho * l1)
-        rate = 2.0 * self.damping_n_s * worst
-        omega = 2.0 * math.sqrt(self.stiffness_n * worst)
-        h_max = STABILITY_MARGIN * min(2.785 / rate if rate > 0.0 else math.inf, 2.828 / omega)
-        return max(1, math.ceil(h / h_max))
+        return 2.0 * self.damping_n_s * worst, 2.0 * math.sqrt(self.stiffness_n * worst)
+
+    def rk4_substep_s(self, y) -> float:
+        """The longest RK4 step: STABILITY_MARGIN x min(2.785 / rate, 2.828 / omega), RK4's
+        stability limits on the negative real and the imaginary axis (fastest_modes)."""
+        rate, omega = self.fastest_modes(y)
+        return STABILITY_MARGIN * min(2.785 / rate if rate > 0.0 else math.inf, 2.828 / omega)
+
+    def rk4_substeps(self, y, h: float) -> int:
+        """RK4 steps for an interval h, each at most rk4_substep_s. Checked against the
+        Jacobian's eigenvalues in test_core_beads."""
+        return max(1, math.ceil(h / self.rk4_substep_s(y)))
+
+    def _kernel_args(self):
+        return (self.segment_length_m, self.rho, self.stiffness_n, self.damping_n_s,
+                self.capsule_mass_kg, self._mu, self._j2k, self._inv_mm)
+
+    def _rk4(self, y, reel_rate: float, h: float, n: int):
+        """n classical RK4 steps of h / n (the compiled kernel; the numpy form without numba)."""
+        if beads_advance is not None:
+            return beads_advance(y, float(reel_rate), float(h), n, *self._kernel_args())
+        dt = h / n
+        for _ in range(n):
+            k1 = self.derivatives_numpy(y, reel_rate)
+            k2 = self.derivatives_numpy(y + 0.5 * dt * k1, reel_rate)
+            k3 = self.derivatives_numpy(y + 0.5 * dt * k2, reel_rate)
+            k4 = self.derivatives_numpy(y + dt * k3, reel_rate)
+            y = y + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+        return y
+
+    def substep_cost_s(self, y, substeps: int = CALIBRATION_SUBSTEPS) -> float:
+        """Wall seconds per RK4 substep at the state y, measured on this machine: the best of
+        three runs of `substeps` substeps of rk4_substep_s (after one to load the kernel)."""
+        y = np.asarray(y, float)
+        h = self.rk4_substep_s(y)
+        self._rk4(y, 0.0, h, 1)
+        best = math.inf
+        for _ in range(3):
+            start = time.perf_counter()
+            self._rk4(y, 0.0, substeps * h, substeps)
+            best = min(best, time.perf_counter() - start)
+        return best / substeps
 
     def advance(self, y, reel_rate: float, h: float):
         """The state after h at a constant reel rate (RK4 in rk4_substeps steps), remeshed if
         the reel segment passed a set length on the way."""
-        y = np.asarray(y, float)
-        n = self.rk4_substeps(y, h)
-        args = (self.segment_length_m, self.rho, self.stiffness_n, self.damping_n_s,
-                self.capsule_mass_kg, self._mu, self._j2k, self._inv_mm)
-        if beads_advance is not None:
-            y = beads_advance(y, float(reel_rate), float(h), n, *args)
-        else:
-            dt = h / n
-            for _ in range(n):
-                k1 = self.derivatives_numpy(y, reel_rate)
-                k2 = self.derivatives_numpy(y + 0.5 * dt * k1, reel_rate)
-                k3 = self.derivatives_numpy(y + 0.5 * dt * k2, reel_rate)
-                k4 = self.derivatives_numpy(y + dt * k3, reel_rate)
-                y = y + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+        y = self._rk4(np.asarray(y, float), reel_rate, h, self.rk4_substeps(y, h))
         for observe in observers:
             observe(y)
         if not np.all(np.isfinite(y)):

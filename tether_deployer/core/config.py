@@ -134,6 +134,7 @@ class MissionConfig:
     mother_mass_kg: float = 0.0  # exact gravity: 0 = infinitely heavy
     tether_segments: int = 20  # beads: N at initial_length_m
     tether_linear_density_kg_m: float = 1.9e-4  # beads: 0.5 mm Dyneema
+    beads_wall_budget_s: float = 600.0  # beads: simulate refuses a run estimated longer
     initial_out_of_plane_deg: float = 0.0  # beads
     initial_out_of_plane_rate_deg_s: float = 0.0  # beads
 

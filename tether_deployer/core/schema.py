@@ -334,6 +334,9 @@ PARAMETERS += (
             "removed at the reel as it pays out or reels in)"),
     _number("tether_linear_density_kg_m", _F, "kg/m", 1.9e-4, "[0, 0.1]", True,
             "beads: tether mass per unit length (0.5 mm Dyneema: 1.96e-7 m^2 x 970 kg/m^3)"),
+    _number("beads_wall_budget_s", _F, "s", 600.0, "(0, 1e6]", True,
+            "beads: longest wall time simulate may take: a run estimated longer (its RK4 step "
+            "follows the tether's fastest mode) is refused before it starts"),
     _number("initial_out_of_plane_deg", _F, "deg", 0.0, "[-45, 45]", True,
             "beads: initial angle of the tether out of the orbit plane"),
     _number("initial_out_of_plane_rate_deg_s", _F, "deg/s", 0.0, "[-0.5, 0.5]", True,

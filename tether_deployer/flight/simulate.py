@@ -16,6 +16,7 @@ Integrators (see docs/derivation.md):
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 
@@ -24,6 +25,7 @@ from scipy.integrate import ode
 from scipy.optimize import brentq, minimize_scalar
 
 from ..core.averaging import amplitude_estimate_rad, amplitude_x
+from ..core.beads import node_count
 from ..core.config import MissionConfig
 from ..core.deployment import (
     brake_stage_force_n,
@@ -47,6 +49,8 @@ OUTPUT_INTERVAL_S = 20.0  # grid of the full model's samples: 1/150 of a librati
 # core.beads: fixed steps of the dynamics' own RK4 (dyn.advance), the reel rate held over each
 # (a zero-order hold, as the plant's control period holds it); 1/6000 of a libration
 FIXED_STEP_S = 0.5
+#: a beads run estimated longer than this gets a progress bar (simulate's progress)
+PROGRESS_AFTER_S = 5.0
 
 STATUS_RELEASED = "released"
 STATUS_TIME_LIMIT = "time_limit"
@@ -350,8 +354,50 @@ class _Stepper:
         return solver.y.copy()
 
 
+def _start_state(cfg: MissionConfig, dyn):
+    if cfg.deployment != "none":  # ejected onto the local vertical, at rest in the frame
+        return dyn.initial_state(cfg.initial_true_anomaly_rad, 0.0, 0.0, cfg.deploy_start_length_m)
+    return dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0,
+                             cfg.initial_length_m)
+
+
+def beads_wall_estimate_s(cfg: MissionConfig, dyn=None, y0=None) -> float:
+    """The wall time [s] a beads run of cfg would take to its time limit, estimated before it
+    starts; 0 for the other models. Refused (ValueError naming the keys that make the tether
+    stiff) above beads_wall_budget_s.
+
+    The estimate: (time limit / FIXED_STEP_S) x substeps per step (core.beads rk4_substeps: the
+    RK4 substep dt = 0.8 min(2.785 / rate, 2.828 / omega), omega = 2 sqrt(EA sum(1/L) / m)
+    and rate = 2 C sum(1/L) / m at the lightest node: BeadsDynamics.fastest_modes) x the
+    substep's cost timed at the start state (substep_cost_s) x N / (nodes at the start) (a
+    deployment adds nodes). At the start state's mesh: as the reel's segment goes from ls / 2
+    to 2 ls the substeps vary up to 2x; a mission that releases stops earlier."""
+    if dyn is None:
+        dyn = dynamics_for(cfg, cfg.model)
+    if not hasattr(dyn, "advance"):
+        return 0.0
+    y0 = np.asarray(_start_state(cfg, dyn) if y0 is None else y0, float)
+    t_end = cfg.time_limit_orbits * cfg.orbit.period_s
+    steps = math.ceil(t_end / FIXED_STEP_S) * dyn.rk4_substeps(y0, FIXED_STEP_S)
+    nodes = node_count(len(y0)) + 1
+    estimate = steps * dyn.substep_cost_s(y0) * max(1.0, cfg.tether_segments / nodes)
+    if estimate > cfg.beads_wall_budget_s:
+        rate, omega = dyn.fastest_modes(y0)
+        raise ValueError(
+            f"tether_linear_density_kg_m {cfg.tether_linear_density_kg_m:g}, tether_segments "
+            f"{cfg.tether_segments}, tether_stiffness_n {cfg.tether_stiffness_n:g}, "
+            f"tether_damping_n_s {cfg.tether_damping_n_s:g}: the beads tether is too stiff for "
+            f"its node masses: its fastest mode (omega = 2 sqrt(EA sum(1/L) / m) = {omega:.4g} "
+            f"rad/s, damping rate 2 C sum(1/L) / m = {rate:.4g} 1/s) sets an RK4 step of "
+            f"{dyn.rk4_substep_s(y0):.3g} s, {steps:.3g} steps to the time limit, estimated "
+            f"{estimate / 60.0:.3g} min, more than beads_wall_budget_s "
+            f"{cfg.beads_wall_budget_s:g} s (heavier nodes, fewer segments or a softer or less "
+            f"damped tether; or a larger budget)")
+    return estimate
+
+
 def simulate(cfg: MissionConfig, model: str | None = None,
-             output_interval_s: float = OUTPUT_INTERVAL_S) -> MissionResult:
+             output_interval_s: float = OUTPUT_INTERVAL_S, progress=None) -> MissionResult:
     """Run the mission of cfg until release, over-the-top, a reel limit or the time limit.
 
     output_interval_s: the full model's sample grid (the reduced model samples every step).
@@ -360,6 +406,10 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     The summary's tension range and slack episodes hardly depend on it: they come from the
     trajectory between the samples (_TensionTrack: DOP853's every step; LSODA sampled at most
     2 s apart, finer where it matters).
+
+    progress(total_s): a context manager yielding to(t) or None (cli.progress_bar), entered for
+    a beads run estimated longer than PROGRESS_AFTER_S (beads_wall_estimate_s, which refuses
+    one over its budget before it starts).
     """
     model = model or cfg.model
     orbit = cfg.orbit
@@ -498,11 +548,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     if hasattr(dyn, "remesh"):  # core.beads: a node inserted or removed at the reel
         events.append(("remesh", dyn.g_remesh))
 
-    if deploying:  # ejected onto the local vertical, at rest in the frame
-        y0 = dyn.initial_state(cfg.initial_true_anomaly_rad, 0.0, 0.0, cfg.deploy_start_length_m)
-    else:
-        y0 = dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0,
-                               cfg.initial_length_m)
+    y0 = _start_state(cfg, dyn)
     t_now, y_now = 0.0, np.asarray(y0, float)
     sample(t_now, y_now)
     if not deploying and amplitude(y_now) >= target - 1e-9:  # at the target: armed at once
@@ -512,11 +558,21 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         phase["armed"] = True
     method = "dop853" if model == "reduced" else "lsoda"
     advance = None
+    bar = contextlib.ExitStack()  # a long beads run's progress bar
     if hasattr(dyn, "advance"):  # core.beads: its own fixed-step RK4 (FIXED_STEP_S)
         method = "fixed"
+        estimate_s = beads_wall_estimate_s(cfg, dyn, y_now)
+        to = (bar.enter_context(progress(t_end))
+              if progress is not None and estimate_s > PROGRESS_AFTER_S else None)
+
+        shown = [0.0]  # the bar only moves forward (an event's refinement steps again)
 
         def advance(t, y, h):
-            return dyn.advance(y, reel_rate(t, y), h)
+            y = dyn.advance(y, reel_rate(t, y), h)
+            if to is not None and t + h > shown[0]:
+                shown[0] = t + h
+                to(t + h)
+            return y
 
     def tension_at(t, y) -> float:
         rate = reel_rate(t, y)
@@ -603,6 +659,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
             outcome["status"] = STATUS_REEL_LIMIT
         break
 
+    bar.close()
     return _result(cfg, dyn, samples, turning_points, outcome, amplitude, track)
 
 
