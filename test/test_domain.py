@@ -107,3 +107,27 @@ def test_a_bad_ros_domain_id_is_one_line_and_exit_2(monkeypatch, capsys, command
     assert cli.main([command, "--set", "model=reduced", "--set", "time_limit_orbits=0.01"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "ROS_DOMAIN_ID" in err and repr(value) in err, err
+
+
+def test_two_runs_on_one_host_never_take_the_same_free_domain(monkeypatch):
+    """free_domain leases its domain host-wide: a domain another process holds is passed over
+    even though no node is on it yet (both runs listening at the same moment found it empty
+    and ran on it together: two controllers for each plant, both missions stalled)."""
+    from tether_deployer.nodes import runner
+
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         "import random, sys, time\n"
+         "random.randint = lambda a, b: 150\n"
+         "from tether_deployer.nodes.runner import free_domain\n"
+         "print(free_domain(), flush=True)\n"
+         "time.sleep(30)\n"],
+        stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        assert holder.stdout.readline().strip() == "150"  # it holds 150 now, no node on it
+        picks = iter([150, 150, 151])
+        monkeypatch.setattr(runner.random, "randint", lambda a, b: next(picks))
+        assert runner.free_domain() == 151
+    finally:
+        holder.kill()
+        holder.wait()

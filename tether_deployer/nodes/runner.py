@@ -285,13 +285,48 @@ def discovery_range(discovery: dict) -> str:
     return "default"
 
 
+LEASES_KEPT = 8  # domain leases one process holds at most (its newest runs')
+_leases: list = []  # the open lock files of this process's domain leases, oldest first
+
+
+def _lease(domain: int) -> bool:
+    """Take a host-wide lease on domain (an exclusive lock on a file named after it, held by
+    this process until it has taken LEASES_KEPT newer ones, or exits); False if another
+    process holds it. Two runs that listen for nodes on a domain at the same moment both find
+    it empty and then run on it together (seen with two test workers: each plant had two
+    controllers, and both missions stalled); the lock tells them apart before any node
+    starts. If the lock folder cannot be used, True (the listening check alone)."""
+    import fcntl
+    import tempfile
+
+    folder = os.path.join(tempfile.gettempdir(), "tether_deployer-domains")
+    try:
+        os.makedirs(folder, mode=0o1777, exist_ok=True)
+        f = open(os.path.join(folder, f"{domain}.lock"), "a")  # noqa: SIM115 - held open
+    except OSError:
+        return True
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        return False
+    _leases.append(f)
+    while len(_leases) > LEASES_KEPT:
+        _leases.pop(0).close()  # closing the file releases its lock
+    return True
+
+
 def free_domain(tries: int = 10, listen_s: float = 0.3) -> int:
-    """A random DDS domain in DOMAIN_RANGE on which no other node is seen (within listen_s):
-    other runs on this host (tests, helpers) pick from the same range."""
+    """A random DDS domain in DOMAIN_RANGE that no other run on this host holds (_lease) and
+    on which no other node is seen (within listen_s): other runs on this host (tests, helpers)
+    pick from the same range."""
     from rclpy.node import Node
 
     domain = random.randint(*DOMAIN_RANGE)
     for _ in range(tries):
+        if not _lease(domain):
+            domain = random.randint(*DOMAIN_RANGE)
+            continue
         context = Context()
         rclpy.init(context=context, domain_id=domain)
         try:
