@@ -125,9 +125,10 @@ def test_two_runs_on_one_host_never_take_the_same_free_domain(monkeypatch):
         stdout=subprocess.PIPE, text=True, cwd=ROOT)
     try:
         assert holder.stdout.readline().strip() == "150"  # it holds 150 now, no node on it
-        picks = iter([150, 150, 151])
-        monkeypatch.setattr(runner.random, "randint", lambda a, b: next(picks))
-        assert runner.free_domain() == 151
+        picks, randint = iter([150, 150]), runner.random.randint  # 150 twice, then any other
+        monkeypatch.setattr(runner.random, "randint", lambda a, b: next(picks, None)
+                            or randint(a, b))
+        assert runner.free_domain() != 150
     finally:
         holder.kill()
         holder.wait()
