@@ -120,19 +120,22 @@ class Estimate:
     diverged: bool
 
 
-def propagate(orbit: KeplerOrbit, t: float, x: np.ndarray, p: np.ndarray | None,
-              theta: float, reel: tuple[float, float, float], t_to: float, q
-              ) -> tuple[np.ndarray, np.ndarray | None, float]:
+def propagate(orbit: KeplerOrbit, t: float, x, p, theta: float,
+              reel: tuple[float, float, float], t_to: float, q) -> tuple[list, list | None, float]:
     """(x, P, theta) advanced from t to t_to with the reel (length, rate, acceleration) at t
     moving at a constant acceleration.
 
     The mean by RK4 on (theta, alpha, alpha_dot) in steps of at most STEP_MAX_S, the covariance
-    by the transition of the linearized dynamics over each step (second order) plus q(h, x, l)."""
-    x = x.copy()
+    by the transition of the linearized dynamics over each step (second order) plus
+    q(h, theta_dot, x, l) -> (Q00, Q01, Q11, Q22). In plain floats (three states: numpy's call
+    overhead is many times the arithmetic): x a sequence of 3, P 3 rows of 3 (or None: the mean
+    only); returned as lists."""
+    a0, r0, bias = (float(v) for v in x)
+    if p is not None:
+        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = ((float(v) for v in row) for row in p)
+    length, length_rate, accel = reel
     while t_to - t > 1e-12:
         h = min(STEP_MAX_S, t_to - t)
-
-        length, length_rate, accel = reel
 
         def f(th, a, r, tau, length=length, length_rate=length_rate, accel=accel):
             acc, theta_dot, _ = libration_acceleration(
@@ -140,7 +143,6 @@ def propagate(orbit: KeplerOrbit, t: float, x: np.ndarray, p: np.ndarray | None,
                 length_rate + accel * tau)
             return theta_dot, r, acc
 
-        a0, r0 = x[0], x[1]
         k1 = f(theta, a0, r0, 0.0)
         k2 = f(theta + 0.5 * h * k1[0], a0 + 0.5 * h * k1[1], r0 + 0.5 * h * k1[2], 0.5 * h)
         k3 = f(theta + 0.5 * h * k2[0], a0 + 0.5 * h * k2[1], r0 + 0.5 * h * k2[2], 0.5 * h)
@@ -148,17 +150,34 @@ def propagate(orbit: KeplerOrbit, t: float, x: np.ndarray, p: np.ndarray | None,
         if p is not None:
             r = orbit.radius_m(theta)
             n2 = orbit.mu_m3_s2 / r**3
-            a = np.array([[0.0, 1.0, 0.0],
-                          [-NU2 * n2 * math.cos(2.0 * a0), -2.0 * length_rate / length, 0.0],
-                          [0.0, 0.0, 0.0]])
-            phi = np.eye(3) + a * h + a @ a * (0.5 * h * h)
-            p = phi @ p @ phi.T + q(h, k1[0], x, length)
+            # A = [[0, 1, 0], [c, d, 0], [0, 0, 0]]; Phi = I + A h + A^2 h^2 / 2, and
+            # A^2 = [[c, d, 0], [d c, c + d^2, 0], [0, 0, 0]]
+            c = -NU2 * n2 * math.cos(2.0 * a0)
+            d = -2.0 * length_rate / length
+            hh = 0.5 * h * h
+            f00, f01 = 1.0 + c * hh, h + d * hh
+            f10, f11 = c * h + d * c * hh, 1.0 + d * h + (c + d * d) * hh
+            q00, q01, q11, q22 = q(h, k1[0], (a0, r0, bias), length)
+            m00, m01, m02 = f00 * p00 + f01 * p10, f00 * p01 + f01 * p11, f00 * p02 + f01 * p12
+            m10, m11, m12 = f10 * p00 + f11 * p10, f10 * p01 + f11 * p11, f10 * p02 + f11 * p12
+            p00, p01 = m00 * f00 + m01 * f01 + q00, m00 * f10 + m01 * f11 + q01
+            p10, p11 = m10 * f00 + m11 * f01 + q01, m10 * f10 + m11 * f11 + q11
+            p20, p21 = p20 * f00 + p21 * f01, p20 * f10 + p21 * f11
+            p02, p12, p22 = m02, m12, p22 + q22
         theta += h / 6.0 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-        x[0] = a0 + h / 6.0 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-        x[1] = r0 + h / 6.0 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-        reel = (length + (length_rate + 0.5 * accel * h) * h, length_rate + accel * h, accel)
+        a0, r0 = (a0 + h / 6.0 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+                  r0 + h / 6.0 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]))
+        length, length_rate = (length + (length_rate + 0.5 * accel * h) * h,
+                               length_rate + accel * h)
         t += h
-    return x, p, theta
+    p_out = None if p is None else [[p00, p01, p02], [p10, p11, p12], [p20, p21, p22]]
+    return [a0, r0, bias], p_out, theta
+
+
+def _sandwich(a: list, p: list) -> list:
+    """A P A^T of 3 x 3 rows (plain floats)."""
+    ap = [[sum(a[i][k] * p[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    return [[sum(ap[i][k] * a[j][k] for k in range(3)) for j in range(3)] for i in range(3)]
 
 
 class LibrationEKF:
@@ -222,7 +241,8 @@ class LibrationEKF:
         return False
 
     # -- fusion ----------------------------------------------------------------------------
-    def _q(self, h: float, theta_dot: float, x: np.ndarray, length: float) -> np.ndarray:
+    def _q(self, h: float, theta_dot: float, x, length: float) -> tuple[float, ...]:
+        """The process noise over h: (Q00, Q01, Q11, Q22) (Q02 = Q12 = 0)."""
         q = self.s.accel_noise
         # The input is the line through the length readings (reel_at). A reading's noise n_k
         # offsets alpha_dot by k n_k, k = 2 (alpha_dot + theta_dot) / l, until the next reading
@@ -233,19 +253,20 @@ class LibrationEKF:
         walk_alpha = kick * kick * self.s.length_sigma_m**2 * self.s.input_period_s * h
         g2 = kick * kick * self.s.length_walk_m_per_sqrt_s**2 * h
         w = self.s.angle.bias_walk
-        return np.array([[q * h**3 / 3.0 + walk_alpha, q * h * h / 2.0, 0.0],
-                         [q * h * h / 2.0, q * h + g2, 0.0],
-                         [0.0, 0.0, w * w * h]])
+        return q * h**3 / 3.0 + walk_alpha, q * h * h / 2.0, q * h + g2, w * w * h
 
     def _predict_to(self, t_to: float) -> None:
         if self.x is None or not self.lengths:
             return
+        if not t_to > self.t + 1e-12:
+            return
+        x, p = self.x, self.p.tolist()
         while t_to > self.t + 1e-12:
             t_next = self._next_break(self.t, t_to)
-            self.x, self.p, self.theta = propagate(self.orbit, self.t, self.x, self.p,
-                                                   self.theta, self.reel_at(self.t), t_next,
-                                                   self._q)
+            x, p, self.theta = propagate(self.orbit, self.t, x, p, self.theta,
+                                         self.reel_at(self.t), t_next, self._q)
             self.t = t_next
+        self.x, self.p = np.array(x), np.array(p)
 
     def advance(self, now_s: float, theta_now: float) -> None:
         """Fuse the buffered readings stamped up to now - fusion_delay_s, in stamp order."""
@@ -279,14 +300,14 @@ class LibrationEKF:
                 if self.evidence_s is not None:
                     self.evidence_s = max(self.evidence_s, m.stamp_s)  # none expected
                 return
-            z, h, sigma = m.value, np.array([1.0, 0.0, 1.0]), m.sigma
+            z, h, sigma = m.value, (1.0, 0.0, 1.0), m.sigma
         else:  # gnss
             x, y = m.value
             dist = math.hypot(x, y)
             if dist <= 0.0:
                 self._refuse("not_finite", m)
                 return
-            z, h, sigma = math.atan2(-y, -x), np.array([1.0, 0.0, 0.0]), m.sigma / dist
+            z, h, sigma = math.atan2(-y, -x), (1.0, 0.0, 0.0), m.sigma / dist
         if self.x is None:
             self._initialize(m, z, sigma, theta_now)
             return
@@ -341,10 +362,12 @@ class LibrationEKF:
             self.run[m.channel] = 1
             self._recovered_if_run_done()
 
-    def _update(self, m: Measurement, z: float, h: np.ndarray, sigma: float) -> None:
-        innovation = z - float(h @ self.x)
-        ph = self.p @ h
-        s = float(h @ ph) + max(sigma, 1e-12) ** 2
+    def _update(self, m: Measurement, z: float, h: tuple[float, float, float],
+                sigma: float) -> None:
+        x, p = self.x.tolist(), self.p.tolist()
+        innovation = z - (h[0] * x[0] + h[1] * x[1] + h[2] * x[2])
+        ph = [row[0] * h[0] + row[1] * h[1] + row[2] * h[2] for row in p]
+        s = (h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2]) + max(sigma, 1e-12) ** 2
         nis = innovation * innovation / s
         if nis > self.s.gate_nis:
             if self.diverged:  # re-initialising: it breaks the run; a new start from it
@@ -354,10 +377,13 @@ class LibrationEKF:
                 return
             self._refuse("gate", m)  # counted, and nothing else: not evidence
             return
-        k = ph / s
-        self.x = self.x + k * innovation
-        ikh = np.eye(3) - np.outer(k, h)  # Joseph form: stays symmetric and positive
-        self.p = ikh @ self.p @ ikh.T + np.outer(k, k) * max(sigma, 1e-12) ** 2
+        k = [v / s for v in ph]
+        self.x = np.array([xi + ki * innovation for xi, ki in zip(x, k, strict=True)])
+        # Joseph form: stays symmetric and positive
+        ikh = [[(1.0 if i == j else 0.0) - k[i] * h[j] for j in range(3)] for i in range(3)]
+        r = max(sigma, 1e-12) ** 2
+        self.p = np.array([[v + k[i] * k[j] * r for j, v in enumerate(row)]
+                           for i, row in enumerate(_sandwich(ikh, p))])
         self.accepted += 1
         self.nis.append(nis)
         self.taken[m.channel] = m.stamp_s
@@ -386,12 +412,13 @@ class LibrationEKF:
     def _check_covariance(self) -> None:
         if self.p is None:
             return
-        if not np.all(np.isfinite(self.p)):
+        p = self.p.tolist()
+        if not all(math.isfinite(v) for row in p for v in row):
             self._diverge(f"covariance not finite at {self.t:.3f} s")
             return
-        try:
-            np.linalg.cholesky(self.p[:2, :2])
-        except np.linalg.LinAlgError:
+        # Cholesky of the (alpha, alpha_dot) block, as LAPACK's potrf decides it
+        p00, p10, p11 = p[0][0], p[1][0], p[1][1]
+        if not (p00 > 0.0 and p11 - (p10 / math.sqrt(p00)) ** 2 > 0.0):
             self._diverge(f"covariance not positive definite at {self.t:.3f} s")
 
     def _check_evidence(self) -> None:
@@ -407,7 +434,7 @@ class LibrationEKF:
         """The state predicted from the fused horizon to now (None before the first reading)."""
         if self.x is None:
             return None
-        x, p, theta = self.x, self.p, self.theta
+        x, p, theta = self.x.tolist(), self.p.tolist(), self.theta
         t = self.t
         while now_s > t + 1e-12 and self.lengths:
             t_next = self._next_break(t, now_s)
@@ -423,10 +450,11 @@ class LibrationEKF:
             # variance of the square (var(r^2) = 4 r^2 P11 + 2 P11^2), which is all there is
             # at alpha_dot = 0
             c = r**3 / (NU2 * mu)
-            dx = np.array([math.sin(2.0 * x[0]), 2.0 * c * x[1], 0.0])
-            var_x = float(dx @ p @ dx) + 2.0 * (c * p[1, 1]) ** 2
+            dx = (math.sin(2.0 * x[0]), 2.0 * c * x[1], 0.0)
+            var_x = sum(sum(dx[i] * p[i][j] for i in range(3)) * dx[j]
+                        for j in range(3)) + 2.0 * (c * p[1][1]) ** 2
             amp_sigma = math.sqrt(max(0.0, var_x)) / (2.0 * math.sqrt(xx * (1.0 - xx)))
         else:
             amp_sigma = math.inf
-        return Estimate(now_s, float(x[0]), float(x[1]), float(x[2]), p, amp, amp_sigma,
+        return Estimate(now_s, x[0], x[1], x[2], np.array(p), amp, amp_sigma,
                         self.diverged)
