@@ -80,6 +80,14 @@ class Measurement:
     saturated: bool = False
 
 
+def _quantized(value: float, quantum: float) -> float:
+    """value to the nearest multiple of quantum, ties to even, the sign kept (as numpy.rint)."""
+    steps = value / quantum
+    if not math.isfinite(steps):
+        return value
+    return math.copysign(float(round(steps)), steps) * quantum
+
+
 @dataclass
 class Channel:
     """A channel's state: its next sample time, its bias, its random stream."""
@@ -106,16 +114,18 @@ class Channel:
         self.last_sample_s = t
         noise = spec.noise * self.rng.standard_normal(size) if spec.noise > 0.0 else 0.0
         lost = spec.dropout > 0.0 and self.rng.random() < spec.dropout
-        value = np.asarray(truth, dtype=float) + self.bias + noise
-        saturated = False
-        if spec.max > 0.0:
-            saturated = bool(np.any(np.abs(value) >= spec.max))
-            value = np.clip(value, -spec.max, spec.max)
-        if spec.quantum > 0.0:
-            value = np.round(value / spec.quantum) * spec.quantum
         if lost:
             return None
-        out = (float(value[0]), float(value[1])) if size else float(value)
+        # per axis in plain floats (numpy's call overhead is many times the arithmetic)
+        values = [float(v) for v in np.add(np.add(truth, self.bias), noise)] if size else [
+            float(truth) + float(self.bias) + float(noise)]
+        saturated = False
+        if spec.max > 0.0:
+            saturated = any(abs(v) >= spec.max for v in values)
+            values = [min(max(v, -spec.max), spec.max) for v in values]
+        if spec.quantum > 0.0:
+            values = [_quantized(v, spec.quantum) for v in values]
+        out = (values[0], values[1]) if size else values[0]
         return Measurement(self.name, t, t + spec.latency_s, out, spec.sigma, saturated)
 
 
