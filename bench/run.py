@@ -72,6 +72,7 @@ def markdown(rows: list[list[str]]) -> str:
 
 def main() -> int:
     import bench_bag
+    import bench_estimator
     import bench_hil
     import bench_ros
 
@@ -98,6 +99,8 @@ def main() -> int:
     sections += [
         ("ROS 2 messaging ceiling and the closed loop",
          ceiling + bench_ros.closed_loop_rows()),
+        ("The estimator path against the truth-fed one, the same steps",
+         bench_estimator.rows()),
         ("Recording", bench_bag.rows()),
         ("Memory", bench_ros.memory_rows()),  # first of the child processes: ru_maxrss is a max
         ("Latency for hardware in the loop", bench_ros.latency_rows()),
