@@ -53,8 +53,18 @@ def _stamp(header, stamp_s: float) -> None:
     header.stamp.sec, header.stamp.nanosec = divmod(int(stamp_s * 1e9 + 0.5), 1_000_000_000)
 
 
-def to_message(m: Measurement):
-    """The ROS message of one reading."""
+def to_message(m: Measurement, msg=None):
+    """The ROS message of one reading; msg: one made by to_message for the same channel before,
+    filled again (a publisher's own, reused: rclpy serializes it on publish)."""
+    if msg is not None and m.channel != "gnss":
+        if m.channel == "reel_rate":
+            msg.velocity = [m.value]
+        elif m.channel == "tension":
+            msg.wrench.force.x = m.value
+        else:
+            msg.position = [m.value]
+        _stamp(msg.header, m.stamp_s)
+        return msg
     if m.channel in ("reel_length", "reel_rate", "exit_angle"):
         msg = JointState()
         msg.name = ["tether_exit" if m.channel == "exit_angle" else "reel"]
@@ -116,6 +126,7 @@ class SensorPublisher:
         self.specs = specs_from_config(cfg)
         self.suite = SensorSuite(self.specs, cfg.sensor_seed)
         self.published = 0
+        self._msgs: dict = {}  # each channel's message, filled again for every reading
         self._pubs = {topic: node.create_publisher(TYPES[topic], topic, qos)
                       for topic in dict.fromkeys(TOPICS.values())}
 
@@ -123,5 +134,6 @@ class SensorPublisher:
         if not sim.attached:
             return
         for m in self.suite.sample(sim.t, plant_truth(sim)):
-            self._pubs[TOPICS[m.channel]].publish(to_message(m))
+            msg = self._msgs[m.channel] = to_message(m, self._msgs.get(m.channel))
+            self._pubs[TOPICS[m.channel]].publish(msg)
             self.published += 1
