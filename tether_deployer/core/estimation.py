@@ -128,20 +128,21 @@ def propagate(orbit: KeplerOrbit, t: float, x, p, theta: float,
     The mean by RK4 on (theta, alpha, alpha_dot) in steps of at most STEP_MAX_S, the covariance
     by the transition of the linearized dynamics over each step (second order) plus
     q(h, theta_dot, x, l) -> (Q00, Q01, Q11, Q22). In plain floats (three states: numpy's call
-    overhead is many times the arithmetic): x a sequence of 3, P 3 rows of 3 (or None: the mean
-    only); returned as lists."""
-    a0, r0, bias = (float(v) for v in x)
+    overhead is many times the arithmetic): x a list of 3 floats, P 3 lists of 3 (or None: the
+    mean only); returned so."""
+    a0, r0, bias = x
     if p is not None:
-        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = ((float(v) for v in row) for row in p)
+        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = p
     length, length_rate, accel = reel
+
+    def f(th, a, r, tau):
+        acc, theta_dot, _ = libration_acceleration(
+            orbit, th, a, r, length + (length_rate + 0.5 * accel * tau) * tau,
+            length_rate + accel * tau)
+        return theta_dot, r, acc
+
     while t_to - t > 1e-12:
         h = min(STEP_MAX_S, t_to - t)
-
-        def f(th, a, r, tau, length=length, length_rate=length_rate, accel=accel):
-            acc, theta_dot, _ = libration_acceleration(
-                orbit, th, a, r, length + (length_rate + 0.5 * accel * tau) * tau,
-                length_rate + accel * tau)
-            return theta_dot, r, acc
 
         k1 = f(theta, a0, r0, 0.0)
         k2 = f(theta + 0.5 * h * k1[0], a0 + 0.5 * h * k1[1], r0 + 0.5 * h * k1[2], 0.5 * h)
@@ -260,7 +261,7 @@ class LibrationEKF:
             return
         if not t_to > self.t + 1e-12:
             return
-        x, p = self.x, self.p.tolist()
+        x, p = self.x.tolist(), self.p.tolist()
         while t_to > self.t + 1e-12:
             t_next = self._next_break(self.t, t_to)
             x, p, self.theta = propagate(self.orbit, self.t, x, p, self.theta,

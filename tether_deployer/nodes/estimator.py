@@ -24,6 +24,7 @@ controller: active after configure + activate (autostart); configure starts a fr
 
 from __future__ import annotations
 
+import array
 import math
 
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
@@ -189,7 +190,9 @@ class EstimatorNode(GuardedLifecycleNode):
         self.published["state_estimate"] += 1
         e = self.observer.last
         if e is not None:
-            self._cov.data = [float(v) for v in e.covariance.ravel()] + [e.amplitude_sigma_rad]
+            cov = array.array("d", e.covariance.ravel().tolist())  # taken as it is (no checks)
+            cov.append(e.amplitude_sigma_rad)
+            self._cov.data = cov
             self._cov_pub.publish(self._cov)
             self.published["covariance"] += 1
 
