@@ -177,8 +177,8 @@ def propagate(orbit: KeplerOrbit, t: float, x, p, theta: float,
 
 def _sandwich(a: list, p: list) -> list:
     """A P A^T of 3 x 3 rows (plain floats)."""
-    ap = [[sum(a[i][k] * p[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-    return [[sum(ap[i][k] * a[j][k] for k in range(3)) for j in range(3)] for i in range(3)]
+    ap = [[ai[0] * p[0][j] + ai[1] * p[1][j] + ai[2] * p[2][j] for j in range(3)] for ai in a]
+    return [[api[0] * aj[0] + api[1] * aj[1] + api[2] * aj[2] for aj in a] for api in ap]
 
 
 class LibrationEKF:
@@ -452,7 +452,7 @@ class LibrationEKF:
             # at alpha_dot = 0
             c = r**3 / (NU2 * mu)
             dx = (math.sin(2.0 * x[0]), 2.0 * c * x[1], 0.0)
-            var_x = sum(sum(dx[i] * p[i][j] for i in range(3)) * dx[j]
+            var_x = sum((dx[0] * p[0][j] + dx[1] * p[1][j] + dx[2] * p[2][j]) * dx[j]
                         for j in range(3)) + 2.0 * (c * p[1][1]) ** 2
             amp_sigma = math.sqrt(max(0.0, var_x)) / (2.0 * math.sqrt(xx * (1.0 - xx)))
         else:
