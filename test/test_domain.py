@@ -76,7 +76,10 @@ def test_hil_runs_on_the_users_domain_and_says_so(tmp_path):
     domain = free_domain()
     out, err, rc, seen = _run_seen(
         [sys.executable, "-m", "tether_deployer", "hil", "--set", "model=reduced",
-         "--set", "control_rate_hz=1.0", "--set", "time_limit_orbits=0.05", "--json"], domain)
+         "--set", "control_rate_hz=1.0", "--set", "time_limit_orbits=0.05",
+         # real time at x40 (about 7 s): a lockstep run of 0.05 orbits was over before the
+         # listener had discovered the plant (CI, under load)
+         "--time-mode", "realtime", "--speedup", "40", "--json"], domain)
     assert rc == 0, err[-3000:]
     summary = json.loads(out)
     assert summary["domain_id"] == domain and summary["domain_source"] == "ROS_DOMAIN_ID"
