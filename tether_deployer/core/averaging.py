@@ -57,13 +57,14 @@ def amplitude_from_state(alpha, alpha_prime):
 
 def amplitude_x(alpha: float, alpha_rate: float, orbit_radius_m: float,
                 mu: float = MU_EARTH_M3_S2) -> float:
-    """x = sin^2(alpha_m) estimated from a measured state (scalar; what the nodes use).
+    """x = sin^2(alpha_m) estimated from a measured state (what the nodes and the rules use).
 
     sin^2(alpha_m) = sin^2(alpha) + alpha_dot^2 / (3 mu / R^3): the local pendulum energy with
     the gravity-gradient stiffness at the mother's radius R (on a circular orbit alpha' =
     alpha_dot / omega and this is amplitude_from_state). Above 1 the swing would go over the top.
+    Takes arrays too (mission.rules' kernels): numpy's sin there, the same numbers.
     """
-    s = math.sin(alpha)
+    s = math.sin(alpha) if isinstance(alpha, float) else np.sin(alpha)
     return s * s + alpha_rate * alpha_rate * orbit_radius_m**3 / (NU2 * mu)
 
 

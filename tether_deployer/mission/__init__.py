@@ -3,6 +3,11 @@
 Every integrator (flight.simulate in continuous time, flight.plant's sampled stepper, flight.batch's
 vectorized one) and every node takes its rules from here (docs/architecture.md):
 
+  rules.py       every rule of the mission state machine as an object: its condition (a kernel
+                 on a float or an array), direction, terminal flag and transition; the reel-rate
+                 laws by name (control_law); the end statuses
+  machine.py     MissionMachine: all the mission state (phase, hold, armed, released,
+                 librations, end status), and how an integrator drives the rules
   swing.py       the swing law dl0/dt = -lambda alpha_dot with its clamp, and the hold latch
   librations.py  turning points (sign changes of alpha_dot) and the libration count
   phases.py      the deployment phases and the hand-over into the swing law (MissionSequencer)

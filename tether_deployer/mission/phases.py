@@ -13,9 +13,9 @@ from ..core.deployment import (
     brake_stage_force_n,
     handover_weight,
     static_law_rate_mps,
-    static_target_m,
 )
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, braking_rate_mps
+from . import rules as _rules
 from .swing import SwingController
 
 
@@ -55,7 +55,8 @@ class MissionSequencer:
         self.omega = cfg.orbit.mean_motion_rad_s
         self.mu = cfg.orbit.mu_m3_s2
         self.swing = swing or SwingController(cfg.lambda_m, cfg.target_amplitude_rad,
-                                              cfg.reel_rate_max_mps)
+                                              cfg.reel_rate_max_mps,
+                                              law=_rules.control_law_of(cfg))
         self.phase = PHASE_SWING if cfg.deployment == "none" else PHASE_STATIC
         self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
         self.handover: tuple[float, float] | None = None  # time, reel rate at its start
@@ -93,12 +94,12 @@ class MissionSequencer:
         if not self.swing.enabled:
             return Command(MODE_HOLD)  # disabled: hold the reel in every phase
         if self.phase == PHASE_STATIC:
-            if reel_length_m < static_target_m(cfg) - cfg.handover_length_m:
+            if not _rules.DEPLOYED.reached(cfg, "static", reel_length_m):
                 return Command(MODE_RATE, self._static_rate(reel_length_m))
             self._enter(PHASE_BRAKE if cfg.deployment == "dynamic" else PHASE_HANDOVER, time_s,
                         reel_length_m, reel_rate_mps)
         if self.phase == PHASE_BRAKE:
-            if reel_length_m < cfg.initial_length_m - cfg.handover_length_m:
+            if not _rules.DEPLOYED.reached(cfg, "brake", reel_length_m):
                 force = brake_stage_force_n(cfg, self.stage_start, reel_length_m,
                                             self.mu / orbit_radius_m**3, theta_dot, alpha,
                                             alpha_rate, length_m, length_rate_mps)

@@ -18,14 +18,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from . import rules as _rules
 from .evidence import ACCEPTED, REFUSED, REPEATED, EvidenceGate, EvidenceLimits, Sample
-from .librations import is_turning_point, librations_complete
-from .swing import hold_reached
 
 
 def is_release_crossing(alpha_before: float, alpha_after: float, alpha_rate: float) -> bool:
     """True when the tether crosses the local vertical in the direction that slows the capsule."""
-    return alpha_before < 0.0 <= alpha_after and alpha_rate > 0.0
+    return bool(_rules.RELEASE.crossed(alpha_before, alpha_after, alpha_rate))
 
 
 @dataclass
@@ -55,18 +54,19 @@ class ReleaseTrigger:
             return False
         fire = False
         if previous is not None:
-            if is_turning_point(previous.alpha_rate_rad_s, s.alpha_rate_rad_s):
+            if _rules.TURN.between(previous.alpha_rate_rad_s, s.alpha_rate_rad_s):
                 self.turning_points += 1
             fire = (allow_fire and self.armed
                     and is_release_crossing(previous.alpha_rad, s.alpha_rad, s.alpha_rate_rad_s))
         # Arming takes effect from the next sample, so a crossing in this very sample never fires
         # on the strength of an amplitude it only just reached.
         if reached is None:
-            reached = hold_reached(s.amplitude_rad, self.target_amplitude_rad)
+            reached = _rules.HOLD.reached(s.amplitude_rad, self.target_amplitude_rad)
         self.above_target = (self.above_target + 1 if previous is not None else 1) if reached \
             else 0
         if (self.above_target >= self.arm_confirm_samples
-                or librations_complete(self.turning_points, self.arm_after_librations)):
+                or _rules.ARM_LIBRATIONS.reached(self.turning_points,
+                                                 self.arm_after_librations)):
             self.armed = True
         self.fired = fire
         return fire

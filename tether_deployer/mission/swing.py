@@ -3,23 +3,26 @@
 Swing law (paper's eq. [1]): dl0/dt = -lambda * dalpha/dt, clamped to the reel's rate limit.
 Above the target amplitude the controller stops pumping and holds the length, so that the
 swing does not go over the top.
+
+The law and the latch's condition are the rule objects of mission.rules (the law chosen by
+name: rules.control_law); this is their sampled form for the controller.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+from . import rules as _rules
 
 
 def swing_law_rate_mps(alpha_rate: float, lambda_m: float, rate_limit_mps: float) -> float:
     """Reel rate [m/s] of the swing law, positive pays out, clamped to +-rate_limit_mps."""
-    rate = -lambda_m * alpha_rate
-    return (rate_limit_mps if rate > rate_limit_mps else -rate_limit_mps
-            if rate < -rate_limit_mps else rate)
+    return _rules.CONTROL_LAWS["swing"].rate_mps(alpha_rate, lambda_m, rate_limit_mps)
 
 
 def hold_reached(amplitude_rad: float, target_amplitude_rad: float) -> bool:
     """The hold latch's condition: the amplitude estimate has reached the target."""
-    return amplitude_rad >= target_amplitude_rad
+    return _rules.HOLD.reached(amplitude_rad, target_amplitude_rad)
 
 
 def lasting_hold(record, holds: bool, at):
@@ -46,6 +49,11 @@ class SwingController:
     rate_limit_mps: float
     enabled: bool = True
     holding: bool = False
+    law: object = field(default=None, repr=False)  # mission.rules: None the default law
+
+    def __post_init__(self):
+        if self.law is None:
+            self.law = _rules.control_law()
 
     def command(self, alpha_rate: float, amplitude_rad: float,
                 reached: bool | None = None) -> tuple[bool, float]:
@@ -56,7 +64,7 @@ class SwingController:
             self.holding = True
         if self.holding or not self.enabled:
             return True, 0.0
-        return False, swing_law_rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
+        return False, self.law.rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
 
     def reset(self) -> None:
         self.holding = False

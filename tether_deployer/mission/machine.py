@@ -1,0 +1,207 @@
+"""The one mission state machine: phase, hold, armed, released, turning points, end status.
+
+MissionMachine holds all the state of one mission that the rules (mission.rules) read and
+change: the deployment stage and the hand-over, the hold latch and its record, armed, the
+release and its record, the turning points, and the end status. Nothing outside mission/ decides
+a phase, a hold, an arming, a release or an end status: an integrator evaluates the rules'
+conditions and calls their transitions.
+
+How an integrator drives it
+---------------------------
+    m = MissionMachine(cfg, reel=dyn.REEL, radius_of=..., length_of=..., amplitude_of=...,
+                       reel_rate_of=..., release_record_of=...)
+    m.start(t0, y0)                    # the start: a mission at its target holds at once
+    while m.running:
+        events = m.events()            # the rules that apply (their conditions, directions,
+                                       # terminal flags): the same list for the whole mission
+        ... integrate; an event of rule r is where r.condition(t, y, m) changes sign in
+        r.direction (- to + for +1; + to - for -1; both for 0) ...
+        r.transition(m, t_event, y_event)   # non-terminal (TURN): go on; terminal: restart
+                                            # the integration from (t_event, y_event)
+    m.end(STATUS_TIME_LIMIT) at the time limit if nothing ended it before.
+
+flight.simulate (continuous time) locates each condition on its steps (brentq on the step's
+Hermite interpolant, then Newton on the integrated trajectory) and calls the transition;
+the sampled integrators evaluate the same objects per sample (rules' sampled forms:
+HOLD.reached, RELEASE.crossed, TURN.between, OVER.reached, REEL.reached, DEPLOYED.reached) and
+call the same transitions; a vectorized integrator (flight.batch) evaluates the conditions on
+arrays (y rows of arrays, a machine whose flags and parameters are arrays: the kernels use
+mission.rules.select / clip / maximum / absolute, so they take arrays as they take floats) and
+applies the transitions by mask.
+
+The integrator supplies what only it knows, as functions of its state vector y:
+radius_of(y) the mother's radius the amplitude estimate takes, length_of(y) the tether's
+length, amplitude_of(y) the amplitude estimate [rad] for the records, reel_rate_of(t, y) the
+reel rate now (before a transition changes it), release_record_of(t, y) the release's record.
+
+The reel-rate law is the config's (mission.rules.control_law_of: "swing" by default), chosen
+when the machine is made: m.law.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..core.deployment import handover_weight, static_target_m
+from . import rules as R
+from .phases import PHASE_BRAKE, PHASE_HANDOVER, PHASE_STATIC, PHASE_SWING
+
+
+class MissionMachine:
+    """All the mission state of one mission (see the module docstring)."""
+
+    def __init__(self, cfg, *, reel: int = 3, radius_of=None, length_of=None, amplitude_of=None,
+                 reel_rate_of=None, release_record_of=None):
+        self.cfg = cfg
+        self.orbit = cfg.orbit
+        self.mu = cfg.orbit.mu_m3_s2
+        self.reel = reel
+        self.radius_of = radius_of or (lambda y: self.orbit.radius_m(y[0]))
+        self.length_of = length_of
+        self.amplitude_of = amplitude_of or (lambda y: R.AMPLITUDE.rad(
+            y[1], y[2], self.radius_of(y), self.mu))
+        self.reel_rate_of = reel_rate_of or (lambda t, y: 0.0)
+        self.release_record_of = release_record_of
+        # parameters the kernels read (a machine of arrays holds arrays here)
+        self.law = R.control_law_of(cfg)
+        self.lambda_m = cfg.lambda_m
+        self.rate_limit_mps = cfg.reel_rate_max_mps
+        self.target_amplitude_rad = cfg.target_amplitude_rad
+        self.hold_x = R.HOLD.threshold_x(cfg.target_amplitude_rad)
+        self.reel_length_min_m = cfg.reel_length_min_m
+        self.reel_length_max_m = cfg.reel_length_max_m
+        self.target_perigee_altitude_m = cfg.target_perigee_altitude_m
+        self.by_perigee = cfg.release_rule == "perigee"
+        self.deploying_config = cfg.deployment != "none"
+        # the state
+        self.stage: str | None = "static" if self.deploying_config else None
+        self.stage_end_m = (R.DEPLOYED.threshold_m(cfg, "static") if self.deploying_config
+                            else math.inf)
+        self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
+        self.handover: tuple[float, float] | None = None  # time, reel rate at its start
+        self.pump = not self.deploying_config  # the reel-rate law commands (not held)
+        self.holding = False
+        self.hold: dict | None = None
+        self.hold_t = 0.0
+        self.hold_rate = 0.0
+        self.armed = False
+        self.released = False
+        self.release: dict | None = None
+        self.turning_points: list[dict] = []
+        self.tp_offset = 0  # turning points before the final phase (not its librations)
+        self.stage1: dict | None = None
+        self.deployed: dict | None = None
+        self.status = R.STATUS_RUNNING
+
+    # -- what the integrator asks ---------------------------------------------------------
+    @property
+    def deploying(self) -> bool:
+        return self.stage is not None
+
+    @property
+    def running(self) -> bool:
+        return self.status == R.STATUS_RUNNING
+
+    @property
+    def phase(self) -> str:
+        """The phase's name (mission.phases): a deployment stage, the hand-over, the swing."""
+        if self.stage == "static":
+            return PHASE_STATIC
+        if self.stage == "brake":
+            return PHASE_BRAKE
+        if self.handover is not None and self.pump and self.handover_weight(math.inf) < 1.0:
+            return PHASE_HANDOVER
+        return PHASE_SWING
+
+    def events(self) -> list:
+        """The rules an integrator locates, in the order ties are taken: turning points, the
+        hold, the release, over the top, the reel limit, the deployment's stages, and with
+        release_rule perigee the perigee's arming."""
+        out = [R.TURN, R.HOLD, R.RELEASE, R.OVER, R.REEL, R.DEPLOYED]
+        if self.by_perigee:
+            out.append(R.ARM_PERIGEE)
+        return out
+
+    def handover_weight(self, t) -> float:
+        """The reel-rate law's weight against the deployment's during the hand-over."""
+        return handover_weight(t - self.handover[0], self.cfg.handover_s)
+
+    def law_rate_mps(self, alpha_rate):
+        """The reel-rate law's rate (clamped)."""
+        return self.law.rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
+
+    # -- the start ------------------------------------------------------------------------
+    def start(self, t, y) -> None:
+        """A mission at its target from the start holds (and arms) at once (the hold's start
+        margin); with release_rule perigee one whose prediction is met arms at once."""
+        if not self.deploying_config and R.HOLD.reached_at_start(self.amplitude_of(y),
+                                                                 self.target_amplitude_rad):
+            self.enter_hold(t, y)
+        if self.by_perigee and R.ARM_PERIGEE.condition(t, y, self) > 0.0:
+            self.arm_by_perigee(t, y)
+
+    # -- the transitions (called by the rules) --------------------------------------------
+    def enter_hold(self, t, y, record: dict | None = None) -> None:
+        """Stop pumping (the reel brakes from its present rate) and arm the release (with
+        release_rule perigee the hold is the amplitude cap only: ARM_PERIGEE arms).
+        record: the hold's record where the integrator has its own (a sampled command's)."""
+        rate = self.reel_rate_of(t, y)
+        self.pump = False
+        self.holding = True
+        self.armed = self.armed or not self.by_perigee
+        self.hold_t, self.hold_rate = t, rate
+        if self.hold is None:
+            self.hold = record if record is not None else {
+                "time_s": t, "theta_rad": float(y[0]),
+                "amplitude_deg": math.degrees(self.amplitude_of(y))}
+
+    def arm_by_perigee(self, t, y) -> None:
+        if self.pump:
+            self.enter_hold(t, y)
+        self.armed = True
+
+    def turning_point(self, t, y, record: dict | None = None) -> None:
+        """One more turning point; after release_after_librations of the final phase: armed."""
+        self.turning_points.append(record if record is not None else R.turning_point_record(
+            t, float(y[0]), float(y[1]), self.length_of(y)))
+        if not self.deploying and R.ARM_LIBRATIONS.reached(
+                len(self.turning_points) - self.tp_offset, self.cfg.release_after_librations):
+            self.armed = True
+
+    def stage_done(self, t, y) -> None:
+        """The deployment stage ends: the brake stage (dynamic) or the hand-over starts."""
+        rate = self.reel_rate_of(t, y)
+        record = {"time_s": t, "theta_rad": float(y[0]), "alpha_deg": math.degrees(y[1]),
+                  "amplitude_deg": math.degrees(self.amplitude_of(y)),
+                  "reel_length_m": float(y[self.reel]), "reel_rate_mps": rate}
+        if self.stage == "static" and self.cfg.deployment == "dynamic":
+            self.stage = "brake"
+            self.stage_end_m = R.DEPLOYED.threshold_m(self.cfg, "brake")
+            self.stage_start = (float(y[self.reel]), max(0.0, rate))
+            self.stage1 = record
+        else:
+            self.stage = None
+            self.stage_end_m = math.inf
+            self.pump = True
+            self.handover = (t, rate)
+            self.tp_offset = len(self.turning_points)
+            self.deployed = record
+
+    def release_at(self, t, y, record: dict | None = None) -> None:
+        self.released = True
+        self.release = record if record is not None else self.release_record_of(t, y)
+        self.end(R.STATUS_RELEASED)
+
+    def end(self, status: str) -> None:
+        """The mission ends (the first end status is kept)."""
+        if self.status == R.STATUS_RUNNING:
+            self.status = status
+
+    def outcome(self) -> dict:
+        """status, hold, release, deployed, stage1 (MissionResult's fields)."""
+        status = self.status if self.status != R.STATUS_RUNNING else R.STATUS_TIME_LIMIT
+        return {"status": status, "hold": self.hold, "release": self.release,
+                "deployed": self.deployed, "stage1": self.stage1}
+
+
+__all__ = ["MissionMachine", "static_target_m"]
