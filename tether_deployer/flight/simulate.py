@@ -24,22 +24,18 @@ import numpy as np
 from scipy.integrate import ode
 from scipy.optimize import brentq, minimize_scalar
 
-from ..core.averaging import amplitude_estimate_rad, amplitude_x
+from ..core.averaging import amplitude_estimate_rad
 from ..core.beads import node_count
 from ..core.config import MissionConfig
-from ..core.deployment import (
-    brake_stage_force_n,
-    handover_weight,
-    static_law_rate_mps,
-    static_target_m,
-)
 from ..core.entry import entry_interface
 from ..core.fidelity import dynamics_for
 from ..core.perigee import release_outcome
-from ..core.reel import braking_rate_mps
-from ..mission.librations import librations_complete, turning_point_record
-from ..mission.outcome import perigee_reached, predicted_perigee_altitude_m
-from ..mission.swing import swing_law_rate_mps
+from ..mission.machine import MissionMachine
+from ..mission.rules import STATUS_OVER_THE_TOP as STATUS_OVER_THE_TOP
+from ..mission.rules import STATUS_REEL_LIMIT as STATUS_REEL_LIMIT
+from ..mission.rules import STATUS_RELEASED as STATUS_RELEASED
+from ..mission.rules import STATUS_RUNNING as STATUS_RUNNING
+from ..mission.rules import STATUS_TIME_LIMIT, TIME_LIMIT
 
 RTOL = {"reduced": 3e-13, "full": 1e-9}  # reduced: energy to 1e-10 over 10 orbits
 ATOL = {"reduced": 1e-15, "full": 1e-10}
@@ -52,10 +48,6 @@ FIXED_STEP_S = 0.5
 #: a beads run estimated longer than this gets a progress bar (simulate's progress)
 PROGRESS_AFTER_S = 5.0
 
-STATUS_RELEASED = "released"
-STATUS_TIME_LIMIT = "time_limit"
-STATUS_OVER_THE_TOP = "over_the_top"
-STATUS_REEL_LIMIT = "reel_limit"
 
 
 @dataclass
@@ -414,148 +406,57 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     model = model or cfg.model
     orbit = cfg.orbit
     dyn = dynamics_for(cfg, model)
-    reel = dyn.REEL
-    mu = orbit.mu_m3_s2
-    target = cfg.target_amplitude_rad
-    t_end = cfg.time_limit_orbits * orbit.period_s
+    t_end = TIME_LIMIT.limit_s(cfg)
 
     if cfg.deployment == "dynamic" and model != "full":
         raise ValueError(f"model: deployment 'dynamic' needs the full model (the brake acts "
                          f"through the tether's tension), got {model!r}")
-    deploying = cfg.deployment != "none"
-    static_target = static_target_m(cfg)
-    # stage: "static" (the static law), "brake" (dynamic stage 2) or None once deployed; pump:
-    # the swing law (blended in from handover_t on); neither: hold. tp_offset: turning points
-    # before the final phase do not count as its librations.
-    phase = {"stage": "static" if deploying else None, "pump": not deploying, "armed": False,
-             "handover_t": None, "handover_rate": 0.0, "brake_start": None, "tp_offset": 0}
-    omega = orbit.mean_motion_rad_s
     samples: list[tuple[float, np.ndarray, float, float]] = []  # t, y, reel rate, reel accel
-    turning_points: list[dict] = []
-    outcome = {"status": STATUS_TIME_LIMIT, "hold": None, "release": None, "deployed": None,
-               "stage1": None}
-
-    def static_rate(y) -> float:
-        return static_law_rate_mps(cfg, omega, y[reel])
-
-    def brake_force(y) -> float:
-        r, _r_dot, theta_dot, _ = orbit.kinematics(y[0])
-        return brake_stage_force_n(cfg, phase["brake_start"], y[reel], mu / r**3, theta_dot,
-                                   y[1], y[2], y[3], y[4])
-
-    def deploy_rate(t, y) -> float:
-        """What the deployment alone would command during the hand-over: the static law, or
-        the brake stage's stopping profile continued by the motor."""
-        if cfg.deployment == "static":
-            return static_rate(y)
-        return braking_rate_mps(phase["handover_rate"], cfg.deploy_accel_mps2,
-                                t - phase["handover_t"])
-
-    def reel_rate(t, y) -> float:
-        """Deployment law, then the swing law (blended in over the hand-over window); in hold
-        the reel brakes to rest at its deceleration limit."""
-        if phase["pump"]:  # first: most of the mission, called on every evaluation
-            law = swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps)
-            if phase["handover_t"] is None:
-                return law
-            w = handover_weight(t - phase["handover_t"], cfg.handover_s)
-            return law if w >= 1.0 else (1.0 - w) * deploy_rate(t, y) + w * law
-        if phase["stage"] == "static":
-            return static_rate(y)
-        if phase["stage"] == "brake":
-            return dyn.brake_payout_rate_mps(y, brake_force(y))
-        return braking_rate_mps(phase["hold_rate"], cfg.reel_accel_max_mps2, t - phase["hold_t"])
+    # The mission's state and rules (mission.machine, mission.rules): the phases, the hold, the
+    # arming, the release, the turning points and the end status are the machine's; here they
+    # are located as events and their transitions called.
+    m = MissionMachine(
+        cfg, reel=dyn.REEL, radius_of=lambda y: orbit.radius_m(y[0]), length_of=dyn.length,
+        reel_rate_of=lambda t, y: reel_rate(t, y), brake_payout_of=dyn.brake_payout_rate_mps
+        if hasattr(dyn, "brake_payout_rate_mps") else None,
+        release_record_of=lambda t, y: release_record(dyn, t, y, reel_rate(t, y)))
+    reel_rate = m.reel_rate_mps
+    law = m.law
 
     def reel_accel(t, y, rate) -> float:
         """d(reel rate)/dt, which the reduced model's tension needs."""
-        if phase["stage"] or (phase["pump"] and phase["handover_t"] is not None
-                               and t - phase["handover_t"] < cfg.handover_s):
+        if m.stage or m.in_handover(t):
             h = 1e-3  # along the trajectory, by a forward difference
             f = dyn.derivatives(y, rate)
             ahead = [yi + h * fi for yi, fi in zip(y, f, strict=True)]
             return (reel_rate(t + h, ahead) - rate) / h
-        if phase["pump"]:
-            unclamped = abs(rate) < cfg.reel_rate_max_mps
-            return -cfg.lambda_m * dyn.derivatives(y, rate)[2] if unclamped else 0.0
+        if m.pump:
+            return 0.0 if law.clamped(rate, m.rate_limit_mps) else law.accel_mps2(
+                dyn.derivatives(y, rate)[2], m.lambda_m)
         return -math.copysign(cfg.reel_accel_max_mps2, rate) if rate != 0.0 else 0.0
 
     def rhs(t, y):
         return dyn.derivatives(y, reel_rate(t, y))
 
-    def enter_hold(t, y):
-        """Stop pumping (the reel brakes from its present rate) and arm the release (with
-        release_rule perigee the hold is the amplitude cap only: g_arm arms)."""
-        rate = reel_rate(t, y)
-        phase.update(pump=False, armed=phase["armed"] or not by_perigee, hold_t=t,
-                     hold_rate=rate)
-        outcome["hold"] = {"time_s": t, "theta_rad": float(y[0]),
-                           "amplitude_deg": math.degrees(amplitude(y))}
-
     def sample(t, y):
         rate = reel_rate(t, y)
         samples.append((t, y, rate, reel_accel(t, y, rate)))
 
-    def amplitude(y) -> float:
-        return amplitude_estimate_rad(y[1], y[2], orbit.radius_m(y[0]), mu)
-
-    # Event functions g(y); an event is a sign change of g from - to + inside a step.
-    def g_turn_up(y):
-        return y[2]
-
-    def g_turn_down(y):
-        return -y[2]
-
-    target_x = math.sin(target) ** 2
-
-    def g_hold(y):
-        # on x = sin^2(amplitude), smooth up to the separatrix (the capped angle is not)
-        return amplitude_x(y[1], y[2], orbit.radius_m(y[0]), mu) - target_x if phase["pump"] \
-            else -1.0
-
-    def g_release(y):
-        # alpha itself once armed: a rise through zero is the crossing with alpha_dot >= 0
-        # (mission.release.is_release_crossing); a rate condition in g would make a turning
-        # point above the vertical look like a crossing (g jumping from -1 to alpha > 0).
-        return y[1] if phase["armed"] else -1.0
-
-    def g_over(y):
-        return abs(y[1]) - 0.5 * math.pi
-
-    def g_reel(y):
-        return max(cfg.reel_length_min_m - y[reel], y[reel] - cfg.reel_length_max_m)
-
-    def g_deployed(y):
-        if phase["stage"] is None:
-            return -1.0
-        end = static_target if phase["stage"] == "static" else cfg.initial_length_m
-        return y[reel] - (end - cfg.handover_length_m)
-
-    by_perigee = cfg.release_rule == "perigee"
-
-    def g_arm(y):
-        # mission.outcome: the predicted perigee of a release at the next crossing at the
-        # target (a propagation per call: only with release_rule perigee, only until armed)
-        if phase["armed"] or phase["stage"]:
-            return -1.0
-        predicted = predicted_perigee_altitude_m(orbit, y[0], y[1], y[2], dyn.length(y))
-        return 1.0 if perigee_reached(predicted, cfg.target_perigee_altitude_m) else -1.0
-
-    events = [("turn", g_turn_up), ("turn", g_turn_down), ("hold", g_hold),
-              ("release", g_release), ("over", g_over), ("reel", g_reel),
-              ("deployed", g_deployed)]
-    if by_perigee:
-        events.append(("arm", g_arm))
+    # Event functions g(t, y) from the rules: an event is a sign change of g from - to + inside
+    # a step (a rule of direction -1 is located on -condition, one of direction 0 on both).
+    events = []
+    for rule in m.events():
+        if rule.direction >= 0:
+            events.append((rule, lambda t, y, r=rule: r.condition(t, y, m)))
+        if rule.direction <= 0:
+            events.append((rule, lambda t, y, r=rule: -r.condition(t, y, m)))
     if hasattr(dyn, "remesh"):  # core.beads: a node inserted or removed at the reel
-        events.append(("remesh", dyn.g_remesh))
+        events.append((None, lambda _t, y: dyn.g_remesh(y)))
 
     y0 = _start_state(cfg, dyn)
     t_now, y_now = 0.0, np.asarray(y0, float)
     sample(t_now, y_now)
-    if not deploying and amplitude(y_now) >= target - 1e-9:  # at the target: armed at once
-        enter_hold(t_now, y_now)
-    if by_perigee and g_arm(y_now) > 0.0:
-        enter_hold(t_now, y_now) if phase["pump"] else None
-        phase["armed"] = True
+    m.start(t_now, y_now)
     method = "dop853" if model == "reduced" else "lsoda"
     advance = None
     bar = contextlib.ExitStack()  # a long beads run's progress bar
@@ -585,98 +486,65 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
                            output_interval_s, track.on_internal, advance)
         last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now)),
-                "g": [g(y_now) for _name, g in events]}
+                "g": [g(t_now, y_now) for _rule, g in events]}
         hit: dict = {}
 
         def on_step(t, y, last=last, hit=hit, stepper=stepper):
             f = np.asarray(rhs(t, y))
             found = []
-            g_now = [g(y) for _name, g in events]
-            armed = phase["armed"]
-            for (name, g), g0, g1 in zip(events, last["g"], g_now, strict=True):
+            g_now = [g(t, y) for _rule, g in events]
+            armed = m.armed
+            for (rule, g), g0, g1 in zip(events, last["g"], g_now, strict=True):
                 if g0 < 0.0 <= g1:
                     def g_of_t(tt, g=g):
-                        return g(_hermite(last["t"], last["y"], last["f"], t, y, f, tt))
+                        return g(tt, _hermite(last["t"], last["y"], last["f"], t, y, f, tt))
                     tt = brentq(g_of_t, last["t"], t, xtol=1e-9, rtol=1e-14) if g0 != g1 else t
-                    found.append((tt, name, g))
+                    found.append((tt, rule, g))
             found.sort(key=lambda item: item[0])
-            for tt, name, g in found:
-                if name == "turn":
-                    yy = _hermite(last["t"], last["y"], last["f"], t, y, f, tt)
-                    turning_points.append(turning_point_record(tt, yy[0], yy[1], dyn.length(yy)))
-                    if not phase["stage"] and librations_complete(
-                            len(turning_points) - phase["tp_offset"],
-                            cfg.release_after_librations):
-                        phase["armed"] = True
+            for tt, rule, g in found:
+                if rule is not None and not rule.terminal:  # a turning point: go on
+                    rule.transition(m, tt, _hermite(last["t"], last["y"], last["f"], t, y, f,
+                                                    tt))
                     continue
-                hit.update(t=tt, name=name, t0=last["t"], y0=last["y"], g=g)
+                hit.update(t=tt, rule=rule, t0=last["t"], y0=last["y"], g=g)
                 return True
             sample(t, y)
-            if phase["armed"] != armed:  # armed inside this step: g_release from its end on
-                g_now = [g(y) for _name, g in events]
+            if m.armed != armed:  # armed inside this step: the release's g from its end on
+                g_now = [g(t, y) for _rule, g in events]
             last.update(t=t, y=y, f=f, g=g_now)
             return False
 
         stepper.run(on_step)
         if not hit:
+            m.end(STATUS_TIME_LIMIT)
             break
         t_now, y_now = _refine_event(stepper, hit["g"], hit["t0"], hit["y0"], hit["t"])
-        if hit["name"] == "remesh":
+        if hit["rule"] is None:
             y_now = np.asarray(dyn.remesh(y_now), float)
             continue
-        if hit["name"] == "hold":
-            enter_hold(t_now, y_now)
-            sample(t_now, y_now)
-            continue
-        if hit["name"] == "arm":
-            if phase["pump"]:
-                enter_hold(t_now, y_now)
-            phase["armed"] = True
-            sample(t_now, y_now)
-            continue
-        if hit["name"] == "deployed":
-            rate = reel_rate(t_now, y_now)
-            record = {"time_s": t_now, "theta_rad": float(y_now[0]),
-                      "alpha_deg": math.degrees(y_now[1]),
-                      "amplitude_deg": math.degrees(amplitude(y_now)),
-                      "reel_length_m": float(y_now[reel]), "reel_rate_mps": rate}
-            if phase["stage"] == "static" and cfg.deployment == "dynamic":
-                phase.update(stage="brake", brake_start=(float(y_now[reel]), max(0.0, rate)))
-                outcome["stage1"] = record
-            else:
-                phase.update(stage=None, pump=True, handover_t=t_now, handover_rate=rate,
-                             tp_offset=len(turning_points))
-                outcome["deployed"] = record
-            sample(t_now, y_now)
-            continue
+        hit["rule"].transition(m, t_now, y_now)
         sample(t_now, y_now)
-        if hit["name"] == "release":
-            outcome["status"] = STATUS_RELEASED
-            outcome["release"] = release_record(dyn, t_now, y_now, reel_rate(t_now, y_now))
-        elif hit["name"] == "over":
-            outcome["status"] = STATUS_OVER_THE_TOP
-        else:
-            outcome["status"] = STATUS_REEL_LIMIT
-        break
+        if not m.running:
+            break
 
     bar.close()
-    return _result(cfg, dyn, samples, turning_points, outcome, amplitude, track)
+    return _result(cfg, dyn, samples, m.turning_points, m.outcome(), m.amplitude_of, track)
 
 
 def _refine_event(stepper, g, t0, y0, t_guess, iterations: int = 3):
     """The event time and state from the integrated trajectory itself: Newton steps on
-    g(y(t)) = 0, the state integrated exactly from the step start each time, starting from the
+    g(t, y(t)) = 0, the state integrated exactly from the step start each time, starting from the
     root found on the Hermite interpolant (which is off by up to ~1e-5 rad on 100 s steps)."""
     t, y = t_guess, stepper.state_at(t0, y0, t_guess)
     h = 1e-3 * max(t_guess - t0, 1e-6)
     for _ in range(iterations):
-        g_t = g(y)
-        slope = (g(stepper.state_at(t0, y0, t + h)) - g_t) / h
+        g_t = g(t, y)
+        slope = (g(t + h, stepper.state_at(t0, y0, t + h)) - g_t) / h
         if slope == 0.0 or abs(g_t) < 1e-14:
             break
         t_next = min(max(t - g_t / slope, t0), t_guess + (t_guess - t0))
         y_next = stepper.state_at(t0, y0, t_next)
-        if abs(g(y_next)) >= abs(g_t):
+        if abs(g(t_next, y_next)) >= abs(g_t):
             break
         t, y = t_next, y_next
     return t, y

@@ -42,7 +42,13 @@ from __future__ import annotations
 
 import math
 
-from ..core.deployment import handover_weight, static_target_m
+from ..core.deployment import (
+    brake_stage_force_n,
+    handover_weight,
+    static_law_rate_mps,
+    static_target_m,
+)
+from ..core.reel import braking_rate_mps
 from . import rules as R
 from .phases import PHASE_BRAKE, PHASE_HANDOVER, PHASE_STATIC, PHASE_SWING
 
@@ -51,7 +57,7 @@ class MissionMachine:
     """All the mission state of one mission (see the module docstring)."""
 
     def __init__(self, cfg, *, reel: int = 3, radius_of=None, length_of=None, amplitude_of=None,
-                 reel_rate_of=None, release_record_of=None):
+                 reel_rate_of=None, release_record_of=None, brake_payout_of=None):
         self.cfg = cfg
         self.orbit = cfg.orbit
         self.mu = cfg.orbit.mu_m3_s2
@@ -62,6 +68,8 @@ class MissionMachine:
             y[1], y[2], self.radius_of(y), self.mu))
         self.reel_rate_of = reel_rate_of or (lambda t, y: 0.0)
         self.release_record_of = release_record_of
+        self.brake_payout_of = brake_payout_of  # (y, brake force) -> payout rate (full model)
+        self.omega = cfg.orbit.mean_motion_rad_s
         # parameters the kernels read (a machine of arrays holds arrays here)
         self.law = R.control_law_of(cfg)
         self.lambda_m = cfg.lambda_m
@@ -129,6 +137,43 @@ class MissionMachine:
     def law_rate_mps(self, alpha_rate):
         """The reel-rate law's rate (clamped)."""
         return self.law.rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
+
+    def reel_rate_mps(self, t, y):
+        """The reel rate the phase commands in continuous time: the deployment's law (the
+        static law; the brake stage: the payout under the brake law, brake_payout_of), then
+        the reel-rate law (blended in over the hand-over window); in the hold the reel brakes
+        to rest at its deceleration limit (core.reel.braking_rate_mps)."""
+        if self.pump:  # first: most of the mission, called on every evaluation
+            law = self.law.rate_mps(y[2], self.lambda_m, self.rate_limit_mps)
+            if self.handover is None:
+                return law
+            w = handover_weight(t - self.handover[0], self.cfg.handover_s)
+            return law if w >= 1.0 else (1.0 - w) * self.deployment_rate_mps(t, y) + w * law
+        if self.stage == "static":
+            return static_law_rate_mps(self.cfg, self.omega, y[self.reel])
+        if self.stage == "brake":
+            return self.brake_payout_of(y, self.brake_force_n(y))
+        return braking_rate_mps(self.hold_rate, self.cfg.reel_accel_max_mps2, t - self.hold_t)
+
+    def in_handover(self, t) -> bool:
+        """Inside the hand-over window (the reel rate blends two laws)."""
+        return (self.pump and self.handover is not None
+                and t - self.handover[0] < self.cfg.handover_s)
+
+    def deployment_rate_mps(self, t, y):
+        """What the deployment alone would command during the hand-over: the static law, or
+        the brake stage's stopping profile continued by the motor."""
+        if self.cfg.deployment == "static":
+            return static_law_rate_mps(self.cfg, self.omega, y[self.reel])
+        return braking_rate_mps(self.handover[1], self.cfg.deploy_accel_mps2,
+                                t - self.handover[0])
+
+    def brake_force_n(self, y):
+        """The brake stage's law (core.deployment.brake_stage_force_n) on the full model's
+        state (the orbit's kinematics at y[0])."""
+        r, _r_dot, theta_dot, _ = self.orbit.kinematics(y[0])
+        return brake_stage_force_n(self.cfg, self.stage_start, y[self.reel], self.mu / r**3,
+                                   theta_dot, y[1], y[2], y[3], y[4])
 
     # -- the start ------------------------------------------------------------------------
     def start(self, t, y) -> None:

@@ -47,8 +47,11 @@ from .librations import is_turning_point, librations_complete, turning_point_rec
 # -- float-or-array helpers (a Python float keeps a float's speed and bits) --------------------
 
 
+_SCALARS = (float, int, bool, np.bool_)
+
+
 def _scalar(x) -> bool:
-    return isinstance(x, (float, int, bool, np.bool_))
+    return isinstance(x, _SCALARS)
 
 
 def select(cond, a, b):
@@ -109,8 +112,13 @@ class SwingLaw:
         return -lambda_m * alpha_rate
 
     def rate_mps(self, alpha_rate, lambda_m, rate_limit_mps):
-        """Reel rate [m/s], positive pays out, clamped to +-rate_limit_mps."""
-        return clip(self.unclamped_mps(alpha_rate, lambda_m), -rate_limit_mps, rate_limit_mps)
+        """Reel rate [m/s], positive pays out, clamped to +-rate_limit_mps (clip, written out
+        for a float: flight.simulate evaluates it in every right-hand side)."""
+        rate = -lambda_m * alpha_rate
+        if isinstance(rate, float):
+            return (rate_limit_mps if rate > rate_limit_mps else -rate_limit_mps
+                    if rate < -rate_limit_mps else rate)
+        return np.clip(rate, -rate_limit_mps, rate_limit_mps)
 
     @staticmethod
     def clamped(reel_rate_mps, rate_limit_mps):
