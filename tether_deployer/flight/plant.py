@@ -46,26 +46,23 @@ from ..core.observer import Observer
 from ..core.reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from ..mission.evidence import Sample
 from ..mission.librations import turning_point_between
+from ..mission.machine import MissionMachine
 from ..mission.outcome import PerigeeRule
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
 from ..mission.release import FIRE, ReleaseLogic
+from ..mission.rules import OVER, STATUS_REEL_LIMIT, STATUS_RUNNING, TIME_LIMIT
+from ..mission.rules import STATUS_INVALID_STATE as STATUS_INVALID_STATE
+from ..mission.rules import STATUS_OVER_THE_TOP as STATUS_OVER_THE_TOP
+from ..mission.rules import STATUS_RELEASED as STATUS_RELEASED
 from ..mission.separation import PublishedState
-from ..mission.swing import lasting_hold
 from .simulate import (
-    STATUS_OVER_THE_TOP,
-    STATUS_REEL_LIMIT,
-    STATUS_RELEASED,
-    STATUS_TIME_LIMIT,
     MissionResult,
     SampleExtrema,
     mission_summary,
     release_record,
 )
 
-STATUS_RUNNING = "running"
-STATUS_INVALID_STATE = "invalid_state"  # core.invariants: a state no reel or tether can be in
 LONGITUDINAL_STEP_LIMIT = 0.5  # substep * sqrt(EA / (m l)) must not exceed this
-HALF_PI = 0.5 * math.pi  # |alpha| from here: over the top
 
 
 class PlantSimulator:
@@ -114,11 +111,9 @@ class PlantSimulator:
         self.y = [float(v) for v in self.dyn.initial_state(
             cfg.initial_true_anomaly_rad, start[0], 0.0, start[1])]
         self.reel_accel_mps2 = 0.0  # mean over the last control period
-        self.attached = True
-        self.status = STATUS_RUNNING
-        self.release_info: dict | None = None
-        self.hold_info: dict | None = None
-        self.turning_points: list[dict] = []
+        # the mission's record (mission.machine): the hold, the turning points, the release and
+        # the end status, changed only by its transitions
+        self.machine = MissionMachine(cfg, reel=self._reel_index, length_of=self.dyn.length)
         self.saturated = False  # the reel saturated during the last step
         self._frozen: tuple[float, float, float] | None = None  # alpha, alpha_rate, length
         self._history: deque = deque(maxlen=max(1, int(history)))
@@ -133,11 +128,32 @@ class PlantSimulator:
         self._update_outputs()
         self._history.append((0, 0.0, tuple(self.y), 0.0))
 
+    # -- the mission's record (mission.machine.MissionMachine) ----------------------------
+    @property
+    def attached(self) -> bool:
+        return not self.machine.released
+
+    @property
+    def status(self) -> str:
+        return self.machine.status
+
+    @property
+    def hold_info(self) -> dict | None:
+        return self.machine.hold
+
+    @property
+    def release_info(self) -> dict | None:
+        return self.machine.release
+
+    @property
+    def turning_points(self) -> list[dict]:
+        return self.machine.turning_points
+
     # -- commands --------------------------------------------------------------------------
     def command_rate(self, rate_mps: float) -> bool:
         """Zero-order-hold reel rate command [m/s], positive pays out; True if clamped."""
-        if self.hold_info is not None and self.attached:
-            self.hold_info = lasting_hold(self.hold_info, False, None)
+        if self.attached:
+            self.machine.hold_command(False)
         return self.reel.command(rate_mps)
 
     def command_brake(self, force_n: float) -> None:
@@ -145,8 +161,8 @@ class PlantSimulator:
         (full model only: the payout rate comes from the tension)."""
         if self.model != "full":
             raise ValueError("command_brake: the brake needs the full model")
-        if self.hold_info is not None and self.attached:
-            self.hold_info = lasting_hold(self.hold_info, False, None)
+        if self.attached:
+            self.machine.hold_command(False)
         self.reel.brake(force_n)
 
     def command_hold(self, record: bool = True) -> None:
@@ -156,8 +172,8 @@ class PlantSimulator:
         recorded commands; record=False for holds that are not the controller's (a command
         timeout, say).
         """
-        if record and self.hold_info is None and self.attached:
-            self.hold_info = lasting_hold(None, True, {
+        if record and self.attached:
+            self.machine.hold_command(True, lambda: {
                 "time_s": self.t, "theta_rad": self.y[0],
                 "amplitude_deg": math.degrees(self.amplitude_estimate_rad)})
         self.reel.hold()
@@ -255,13 +271,13 @@ class PlantSimulator:
             envelope.min_m, envelope.max_m, self.invariant_margin_m)
         if violation is not None:  # the first one is kept: nothing after it is trusted
             self.violation = self.violation or f"step {self.step_index}: {violation}"
-            self.status = STATUS_INVALID_STATE
+            self.machine.invalid()
         elif self.attached:
             self._detect_turning_point(previous)
-            if abs(y[1]) >= HALF_PI and self.status == STATUS_RUNNING:
-                self.status = STATUS_OVER_THE_TOP
-            elif length_limited and self.status == STATUS_RUNNING:
-                self.status = STATUS_REEL_LIMIT
+            if OVER.reached(y[1]):
+                self.machine.end(STATUS_OVER_THE_TOP)
+            elif length_limited:  # the reel's model (or the measured reel) at a length limit
+                self.machine.end(STATUS_REEL_LIMIT)
 
     # -- release ---------------------------------------------------------------------------
     def release(self, at_step: int | None = None) -> dict:
@@ -282,19 +298,16 @@ class PlantSimulator:
         if sample is None:
             sample = (self.step_index, self.t, tuple(self.y), self.reel.rate_mps)
         step, t, y, rate = sample
-        self.release_info = release_record(self.dyn, t, list(y), rate)
-        self.release_info["step"] = int(step)
-        self.attached = False
-        self.status = STATUS_RELEASED
+        record = release_record(self.dyn, t, list(y), rate)
+        record["step"] = int(step)
+        self.machine.release_at(t, y, record)
         self._frozen = (y[1], y[2], self.dyn.length(y))
         if self._record:
             while self._samples and self._samples[-1][0] > step:
                 self._samples.pop()
         while self._window and self._window[-1][0] > step:
             self._window.pop()
-        self.turning_points = [tp for tp in self.turning_points if tp["time_s"] <= t]
-        if self.hold_info is not None and self.hold_info["time_s"] > t:
-            self.hold_info = None  # commanded after the state the release was decided on
+        self.machine.cut_after(t)  # what came after the state the release was decided on
         self._update_outputs()
         return self.release_info
 
@@ -381,7 +394,7 @@ class PlantSimulator:
         point = turning_point_between(previous, (self.t, self.alpha_rad, self.alpha_rate_rad_s,
                                                  self.true_anomaly_rad, self.length_m))
         if point is not None:
-            self.turning_points.append(point)
+            self.machine.turning_point(point["time_s"], None, record=point)
 
     def published_state(self, step: int) -> PublishedState | None:
         """The attached state of this step as it was sampled (state()), while in the history."""
@@ -401,7 +414,7 @@ class PlantSimulator:
         s = self._samples
         width = getattr(self.dyn, "record_width", None)  # core.beads: node count varies
         states = np.array([row[2][:width] for row in s] if width else [row[2] for row in s])
-        status = self.status if self.status != STATUS_RUNNING else STATUS_TIME_LIMIT
+        status = self.machine.outcome()["status"]
         return MissionResult(
             config=self.cfg, model=self.model, status=status,
             time_s=np.array([row[1] for row in s]), states=states,
@@ -423,13 +436,13 @@ class PlantSimulator:
         extrema = None if self._extrema is None else SampleExtrema(**vars(self._extrema))
         if self._window:
             extrema = _fold(extrema, self._window)
-        status = self.status if self.status != STATUS_RUNNING else STATUS_TIME_LIMIT
+        status = self.machine.outcome()["status"]
         return mission_summary(self.model, status, list(self.turning_points), self.hold_info,
                                self.release_info, None, None, extrema)
 
     @property
     def time_limit_s(self) -> float:
-        return self.cfg.time_limit_orbits * self.orbit.period_s
+        return TIME_LIMIT.limit_s(self.cfg)
 
 
 def _fold(extrema: SampleExtrema | None, samples: list[tuple]) -> SampleExtrema:
@@ -530,15 +543,14 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
             hold = rule.hold(seen[2])
         if seen is None or (observer is not None and observer.diverged):
             plant.command_hold(record=False)  # nothing (trustworthy) to act on: hold, disarm
-            release.gate.reset()
-            release.trigger.armed = False
+            release.lost_estimate()
             plant.step()
-            if plant.t >= t_end or plant.violation:
+            if TIME_LIMIT.reached(plant.t, t_end) or plant.violation:
                 break
             continue
         if release.on_sample(Sample(plant.step_index, plant.t, *seen), reached=armed) == FIRE:
             plant.release()
-        if plant.status != STATUS_RUNNING or plant.t >= t_end:
+        if plant.status != STATUS_RUNNING or TIME_LIMIT.reached(plant.t, t_end):
             break
         pending.append(controller.command(
             plant.t, plant.reel_length_m, plant.reel_rate_mps, seen[0], seen[1], plant.length_m,

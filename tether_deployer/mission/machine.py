@@ -51,6 +51,7 @@ from ..core.deployment import (
 from ..core.reel import braking_rate_mps
 from . import rules as R
 from .phases import PHASE_BRAKE, PHASE_HANDOVER, PHASE_STATIC, PHASE_SWING
+from .swing import lasting_hold
 
 
 class MissionMachine:
@@ -236,6 +237,27 @@ class MissionMachine:
         self.released = True
         self.release = record if record is not None else self.release_record_of(t, y)
         self.end(R.STATUS_RELEASED)
+
+    def hold_command(self, holds: bool, make_record=None) -> None:
+        """Sampled: one more reel command to the attached capsule (holds: a hold command);
+        the mission's hold is the start of the hold that lasts (mission.swing.lasting_hold).
+        make_record() builds the record of a hold that starts here."""
+        if not holds and self.hold is None:
+            return
+        starts = holds and self.hold is None
+        self.hold = lasting_hold(self.hold, holds, make_record() if starts else None)
+        self.holding = self.hold is not None
+
+    def cut_after(self, t) -> None:
+        """A release decided on an earlier state (at t): what the records hold after it goes."""
+        self.turning_points[:] = [tp for tp in self.turning_points if tp["time_s"] <= t]
+        if self.hold is not None and self.hold["time_s"] > t:
+            self.hold = None
+
+    def invalid(self) -> None:
+        """A state no reel or tether can be in (core.invariants): nothing after it is trusted;
+        this status overrides any other."""
+        self.status = R.STATUS_INVALID_STATE
 
     def end(self, status: str) -> None:
         """The mission ends (the first end status is kept)."""

@@ -117,6 +117,12 @@ class ReleaseLogic:
                                             rate_tolerance_rad_s)
         return cls(trigger, EvidenceGate(limits), **kwargs)
 
+    def lost_estimate(self) -> None:
+        """Nothing trustworthy to act on (no state seen, a diverged estimator): the evidence
+        starts again and the release is disarmed."""
+        self.gate.reset()
+        self.trigger.armed = False
+
     @property
     def fired(self) -> bool:
         """A release is requested or done: nothing more to fire for now."""

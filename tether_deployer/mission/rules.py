@@ -336,8 +336,10 @@ class TimeLimit:
     def limit_s(cfg):
         return cfg.time_limit_orbits * cfg.orbit.period_s
 
-    def reached(self, t, cfg):
-        return t >= self.limit_s(cfg)
+    @staticmethod
+    def reached(t, limit_s):
+        """limit_s: limit_s(cfg), computed once."""
+        return t >= limit_s
 
 
 HOLD = HoldLatch()
@@ -356,11 +358,12 @@ STATUS_RELEASED = "released"
 STATUS_TIME_LIMIT = "time_limit"
 STATUS_OVER_THE_TOP = "over_the_top"
 STATUS_REEL_LIMIT = "reel_limit"
+STATUS_INVALID_STATE = "invalid_state"  # core.invariants: a state no reel or tether can be in
 
 __all__ = [
     "AMPLITUDE", "ARM_LIBRATIONS", "ARM_PERIGEE", "CONTROL_LAWS", "DEPLOYED", "HOLD", "OVER",
-    "REEL", "RELEASE", "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT", "STATUS_RELEASED",
-    "STATUS_RUNNING", "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw", "absolute", "clip",
-    "control_law", "control_law_of", "maximum", "register_control_law", "select",
-    "turning_point_record",
+    "REEL", "RELEASE", "STATUS_INVALID_STATE", "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT",
+    "STATUS_RELEASED", "STATUS_RUNNING", "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw",
+    "absolute", "clip", "control_law", "control_law_of", "maximum", "register_control_law",
+    "select", "turning_point_record",
 ]
