@@ -33,18 +33,20 @@ import numpy as np
 
 from ..core.config import MissionConfig
 from ..core.fidelity import dynamics_for
-from ..flight.simulate import (
+from ..flight.simulate import MissionResult, release_record
+from ..mission.librations import turning_point_between
+from ..mission.machine import MissionMachine
+from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
+from ..mission.rules import (
+    OVER,
+    REEL,
     STATUS_OVER_THE_TOP,
     STATUS_REEL_LIMIT,
-    STATUS_RELEASED,
     STATUS_TIME_LIMIT,
-    MissionResult,
-    release_record,
+    TIME_LIMIT,
 )
-from ..mission.librations import turning_point_between
-from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
+from ..mission.rules import STATUS_INCOMPLETE as STATUS_INCOMPLETE
 from ..mission.separation import step_of_stamp
-from ..mission.swing import lasting_hold
 from .reader import Bag
 from .record import mission_record
 
@@ -52,7 +54,6 @@ STATE_TYPE = "tether_deployer_msgs/msg/TetherState"
 SEPARATION_TYPE = "tether_deployer_msgs/msg/Separation"
 COMMAND_TYPE = "tether_deployer_msgs/msg/ReelCommand"
 MODE_HOLD = 1
-STATUS_INCOMPLETE = "incomplete"  # the bag ends before any end of the mission
 
 
 def _ns(stamp) -> int:
@@ -94,10 +95,15 @@ def mission_result(path) -> tuple[MissionResult, dict]:
                 commands.append(msg)
         if not states:
             raise ValueError(f"bag {bag.path}: no {STATE_TYPE} messages")
-    return _build(cfg, time_mode, states, separation, commands)
+    return replay(cfg, time_mode, states, separation, commands)
 
 
-def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, commands: list):
+def replay(cfg: MissionConfig, time_mode: str, states: dict, separation, commands: list):
+    """(MissionResult, extras) of a mission from its recorded messages: states {step:
+    TetherState}, the first Separation (or None), the ReelCommands in order (mission_result
+    reads them from a bag). The mission's rules (mission.rules, mission.machine) are replayed
+    over them: the turning points, the hold that lasts over the commands, the release, the
+    deployment's phases and the end status."""
     dt = 1.0 / cfg.control_rate_hz
     dyn = dynamics_for(cfg)  # the model and gravity the mission was flown on
     steps = sorted(states)
@@ -122,14 +128,14 @@ def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, command
 
     rows = [states[k] for k in kept]
     y = np.array([y_of(m) for m in rows])
-    turning: list[dict] = []
+    machine = MissionMachine(cfg, reel=dyn.REEL, length_of=dyn.length)
     previous = None
     for k, m in zip(kept, rows, strict=True):
         sample = (t_of(k), m.alpha_rad, m.alpha_rate_rad_s, m.true_anomaly_rad, m.length_m)
         if previous is not None:
             point = turning_point_between(previous, sample)  # the plant's own detector
             if point is not None:
-                turning.append(point)
+                machine.turning_point(point["time_s"], None, record=point)
         previous = sample
 
     release = None
@@ -142,9 +148,9 @@ def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, command
                       m.true_anomaly_rate_rad_s)
         release = release_record(dyn, t_of(release_step), y_of(m), m.reel_rate_mps, kinematics)
         release["step"] = int(release_step)
-        turning = [tp for tp in turning if tp["time_s"] <= release["time_s"]]
+        machine.release_at(release["time_s"], y_of(m), release)
+        machine.cut_after(release["time_s"])
 
-    hold = None
     step_of_ns = {_ns(states[s].header.stamp): s for s in kept}
     for command in commands:
         k = int(command.state_step) if time_mode == "lockstep" else None
@@ -153,24 +159,21 @@ def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, command
         if k not in states or not states[k].capsule_attached or (release_step is not None
                                                                    and k > release_step):
             continue
-        holds = command.mode == MODE_HOLD
         m = states[k]
-        starts = holds and hold is None  # the record is built for a hold that starts only
-        hold = lasting_hold(hold, holds, {
+        machine.hold_command(command.mode == MODE_HOLD, lambda k=k, m=m: {
             "time_s": t_of(k), "theta_rad": m.true_anomaly_rad,
-            "amplitude_deg": math.degrees(m.amplitude_estimate_rad)} if starts else None)
+            "amplitude_deg": math.degrees(m.amplitude_estimate_rad)})
 
     last = rows[-1]
-    if release is not None:
-        status = STATUS_RELEASED
-    elif abs(last.alpha_rad) >= 0.5 * math.pi:
-        status = STATUS_OVER_THE_TOP
-    elif t_of(kept[-1]) >= cfg.time_limit_orbits * cfg.orbit.period_s:
-        status = STATUS_TIME_LIMIT
-    elif not (cfg.reel_length_min_m < last.reel_length_m < cfg.reel_length_max_m):
-        status = STATUS_REEL_LIMIT
+    if OVER.reached(last.alpha_rad):
+        machine.end(STATUS_OVER_THE_TOP)
+    elif TIME_LIMIT.reached(t_of(kept[-1]), TIME_LIMIT.limit_s(cfg)):
+        machine.end(STATUS_TIME_LIMIT)
+    elif REEL.reached(last.reel_length_m, cfg.reel_length_min_m, cfg.reel_length_max_m):
+        machine.end(STATUS_REEL_LIMIT)
     else:
-        status = STATUS_INCOMPLETE
+        machine.end(STATUS_INCOMPLETE)  # the bag ends before any end of the mission
+    status, hold, turning = machine.status, machine.hold, machine.turning_points
     reel = dyn.REEL
     result = MissionResult(
         config=cfg, model=cfg.model, status=status,

@@ -359,10 +359,12 @@ STATUS_TIME_LIMIT = "time_limit"
 STATUS_OVER_THE_TOP = "over_the_top"
 STATUS_REEL_LIMIT = "reel_limit"
 STATUS_INVALID_STATE = "invalid_state"  # core.invariants: a state no reel or tether can be in
+STATUS_INCOMPLETE = "incomplete"  # a bag (bag.mission) that ends before any end of the mission
 
 __all__ = [
     "AMPLITUDE", "ARM_LIBRATIONS", "ARM_PERIGEE", "CONTROL_LAWS", "DEPLOYED", "HOLD", "OVER",
-    "REEL", "RELEASE", "STATUS_INVALID_STATE", "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT",
+    "REEL", "RELEASE", "STATUS_INCOMPLETE", "STATUS_INVALID_STATE",
+    "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT",
     "STATUS_RELEASED", "STATUS_RUNNING", "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw",
     "absolute", "clip", "control_law", "control_law_of", "maximum", "register_control_law",
     "select", "turning_point_record",
