@@ -1,0 +1,198 @@
+"""Proof that each mission rule exists once: change it in its one place (mission.rules, or
+core.averaging for the amplitude estimate's formula) and every way of flying the mission
+follows.
+
+INTEGRATORS is the list of ways to fly a mission: each takes a MissionConfig and returns what
+the mission did (a flight.simulate.MissionResult or anything with .hold, .release, .deployed).
+A new integrator (the batch, the nodes) is one more entry. RULES is the list of rule changes:
+how to change the rule (with pytest's monkeypatch, in its one place), the config to fly, and
+what must move. A copy of a rule left in an integrator makes its (rule, integrator) test fail:
+that integrator flies the old rule.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from faultlab.rows import short_config
+from tether_deployer.bag.mission import replay
+from tether_deployer.core import averaging
+from tether_deployer.flight import plant as flight_plant
+from tether_deployer.flight.plant import PlantSimulator, run_sampled_mission
+from tether_deployer.flight.simulate import simulate
+from tether_deployer.mission import rules
+
+# Short missions: the pumping one (60 -> 65 deg, released after about 3,150 s) and a static
+# deployment from 500 m to 1 km (handed over at about 4,100 s). Beads with two segments: a
+# second each.
+PUMPING = short_config(tether_segments=2)
+DEPLOYING = short_config(deployment="static", deploy_start_length_m=500.0,
+                         initial_length_m=1000.0, handover_length_m=50.0, handover_s=300.0,
+                         time_limit_orbits=0.82, tether_segments=2)
+
+
+def _stamp(t):
+    sec, nanosec = divmod(round(t * 1e9), 10**9)
+    return SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace(sec=sec,
+                                                                        nanosec=nanosec)))
+
+
+def _bag_report(cfg):
+    """The sampled mission's published states, reel commands and separation, as a bag holds
+    them (lockstep), replayed by bag.mission (what `report` runs on a bag's messages)."""
+    states, commands = {}, []
+
+    class Recording(PlantSimulator):
+        def _publish(self):
+            msg = _stamp(self.t)
+            vars(msg).update(self.state())
+            states.setdefault(self.step_index, msg)
+
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self._publish()
+
+        def step(self, *args, **kwargs):
+            super().step(*args, **kwargs)
+            self._publish()
+
+    apply = flight_plant.apply_command
+
+    def recorded(plant, command):
+        msg = _stamp(plant.t)
+        msg.state_step, msg.mode = plant.step_index, command.mode
+        commands.append(msg)
+        apply(plant, command)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(flight_plant, "PlantSimulator", Recording)
+        mp.setattr(flight_plant, "apply_command", recorded)
+        flown = run_sampled_mission(cfg)
+    separation = None
+    if flown.release is not None:
+        r = flown.release
+        separation = _stamp(r["time_s"])
+        vars(separation).update(
+            true_anomaly_rad=r["theta_rad"], alpha_rad=r["alpha_rad"],
+            alpha_rate_rad_s=r["alpha_rate_rad_s"], length_m=r["length_m"],
+            amplitude_rad=math.radians(r["amplitude_deg"]), delta_h_m=r["delta_h_m"],
+            perigee_radius_m=r["perigee_radius_m"], perigee_altitude_m=r["perigee_altitude_m"],
+            capsule_position_m=SimpleNamespace(**dict(zip("xyz", r["capsule_position_m"],
+                                                          strict=True))),
+            capsule_velocity_mps=SimpleNamespace(**dict(zip("xyz", r["capsule_velocity_mps"],
+                                                            strict=True))))
+    result, _extras = replay(cfg, "lockstep", states, separation, commands)
+    return result
+
+
+INTEGRATORS = [
+    ("simulate reduced", lambda cfg: simulate(cfg, "reduced")),
+    ("simulate full", lambda cfg: simulate(cfg, "full")),
+    ("simulate exact gravity", lambda cfg: simulate(cfg.replace(gravity="exact"), "full")),
+    ("simulate beads", lambda cfg: simulate(cfg, "beads")),
+    ("sampled loop", run_sampled_mission),
+    ("bag report", _bag_report),
+]
+
+
+def _scale_swing_gain(mp):
+    rate, accel = rules.SwingLaw.rate_mps, rules.SwingLaw.accel_mps2
+    mp.setattr(rules.SwingLaw, "rate_mps",
+               lambda self, alpha_rate, lam, limit: rate(self, alpha_rate, 1.5 * lam, limit))
+    mp.setattr(rules.SwingLaw, "accel_mps2",
+               staticmethod(lambda alpha_accel, lam: accel(alpha_accel, 1.5 * lam)))
+
+
+def _shift_hold_threshold(mp):
+    mp.setattr(rules.HoldLatch, "threshold_rad",
+               staticmethod(lambda target: target + math.radians(1.0)))
+
+
+def _change_amplitude_estimate(mp):
+    formula = averaging.amplitude_x
+    mp.setattr(averaging, "amplitude_x", lambda *args: 1.05 * formula(*args))
+
+
+def _move_release_crossing(mp):
+    mp.setattr(rules.ReleaseCrossing, "CROSSING_RAD", 0.01)
+
+
+def _move_handover(mp):
+    threshold = rules.DeploymentHandover.threshold_m
+    mp.setattr(rules.DeploymentHandover, "threshold_m",
+               staticmethod(lambda cfg, stage: threshold(cfg, stage) - 200.0))
+
+
+def _hold_time(r):
+    return r.hold["time_s"]
+
+
+RULES = [
+    # (name, change, config, what is measured, what the change must do to it)
+    ("swing law gain x1.5", _scale_swing_gain, PUMPING, _hold_time,
+     lambda base, got: got < base - 50.0),  # pumps faster: the target sooner
+    ("hold threshold +1 deg", _shift_hold_threshold, PUMPING,
+     lambda r: r.hold["amplitude_deg"], lambda base, got: got > base + 0.7),
+    ("amplitude estimate x1.05 (on sin^2)", _change_amplitude_estimate, PUMPING, _hold_time,
+     lambda base, got: got < base - 50.0),  # the estimate reaches the target sooner
+    ("release crossing at 0.01 rad", _move_release_crossing, PUMPING,
+     lambda r: r.release["alpha_rad"],
+     lambda base, got: abs(base) < 0.006 and 0.01 - 1e-9 <= got < 0.02),
+    ("hand-over 200 m earlier", _move_handover, DEPLOYING,
+     lambda r: r.deployed["reel_length_m"], lambda base, got: abs(got - (base - 200.0)) < 5.0),
+]
+
+_BASELINE: dict = {}
+
+
+def _baseline(integrator, fly, cfg, measure):
+    key = (integrator, id(cfg))
+    if key not in _BASELINE:
+        _BASELINE[key] = fly(cfg)
+    return measure(_BASELINE[key])
+
+
+@pytest.mark.parametrize("integrator, fly", INTEGRATORS, ids=[n for n, _f in INTEGRATORS])
+@pytest.mark.parametrize("rule, change, cfg, measure, follows", RULES,
+                         ids=[r[0] for r in RULES])
+def test_every_integrator_follows_the_rule(rule, change, cfg, measure, follows, integrator, fly,
+                                           monkeypatch):
+    base = _baseline(integrator, fly, cfg, measure)
+    change(monkeypatch)
+    got = measure(fly(cfg))
+    assert follows(base, got), f"{integrator} does not follow '{rule}': {base} -> {got}"
+
+
+def test_the_bag_replays_the_sampled_mission():
+    """The bag column replays what the sampled loop flew (so its changes are the bag's)."""
+    flown, replayed = run_sampled_mission(PUMPING), _bag_report(PUMPING)
+    assert replayed.hold == flown.hold and replayed.status == flown.status
+    assert replayed.release["time_s"] == flown.release["time_s"]
+    assert replayed.turning_points == flown.turning_points
+
+
+def test_control_law_is_chosen_by_name(monkeypatch):
+    """A reel-rate law registered under a name flies where a config names it: every
+    integrator takes its law from the registry (here: a law that never pumps)."""
+
+    class Still(rules.SwingLaw):
+        name = "still"
+
+        def rate_mps(self, alpha_rate, lambda_m, rate_limit_mps):
+            return 0.0 * alpha_rate
+
+        @staticmethod
+        def accel_mps2(alpha_accel, lambda_m):
+            return 0.0 * alpha_accel
+
+    monkeypatch.setitem(rules.CONTROL_LAWS, "still", Still())
+    monkeypatch.setattr(rules, "DEFAULT_CONTROL_LAW", "still")
+    cfg = PUMPING.replace(time_limit_orbits=0.8)
+    for name, fly in INTEGRATORS:
+        got = fly(cfg)
+        assert got.hold is None and got.status == rules.STATUS_TIME_LIMIT, name
+    with pytest.raises(ValueError, match="control_law: unknown law 'nope'"):
+        rules.control_law("nope")
