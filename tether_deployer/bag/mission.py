@@ -15,8 +15,10 @@ below is the plant's, value for value:
               radius and true-anomaly rate; its radial rate, which TetherState lacks, is the
               orbit's (at exact gravity the plant's own differs from it by ~1e-11 m/s);
   hold        the state of the MODE_HOLD command that starts the hold that lasts
-              (mission.swing.lasting_hold over the commands answering attached states;
-              lockstep: its state_step);
+              (MissionMachine.hold_command: mission.swing.lasting_hold over the commands
+              answering attached states; lockstep: its state_step);
+  status      mission.rules' end conditions on the last state (OVER, TIME_LIMIT, REEL), else
+              STATUS_INCOMPLETE; the records are kept by a mission.machine.MissionMachine;
   turning     the plant's own detector (PlantSimulator._detect_turning_point) over the samples;
   stage1, deployed  a deployment's phase changes, from the controller's own sequencer
               (core.deployment.MissionSequencer) run over the samples: what the controller

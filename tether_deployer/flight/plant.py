@@ -25,6 +25,12 @@ release decided on state k gives the same result whenever it reaches the plant. 
 libration state is frozen (alpha, alpha_rate and length keep their release values, tension 0);
 time, the true anomaly and the reel go on.
 
+The mission's record (the hold that lasts over the reel commands, the turning points, the
+release, the end status) is a mission.machine.MissionMachine, changed by its transitions only;
+the conditions are mission.rules' (OVER, REEL via the reel's limits, TIME_LIMIT), and
+run_sampled_mission's controller and release logic (mission.phases, mission.release) take
+theirs from the same rule objects.
+
 Invariants (core.invariants): after every step the state is checked (everything finite, the
 tether's length positive, the reel within its length limits and a margin); the first violation
 is kept in `violation` and the status becomes STATUS_INVALID_STATE (run_sampled_mission ends
@@ -50,6 +56,7 @@ from ..mission.machine import MissionMachine
 from ..mission.outcome import PerigeeRule
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
 from ..mission.release import FIRE, ReleaseLogic
+from ..mission.rules import HALF_PI as HALF_PI
 from ..mission.rules import OVER, STATUS_REEL_LIMIT, STATUS_RUNNING, TIME_LIMIT
 from ..mission.rules import STATUS_INVALID_STATE as STATUS_INVALID_STATE
 from ..mission.rules import STATUS_OVER_THE_TOP as STATUS_OVER_THE_TOP

@@ -5,6 +5,11 @@ step on the cubic Hermite interpolant of the two step ends, and the state at a t
 (switch to hold, release) is then integrated to exactly, so that the next phase starts from an
 integrated state rather than an interpolated one.
 
+The events and what they do are the mission's rules (mission.rules: each rule's condition,
+direction and transition) on the one mission state machine (mission.machine.MissionMachine:
+phase, hold, armed, release, turning points, end status); the reel rate of each phase is the
+machine's too. This module only locates the conditions and calls the transitions.
+
 Integrators (see docs/derivation.md):
   reduced -- DOP853 (explicit, order 8): the problem is smooth and not stiff.
   full    -- LSODA: the tether's longitudinal mode (period ~17 s for 25 km of 0.5 mm Dyneema and

@@ -13,7 +13,7 @@ that gives it.
 
 The prediction is a propagation (about a millisecond), so the sampled loops evaluate it every
 perigee_prediction_period_s and keep the verdict in between; flight.simulate evaluates it as an
-event function on its own steps.
+event on its own steps (mission.rules.ARM_PERIGEE).
 """
 
 from __future__ import annotations

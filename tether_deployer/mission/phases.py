@@ -1,8 +1,9 @@
 """The mission's phases: deployment (static or dynamic), the hand-over, then the swing law.
 
 The laws of each phase are in core.deployment (static law, brake stage) and mission.swing (the
-swing law and its hold latch); this module decides which one commands, on sampled states.
-flight.simulate applies the same laws and thresholds in continuous time (its event functions).
+swing law and its hold latch); this module decides which one commands, on sampled states. The
+thresholds are mission.rules.DEPLOYED's; in continuous time mission.machine.MissionMachine
+applies the same laws and thresholds (flight.simulate locates DEPLOYED as an event).
 """
 
 from __future__ import annotations

@@ -270,16 +270,19 @@ class ArmByPerigee(Rule):
         m.arm_by_perigee(t, y)
 
 
+HALF_PI = 0.5 * math.pi  # |alpha| from here: over the top
+
+
 class OverTheTop(Rule):
     """End: |alpha| reaches pi/2 (the tether goes over the top)."""
 
     name = "over"
 
     def condition(self, t, y, m):
-        return absolute(y[1]) - 0.5 * math.pi
+        return absolute(y[1]) - HALF_PI
 
     def reached(self, alpha):
-        return absolute(alpha) >= 0.5 * math.pi
+        return absolute(alpha) >= HALF_PI
 
     def transition(self, m, t, y) -> None:
         m.end(STATUS_OVER_THE_TOP)
@@ -362,10 +365,9 @@ STATUS_INVALID_STATE = "invalid_state"  # core.invariants: a state no reel or te
 STATUS_INCOMPLETE = "incomplete"  # a bag (bag.mission) that ends before any end of the mission
 
 __all__ = [
-    "AMPLITUDE", "ARM_LIBRATIONS", "ARM_PERIGEE", "CONTROL_LAWS", "DEPLOYED", "HOLD", "OVER",
-    "REEL", "RELEASE", "STATUS_INCOMPLETE", "STATUS_INVALID_STATE",
-    "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT",
-    "STATUS_RELEASED", "STATUS_RUNNING", "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw",
-    "absolute", "clip", "control_law", "control_law_of", "maximum", "register_control_law",
-    "select", "turning_point_record",
+    "AMPLITUDE", "ARM_LIBRATIONS", "ARM_PERIGEE", "CONTROL_LAWS", "DEPLOYED", "HALF_PI", "HOLD",
+    "OVER", "REEL", "RELEASE", "STATUS_INCOMPLETE", "STATUS_INVALID_STATE",
+    "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT", "STATUS_RELEASED", "STATUS_RUNNING",
+    "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw", "absolute", "clip", "control_law",
+    "control_law_of", "maximum", "register_control_law", "select", "turning_point_record",
 ]
