@@ -19,7 +19,9 @@ A rule is an object with
 The state vector y: y[0] the true anomaly [rad], y[1] alpha [rad], y[2] alpha_dot [rad/s],
 y[m.reel] the reel length [m] (every model: core.models, core.inertial, core.beads). The rules'
 parameters are the machine's attributes (m.target_amplitude_rad, m.lambda_m, ...), so a machine
-of arrays (one value a mission) drives the same kernels. How an integrator drives them:
+of arrays (one value a mission) drives the same kernels (TURN, HOLD, RELEASE, OVER, REEL and
+the laws take arrays; DEPLOYED and ARM_PERIGEE are for one mission at a time: a vectorized
+integrator flies neither a deployment nor the perigee rule). How an integrator drives them:
 mission.machine (its module docstring).
 
 The sampled forms (one sample at a time: the controller, the release logic, the plant, a bag)
