@@ -1,5 +1,5 @@
 """package.xml names what the code imports (by rosdep key), the licence file matches its licence
-field, and the README says how a ROS user gets what has no rosdep key."""
+field, and docs/colcon.md says how a ROS user gets what has no rosdep key."""
 
 import ast
 import re
@@ -9,7 +9,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 # Each import of the installed package and its launch files -> its rosdep key (None: no key,
-# installed with pip as the README says).
+# installed with pip as docs/colcon.md says).
 ROSDEP_KEYS = {
     "rclpy": "rclpy", "rcl_interfaces": "rcl_interfaces", "launch": "launch",
     "launch_ros": "launch_ros", "ament_index_python": "ament_index_python",
@@ -68,8 +68,8 @@ def test_the_licence_file_is_the_apache_2_text_package_xml_names():
 def test_the_readme_installs_what_has_no_rosdep_key_at_the_pinned_versions():
     pins = dict(re.findall(r"^([A-Za-z0-9_.-]+)==(\S+)", (ROOT / "requirements.txt").read_text(),
                            re.MULTILINE))
-    readme = (ROOT / "README.md").read_text()
-    colcon = readme[readme.index("## Building with colcon"):]
+    readme = (ROOT / "docs" / "colcon.md").read_text()
+    colcon = readme[readme.index("# Building with colcon"):]
     assert (f"pip install rosbags=={pins['rosbags']} mcap=={pins['mcap']}" in colcon)
     for name in NO_ROSDEP_KEY:
         assert f"{name}=={pins[name]}" in colcon, name
@@ -77,8 +77,8 @@ def test_the_readme_installs_what_has_no_rosdep_key_at_the_pinned_versions():
 
 def test_the_readme_names_every_python_package_rosdep_installs():
     """The README's rosdep list omitted numba."""
-    readme = (ROOT / "README.md").read_text()
-    colcon = " ".join(readme[readme.index("## Building with colcon"):].split())
+    readme = (ROOT / "docs" / "colcon.md").read_text()
+    colcon = " ".join(readme[readme.index("# Building with colcon"):].split())
     listed = colcon[colcon.index("`rosdep` installs what `package.xml` names"):]
     listed = listed[:listed.index(")")]
     for key in sorted(k for k in exec_depends() if k.startswith("python3-")):
