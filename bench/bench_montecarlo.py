@@ -48,6 +48,10 @@ sys.exit(code)
 """
 
 
+#: issue 25: one Dask worker within this factor of the same chunks in one process
+ONE_WORKER_GOAL = 1.1
+
+
 def load() -> str:
     return f"load {os.getloadavg()[0]:.1f}"
 
@@ -145,6 +149,12 @@ def rows(samples: int = 100_000, full: int = 1000) -> list[list[str]]:
                 "baseline: 2 workers (the row above)", f"{one['wall_s']:.1f}", "-",
                 f"{two['wall_s']:.1f}", f"2 workers {one['wall_s'] / two['wall_s']:.2f}x "
                 "faster", "-"])
+    run_one = one["summary"]["run"]["wall_time_s"]
+    out.append([f"montecarlo [s], {samples:,} reduced missions, 1 worker, the run itself (cluster "
+                f"started; the driver writes Parquet as chunks arrive); baseline: the same "
+                f"chunks in one process, no Dask (goal: within {ONE_WORKER_GOAL:.1f}x)",
+                f"{run_one:.1f}", f"{ONE_WORKER_GOAL * plain:.1f}", f"{plain:.1f}",
+                _ratio(plain, run_one), "yes" if run_one <= ONE_WORKER_GOAL * plain else "NO"])
     out.append([f"driver peak memory [MB], {samples:,} samples (ru_maxrss of the driver "
                 "process; 1 worker run in brackets)",
                 f"{two['rss_mb']:.0f} ({one['rss_mb']:.0f})", f"{MEMORY_GOAL_MB:.0f}", "-", "-",

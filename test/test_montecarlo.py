@@ -254,3 +254,21 @@ def test_missing_values_are_nulls_with_types_and_the_run_in_the_file_metadata(tm
     assert versions["pyarrow"] == pa.__version__ and versions["numpy"] == np.__version__
     assert "tether_deployer" in versions and versions["python"]
     assert isinstance(meta["tether_deployer.command_line"], list)
+
+
+def _malloc_trim_threshold():
+    import os
+
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def test_the_local_workers_keep_glibcs_dynamic_mmap_threshold():
+    """distributed gives its workers MALLOC_TRIM_THRESHOLD_=65536, which switches off glibc's
+    dynamic mmap threshold: each numpy temporary was mmap'ed afresh and a chunk took 1.3x to 2x
+    as long in a worker (engine.WORKER_ENVIRON). The run's LocalCluster leaves it unset (unless
+    the user's own environment sets it)."""
+    import os
+
+    with engine.Cluster(None, 1) as cluster:
+        got = cluster.client.submit(_malloc_trim_threshold, pure=False).result(timeout=60)
+    assert got == os.environ.get("MALLOC_TRIM_THRESHOLD_")

@@ -61,6 +61,15 @@ CATEGORY_COLUMNS = ("status", "delivery", "failure")
 DEPENDENCIES = ("numpy", "scipy", "pyarrow", "dask", "distributed", "numba", "PyYAML")
 
 
+#: The LocalCluster workers' environment, over distributed's (its nanny's
+#: pre-spawn-environ): MALLOC_TRIM_THRESHOLD_ unset. distributed sets it to 64 KiB so that a
+#: worker hands freed memory back to the OS; an explicit threshold also switches off glibc's
+#: dynamic mmap threshold, so every numpy temporary over 128 KiB is mmap'ed and unmapped
+#: afresh (page faults each time): a chunk took 1.3x to 2x as long in a worker as in one
+#: process (bench/bench_montecarlo.py, "1 worker against the same chunks in one process").
+#: A chunk's arrays are freed when it returns, so nothing needs trimming between chunks.
+WORKER_ENVIRON = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
 #: distributed's log level during a run: nothing (its closing chatter after a Ctrl-C, a lost
 #: scheduler's reconnect tracebacks); the run says what happened in one line.
 _SILENT = logging.CRITICAL + 1
@@ -182,6 +191,7 @@ class Cluster:
         self.client = self.cluster = None
 
     def __enter__(self) -> Cluster:
+        import dask
         from dask.distributed import Client, LocalCluster
 
         # distributed's own log (a lost scheduler: its reconnect's tracebacks) is replaced by
@@ -202,9 +212,10 @@ class Cluster:
             return self
         n = self.workers or os.cpu_count() or 1
         try:
-            self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=_SILENT,
-                                        preload=[f"{__package__}.worker_setup"])
+            with dask.config.set(WORKER_ENVIRON):
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                            dashboard_address=None, silence_logs=_SILENT,
+                                            preload=[f"{__package__}.worker_setup"])
             self.client = Client(self.cluster)
         except BaseException:
             self.close()
