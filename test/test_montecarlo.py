@@ -269,6 +269,7 @@ def test_the_local_workers_keep_glibcs_dynamic_mmap_threshold():
     the user's own environment sets it)."""
     import os
 
+    users = os.environ.get("MALLOC_TRIM_THRESHOLD_")  # before: distributed sets it in the parent
     with engine.Cluster(None, 1) as cluster:
         got = cluster.client.submit(_malloc_trim_threshold, pure=False).result(timeout=60)
-    assert got == os.environ.get("MALLOC_TRIM_THRESHOLD_")
+    assert got == users
