@@ -9,7 +9,7 @@ import pytest
 from scipy.optimize import brentq
 from scipy.stats import chi2
 
-from faultlab.sensing import BURST_CHANNELS, BURST_KINDS, DRIFT, burst, forged_reading
+from faultlab.forgery import BURST_CHANNELS, BURST_KINDS, DRIFT, burst, forged_reading
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.estimation import EstimatorSettings, LibrationEKF
 from tether_deployer.core.observer import Observer

@@ -47,7 +47,7 @@ def test_25_forged_exit_angles_at_one_stamp_leave_the_mission_releasing():
     from rclpy.node import Node
 
     from faultlab.campaign import short_config
-    from faultlab.sensing import BURST, burst
+    from faultlab.forgery import BURST, burst
     from tether_deployer.nodes.sensors import EXIT_ANGLE_TOPIC, to_message
     from tether_deployer.nodes.topics import LOCKSTEP, STATE_QOS
     from tether_deployer.reports.sensing import sensor_suite
