@@ -165,6 +165,8 @@ def test_a_lockstep_mission_with_the_live_view_releases_as_without_it(tmp_path, 
     assert "live_view" not in plain
     assert viewed["release"] == plain["release"] and viewed["status"] == "released"
     assert viewed["control_steps"] == plain["control_steps"]
+    # no ROS_DOMAIN_ID (conftest): both picked a free domain (the view's said "argument")
+    assert viewed["domain_source"] == plain["domain_source"] == "picked"
     received = viewed["live_view"]["received"]
     assert set(received) <= {"/clock"} and viewed["live_view"]["logged"] == 0
 

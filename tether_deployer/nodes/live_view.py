@@ -305,7 +305,7 @@ def mission_view(port: int | None, kwargs: dict):
     domain, source = choose_domain(kwargs.get("domain_id"))  # as run_mission chooses it
     os.environ.update(discovery_environment(source))
     if source == "picked":  # the mission on the view's domain; the user's stays theirs
-        kwargs["domain_id"] = domain
+        kwargs.update(domain_id=domain, domain_source=source)
     view = LiveView(port, domain_id=domain, announce=True,
                     ros2_control_controller_name=kwargs.get("ros2_control_controller_name", ""))
     try:

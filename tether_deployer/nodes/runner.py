@@ -42,8 +42,9 @@ DRAIN_S = 0.1  # wall seconds spun after the end, so that messages in flight arr
 
 def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = LOCKSTEP,
                 record_callback=None, *, speedup: float = 100.0, executor: str = "events",
-                domain_id: int | None = None, ros2_control_controller_name: str = "",
-                on_nodes=None, wall_timeout_s: float | None = None,
+                domain_id: int | None = None, domain_source: str | None = None,
+                ros2_control_controller_name: str = "", on_nodes=None,
+                wall_timeout_s: float | None = None,
                 state_relay=None, relayed: tuple = ("controller", "release_logic"),
                 plant_parameters: dict | None = None,
                 controller_parameters: dict | None = None,
@@ -81,7 +82,10 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
     if time_mode not in TIME_MODES:
         raise ValueError(f"time_mode must be one of {', '.join(TIME_MODES)}, got {time_mode!r}")
     cfg = cfg.replace(model=model or cfg.model)
-    domain_id, domain_source = choose_domain(domain_id)
+    domain_id, chosen = choose_domain(domain_id)
+    # domain_source: who chose a given domain_id (the live view passes "picked" for the free
+    # domain it chose for the mission), so the summary says where the domain came from
+    domain_source = domain_source or chosen
     discovery = discovery_environment(domain_source)
     # rcl reads the discovery range from the environment at init; a picked domain's LOCALHOST
     # stays set for the process (as it always has: later probes and runs stay on this host)
