@@ -14,7 +14,9 @@ kg^0.5/m (Sutton and Graves 1971, NASA TR R-376, Earth air), r_n the nose radius
 deceleration reported is the aerodynamic one, |drag| / g0. The ground is h = 0.
 
 Before the interface the capsule flies the Keplerian conic of core.entry (closed form, no J2,
-no drag above r = R_E + 120 km: that sphere lies above 120 km of ellipsoidal height everywhere).
+no drag above r = R_E + 120 km: that sphere lies above 120 km of ellipsoidal height everywhere)
+when the mother flies the conic too (gravity 'linear'); with gravity 'exact' or 'exact_j2' the
+coast is integrated in the mother's own field (core.coast, start_in_field).
 The orbit plane is placed by the mother's inclination, node and argument of latitude (config
 keys); the node is measured from the Greenwich meridian at the mission's start (t = 0), so no
 epoch is needed: the Earth has turned EARTH_ROTATION_RAD_S t since.
@@ -37,6 +39,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .atmosphere import density_function
+from .coast import coast_to_interface, place_in_plane
 from .constants import (
     EARTH_FLATTENING,
     EARTH_J2,
@@ -47,7 +50,10 @@ from .constants import (
     STANDARD_GRAVITY_MPS2,
 )
 from .entry import entry_interface
+from .gravity import GravityField, OrbitPlane, gravity_mps2, orbit_frame
 from .perigee import capsule_inertial_state
+
+__all__ = ["orbit_frame"]  # the plane's placement lives in core.gravity; kept importable here
 
 #: Sutton-Graves constant for Earth air [kg^0.5 / m]: q [W/m^2] = K sqrt(rho / r_n) v^3.
 SUTTON_GRAVES_K = 1.7415e-4
@@ -96,16 +102,8 @@ def acceleration(r, v, beta, vehicle: Vehicle, density):
     """(dv/dt, heat flux q [W/m^2], drag deceleration [m/s^2]) in the Earth-fixed frame for
     states r, v of shape (3, n); beta: ballistic coefficients (n)."""
     x, y, z = r
-    r2 = x * x + y * y + z * z
-    rr = np.sqrt(r2)
-    g = -vehicle.mu / (r2 * rr)
-    gx, gy, gz = g * x, g * y, g * z
-    if vehicle.j2:
-        k = 1.5 * EARTH_J2 * EARTH_RADIUS_M**2 / r2
-        zz = 5.0 * z * z / r2
-        gx = gx * (1.0 + k * (1.0 - zz))
-        gy = gy * (1.0 + k * (1.0 - zz))
-        gz = gz * (1.0 + k * (3.0 - zz))
+    rr = np.sqrt(x * x + y * y + z * z)
+    gx, gy, gz = gravity_mps2(x, y, z, vehicle.mu, EARTH_J2 if vehicle.j2 else 0.0)
     if vehicle.rotating:
         w = EARTH_ROTATION_RAD_S
         gx = gx + 2.0 * w * v[1] + w * w * x
@@ -127,16 +125,6 @@ def _derivatives(y, beta, vehicle, density):
 
 # ---------------------------------------------------------------------------------------------
 # From the release to the interface: the conic, placed on the rotating Earth
-
-def orbit_frame(inclination, raan, u):
-    """Unit vectors (radial, along-track) in the inertial frame of a point at argument of
-    latitude u on the orbit (inclination, node); arrays or floats."""
-    ci, si, co, so, cu, su = (np.cos(inclination), np.sin(inclination), np.cos(raan),
-                              np.sin(raan), np.cos(u), np.sin(u))
-    radial = np.array([co * cu - so * su * ci, so * cu + co * su * ci, su * si])
-    along = np.array([-co * su - so * cu * ci, -so * su + co * cu * ci, cu * si])
-    return radial, along
-
 
 def inertial_to_earth_fixed(r, v, t):
     """Inertial (x to the node's meridian reference at t = 0) to Earth-fixed at time t [s]."""
@@ -172,14 +160,19 @@ class Release:
     raan_rad: float  # from the Greenwich meridian at t = 0
 
     @staticmethod
-    def of(cfg, release_time_s, theta, alpha, alpha_rate, length, length_rate) -> Release:
-        """From a mission's release (true anomaly theta) and its config's orbit keys."""
-        r, r_dot, theta_dot, _ = cfg.orbit.kinematics(theta)
-        u = math.radians(cfg.initial_argument_of_latitude_deg) + theta - math.radians(
-            cfg.initial_true_anomaly_deg)
+    def of(cfg, release_time_s, theta, alpha, alpha_rate, length, length_rate,
+           kinematics=None) -> Release:
+        """From a mission's release (true anomaly theta) and its config's orbit keys.
+        kinematics: the mother's own (R, R_dot, theta_dot) at release (exact gravity: the
+        release record's); by default the Keplerian orbit's at theta. The plane at theta is
+        core.gravity.OrbitPlane's (with exact_j2 the node regresses at the secular J2 rate)."""
+        if kinematics is None:
+            r, r_dot, theta_dot, _ = cfg.orbit.kinematics(theta)
+        else:
+            r, r_dot, theta_dot = kinematics
+        node, u = OrbitPlane.of(cfg).at(theta)
         return Release(release_time_s, r, r_dot, theta_dot, alpha, alpha_rate, length,
-                       length_rate, u, math.radians(cfg.orbit_inclination_deg),
-                       math.radians(cfg.orbit_raan_deg))
+                       length_rate, u, math.radians(cfg.orbit_inclination_deg), node)
 
 
 @dataclass(frozen=True)
@@ -222,6 +215,27 @@ def start_of(release: Release, mu: float = MU_EARTH_M3_S2) -> Start | None:
     t_ei = release.time_s + entry.time_from_release_s
     r_ei, v_ei = inertial_to_earth_fixed(r_ei * radial, v_ei, t_ei)
     return Start(r_rel, v_rel, t_ei, r_ei, v_ei, entry.speed_mps, g, entry.time_from_release_s)
+
+
+def start_in_field(release: Release, field: GravityField) -> Start | None:
+    """start_of with the coast integrated in field (core.coast.coast_to_interface: the mother's
+    own gravity, exact or exact_j2) instead of the conic; None when it does not reach the
+    interface."""
+    pos, vel = capsule_inertial_state(release.orbit_radius_m, release.radial_rate_mps,
+                                      release.true_anomaly_rate_rad_s, release.alpha_rad,
+                                      release.alpha_rate_rad_s, release.length_m,
+                                      release.length_rate_mps)
+    r_in, v_in = place_in_plane(pos, vel, release.raan_rad, release.argument_of_latitude_rad,
+                                release.inclination_rad)
+    coast = coast_to_interface(r_in, v_in, field)
+    if coast is None or not coast.reaches:
+        return None
+    r_rel, v_rel = inertial_to_earth_fixed(r_in, v_in, release.time_s)
+    t_ei = release.time_s + coast.time_from_release_s
+    r_ei, v_ei = inertial_to_earth_fixed(np.array(coast.interface_position_m),
+                                         np.array(coast.interface_velocity_mps), t_ei)
+    return Start(r_rel, v_rel, t_ei, r_ei, v_ei, coast.speed_mps, coast.flight_path_angle_rad,
+                 coast.time_from_release_s)
 
 
 def start_batch(releases, mu: float = MU_EARTH_M3_S2) -> dict:
@@ -494,6 +508,20 @@ DELIVERY_COLUMNS = (
 DELIVERY_OUTCOMES = ("landed", "no_release", "no_reentry", "skip_out", "time_limit")
 
 
+def _start_column(start: dict, k: int, one: Start | None) -> None:
+    """Column k of start_batch's arrays replaced by one release's Start (None: not reached)."""
+    start["reaches"][k] = one is not None
+    for key in start:
+        if key == "reaches":
+            continue
+        value = None if one is None else getattr(one, key)  # Start's fields: the same names
+        column = start[key]
+        if column.ndim == 2:
+            column[:, k] = np.nan if value is None else value
+        else:
+            column[k] = np.nan if value is None else value
+
+
 def deliver(configs, releases, step_scale: float = 1.0) -> dict:
     """From releases to the ground: configs (MissionConfig) and releases (Release, or None
     where the mission did not release), one each. The coast is core.entry's conic (by
@@ -506,6 +534,10 @@ def deliver(configs, releases, step_scale: float = 1.0) -> dict:
     delivery = np.full(n, "no_release", dtype=object)
     released = [i for i, rel in enumerate(releases) if rel is not None]
     start = start_batch([releases[i] for i in released]) if released else None
+    for k, i in enumerate(released):  # exact gravity: the coast in the mother's own field
+        field = GravityField.of(configs[i])
+        if field is not None:
+            _start_column(start, k, start_in_field(releases[i], field))
     flying = []
     for k, i in enumerate(released):
         if start["reaches"][k]:
@@ -553,7 +585,12 @@ def deliver(configs, releases, step_scale: float = 1.0) -> dict:
 
 def landing_summary(cfg, release: dict) -> dict:
     """The landing of one mission from simulate's summary()['release'] (plain values)."""
+    kinematics = None
+    if "true_anomaly_rate_rad_s" in release:  # exact gravity: the mother's own state
+        kinematics = (release["orbit_radius_m"], release["orbit_radial_rate_mps"],
+                      release["true_anomaly_rate_rad_s"])
     rel = Release.of(cfg, release["time_s"], release["theta_rad"], release["alpha_rad"],
-                     release["alpha_rate_rad_s"], release["length_m"], release["length_rate_mps"])
+                     release["alpha_rate_rad_s"], release["length_m"], release["length_rate_mps"],
+                     kinematics)
     got = deliver([cfg], [rel])
     return {k: (v[0].item() if hasattr(v[0], "item") else v[0]) for k, v in got.items()}

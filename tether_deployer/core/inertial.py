@@ -18,8 +18,11 @@ rho = -l u gives  A.u = -(l_ddot - l phi_dot^2),  A.u_perp = -(2 l_dot phi_dot +
 the mother's polar equations R_ddot = R theta_dot^2 + a_m.e_r, h_dot = R a_m.e_t; and
 alpha_ddot = phi_ddot - theta_ddot with theta_ddot = (h_dot - 2 R R_dot theta_dot) / R^2.
 
-g(r) = -mu r / |r|^3, plus with J2 the zonal term in the equatorial plane (the orbit is taken as
-equatorial, so the motion stays planar): -(3/2) J2 mu Re^2 r / |r|^5.
+g(r) = -mu r / |r|^3, plus with J2 the zonal term (core.gravity.gravity_mps2) at the inclination
+of the orbit: its in-plane components at each body's point of the plane, the Earth's axis written
+in the mother's radial frame at the argument of latitude of theta (core.gravity.OrbitPlane). The
+normal component turns the plane and is left out of the planar motion (docs/derivation.md).
+Without a plane (or inclination 0) the orbit is equatorial: -(3/2) J2 mu Re^2 r / |r|^5 more.
 
 Expanding g(r_c) - g(r_m) to first order in l/R gives back models.FullDynamics term for term
 (n2 l (3 cos^2 alpha - 1) radially, -3 n2 sin alpha cos alpha on alpha): test_core_inertial
@@ -31,20 +34,36 @@ from __future__ import annotations
 import math
 
 from .constants import EARTH_RADIUS_M
+from .gravity import POLAR_Z, GravityField, OrbitPlane, gravity_mps2
 from .models import ElasticStateAccessors, FullDynamics, Tether, quasi_static_length_m
 from .orbit import KeplerOrbit
 
 #: Earth's second zonal harmonic (EGM96 / WGS-84, unnormalised).
 J2_EARTH = 1.08262668e-3
 
-def mother_initial_state(orbit: KeplerOrbit, theta0: float, j2: float) -> tuple[float, float,
-                                                                                 float]:
-    """(R, R_dot, h) of the mother at true anomaly theta0: the Keplerian state; with J2 on a
-    circular orbit the speed of a circular orbit in that field (so it stays circular)."""
+def mother_initial_state(orbit: KeplerOrbit, theta0: float, j2: float,
+                         plane: OrbitPlane | None = None) -> tuple[float, float, float]:
+    """(R, R_dot, h) of the mother at true anomaly theta0: the Keplerian state, i.e. the
+    config's elements taken as osculating elements at the start (the usual convention). One
+    exception: with J2 on a circular equatorial orbit (no plane, or inclination 0) the speed of
+    the circular orbit of that field, which exists there (so it stays circular). An inclined
+    orbit has no circular orbit in J2; from the osculating circular state its radius varies
+    by about +-8 km over the orbit (6,645 km, 62.9 deg), as a real near-circular orbit's does
+    (docs/derivation.md: the choice moves the default landing by about 50 km)."""
     r, r_dot, theta_dot, _ = orbit.kinematics(theta0)
-    if j2 and orbit.eccentricity == 0.0:
+    equatorial = plane is None or plane.inclination_rad == 0.0
+    if j2 and orbit.eccentricity == 0.0 and equatorial:
         theta_dot *= math.sqrt(1.0 + 1.5 * j2 * (EARTH_RADIUS_M / r) ** 2)
     return r, r_dot, r * r * theta_dot
+
+
+def mother_radius_m(dyn, y) -> float:
+    """The mother's actual orbit radius in state y: its own (exact gravity, mother_kinematics)
+    or the Keplerian orbit's at y[0] (the linearised models, whose mother flies the conic).
+    What the hold and the arming read (the amplitude estimate's R) in every integrator."""
+    if hasattr(dyn, "mother_kinematics"):
+        return dyn.mother_kinematics(y)[0]
+    return dyn.orbit.radius_m(y[0])
 
 
 class ExactFullDynamics(ElasticStateAccessors):
@@ -56,30 +75,36 @@ class ExactFullDynamics(ElasticStateAccessors):
     REEL = 5
 
     def __init__(self, orbit: KeplerOrbit, tether: Tether, capsule_mass_kg: float,
-                 j2: bool = False, mother_mass_kg: float = 0.0):
+                 j2: bool = False, mother_mass_kg: float = 0.0, plane: OrbitPlane | None = None):
         self.orbit = orbit
+        # the orbit plane (inclination, argument of latitude): where J2 pulls; None: equatorial
+        self.plane = plane
         self.tether = tether
         self.capsule_mass_kg = capsule_mass_kg
         self.mother_mass_kg = mother_mass_kg  # 0: infinitely heavy (the linearised model's)
         self._mu = orbit.mu_m3_s2
         self._j2 = J2_EARTH if j2 else 0.0
-        self._j2k = 1.5 * self._j2 * EARTH_RADIUS_M**2
         self._inv_mc = 1.0 / capsule_mass_kg
         self._inv_mm = 1.0 / mother_mass_kg if mother_mass_kg > 0.0 else 0.0
 
-    def _g(self, x: float, y: float) -> tuple[float, float]:
-        r2 = x * x + y * y
-        k = self._mu / (r2 * math.sqrt(r2)) * (1.0 + self._j2k / r2)
-        return -k * x, -k * y
+    def _g(self, x: float, y: float, axis=POLAR_Z) -> tuple[float, float]:
+        """In-plane gravity at (x, y) of the mother's radial frame (axis: the Earth's there)."""
+        gx, gy, _gz = gravity_mps2(x, y, 0.0, self._mu, self._j2, axis)
+        return gx, gy
+
+    def polar_axis(self, theta: float) -> tuple[float, float, float]:
+        """The Earth's axis in the mother's radial frame at theta (equatorial: the normal)."""
+        return self.plane.axis(theta) if self._j2 and self.plane is not None else POLAR_Z
 
     def derivatives(self, y, reel_rate: float) -> list[float]:
         theta, alpha, alpha_rate, length, length_rate, reel_length, r, r_dot, h = y
+        axis = self.polar_axis(theta)
         theta_dot = h / (r * r)
         tension = self.tether.tension_n(length, length_rate, reel_length, reel_rate)
         # in the mother's radial frame (e_r, e_t): u = (cos alpha, sin alpha)
         c, s = math.cos(alpha), math.sin(alpha)
-        gmx, gmy = self._g(r, 0.0)
-        gcx, gcy = self._g(r - length * c, -length * s)
+        gmx, gmy = self._g(r, 0.0, axis)
+        gcx, gcy = self._g(r - length * c, -length * s, axis)
         amx, amy = gmx - tension * self._inv_mm * c, gmy - tension * self._inv_mm * s
         ax = gcx + tension * self._inv_mc * c - amx
         ay = gcy + tension * self._inv_mc * s - amy
@@ -93,6 +118,16 @@ class ExactFullDynamics(ElasticStateAccessors):
         theta_ddot = (h_dot - 2.0 * r * r_dot * theta_dot) / (r * r)
         return [theta_dot, alpha_rate, phi_ddot - theta_ddot, length_rate, length_ddot,
                 reel_rate, r_dot, r_ddot, h_dot]
+
+    @property
+    def field(self) -> GravityField:
+        """The field the mother flies, so the released capsule's coast (core.coast) too."""
+        return GravityField(self._mu, self._j2)
+
+    @property
+    def plane_or_equator(self) -> OrbitPlane:
+        """The orbit plane (the equator when none was given)."""
+        return self.plane if self.plane is not None else OrbitPlane(0.0)
 
     def mother_kinematics(self, y) -> tuple[float, float, float]:
         """(R, R_dot, theta_dot) of the mother in state y."""
@@ -122,7 +157,7 @@ class ExactFullDynamics(ElasticStateAccessors):
     def initial_state(self, theta0: float, alpha0: float, alpha_rate0: float, reel_length: float):
         """The mother on its orbit (mother_initial_state), the tether at the linearised model's
         quasi-static stretch (the longitudinal mode is hardly kicked)."""
-        r, r_dot, h = mother_initial_state(self.orbit, theta0, self._j2)
+        r, r_dot, h = mother_initial_state(self.orbit, theta0, self._j2, self.plane)
         theta_dot = h / (r * r)
         n2 = self._mu / r**3
         length = quasi_static_length_m(self.tether, self.capsule_mass_kg, n2, theta_dot, alpha0,

@@ -26,6 +26,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from ..core.averaging import amplitude_estimate_rad, amplitude_x
 from ..core.beads import node_count
+from ..core.coast import field_release_record
 from ..core.config import MissionConfig
 from ..core.deployment import (
     brake_stage_force_n,
@@ -178,7 +179,7 @@ def release_record(dyn, time_s: float, y, reel_rate: float, kinematics=None) -> 
                           dyn.orbit.mu_m3_s2)
     entry = entry_interface(np.array(out.position_m), np.array(out.velocity_mps),
                             dyn.orbit.mu_m3_s2)
-    return {
+    record = {
         "time_s": time_s,
         "theta_rad": float(y[0]),
         "alpha_rad": float(y[1]),
@@ -195,6 +196,9 @@ def release_record(dyn, time_s: float, y, reel_rate: float, kinematics=None) -> 
         "capsule_velocity_mps": list(out.velocity_mps),
         "entry": entry.as_dict() if entry else None,
     }
+    # issue 22: exact gravity, the coast integrated in the mother's field (core.coast)
+    record.update(field_release_record(dyn, y, (r, r_dot, theta_dot), length, length_rate) or {})
+    return record
 
 
 def _hermite(t0, y0, f0, t1, y1, f1, t):
