@@ -6,6 +6,7 @@ outside integration the issue gives (dh -340.1 km, entry 1,123.0 s / -1.355 deg)
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -172,19 +173,35 @@ def test_field_outcome_reads_the_mothers_state_and_the_plane():
     assert with_j2.entry()["time_from_release_s"] == with_j2.coast.time_from_release_s
 
 
-def test_default_mission_at_exact_j2_against_the_outside_integration():
-    """simulate at gravity exact_j2 (config/aslanov2015.yaml's mission): the perigee change of
-    the integrated coast within 0.5 km of the issue's outside figure (-340.1 km), the entry
-    within 1.5 s of its 1,123.0 s (measured: 1,124.2 s) and 0.01 deg of -1.355 deg (-1.349);
-    the two-body figures of the same release are 15 km and 40 s off."""
-    from tether_deployer.flight.simulate import simulate
-    from tether_deployer.inputs import load_config
+def test_default_mission_at_exact_j2_against_the_outside_integration(capsys):
+    """`simulate --set gravity=exact_j2 --json` (config/aslanov2015.yaml's mission): the
+    perigee change of the integrated coast within 0.5 km of the issue's outside figure
+    (-340.1 km), the entry within 1.5 s of its 1,123.0 s (measured: 1,124.2 s) and 0.01 deg of
+    -1.355 deg (-1.349); the two-body figures of the same release are 15 km off; the landing
+    comes from that coast and carries the modelled uncertainty (core.descent)."""
+    from tether_deployer import cli
+    from tether_deployer.core.descent import DELIVERY_UNCERTAINTY
 
-    cfg, _ = load_config("config/aslanov2015.yaml", ["gravity=exact_j2"], None)
-    release = simulate(cfg).summary()["release"]
+    assert cli.main(["simulate", "--config", "config/aslanov2015.yaml", "--set",
+                     "gravity=exact_j2", "--json"]) == 0
+    release = json.loads(capsys.readouterr().out)["release"]
     assert release["coast_gravity"] == "exact_j2"
     assert release["delta_h_coast_m"] / 1e3 == pytest.approx(-340.1, abs=0.5)
     entry = release["entry"]
     assert entry["time_from_release_s"] == pytest.approx(1123.0, abs=1.5)
     assert math.degrees(entry["flight_path_angle_rad"]) == pytest.approx(-1.355, abs=0.01)
     assert abs(release["delta_h_two_body_m"] - release["delta_h_coast_m"]) > 10e3
+    landing = release["landing"]
+    assert landing["coast_time_s"] == pytest.approx(entry["time_from_release_s"], abs=1e-6)
+    assert landing["landing_uncertainty_km"] == DELIVERY_UNCERTAINTY["exact_j2"]["landing_km"]
+    assert landing["entry_time_uncertainty_s"] == DELIVERY_UNCERTAINTY["exact_j2"][
+        "entry_time_s"]
+
+
+@pytest.mark.parametrize(("value", "uncertainty", "text"), [
+    (10480.7, 70.0, "10480"), (1124.17, 1.9, "1124"), (-1.34923, 0.0012, "-1.349"),
+    (-340.25, 4.1, "-340"), (16.611, 0.63, "16.6"), (1124.4, 39.6, "1120")])
+def test_figures_are_printed_to_the_digits_their_uncertainty_allows(value, uncertainty, text):
+    from tether_deployer.core.descent import rounded
+
+    assert rounded(value, uncertainty) == text

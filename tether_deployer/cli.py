@@ -85,23 +85,35 @@ def _print_summary(summary: dict) -> None:
     if release:
         print(f"  release at theta {release['theta_rad']:.4f} rad (t = {release['time_s']:.1f} s), "
               f"amplitude {release['amplitude_deg']:.2f} deg, length {release['length_m']:.1f} m")
+        landing = release.get("landing") or {}
+        # issue 22: the digits the modelled uncertainty allows (core.descent.rounded)
+        from .core.descent import rounded
+
+        unc_km = landing.get("perigee_uncertainty_km", 0.1)
+        coast = (f", {rounded(release['delta_h_coast_m'] / 1e3, unc_km)} km (the coast in "
+                 f"{release['coast_gravity']})" if "delta_h_coast_m" in release else "")
         print(f"  perigee change {release['delta_h_m'] / 1e3:.1f} km (paper's formula), "
-              f"{release['delta_h_two_body_m'] / 1e3:.1f} km (two-body); perigee altitude "
-              f"{release['perigee_altitude_m'] / 1e3:.1f} km")
+              f"{release['delta_h_two_body_m'] / 1e3:.1f} km (two-body){coast}; perigee "
+              f"altitude {rounded(release['perigee_altitude_m'] / 1e3, unc_km)} km"
+              + (f" +- {unc_km:g} km" if landing else ""))
         entry = release.get("entry")
         if entry:
+            unc_s = landing.get("entry_time_uncertainty_s", 1.0)
+            unc_deg = landing.get("entry_flight_path_angle_uncertainty_deg", 0.01)
             print(f"  entry interface ({entry['altitude_m'] / 1e3:.0f} km) after "
-                  f"{entry['time_from_release_s']:.0f} s: speed {entry['speed_mps']:.1f} m/s, "
-                  f"flight-path angle {math.degrees(entry['flight_path_angle_rad']):.2f} deg, "
+                  f"{rounded(entry['time_from_release_s'], unc_s)} s: speed "
+                  f"{entry['speed_mps']:.1f} m/s, flight-path angle "
+                  f"{rounded(math.degrees(entry['flight_path_angle_rad']), unc_deg)} deg, "
                   f"range {math.degrees(entry['range_angle_rad']):.1f} deg")
-        landing = release.get("landing")
         if landing:
+            unc = landing.get("landing_uncertainty_km", 0.1)
+            unc_ll = unc / 111.0  # km of a degree on the ground
             print(f"  ground: {landing['delivery']}" + (
-                f" at {landing['landing_latitude_deg']:.3f} deg N, "
-                f"{landing['landing_longitude_deg']:.3f} deg E after "
-                f"{landing['time_of_flight_s']:.0f} s, downrange "
-                f"{landing['downrange_m'] / 1e3:.1f} km, crossrange "
-                f"{landing['crossrange_m'] / 1e3:.1f} km; peak "
+                f" at {rounded(landing['landing_latitude_deg'], unc_ll)} deg N, "
+                f"{rounded(landing['landing_longitude_deg'], unc_ll)} deg E (+- {unc:g} km) "
+                f"after {landing['time_of_flight_s']:.0f} s, downrange "
+                f"{rounded(landing['downrange_m'] / 1e3, unc)} km, crossrange "
+                f"{rounded(landing['crossrange_m'] / 1e3, unc)} km; peak "
                 f"{landing['peak_deceleration_g']:.1f} g, heat flux "
                 f"{landing['peak_heat_flux_w_m2'] / 1e4:.1f} W/cm^2, heat load "
                 f"{landing['heat_load_j_m2'] / 1e4:.0f} J/cm^2"

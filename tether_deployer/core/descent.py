@@ -583,6 +583,36 @@ def deliver(configs, releases, step_scale: float = 1.0) -> dict:
     return out
 
 
+#: The delivery's modelled uncertainty (1 sigma) by the coast's gravity, measured on the
+#: default mission by reports/study_coast.py (docs/studies/coast.md, docs/delivery.md): the
+#: atmosphere's density (x0.85..1.15, and the exponential table), Cd (+-0.05), the mother's
+#: initial near-circular orbit (no circular orbit exists in J2 at 62.9 deg) and the gravity
+#: beyond J2, root-sum-square; a coast without J2 (the conic) has J2's whole effect on top.
+DELIVERY_UNCERTAINTY = {
+    "exact_j2": {"landing_km": 70.0, "entry_time_s": 1.9, "entry_flight_path_angle_deg": 0.0012,
+                 "perigee_km": 4.1},
+    "conic": {"landing_km": 392.0, "entry_time_s": 39.6, "entry_flight_path_angle_deg": 0.048,
+              "perigee_km": 15.6},
+}
+
+
+def uncertainty_of(cfg) -> dict:
+    """DELIVERY_UNCERTAINTY of cfg's coast: exact_j2's, or the conic's (linear, exact)."""
+    return DELIVERY_UNCERTAINTY["exact_j2" if cfg.gravity == "exact_j2" else "conic"]
+
+
+def decimals_for(uncertainty: float) -> int:
+    """Decimals to print a figure of this uncertainty with: its last digit the uncertainty's
+    first significant one (70 km: tens of km, -1; 1.9 s: whole s, 0; 0.0012 deg: 3)."""
+    return -math.floor(math.log10(uncertainty)) if uncertainty > 0.0 else 3
+
+
+def rounded(value: float, uncertainty: float) -> str:
+    """value to the digits uncertainty allows (decimals_for; tens and more as whole numbers)."""
+    d = decimals_for(uncertainty)
+    return f"{round(value, d):.{max(d, 0)}f}"
+
+
 def landing_summary(cfg, release: dict) -> dict:
     """The landing of one mission from simulate's summary()['release'] (plain values)."""
     kinematics = None
@@ -593,4 +623,10 @@ def landing_summary(cfg, release: dict) -> dict:
                      release["alpha_rate_rad_s"], release["length_m"], release["length_rate_mps"],
                      kinematics)
     got = deliver([cfg], [rel])
-    return {k: (v[0].item() if hasattr(v[0], "item") else v[0]) for k, v in got.items()}
+    out = {k: (v[0].item() if hasattr(v[0], "item") else v[0]) for k, v in got.items()}
+    budget = uncertainty_of(cfg)  # the modelled uncertainty beside the figures (issue 22)
+    out.update(landing_uncertainty_km=budget["landing_km"],
+               entry_time_uncertainty_s=budget["entry_time_s"],
+               entry_flight_path_angle_uncertainty_deg=budget["entry_flight_path_angle_deg"],
+               perigee_uncertainty_km=budget["perigee_km"])
+    return out
