@@ -50,6 +50,7 @@ def test_point_mass_coast_is_the_conic(amplitude_deg):
     assert coast.flight_path_angle_rad == pytest.approx(conic.flight_path_angle_rad, abs=1e-8)
     assert coast.speed_mps == pytest.approx(conic.speed_mps, abs=1e-3)
     assert coast.range_angle_rad == pytest.approx(conic.range_angle_rad, abs=1e-8)
+    assert coast.true_anomaly_rad == pytest.approx(conic.true_anomaly_rad, abs=1e-8)
     two_body = free_libration_release(25_600.0, math.radians(amplitude_deg), 6_645_000.0)
     assert coast.perigee_radius_m == pytest.approx(two_body.perigee_radius_m, abs=1.0)
 

@@ -54,6 +54,7 @@ class Coast:
     range_angle_rad: float  # central angle from release to the interface
     interface_position_m: tuple[float, float, float]
     interface_velocity_mps: tuple[float, float, float]
+    true_anomaly_rad: float = float("nan")  # the osculating conic's at the interface
 
     @property
     def perigee_altitude_m(self) -> float:
@@ -108,7 +109,19 @@ def coast_to_interface(position_m, velocity_mps, field: GravityField,
     if range_angle < 0.5 * math.pi and float(sol.t_events[0][0]) > 0.5 * period:
         range_angle = 2.0 * math.pi - range_angle  # more than half a revolution (cannot be here)
     return Coast(True, perigee_r, float(sol.t_events[1][0]), float(sol.t_events[0][0]), speed,
-                 gamma, range_angle, tuple(float(c) for c in pos), tuple(float(c) for c in vel))
+                 gamma, range_angle, tuple(float(c) for c in pos), tuple(float(c) for c in vel),
+                 _osculating_true_anomaly(pos, vel, mu))
+
+
+def _osculating_true_anomaly(pos, vel, mu: float) -> float:
+    """The osculating conic's true anomaly [rad, 0..2 pi) at (pos, vel), in the sense of motion:
+    cos nu = e . r / (e r), sin nu = (r . v) |h| / (mu e r)."""
+    h = float(np.linalg.norm(np.cross(pos, vel)))
+    r = float(np.linalg.norm(pos))
+    e_vec = np.cross(vel, np.cross(pos, vel)) / mu - pos / r
+    e = float(np.linalg.norm(e_vec))
+    return math.atan2(float(pos @ vel) * h / (mu * e * r), float(e_vec @ pos) / (e * r)) % (
+        2.0 * math.pi)
 
 
 def place_in_plane(pos, vel, node_rad: float, u_rad: float, inclination_rad: float):
@@ -141,7 +154,7 @@ class FieldOutcome:
         return {"altitude_m": altitude_m, "speed_mps": c.speed_mps,
                 "flight_path_angle_rad": c.flight_path_angle_rad,
                 "time_from_release_s": c.time_from_release_s,
-                "true_anomaly_rad": float("nan"), "range_angle_rad": c.range_angle_rad}
+                "true_anomaly_rad": c.true_anomaly_rad, "range_angle_rad": c.range_angle_rad}
 
     def as_dict(self) -> dict:
         return asdict(self)
