@@ -524,7 +524,8 @@ def test_cli_mission_bag_report_agrees_with_what_it_printed(tmp_path, capsys):
 # the release record's entries that depend on the mother's radial rate, which TetherState does
 # not carry (bag.mission takes the orbit's; the plant's integrated one differs by ~1e-11 m/s)
 RADIAL_RATE_KEYS = ("capsule_velocity_mps", "entry", "delta_h_two_body_m", "perigee_radius_m",
-                    "perigee_altitude_m")
+                    "perigee_altitude_m", "delta_h_coast_m", "orbit_radial_rate_mps",
+                    "true_anomaly_rate_rad_s")  # the last three: exact gravity's coast
 
 
 def _flat(value):
