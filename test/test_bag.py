@@ -558,9 +558,13 @@ def test_bag_of_an_exact_gravity_or_beads_mission_reports_its_release(tmp_path, 
             assert reported[key] == printed[key], key
     release, expected = reported["release"], printed["release"]
     assert release.keys() == expected.keys()
+    # an inclined J2 mother's R_dot is not the conic's and TetherState has none: the bag's is
+    # the derivative of the published radii (core.inertial.radial_rate_from_radii): mm in the
+    # two-body dh, 0.2 m in the integrated coast's perigee (its rtol 1e-11 on a nearby state)
+    rel, tol = (1e-7, 0.5) if "gravity=exact_j2" in fidelity else (1e-9, 1e-9)
     for key, value in expected.items():
         if key in RADIAL_RATE_KEYS:
-            assert _flat(release[key]) == pytest.approx(_flat(value), rel=1e-9, abs=1e-9), key
+            assert _flat(release[key]) == pytest.approx(_flat(value), rel=rel, abs=tol), key
         else:
             assert release[key] == value, key
 

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..core.config import MissionConfig
 from ..core.fidelity import dynamics_for
+from ..core.inertial import radial_rate_from_radii
 from ..flight.simulate import (
     STATUS_OVER_THE_TOP,
     STATUS_REEL_LIMIT,
@@ -138,8 +139,13 @@ def _build(cfg: MissionConfig, time_mode: str, states: dict, separation, command
         # the mother's R and theta_dot as the plant published them (exact gravity: its own, not
         # the linearised orbit's); its R_dot is not in TetherState: the orbit's, as the
         # release logic's Separation takes it (nodes.release_logic.separation_from_state)
-        kinematics = (m.orbit_radius_m, cfg.orbit.kinematics(m.true_anomaly_rad)[1],
-                      m.true_anomaly_rate_rad_s)
+        r_dot = cfg.orbit.kinematics(m.true_anomaly_rad)[1]
+        if not getattr(dyn, "radial_rate_is_conic", True):  # issue 22: an inclined J2 mother
+            near = [k for k in steps if abs(k - release_step) <= 2][:5]
+            r_dot = radial_rate_from_radii([t_of(k) for k in near],
+                                           [states[k].orbit_radius_m for k in near],
+                                           t_of(release_step))
+        kinematics = (m.orbit_radius_m, r_dot, m.true_anomaly_rate_rad_s)
         release = release_record(dyn, t_of(release_step), y_of(m), m.reel_rate_mps, kinematics)
         release["step"] = int(release_step)
         turning = [tp for tp in turning if tp["time_s"] <= release["time_s"]]

@@ -57,6 +57,14 @@ def gravity_mps2(x, y, z, mu: float = MU_EARTH_M3_S2, j2: float = 0.0, axis=POLA
     return radial * x + polar * px, radial * y + polar * py, radial * z + polar * pz
 
 
+def j2_radius_departure_m(radius_m: float) -> float:
+    """The most J2 moves a near-circular orbit's radius from its conic's at the same true
+    anomaly: 3 J2 (R_E / R)^2 R (20 km at 6,645 km; an inclined orbit started from osculating
+    elements stays within 10 km there over 10 orbits). What a check of a published orbit
+    radius against the conic must allow once the mother flies J2 at an inclination."""
+    return 3.0 * EARTH_J2 * (EARTH_RADIUS_M / radius_m) ** 2 * radius_m
+
+
 @dataclass(frozen=True)
 class GravityField:
     """The field a flight is integrated in: mu and J2 (0: the point mass)."""

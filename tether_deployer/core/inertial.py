@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .constants import EARTH_RADIUS_M
 from .gravity import POLAR_Z, GravityField, OrbitPlane, gravity_mps2
 from .models import ElasticStateAccessors, FullDynamics, Tether, quasi_static_length_m
@@ -64,6 +66,15 @@ def mother_radius_m(dyn, y) -> float:
     if hasattr(dyn, "mother_kinematics"):
         return dyn.mother_kinematics(y)[0]
     return dyn.orbit.radius_m(y[0])
+
+
+def radial_rate_from_radii(times_s, radii_m, t_s: float) -> float:
+    """dR/dt at t_s from published radii at times_s (about five states around t_s): the
+    derivative of the interpolating polynomial (a five-point stencil; 3e-10 m/s at 2 s apart
+    for an inclined J2 orbit's radius). For a record without the mother's R_dot (a bag)."""
+    times = np.asarray(times_s, float) - t_s
+    coeffs = np.polyfit(times, np.asarray(radii_m, float), len(times) - 1)
+    return float(np.polyval(np.polyder(coeffs), 0.0))
 
 
 class ExactFullDynamics(ElasticStateAccessors):
@@ -123,6 +134,13 @@ class ExactFullDynamics(ElasticStateAccessors):
     def field(self) -> GravityField:
         """The field the mother flies, so the released capsule's coast (core.coast) too."""
         return GravityField(self._mu, self._j2)
+
+    @property
+    def radial_rate_is_conic(self) -> bool:
+        """Whether the mother's R_dot is the conic's at its true anomaly (point mass with an
+        infinitely heavy mother, or J2 on the equator): not for J2 at an inclination."""
+        inclined = self.plane is not None and self.plane.inclination_rad != 0.0
+        return not (self._j2 and inclined) and self._inv_mm == 0.0
 
     @property
     def plane_or_equator(self) -> OrbitPlane:

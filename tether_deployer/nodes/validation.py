@@ -13,6 +13,7 @@ import math
 from collections.abc import Iterable
 
 from ..core.averaging import amplitude_estimate_rad
+from ..core.gravity import j2_radius_departure_m
 from ..mission.evidence import Sample
 from .topics import ORBITAL_FRAME
 
@@ -84,7 +85,8 @@ def state_evidence(m, orbit, frames=(ORBITAL_FRAME,)) -> tuple[Sample, str | Non
         if m.header.frame_id not in frames:
             reason = (f"frame_id {m.header.frame_id!r} is not the plant's {ORBITAL_FRAME!r} "
                       "(replayed?)")
-        elif abs(radius - expected) > 1e-6 * radius:
+        elif abs(radius - expected) > 1e-6 * radius + j2_radius_departure_m(expected):
+            # (issue 22: an inclined J2 mother's own radius departs from the conic's)
             reason = (f"orbit_radius_m {radius:.1f} is not the orbit's {expected:.1f} at the "
                       "true anomaly")
         elif abs(amplitude - m.amplitude_estimate_rad) > 1e-9:
