@@ -613,16 +613,21 @@ def rounded(value: float, uncertainty: float) -> str:
     return f"{round(value, d):.{max(d, 0)}f}"
 
 
-def landing_summary(cfg, release: dict) -> dict:
-    """The landing of one mission from simulate's summary()['release'] (plain values)."""
+def release_of_record(cfg, release: dict) -> Release:
+    """The Release of a release record (flight.simulate.release_record): at exact gravity the
+    mother's own R, R_dot, theta_dot (the record's), else the Keplerian orbit's."""
     kinematics = None
     if "true_anomaly_rate_rad_s" in release:  # exact gravity: the mother's own state
         kinematics = (release["orbit_radius_m"], release["orbit_radial_rate_mps"],
                       release["true_anomaly_rate_rad_s"])
-    rel = Release.of(cfg, release["time_s"], release["theta_rad"], release["alpha_rad"],
-                     release["alpha_rate_rad_s"], release["length_m"], release["length_rate_mps"],
-                     kinematics)
-    got = deliver([cfg], [rel])
+    return Release.of(cfg, release["time_s"], release["theta_rad"], release["alpha_rad"],
+                      release["alpha_rate_rad_s"], release["length_m"],
+                      release["length_rate_mps"], kinematics)
+
+
+def landing_summary(cfg, release: dict) -> dict:
+    """The landing of one mission from simulate's summary()['release'] (plain values)."""
+    got = deliver([cfg], [release_of_record(cfg, release)])
     out = {k: (v[0].item() if hasattr(v[0], "item") else v[0]) for k, v in got.items()}
     budget = uncertainty_of(cfg)  # the modelled uncertainty beside the figures (issue 22)
     out.update(landing_uncertainty_km=budget["landing_km"],

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..core import schema
 from ..core.config import MissionConfig
-from ..core.descent import DELIVERY_COLUMNS, Release, deliver
+from ..core.descent import DELIVERY_COLUMNS, Release, deliver, release_of_record
 from ..flight.batch import simulate_batch
 from .dispersions import Dispersion, draw_chunk
 
@@ -45,8 +45,7 @@ def _full_model(cfg: MissionConfig):
     row.update(release_time_s=rel["time_s"], release_amplitude_deg=rel["amplitude_deg"],
                release_length_m=rel["length_m"], delta_h_m=float(rel["delta_h_m"]),
                perigee_altitude_m=rel["perigee_altitude_m"])
-    return row, Release.of(cfg, rel["time_s"], rel["theta_rad"], rel["alpha_rad"],
-                           rel["alpha_rate_rad_s"], rel["length_m"], rel["length_rate_mps"])
+    return row, release_of_record(cfg, rel)  # exact gravity: the mother's own state
 
 
 def run_chunk(base: dict, dispersions: tuple[Dispersion, ...], seed: int, start: int,

@@ -27,6 +27,7 @@ from ..core.descent import (
     Vehicle,
     descend,
     ranges_m,
+    release_of_record,
     start_in_field,
     start_of,
 )
@@ -43,14 +44,6 @@ def _config(sets):
     from ..inputs import load_config
 
     return load_config(CONFIG, list(sets), None)[0]
-
-
-def _release_of(cfg, rec) -> Release:
-    kin = None
-    if "true_anomaly_rate_rad_s" in rec:
-        kin = (rec["orbit_radius_m"], rec["orbit_radial_rate_mps"], rec["true_anomaly_rate_rad_s"])
-    return Release.of(cfg, rec["time_s"], rec["theta_rad"], rec["alpha_rad"],
-                      rec["alpha_rate_rad_s"], rec["length_m"], rec["length_rate_mps"], kin)
 
 
 def _flown(start, vehicle: Vehicle) -> dict:
@@ -95,7 +88,7 @@ def coast_study() -> dict:
     """The figures of coast.md (plain values)."""
     cfg = _config(["gravity=exact_j2"])
     rec = simulate(cfg).summary()["release"]
-    rel = _release_of(cfg, rec)
+    rel = release_of_record(cfg, rec)
     vehicle = Vehicle.of(cfg)
     j2, point = GravityField.of(cfg), GravityField(cfg.orbit.mu_m3_s2, 0.0)
     rows = {"J2 coast (exact_j2, the mission's field)": (start_in_field(rel, j2), j2),
@@ -104,7 +97,7 @@ def coast_study() -> dict:
              for name, (s, f) in rows.items()}
     lin_cfg = _config([])
     lin = simulate(lin_cfg).summary()["release"]
-    lin_rel = _release_of(lin_cfg, lin)
+    lin_rel = release_of_record(lin_cfg, lin)
     cases["linear gravity mission, conic coast (before issue 22)"] = dict(
         _flown(start_of(lin_rel), Vehicle.of(lin_cfg)),
         perigee_change_km=lin["delta_h_two_body_m"] * KM)
@@ -137,7 +130,7 @@ def coast_study() -> dict:
     for label, share in (("local", 1.0), ("mean", 1.0 - 1.5 * math.sin(
             math.radians(cfg.orbit_inclination_deg)) ** 2)):
         other = _mission_from_start(cfg, share)
-        o_rel = _release_of(cfg, other)
+        o_rel = release_of_record(cfg, other)
         moved(f"mother's initial orbit: circular in the {label} J2 field, not osculating",
               start=start_in_field(o_rel, j2), perigee=_perigee_km(o_rel, j2))
     # gravity beyond J2 (J3 = -2.5e-6, J4 = -1.6e-6, 0.2 % of J2): a fraction of J2's effect
