@@ -174,6 +174,10 @@ def test_one_worker_gives_the_rows_of_two_and_of_no_dask(two_worker_run, tmp_pat
     # the resolved config and the config's absolute path, in summary.json and every file
     resolved = json.loads(json.dumps(config.load(ROOT / "config" / "aslanov2015.yaml").as_dict()))
     assert on_disk["resolved_config"] == resolved
+    # the model's own uncertainty beside the spread (issue 22): the conic's coast, linear gravity
+    from tether_deployer.core.descent import DELIVERY_UNCERTAINTY
+    assert on_disk["model_uncertainty"]["landing_uncertainty_km"] == DELIVERY_UNCERTAINTY[
+        "conic"]["landing_km"]
     assert on_disk["run"]["config_path"] == str(ROOT / "config" / "aslanov2015.yaml")
     assert on_disk["complete"] is True and on_disk["chunks_missing"] == 0
     assert on_disk["run"]["workers_at_start"] == 2 and 1 <= on_disk["run"]["workers"] <= 2

@@ -601,6 +601,15 @@ def uncertainty_of(cfg) -> dict:
     return DELIVERY_UNCERTAINTY["exact_j2" if cfg.gravity == "exact_j2" else "conic"]
 
 
+def uncertainty_keys(cfg) -> dict:
+    """uncertainty_of(cfg) under the names the summaries carry beside the figures."""
+    budget = uncertainty_of(cfg)
+    return {"landing_uncertainty_km": budget["landing_km"],
+            "entry_time_uncertainty_s": budget["entry_time_s"],
+            "entry_flight_path_angle_uncertainty_deg": budget["entry_flight_path_angle_deg"],
+            "perigee_uncertainty_km": budget["perigee_km"]}
+
+
 def decimals_for(uncertainty: float) -> int:
     """Decimals to print a figure of this uncertainty with: its last digit the uncertainty's
     first significant one (70 km: tens of km, -1; 1.9 s: whole s, 0; 0.0012 deg: 3)."""
@@ -629,9 +638,5 @@ def landing_summary(cfg, release: dict) -> dict:
     """The landing of one mission from simulate's summary()['release'] (plain values)."""
     got = deliver([cfg], [release_of_record(cfg, release)])
     out = {k: (v[0].item() if hasattr(v[0], "item") else v[0]) for k, v in got.items()}
-    budget = uncertainty_of(cfg)  # the modelled uncertainty beside the figures (issue 22)
-    out.update(landing_uncertainty_km=budget["landing_km"],
-               entry_time_uncertainty_s=budget["entry_time_s"],
-               entry_flight_path_angle_uncertainty_deg=budget["entry_flight_path_angle_deg"],
-               perigee_uncertainty_km=budget["perigee_km"])
+    out.update(uncertainty_keys(cfg))  # the modelled uncertainty beside the figures (issue 22)
     return out

@@ -134,6 +134,7 @@ def _signals():
 
 
 def cmd_montecarlo(args) -> int:
+    from ..core.descent import uncertainty_keys
     from ..outputs import RunFailed
     from . import dispersions as disp
     from . import engine, figures, summary
@@ -163,7 +164,9 @@ def cmd_montecarlo(args) -> int:
                 "scheduler": args.scheduler or "LocalCluster", "command_line": sys.argv,
                 "versions": engine.versions()}
     head = {"resolved_config": cfg.as_dict(),
-            "dispersions": {d.key: d.as_dict() for d in spec}}
+            "dispersions": {d.key: d.as_dict() for d in spec},
+            # issue 22: the model's own uncertainty (1 sigma, docs/delivery.md) beside the spread
+            "model_uncertainty": uncertainty_keys(cfg)}
 
     def partial(why: str) -> Path:
         """summary.json of the rows written so far, complete: false."""
