@@ -36,10 +36,13 @@ def test_compiled_kernel_equals_the_numpy_form(changes):
     assert np.allclose(fast, slow, rtol=1e-11, atol=1e-14 * np.max(np.abs(slow)))
 
 
-def test_one_massless_segment_is_the_exact_full_model():
-    cfg = MissionConfig(model="beads", tether_segments=1, tether_linear_density_kg_m=0.0)
+@pytest.mark.parametrize("gravity", ["exact", "exact_j2"])
+def test_one_massless_segment_is_the_exact_full_model(gravity):
+    """In the plane; with J2 at 62.9 deg too (issue 22: one field, the same polar axis)."""
+    cfg = MissionConfig(model="beads", tether_segments=1, tether_linear_density_kg_m=0.0,
+                        gravity=gravity, initial_argument_of_latitude_deg=30.0)
     beads = dynamics_for(cfg)
-    full = dynamics_for(cfg.replace(model="full", gravity="exact"))
+    full = dynamics_for(cfg.replace(model="full"))
     yb, yf = beads.initial_state(0.0, 0.7, 1e-4, 25e3), full.initial_state(0.0, 0.7, 1e-4, 25e3)
     yb[4] = yf[4] = 0.3
     assert np.allclose(beads.derivatives(yb, 1.0)[:9], full.derivatives(yf, 1.0), rtol=1e-12,
@@ -162,8 +165,7 @@ def test_substeps_keep_rk4_inside_its_stability_region():
         for l1 in (0.5 * ls, ls, 1.99 * ls):
             y = np.array(dyn.initial_state(0.0, 0.7, 0.0, 19 * ls + l1 if segments == 20
                                            else (segments - 1) * ls + l1))
-            args = (ls, dyn.rho, dyn.stiffness_n, dyn.damping_n_s, dyn.capsule_mass_kg,
-                    dyn._mu, dyn._j2k, dyn._inv_mm)
+            args = dyn._kernel_args()
             lam = np.max(np.abs(np.linalg.eigvals(beads_jacobian(y, 0.0, *args))))
             h = 1.0 / dyn.rk4_substeps(y, 1.0)
             assert h * lam < 2.78

@@ -26,7 +26,9 @@ Coordinates (chosen so that the mission machinery reads alpha as it reads the ot
   l1 = l0 - k ls (ls = initial_length_m / N); the others ls. Paying out or reeling in changes
   l1 only (dl1/dt = dl0/dt, the reel rate).
 
-Forces: inverse-square gravity (J2 with gravity 'exact_j2', the orbit equatorial), the segments'
+Forces: inverse-square gravity (J2 with gravity 'exact_j2', at the orbit's inclination: the
+polar axis in the orbital frame at the argument of latitude, core.gravity; the mother moves in
+its plane, the nodes relative to its whole gravity), the segments'
 Kelvin-Voigt tension T = EA e + C de/dt (e the strain of the segment, on its own unstretched
 length), zero when slack. Node masses: rho (L_i + L_i+1) / 2, the capsule m_c + rho L_N / 2.
 The first node's mass changes with l1: the material comes off the reel with the mother's
@@ -50,7 +52,8 @@ import time
 import numpy as np
 
 from .constants import EARTH_RADIUS_M
-from .inertial import J2_EARTH, mother_initial_state
+from .gravity import POLAR_Z, OrbitPlane, gravity_mps2
+from .inertial import J2_EARTH, MotherInField, mother_initial_state
 from .models import ElasticStateAccessors, quasi_static_length_m
 
 try:  # the compiled right-hand side (core.beads_kernel); the numpy form without numba
@@ -83,7 +86,7 @@ def node_count(n_states: int) -> int:
     return k
 
 
-class BeadsDynamics(ElasticStateAccessors):
+class BeadsDynamics(MotherInField, ElasticStateAccessors):
     """Lumped-mass tether of N segments (module docstring). The interface of models.FullDynamics
     (derivatives, length, length_rate, reel_length, tension_n, initial_state) plus the mesh
     (g_remesh, remesh), the mother's kinematics and the tether's shape."""
@@ -95,8 +98,9 @@ class BeadsDynamics(ElasticStateAccessors):
     def __init__(self, orbit, stiffness_n: float, damping_n_s: float, capsule_mass_kg: float,
                  segment_length_m: float, linear_density_kg_m: float, j2: bool = False,
                  mother_mass_kg: float = 0.0, out_of_plane_rad: float = 0.0,
-                 out_of_plane_rate_rad_s: float = 0.0):
+                 out_of_plane_rate_rad_s: float = 0.0, plane: OrbitPlane | None = None):
         self.orbit = orbit
+        self.plane = plane  # the orbit plane (J2's axis); None: equatorial
         self.stiffness_n, self.damping_n_s = stiffness_n, damping_n_s
         self.capsule_mass_kg = capsule_mass_kg
         self.segment_length_m = segment_length_m
@@ -116,7 +120,8 @@ class BeadsDynamics(ElasticStateAccessors):
                    cfg.tether_linear_density_kg_m, j2=cfg.gravity == "exact_j2",
                    mother_mass_kg=cfg.mother_mass_kg,
                    out_of_plane_rad=math.radians(cfg.initial_out_of_plane_deg),
-                   out_of_plane_rate_rad_s=math.radians(cfg.initial_out_of_plane_rate_deg_s))
+                   out_of_plane_rate_rad_s=math.radians(cfg.initial_out_of_plane_rate_deg_s),
+                   plane=OrbitPlane.of(cfg))
 
     # -- geometry ------------------------------------------------------------------------------
     @staticmethod
@@ -172,15 +177,10 @@ class BeadsDynamics(ElasticStateAccessors):
         return self.nodes(y)[0]
 
     # -- forces ----------------------------------------------------------------------------
-    def _gravity(self, pos):
-        r2 = np.einsum("ij,ij->i", pos, pos)
-        inv_r3 = self._mu / (r2 * np.sqrt(r2))
-        acc = -pos * inv_r3[:, None]
-        if self._j2:
-            z2 = pos[:, 2] ** 2 / r2
-            k = (self._j2k / r2 * inv_r3)[:, None]
-            acc -= k * pos * np.stack([1.0 - 5.0 * z2, 1.0 - 5.0 * z2, 3.0 - 5.0 * z2], axis=1)
-        return acc
+    def _gravity(self, pos, axis=POLAR_Z):
+        """Gravity at the points pos (n, 3) of the orbital frame, the polar axis axis there."""
+        return np.stack(gravity_mps2(pos[:, 0], pos[:, 1], pos[:, 2], self._mu, self._j2, axis),
+                        axis=1)
 
     def segment_tensions(self, y, reel_rate: float, pos=None, vel=None):
         """(tension of each segment [N], unit vectors from each segment's inner end to its
@@ -206,7 +206,7 @@ class BeadsDynamics(ElasticStateAccessors):
             return self.derivatives_numpy(y, reel_rate)
         return beads_rhs(np.asarray(y, float), float(reel_rate), self.segment_length_m,
                          self.rho, self.stiffness_n, self.damping_n_s, self.capsule_mass_kg,
-                         self._mu, self._j2k, self._inv_mm)
+                         self._mu, self._j2k, self._inv_mm, self._plane_args())
 
     def derivatives_numpy(self, y, reel_rate: float):
         """dy/dt, vectorised over the nodes: the readable form of the equations."""
@@ -222,7 +222,8 @@ class BeadsDynamics(ElasticStateAccessors):
         force[1:] -= pull
         # the mother (polar, in its orbit plane)
         w = h / (r * r)
-        g_m = self._gravity(np.array([[r, 0.0, 0.0]]))[0]
+        axis = self.polar_axis(y[0])
+        g_m = self._gravity(np.array([[r, 0.0, 0.0]]), axis)[0]
         a_m = g_m + force[0] * self._inv_mm
         r_ddot = r * w * w + a_m[0]
         h_dot = r * a_m[1]
@@ -231,7 +232,7 @@ class BeadsDynamics(ElasticStateAccessors):
         inertial = pos[1:].copy()
         inertial[:, 0] += r
         masses = self.masses(y)
-        acc = self._gravity(inertial) - a_m + force[1:] / masses[:, None]
+        acc = self._gravity(inertial, axis) - a_m + force[1:] / masses[:, None]
         if self.rho > 0.0 and reel_rate != 0.0:  # the first node gains material from the reel
             v_in = vel[1] + w * np.array([-pos[1, 1], pos[1, 0], 0.0])
             acc[0] -= 0.5 * self.rho * reel_rate * v_in / masses[0]
@@ -289,9 +290,15 @@ class BeadsDynamics(ElasticStateAccessors):
         Jacobian's eigenvalues in test_core_beads."""
         return max(1, math.ceil(h / self.rk4_substep_s(y)))
 
+    def _plane_args(self) -> tuple[float, float, float, float, float]:
+        """The kernel's plane: (sin i, cos i, u0, theta0, du/dtheta) of OrbitPlane.axis."""
+        p = self.plane if self._j2 and self.plane is not None else OrbitPlane(0.0)
+        return (math.sin(p.inclination_rad), math.cos(p.inclination_rad), p.u0_rad,
+                p.theta0_rad, 1.0 - math.cos(p.inclination_rad) * p.node_rate_per_rad)
+
     def _kernel_args(self):
         return (self.segment_length_m, self.rho, self.stiffness_n, self.damping_n_s,
-                self.capsule_mass_kg, self._mu, self._j2k, self._inv_mm)
+                self.capsule_mass_kg, self._mu, self._j2k, self._inv_mm, self._plane_args())
 
     def _rk4(self, y, reel_rate: float, h: float, n: int):
         """n classical RK4 steps of h / n (the compiled kernel; the numpy form without numba)."""
@@ -356,7 +363,7 @@ class BeadsDynamics(ElasticStateAccessors):
 
         ls = self.segment_length_m
         k = max(0, int(math.floor(reel_length / ls + 1e-9)) - 1)
-        r, r_dot, h = mother_initial_state(self.orbit, theta0, self._j2)
+        r, r_dot, h = mother_initial_state(self.orbit, theta0, self._j2, self.plane)
         w = h / (r * r)
         mass = self.capsule_mass_kg + 0.5 * self.rho * reel_length
         length = quasi_static_length_m(Tether(self.stiffness_n, self.damping_n_s), mass,

@@ -16,19 +16,26 @@ FIXED = 11
 
 
 @njit(cache=True)
-def _gravity(x, y, z, mu, j2k):
+def _gravity(x, y, z, mu, j2k, qx, qy, qz):
+    """core.gravity.gravity_mps2 (j2k = (3/2) J2 R_E^2; (qx, qy, qz) the polar axis)."""
     r2 = x * x + y * y + z * z
     g = mu / (r2 * math.sqrt(r2))
     if j2k == 0.0:
         return -g * x, -g * y, -g * z
-    z2 = z * z / r2
-    k = j2k / r2 * g
-    return (-g * x - k * x * (1.0 - 5.0 * z2), -g * y - k * y * (1.0 - 5.0 * z2),
-            -g * z - k * z * (3.0 - 5.0 * z2))
+    k = j2k / r2
+    zp = x * qx + y * qy + z * qz
+    radial = -g * (1.0 + k * (1.0 - 5.0 * zp * zp / r2))
+    polar = -2.0 * g * k * zp
+    return radial * x + polar * qx, radial * y + polar * qy, radial * z + polar * qz
 
 
 @njit(cache=True)
-def beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm):
+def beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane):
+    # the polar axis in the orbital frame at the argument of latitude of theta (OrbitPlane.axis;
+    # plane = (sin i, cos i, u0, theta0, du/dtheta), BeadsDynamics._kernel_args)
+    si, ci, u0, th0, u_rate = plane
+    u = u0 + (y[0] - th0) * u_rate
+    qx, qy, qz = si * math.sin(u), si * math.cos(u), ci
     n = y.shape[0]
     k = (n - FIXED) // 6
     alpha, alpha_rate, length, length_rate = y[1], y[2], y[3], y[4]
@@ -82,8 +89,10 @@ def beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm):
         fy[s + 1] -= t * dy
         fz[s + 1] -= t * dz
     w = h / (r * r)
-    gmx, gmy, _gmz = _gravity(r, 0.0, 0.0, mu, j2k)
-    amx, amy, amz = gmx + fx[0] * inv_mm, gmy + fy[0] * inv_mm, fz[0] * inv_mm
+    gmx, gmy, gmz = _gravity(r, 0.0, 0.0, mu, j2k, qx, qy, qz)
+    # the mother moves in its plane (gmz turns the plane: left out of its motion, see
+    # core.gravity); the nodes' accelerations are relative to its whole gravity
+    amx, amy, amz = gmx + fx[0] * inv_mm, gmy + fy[0] * inv_mm, gmz + fz[0] * inv_mm
     r_ddot = r * w * w + amx
     h_dot = r * amy
     w_dot = (h_dot - 2.0 * r * r_dot * w) / (r * r)
@@ -95,7 +104,7 @@ def beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm):
             mass = mc + 0.5 * rho * rest_in
         else:
             mass = 0.5 * rho * (rest_in + ls)
-        gx, gy, gz = _gravity(r + px[i], py[i], pz[i], mu, j2k)
+        gx, gy, gz = _gravity(r + px[i], py[i], pz[i], mu, j2k, qx, qy, qz)
         ax = gx - amx + fx[i] / mass
         ay = gy - amy + fy[i] / mass
         az = gz - amz + fz[i] / mass
@@ -134,17 +143,17 @@ def beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm):
 
 
 @njit(cache=True)
-def beads_jacobian(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm):
+def beads_jacobian(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane):
     """d(beads_rhs)/dy by forward differences at fixed reel rate (for the stiff integrator's
     Newton iteration, which needs it only approximately)."""
     n = y.shape[0]
-    f0 = beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm)
+    f0 = beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane)
     jac = np.empty((n, n))
     yy = y.copy()
     for j in range(n):
         h = 1e-7 * max(abs(y[j]), 1.0)
         yy[j] = y[j] + h
-        f1 = beads_rhs(yy, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm)
+        f1 = beads_rhs(yy, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane)
         yy[j] = y[j]
         for i in range(n):
             jac[i, j] = (f1[i] - f0[i]) / h
@@ -152,16 +161,16 @@ def beads_jacobian(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm):
 
 
 @njit(cache=True)
-def beads_advance(y, reel_rate, h, n, ls, rho, ea, c, mc, mu, j2k, inv_mm):
+def beads_advance(y, reel_rate, h, n, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane):
     """n classical RK4 steps of h / n at a constant reel rate (the plant's and simulate's
     zero-order hold over one step)."""
     dt = h / n
     y = y.copy()
     for _ in range(n):
-        k1 = beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm)
-        k2 = beads_rhs(y + 0.5 * dt * k1, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm)
-        k3 = beads_rhs(y + 0.5 * dt * k2, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm)
-        k4 = beads_rhs(y + dt * k3, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm)
+        k1 = beads_rhs(y, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane)
+        k2 = beads_rhs(y + 0.5 * dt * k1, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane)
+        k3 = beads_rhs(y + 0.5 * dt * k2, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane)
+        k4 = beads_rhs(y + dt * k3, reel_rate, ls, rho, ea, c, mc, mu, j2k, inv_mm, plane)
         y += dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
     return y
 

@@ -77,7 +77,33 @@ def radial_rate_from_radii(times_s, radii_m, t_s: float) -> float:
     return float(np.polyval(np.polyder(coeffs), 0.0))
 
 
-class ExactFullDynamics(ElasticStateAccessors):
+class MotherInField:
+    """The mother's field and plane, shared by the exact-gravity plants (ExactFullDynamics,
+    core.beads): it needs _mu, _j2, _inv_mm and plane (an OrbitPlane or None: equatorial)."""
+
+    def polar_axis(self, theta: float) -> tuple[float, float, float]:
+        """The Earth's axis in the mother's radial frame at theta (equatorial: the normal)."""
+        return self.plane.axis(theta) if self._j2 and self.plane is not None else POLAR_Z
+
+    @property
+    def field(self) -> GravityField:
+        """The field the mother flies, so the released capsule's coast (core.coast) too."""
+        return GravityField(self._mu, self._j2)
+
+    @property
+    def radial_rate_is_conic(self) -> bool:
+        """Whether the mother's R_dot is the conic's at its true anomaly (point mass with an
+        infinitely heavy mother, or J2 on the equator): not for J2 at an inclination."""
+        inclined = self.plane is not None and self.plane.inclination_rad != 0.0
+        return not (self._j2 and inclined) and self._inv_mm == 0.0
+
+    @property
+    def plane_or_equator(self) -> OrbitPlane:
+        """The orbit plane (the equator when none was given)."""
+        return self.plane if self.plane is not None else OrbitPlane(0.0)
+
+
+class ExactFullDynamics(MotherInField, ElasticStateAccessors):
     """models.FullDynamics at exact gravity (see the module docstring). Same interface, plus
     mother_kinematics(y) for the release (the mother's own R, R_dot, theta_dot)."""
 
@@ -103,10 +129,6 @@ class ExactFullDynamics(ElasticStateAccessors):
         gx, gy, _gz = gravity_mps2(x, y, 0.0, self._mu, self._j2, axis)
         return gx, gy
 
-    def polar_axis(self, theta: float) -> tuple[float, float, float]:
-        """The Earth's axis in the mother's radial frame at theta (equatorial: the normal)."""
-        return self.plane.axis(theta) if self._j2 and self.plane is not None else POLAR_Z
-
     def derivatives(self, y, reel_rate: float) -> list[float]:
         theta, alpha, alpha_rate, length, length_rate, reel_length, r, r_dot, h = y
         axis = self.polar_axis(theta)
@@ -129,23 +151,6 @@ class ExactFullDynamics(ElasticStateAccessors):
         theta_ddot = (h_dot - 2.0 * r * r_dot * theta_dot) / (r * r)
         return [theta_dot, alpha_rate, phi_ddot - theta_ddot, length_rate, length_ddot,
                 reel_rate, r_dot, r_ddot, h_dot]
-
-    @property
-    def field(self) -> GravityField:
-        """The field the mother flies, so the released capsule's coast (core.coast) too."""
-        return GravityField(self._mu, self._j2)
-
-    @property
-    def radial_rate_is_conic(self) -> bool:
-        """Whether the mother's R_dot is the conic's at its true anomaly (point mass with an
-        infinitely heavy mother, or J2 on the equator): not for J2 at an inclination."""
-        inclined = self.plane is not None and self.plane.inclination_rad != 0.0
-        return not (self._j2 and inclined) and self._inv_mm == 0.0
-
-    @property
-    def plane_or_equator(self) -> OrbitPlane:
-        """The orbit plane (the equator when none was given)."""
-        return self.plane if self.plane is not None else OrbitPlane(0.0)
 
     def mother_kinematics(self, y) -> tuple[float, float, float]:
         """(R, R_dot, theta_dot) of the mother in state y."""
