@@ -53,8 +53,6 @@ from .entry import entry_interface
 from .gravity import GravityField, OrbitPlane, gravity_mps2, orbit_frame
 from .perigee import capsule_inertial_state
 
-__all__ = ["orbit_frame"]  # the plane's placement lives in core.gravity; kept importable here
-
 #: Sutton-Graves constant for Earth air [kg^0.5 / m]: q [W/m^2] = K sqrt(rho / r_n) v^3.
 SUTTON_GRAVES_K = 1.7415e-4
 #: A descent still in flight after this long from the interface is given up [s].
