@@ -40,10 +40,12 @@ CONFIG = "config/aslanov2015.yaml"
 KM = 1e-3
 
 
-def _config(sets):
-    from ..inputs import load_config
+def _config(overrides: dict):
+    """The default mission's config with overrides (mission keys: core.config.load; the
+    commands' loader, tether_deployer.inputs, sits above the reports)."""
+    from ..core.config import load
 
-    return load_config(CONFIG, list(sets), None)[0]
+    return load(CONFIG, overrides)
 
 
 def _flown(start, vehicle: Vehicle) -> dict:
@@ -86,7 +88,7 @@ def _mission_from_start(cfg, share: float) -> dict:
 
 def coast_study() -> dict:
     """The figures of coast.md (plain values)."""
-    cfg = _config(["gravity=exact_j2"])
+    cfg = _config({"gravity": "exact_j2"})
     rec = simulate(cfg).summary()["release"]
     rel = release_of_record(cfg, rec)
     vehicle = Vehicle.of(cfg)
@@ -95,7 +97,7 @@ def coast_study() -> dict:
             "point-mass coast (no J2 on the coast)": (start_in_field(rel, point), point)}
     cases = {name: dict(_flown(s, vehicle), perigee_change_km=_perigee_km(rel, f))
              for name, (s, f) in rows.items()}
-    lin_cfg = _config([])
+    lin_cfg = _config({})
     lin = simulate(lin_cfg).summary()["release"]
     lin_rel = release_of_record(lin_cfg, lin)
     cases["linear gravity mission, conic coast (before issue 22)"] = dict(
