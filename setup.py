@@ -11,6 +11,8 @@ setup(
     version="0.1.0",
     # faultlab/ (the fault campaign and relay) is test tooling: not installed.
     packages=find_packages(exclude=["test", "test.*", "faultlab", "faultlab.*"]),
+    # the one parameter table (core.schema reads it at import)
+    package_data={package_name: ["parameters.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

@@ -28,32 +28,43 @@ from collections import deque
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from tether_deployer.core import schema
+from tether_deployer.core.schema import Param
 from tether_deployer.nodes.diagnostics import OK, WARN, Diagnostics, diagnostic_status
-from tether_deployer.nodes.params import DIAGNOSTICS_PERIOD_SPEC, TIME_MODE_SPEC, ParameterSet
+from tether_deployer.nodes.params import ParameterSet
 from tether_deployer.nodes.runtime import run_node
-from tether_deployer.nodes.topics import LOCKSTEP, STATE_QOS, STATE_TOPIC
+from tether_deployer.nodes.topics import STATE_QOS, STATE_TOPIC
 from tether_deployer_msgs.msg import TetherState
 
 FAULTY_STATE_TOPIC = "tether/state_faulty"
-_P = (0.0, 1.0)
 
 
-def relay_specs() -> dict:
-    return {
-        "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
-        "in_topic": (STATE_TOPIC, "TetherState topic read", None, True),
-        "out_topic": (FAULTY_STATE_TOPIC, "TetherState topic written", None, True),
-        "drop_probability": (0.0, "probability that a state is lost [1]", _P, True),
-        "delay_messages": (0, "pass each state on after this many newer ones [1]",
-                           (0, 10000), True),
-        "duplicate_probability": (0.0, "probability that a state is sent twice [1]", _P, True),
-        "reorder_probability": (0.0, "probability that a state is sent after the next one [1]",
-                                _P, True),
-        "nan_from_step": (0, "first step of the NaN burst [1]", (0, 10**12), True),
-        "nan_steps": (0, "length of the NaN burst [steps]; 0 = none", (0, 10**12), True),
-        "seed": (1, "seed of the random faults", (0, 2**31 - 1), True),
-        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
-    }
+def _number(name, kind, unit, default, low, high, description) -> Param:
+    return Param(name, kind, unit, default, description, True, float(low), float(high),
+                 mission=False, nodes=("fault_relay",))
+
+
+def relay_specs() -> dict[str, Param]:
+    """The relay's parameters (faultlab is not installed: its rows are here, not in
+    tether_deployer/parameters.yaml, whose time_mode and diagnostics_period_s it takes)."""
+    rows = [schema.NODE_BY_NAME["time_mode"], schema.NODE_BY_NAME["diagnostics_period_s"],
+            Param("in_topic", "str", "", STATE_TOPIC, "TetherState topic read", not_empty=True,
+                  mission=False),
+            Param("out_topic", "str", "", FAULTY_STATE_TOPIC, "TetherState topic written",
+                  not_empty=True, mission=False),
+            _number("drop_probability", "float", "1", 0.0, 0, 1,
+                    "probability that a state is lost"),
+            _number("delay_messages", "int", "1", 0, 0, 10000,
+                    "pass each state on after this many newer ones"),
+            _number("duplicate_probability", "float", "1", 0.0, 0, 1,
+                    "probability that a state is sent twice"),
+            _number("reorder_probability", "float", "1", 0.0, 0, 1,
+                    "probability that a state is sent after the next one"),
+            _number("nan_from_step", "int", "1", 0, 0, 10**12, "first step of the NaN burst"),
+            _number("nan_steps", "int", "1", 0, 0, 10**12,
+                    "length of the NaN burst in steps; 0 = none"),
+            _number("seed", "int", "1", 1, 0, 2**31 - 1, "seed of the random faults")]
+    return {p.name: p for p in rows}
 
 
 class FaultRelayNode(Node):
@@ -61,7 +72,7 @@ class FaultRelayNode(Node):
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, relay_specs())
+        self.params = ParameterSet(self, relay_specs(), node_name=self.NODE_NAME)
         p = self.params
         self._rng = random.Random(p["seed"])
         self._delayed: deque = deque()

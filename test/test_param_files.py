@@ -332,7 +332,7 @@ def test_every_node_takes_the_same_file(tmp_path, graph, monkeypatch):
     expect = {"plant": ("publish_clock", False), "controller": ("state_timeout_periods", 5.0),
               "release_logic": ("auto_arm", True), "reel_driver": ("counts_per_rev", 4096),
               "estimator": ("diagnostics_period_s", 2.0), "recorder": ("time_mode", "lockstep")}
-    for module_name, _specs, class_name in NODE_MODULES:
+    for module_name, class_name in NODE_MODULES:
         cls = getattr(importlib.import_module(f"tether_deployer.nodes.{module_name}"), class_name)
         bag = [Parameter("bag", value=str(tmp_path / "bag"))] if module_name == "recorder" else []
         node = graph.add(cls(context=graph.context, parameter_overrides=bag,

@@ -1,5 +1,6 @@
-"""core.schema: the one table of the mission parameters (MissionConfig's per-key checks, the
-nodes' descriptors, the docs' table). ROS-free; the descriptors are tested in test_nodes."""
+"""core.schema: the loader of the one parameter table, tether_deployer/parameters.yaml
+(MissionConfig's per-key checks, the nodes' descriptors, the docs' tables). ROS-free; the
+descriptors are tested in test_nodes and test_params_table."""
 
 import dataclasses
 import subprocess
@@ -28,12 +29,18 @@ def test_the_schema_describes_every_mission_key_with_missionconfigs_defaults():
             f.type for f in fields if f.name == p.name), p.name
 
 
-def test_the_docs_table_is_the_generated_one():
-    """docs/interfaces.md holds markdown_table() between the markers: regenerate it with
-    `python -m tether_deployer.core.schema` when the schema changes."""
+def test_the_docs_tables_are_the_generated_ones():
+    """docs/interfaces.md holds markdown_table() and node_markdown_table() between their
+    markers: regenerate them with `python -m tether_deployer.core.schema --write` when
+    tether_deployer/parameters.yaml changes."""
     text = (ROOT / "docs" / "interfaces.md").read_text()
-    assert schema.TABLE_BEGIN in text and schema.TABLE_END in text
+    assert schema.TABLE_BEGIN in text and schema.NODE_TABLE_BEGIN in text
     assert schema.table_in(text) == schema.markdown_table()
+    assert schema.table_in(text, schema.NODE_TABLE_BEGIN, schema.NODE_TABLE_END) == (
+        schema.node_markdown_table())
+    assert schema.with_tables(text) == text
+    for p in schema.NODE_PARAMETERS:  # every node key is in the docs, once, with its nodes
+        assert text.count(f"| `{p.name}` |") == 1, p.name
 
 
 def test_the_schema_needs_neither_numpy_nor_rclpy():

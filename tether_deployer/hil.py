@@ -344,10 +344,10 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     params_file.write_text(yaml.safe_dump(parameters_document(cfg, time_mode, speedup,
                                                               sections), sort_keys=False))
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))  # discovery: the user's, as set
-    from .nodes.reel_driver import driver_specs
+    from .core.schema import node_parameter
 
     rate_hz = sections["reel_driver"].get("publish_rate_hz",
-                                          driver_specs()["publish_rate_hz"][0])
+                                          node_parameter("reel_driver", "publish_rate_hz").default)
     watcher = _Watcher(domain, time_mode, 1.0 / cfg.control_rate_hz, 1.0 / float(rate_hz),
                        follow=end_to_end or monitor is not None)
     procs: dict[str, subprocess.Popen] = {}
@@ -613,15 +613,27 @@ def _load_config(args):
                  (shared["speedup"] or 1.0), "file_parameters": values}
 
 
+def _node_values(items: list[str], what: str, node: str) -> dict:
+    """--driver / --plant KEY=VALUE items, checked and converted by the table's rows for node
+    (nodes.params.check_node_parameters: an unknown or mission key is refused by name)."""
+    from .nodes.params import check_node_parameters
+
+    try:
+        return check_node_parameters(node, _key_values(items, what))
+    except ValueError as exc:
+        raise ValueError(f"{what}: {exc}") from None
+
+
 def cmd_hil(args) -> int:
     cfg, kwargs = _load_config(args)
+    driver = _node_values(args.driver, "--driver", "reel_driver")
+    plant = _node_values(args.plant, "--plant", "plant")
     if args.bag is not None:
         from .outputs import check_output_dir
 
         check_output_dir(args.bag, "--bag", empty=True)
     summary = run_hil(cfg, duration_s=args.duration_s,
-                      driver_parameters=_key_values(args.driver, "--driver"),
-                      plant_parameters=_key_values(args.plant, "--plant"), logs=args.logs,
+                      driver_parameters=driver, plant_parameters=plant, logs=args.logs,
                       end_to_end=args.end_to_end_latency, bag=args.bag, storage=args.storage,
                       foxglove_port=args.foxglove,
                       **kwargs)

@@ -59,24 +59,14 @@ from tether_deployer_msgs.msg import ReelCommand, TetherState
 from ..core.observer import evidence_tolerances
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
 from ..jsonable import to_json
-from ..mission.evidence import EVIDENCE_KEYS, REFUSED, REPEATED, EvidenceGate, EvidenceLimits
+from ..mission.evidence import REFUSED, REPEATED, EvidenceGate, EvidenceLimits
 from ..mission.outcome import PerigeeRule
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
 from ..mission.swing import SwingController
 from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .lifecycle import GuardedLifecycleNode
-from .params import (
-    AUTOSTART_SPEC,
-    DEPLOYMENT_KEYS,
-    DIAGNOSTICS_PERIOD_SPEC,
-    SPEEDUP_SPEC,
-    STATE_TIMEOUT_PERIODS_SPEC,
-    TIME_MODE_SPEC,
-    ParameterSet,
-    mission_specs,
-)
+from .params import declare_parameters, mission_keys
 from .runtime import autostart, run_node, stamp_to_ns
-from .sensors import STATE_INPUT_KEYS
 from .topics import (
     CLOCK_QOS,
     CLOCK_TOPIC,
@@ -90,51 +80,16 @@ from .topics import (
 )
 from .validation import state_evidence
 
-CONTROLLER_KEYS = ("lambda_m", "target_amplitude_deg", "reel_rate_max_mps", "control_rate_hz",
-                   # what the deployment phases need: the orbit (omega, n2), the capsule's mass
-                   # (the brake's feed-forward), the final length
-                   "model", "capsule_mass_kg", "orbit_radius_m", "eccentricity",
-                   "initial_length_m", "tether_damping_n_s") + DEPLOYMENT_KEYS
-# and what its evidence gate needs (mission.evidence)
-CONTROLLER_KEYS += tuple(k for k in EVIDENCE_KEYS if k not in CONTROLLER_KEYS)
-CONTROLLER_KEYS += tuple(k for k in STATE_INPUT_KEYS if k not in CONTROLLER_KEYS)
+# what the controller takes of a MissionConfig (parameters.yaml): the swing law, the deployment
+# phases, its evidence gate (mission.evidence) and its input (nodes.sensors.STATE_INPUT_KEYS)
+CONTROLLER_KEYS = mission_keys("controller")
 
 
 def _check_name(values: dict) -> None:
-    name = values.get("ros2_control_controller_name", "")
+    name = values["ros2_control_controller_name"]
     if name and not all(c.isalnum() or c in "_/" for c in name):
         raise ValueError("ros2_control_controller_name: letters, digits, '_' and '/' only, "
                          f"got {name!r}")
-
-
-def controller_specs() -> dict:
-    specs = mission_specs(CONTROLLER_KEYS)
-    specs.update({
-        "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
-        "speedup": (1.0, *SPEEDUP_SPEC),
-        "enabled": (True, "pump with the swing law; false holds the reel", None, False),
-        "state_timeout_s": (1.0, "realtime: command MODE_HOLD when no valid tether/state "
-                                 "arrived for this long [s, wall clock]", (1.0e-3, 3600.0),
-                            False),
-        "state_timeout_periods": (3.0, *STATE_TIMEOUT_PERIODS_SPEC),
-        "answer_on_state": (True, "realtime: answer each new valid state at once (lowest "
-                                  "latency for hardware in the loop); false: command from the "
-                                  "newest state on the timer only", None, True),
-        "ros2_control_controller_name": ("", "also publish the reel rate [m/s] as "
-                                             "std_msgs/Float64MultiArray on /<name>/commands "
-                                             "(ros2_control forward_command_controller); "
-                                             "empty = off", None, True),
-        "accept_replayed_states": (False, "also take states marked as replayed (frame "
-                                          "'orbital/replay', `tether-deployer replay`): to "
-                                          "exercise a controller or a reel driver against a "
-                                          "recorded mission, never in flight", None, True),
-        "summary_file": ("", "write the deployment's phase records (stage1: into the brake "
-                             "stage, deployed: into the hand-over) to this JSON file at each "
-                             "phase change; empty = none", None, True),
-        "autostart": (True, *AUTOSTART_SPEC),
-        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
-    })
-    return specs
 
 
 def phase_records(sequencer: MissionSequencer) -> dict:
@@ -147,7 +102,7 @@ class ControllerNode(GuardedLifecycleNode):
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, controller_specs(), extra_check=_check_name)
+        self.params = declare_parameters(self, self.NODE_NAME, extra_check=_check_name)
         self.params.on_change(self._on_params)
         cfg = self.params.mission_config()
         self.law = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,

@@ -33,34 +33,16 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from tether_deployer_msgs.msg import TetherState
 
 from ..core.observer import Observer
-from ..mission.evidence import EVIDENCE_KEYS
 from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .lifecycle import GuardedLifecycleNode
-from .params import (
-    AUTOSTART_SPEC,
-    DIAGNOSTICS_PERIOD_SPEC,
-    TIME_MODE_SPEC,
-    ParameterSet,
-    mission_specs,
-)
+from .params import declare_parameters, mission_keys
 from .runtime import autostart, run_node, stamp_to_ns
-from .sensors import SENSOR_KEYS, TOPICS, TYPES, measurement_from
-from .topics import COVARIANCE_TOPIC, ESTIMATE_TOPIC, LOCKSTEP, STATE_QOS, STATE_TOPIC
+from .sensors import TOPICS, TYPES, measurement_from
+from .topics import COVARIANCE_TOPIC, ESTIMATE_TOPIC, STATE_QOS, STATE_TOPIC
 
-ESTIMATOR_KEYS = SENSOR_KEYS + (
-    "estimator_accel_noise_rad2_s3", "estimator_gate_nis", "estimator_divergence_samples",
-    "estimator_taut_tension_n", "estimator_stale_s") + tuple(
-    k for k in EVIDENCE_KEYS if k not in SENSOR_KEYS)
-
-
-def estimator_specs() -> dict:
-    specs = mission_specs(ESTIMATOR_KEYS)
-    specs.update({
-        "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
-        "autostart": (True, *AUTOSTART_SPEC),
-        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
-    })
-    return specs
+# what the estimator takes of a MissionConfig (parameters.yaml): the sensors, the filter's
+# keys and its evidence gate's (mission.evidence)
+ESTIMATOR_KEYS = mission_keys("estimator")
 
 
 class EstimatorNode(GuardedLifecycleNode):
@@ -68,7 +50,7 @@ class EstimatorNode(GuardedLifecycleNode):
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, estimator_specs())
+        self.params = declare_parameters(self, self.NODE_NAME)  # parameters.yaml
         self.cfg = self.params.mission_config()
         if self.cfg.state_source == "truth":
             self.cfg = self.cfg.replace(state_source="estimate")  # run alone: estimate

@@ -2,7 +2,7 @@
 
 The reel driver (`reel_driver`, or a real reel's ros2_control joint_state_broadcaster) publishes
 the reel joint; the plant in feedback mode (reel_source 'joint_states') reads it. Both take the
-same parameters (JOINT_SPECS): the joint's name, its type and the spool radius:
+same parameters (parameters.yaml): the joint's name, its type and the spool radius:
   revolute:  position = (l - offset) / r [rad] of the spool, velocity = v / r [rad/s]
   prismatic: position = l - offset [m] of tether paid out, velocity = v [m/s]
 with l the deployed tether length at the reel (l0, the plant's reel length) and v its rate
@@ -33,27 +33,6 @@ JOINT_STATE_SUB_QOS = {
                          reliability=ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.VOLATILE),
 }
-
-# node parameters shared by the driver and the plant: (default, description, range, read_only)
-JOINT_SPECS = {
-    "reel_joint_name": ("reel_joint", "the reel's joint in sensor_msgs/JointState", None, True),
-    "reel_joint_type": (REVOLUTE, "'revolute' (position in rad of the spool, velocity rad/s) "
-                                  "or 'prismatic' (m of tether paid out, m/s)", None, True),
-    "spool_radius_m": (0.1, "reel spool radius: tether length per radian of the spool [m]",
-                       (1.0e-4, 100.0), True),
-    "joint_position_offset_m": (0.0, "deployed tether length at joint position 0 [m]",
-                                (-1.0e7, 1.0e7), True),
-}
-
-
-def check_joint(values: dict) -> None:
-    """ParameterSet extra check of the JOINT_SPECS values."""
-    if values.get("reel_joint_type", REVOLUTE) not in JOINT_TYPES:
-        raise ValueError(f"reel_joint_type: must be one of {', '.join(JOINT_TYPES)}, got "
-                         f"{values['reel_joint_type']!r}")
-    if not values.get("reel_joint_name", "x"):
-        raise ValueError("reel_joint_name: must not be empty")
-
 
 class JointMap:
     """Reel length and rate [m, m/s] <-> the joint's position and velocity."""

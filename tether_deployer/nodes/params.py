@@ -1,19 +1,21 @@
-"""The nodes' parameters: declaration with descriptors, and the check of every change.
+"""The nodes' parameters, from the one table (core.schema, tether_deployer/parameters.yaml):
+declaration with descriptors, and the check of every change.
 
-Parameters carry the names of core.config.MissionConfig, so one ROS 2 parameter file
-(`/**: ros__parameters:`, e.g. config/aslanov2015.yaml) feeds every node and the command line.
-Each node declares only the keys it uses; undeclared keys in the file are ignored by rclpy.
-Every parameter has a ParameterDescriptor with its unit in the description and a range (for the
-mission keys, from core.schema); values are checked again by MissionConfig's rules (the
-schema's per-key ones and the cross-field ones) at start and in an on-set callback,
-which refuses a bad value with the reason and leaves the node running on its old value.
-An integer given for a floating-point parameter (`eccentricity: 0`, `ros2 param set ... 100`) is
-taken as the float it means.
+A node calls declare_parameters(node, NODE_NAME) and gets a ParameterSet: every key the table
+lists for that node, declared with a ParameterDescriptor made from its row (type, the
+description with unit and rule, FloatingPointRange / IntegerRange, read_only; a choice's
+allowed values and an exclusive bound in additional_constraints). Parameters carry the names
+of core.config.MissionConfig, so one ROS 2 parameter file (`/**: ros__parameters:`, e.g.
+config/aslanov2015.yaml) feeds every node and the command line. Values are checked by the
+table's rows (Param.check) and, for the mission keys, by MissionConfig's rules between keys,
+at start and in an on-set callback, which refuses a bad value with the reason and leaves the
+node running on its old value. An integer given for a floating-point parameter
+(`eccentricity: 0`, `ros2 param set ... 100`) is taken as the float it means. A key the table
+does not list for the node is an error (node_parameter), never a default.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable
 
 from rcl_interfaces.msg import (
@@ -27,69 +29,35 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.parameter import Parameter
 
 from ..core import schema
-from ..core.config import KEYS, MissionConfig
-from .topics import TIME_MODES
+from ..core.config import MissionConfig
+from ..core.schema import Param
 
 _DEFAULTS = MissionConfig()
-
-# key: (description with unit, (low, high) or None, read_only), from core.schema. The ranges go
-# to the ParameterDescriptors, whose ranges are inclusive: an exclusive bound (control_rate_hz in
-# (0, 10000]) is given as the bound itself, and MissionConfig's check (at start and in the on-set
-# callback) refuses the bound exactly.
-MISSION_SPECS: dict[str, tuple[str, tuple | None, bool]] = {
-    p.name: (p.long_description(), (p.low, p.high) if p.numeric else None, p.read_only)
-    for p in schema.PARAMETERS}
-assert set(MISSION_SPECS) == set(KEYS), "MISSION_SPECS must describe every MissionConfig key"
-# What the plant (start of the tether) and the controller (the phases) need of a deployment
-# (core.deployment): the plant starts the tether at deploy_start_length_m on the vertical, the
-# controller runs the phases.
-DEPLOYMENT_KEYS = ("deployment", "deploy_start_length_m", "deploy_rate_gain",
-                   "deploy_approach_gain", "handover_length_m", "handover_s",
-                   "deploy_stage1_length_m", "deploy_speed_max_mps", "deploy_accel_mps2",
-                   "deploy_brake_gain_per_s", "brake_force_min_n", "brake_force_max_n")
-
-TIME_MODE_SPEC = ("'lockstep' (plant waits for the command answering each state; simulated "
-                  "time) or 'realtime' (plant, controller on wall timers scaled by speedup)",
-                  None, True)
-SPEEDUP_SPEC = ("real-time factor in time_mode 'realtime' [1]: simulated seconds per wall "
-                "second; > 0", (1.0e-3, 1.0e6), False)
+_ROS_TYPES = {"float": ParameterType.PARAMETER_DOUBLE, "int": ParameterType.PARAMETER_INTEGER,
+              "str": ParameterType.PARAMETER_STRING, "choice": ParameterType.PARAMETER_STRING,
+              "bool": ParameterType.PARAMETER_BOOL}
 
 
-AUTOSTART_SPEC = ("lifecycle: configure and activate the node by itself at start (false: wait "
-                  "for an operator's configure / activate transitions)", None, True)
-DIAGNOSTICS_PERIOD_SPEC = ("publish diagnostic_msgs/DiagnosticArray on /diagnostics every this "
-                           "many seconds [s, wall clock]", (1.0e-2, 3600.0), False)
-STATE_TIMEOUT_PERIODS_SPEC = ("realtime: a tether/state whose stamp is older than this many "
-                              "control periods behind /clock (simulated time) is stale [1]",
-                              (1.0, 1.0e6), False)
-
-
-def _descriptor(name: str, kind: int, description: str, bounds, read_only: bool):
-    d = ParameterDescriptor(name=name, type=kind, description=description, read_only=read_only)
-    if bounds is not None and kind == ParameterType.PARAMETER_DOUBLE:
-        d.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
-                                                     to_value=float(bounds[1]), step=0.0)]
-    elif bounds is not None and kind == ParameterType.PARAMETER_INTEGER:
-        d.integer_range = [IntegerRange(from_value=int(bounds[0]), to_value=int(bounds[1]),
+def descriptor(param: Param) -> ParameterDescriptor:
+    """The ParameterDescriptor of a table row. Its range is inclusive: an exclusive bound
+    (control_rate_hz in (0, 10000]) is given as the bound itself, said in
+    additional_constraints, and refused exactly by the check (at start and on set)."""
+    kind = _ROS_TYPES[param.kind]
+    d = ParameterDescriptor(name=param.name, type=kind, description=param.long_description(),
+                            read_only=param.read_only)
+    if kind == ParameterType.PARAMETER_DOUBLE:
+        d.floating_point_range = [FloatingPointRange(from_value=param.low, to_value=param.high,
+                                                     step=0.0)]
+    elif kind == ParameterType.PARAMETER_INTEGER:
+        d.integer_range = [IntegerRange(from_value=int(param.low), to_value=int(param.high),
                                         step=1)]
+    if param.kind in ("choice", "str") and param.range_text() or (
+            param.numeric and not (param.low_inclusive and param.high_inclusive)):
+        d.additional_constraints = param.rule_text()
     return d
 
 
-def _kind(value) -> int:
-    if isinstance(value, bool):
-        return ParameterType.PARAMETER_BOOL
-    if isinstance(value, int):
-        return ParameterType.PARAMETER_INTEGER
-    if isinstance(value, float):
-        return ParameterType.PARAMETER_DOUBLE
-    return ParameterType.PARAMETER_STRING
-
-
-def _is_float(default) -> bool:
-    return isinstance(default, float)
-
-
-def _declare(node, specs: dict) -> dict:
+def _declare(node, specs: dict[str, Param]) -> dict:
     """Declare specs on node (their overrides applied); name -> value.
 
     An integer given for a floating-point parameter (`-p lambda_m:=600`, `eccentricity: 0` in a
@@ -100,11 +68,10 @@ def _declare(node, specs: dict) -> dict:
     descriptor (DOUBLE, range, read_only) with Node.set_descriptor, which keeps the converted
     value: from then on the parameter is statically typed as any other.
     """
-    descriptors = {name: _descriptor(name, _kind(default), desc, bounds, ro)
-                   for name, (default, desc, bounds, ro) in specs.items()}
-    floats = [name for name, spec in specs.items() if _is_float(spec[0])]
-    node.declare_parameters("", [(name, specs[name][0], ParameterDescriptor(dynamic_typing=True))
-                                 for name in floats])
+    descriptors = {name: descriptor(p) for name, p in specs.items()}
+    floats = [name for name, p in specs.items() if p.kind == "float"]
+    node.declare_parameters("", [(name, float(specs[name].default),
+                                  ParameterDescriptor(dynamic_typing=True)) for name in floats])
     for name in floats:
         given = node.get_parameter(name)
         value = given.value
@@ -114,22 +81,24 @@ def _declare(node, specs: dict) -> dict:
             raise InvalidParameterTypeException(given, Parameter.Type.DOUBLE.name)
         node.set_descriptor(name, descriptors[name],
                             Parameter(name, Parameter.Type.DOUBLE, value).get_parameter_value())
-    node.declare_parameters("", [(name, default, descriptors[name])
-                                 for name, (default, *_rest) in specs.items()
-                                 if name not in floats])
+    node.declare_parameters("", [(name, p.default, descriptors[name])
+                                 for name, p in specs.items() if name not in floats])
     return {name: node.get_parameter(name).value for name in specs}
 
 
 class ParameterSet:
     """Declares a node's parameters and validates every change.
 
-    specs: name -> (default, description, bounds or None, read_only). extra_check(values) may
-    raise ValueError for node-specific rules; MissionConfig's rules are checked on the keys of
-    MissionConfig (merged over its defaults). on_change(names) runs after a successful change.
+    specs: name -> Param (declare_parameters gives the table's rows of a node). Each value is
+    checked by its row; the mission keys also by MissionConfig's rules between keys (merged over
+    its defaults); extra_check(values) may raise ValueError for a node's own rule between keys.
+    on_change(names) runs after a successful change.
     """
 
-    def __init__(self, node, specs: dict, extra_check: Callable[[dict], None] | None = None):
+    def __init__(self, node, specs: dict[str, Param],
+                 extra_check: Callable[[dict], None] | None = None, node_name: str = ""):
         self.node = node
+        self.node_name = node_name or node.get_name()
         self.specs = specs
         self.extra_check = extra_check
         self._listeners: list[Callable[[set[str]], None]] = []
@@ -143,31 +112,33 @@ class ParameterSet:
         self._listeners.append(callback)
 
     def __getitem__(self, name: str):
-        return self.values[name]
+        try:
+            return self.values[name]
+        except KeyError:
+            raise KeyError(f"{self.node_name}: {name}: not a parameter of the {self.node_name} "
+                           "node (parameters.yaml lists the nodes of each key)") from None
 
     def mission_config(self, **changes) -> MissionConfig:
         """A MissionConfig of the declared mission keys over the defaults."""
-        mission = {k: v for k, v in self.values.items() if k in MISSION_SPECS}
+        mission = {k: v for k, v in self.values.items() if k in schema.BY_NAME}
         mission.update(changes)
         return _DEFAULTS.replace(**mission)
 
     def check(self, values: dict) -> None:
         """Raise ValueError (naming the key) unless these values make a valid set."""
         for name, value in values.items():
-            if isinstance(value, float) and not math.isfinite(value):
-                raise ValueError(f"{name}: must be finite, got {value}")
-        mission = {k: v for k, v in values.items() if k in MISSION_SPECS}
-        _DEFAULTS.replace(**mission)  # MissionConfig.__post_init__ validates
-        if "time_mode" in values and values["time_mode"] not in TIME_MODES:
-            raise ValueError(f"time_mode: must be one of {', '.join(TIME_MODES)}, "
-                             f"got {values['time_mode']!r}")
+            param = self.specs.get(name)
+            if param is not None and not param.mission:
+                param.check(value)
+        mission = {k: v for k, v in values.items() if k in schema.BY_NAME}
+        _DEFAULTS.replace(**mission)  # MissionConfig.__post_init__: the rows and the rules
         check_ros2_control(values)
         if self.extra_check is not None:
             self.extra_check(values)
 
     def _coerce(self, parameter: Parameter) -> Parameter:
-        spec = self.specs.get(parameter.name)
-        if (spec is not None and _is_float(spec[0])
+        param = self.specs.get(parameter.name)
+        if (param is not None and param.kind == "float"
                 and parameter.type_ == Parameter.Type.INTEGER):
             return Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
         return parameter
@@ -198,14 +169,16 @@ class ParameterSet:
                 callback(changed)
 
 
-def mission_specs(keys: Iterable[str], read_only: Iterable[str] = ()) -> dict:
-    """ParameterSet specs of these MissionConfig keys (defaults from MissionConfig)."""
-    forced = set(read_only)
-    out = {}
-    for key in keys:
-        desc, bounds, ro = MISSION_SPECS[key]
-        out[key] = (getattr(_DEFAULTS, key), desc, bounds, ro or key in forced)
-    return out
+def declare_parameters(node, node_name: str,
+                       extra_check: Callable[[dict], None] | None = None) -> ParameterSet:
+    """Declare every parameter the table gives node_name on node (descriptors, checks: see the
+    module docstring); a node's one call. extra_check: its own rule between keys, if any."""
+    return ParameterSet(node, schema.node_parameters(node_name), extra_check, node_name)
+
+
+def mission_keys(node_name: str) -> tuple[str, ...]:
+    """The MissionConfig keys the table gives node_name (what to pass it, mission_overrides)."""
+    return schema.mission_keys(node_name)
 
 
 def mission_overrides(cfg: MissionConfig, keys: Iterable[str]) -> list[Parameter]:
@@ -226,84 +199,52 @@ def check_ros2_control(values: dict) -> None:
 
 
 # -- the nodes' keys in parameter files --------------------------------------------------------
-#: The nodes that read the mission's parameter file: (module, specs function, node class).
-#: Every node of every command (mission, hil: the reel driver; state_source: the estimator), so
-#: that one file serves them all; each command takes the values of the nodes it runs.
-NODE_MODULES = (("plant", "plant_specs", "PlantNode"),
-                ("controller", "controller_specs", "ControllerNode"),
-                ("release_logic", "release_specs", "ReleaseLogicNode"),
-                ("recorder", "recorder_specs", "RecorderNode"),
-                ("estimator", "estimator_specs", "EstimatorNode"),
-                ("reel_driver", "driver_specs", "ReelDriverNode"))
+#: The node classes that read the mission's parameter file: (module, class); their NODE_NAMEs
+#: are the table's nodes (test_param_files). Every node of every command (mission, hil: the
+#: reel driver; state_source: the estimator), so that one file serves them all.
+NODE_MODULES = (("plant", "PlantNode"), ("controller", "ControllerNode"),
+                ("release_logic", "ReleaseLogicNode"), ("recorder", "RecorderNode"),
+                ("estimator", "EstimatorNode"), ("reel_driver", "ReelDriverNode"))
 
 
-def node_specs() -> dict[str, dict]:
-    """{node name: its ParameterSet specs}, from each node module's *_specs() (imported here)."""
-    import importlib
-
-    out = {}
-    for module_name, specs_name, class_name in NODE_MODULES:
-        module = importlib.import_module(f"{__package__}.{module_name}")
-        out[getattr(module, class_name).NODE_NAME] = getattr(module, specs_name)()
-    return out
+def node_specs() -> dict[str, dict[str, Param]]:
+    """{node name: its parameters (Params)}, from the table."""
+    return {node: schema.node_parameters(node) for node in schema.NODES}
 
 
 def node_parameter_keys() -> dict[str, frozenset]:
     """{node name: the keys it declares that are not mission keys} (core.config.split_parameters
     takes it to place a file's node-level keys)."""
-    return {node: frozenset(k for k in specs if k not in MISSION_SPECS)
+    return {node: frozenset(k for k in specs if k not in schema.BY_NAME)
             for node, specs in node_specs().items()}
 
 
 def check_node_parameters(node: str, values: dict, specs: dict | None = None) -> dict:
     """A node's node-level values from a parameter file, each in its declared type (an integer
-    for a float taken as that float) and within its descriptor's range, as the node would take
-    them: raise ValueError 'NODE: KEY: ...' where the node would refuse one with an rclpy
-    exception. Returns the converted values."""
-    specs = node_specs()[node] if specs is None else specs
+    for a float taken as that float; PyYAML's 1e9, a string, as the number ROS 2 reads) and
+    checked by its row, as the node would take them: raise ValueError 'NODE: KEY: ...' where
+    the node would refuse one. Returns the converted values."""
+    specs = schema.node_parameters(node) if specs is None else specs
     out = {}
     for key, value in values.items():
-        if key not in specs:
+        param = specs.get(key)
+        if param is None:
             raise ValueError(f"{node}: {key}: not a parameter of the {node} node")
-        default, _desc, bounds, _ro = specs[key]
-        if isinstance(value, str) and isinstance(default, (int, float)) and not isinstance(
-                default, bool):
-            # PyYAML reads 1e9 (no dot) as a string, ROS 2's parser as the number it means
-            try:
-                value = int(value) if isinstance(default, int) else float(value)
-            except ValueError:
-                raise ValueError(f"{node}: {key}: expected a number, got {value!r}") from None
-        if isinstance(default, bool) or isinstance(default, str):
-            if type(value) is not type(default):
-                raise ValueError(f"{node}: {key}: expected a {type(default).__name__}, got "
-                                 f"{value!r}")
-        elif isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{node}: {key}: expected a number, got {value!r}")
-        elif isinstance(default, int) and not isinstance(value, int):
-            raise ValueError(f"{node}: {key}: expected a whole number, got {value!r}")
-        elif isinstance(default, float):
-            try:
-                value = float(value)
-            except OverflowError:
-                raise ValueError(f"{node}: {key}: must be finite") from None
-            if not math.isfinite(value):
-                raise ValueError(f"{node}: {key}: must be finite, got {value}")
-        if bounds is not None and not isinstance(value, (bool, str)) and not (
-                bounds[0] <= value <= bounds[1]):
-            raise ValueError(f"{node}: {key}: must be in [{schema.format_number(bounds[0])}, "
-                             f"{schema.format_number(bounds[1])}], got {value}")
-        out[key] = value
-    if "time_mode" in out and out["time_mode"] not in TIME_MODES:
-        raise ValueError(f"{node}: time_mode: must be one of {', '.join(TIME_MODES)}, "
-                         f"got {out['time_mode']!r}")
+        if param.mission:
+            raise ValueError(f"{node}: {key}: a mission key, for every node (--set, or under "
+                             "/** in a parameter file)")
+        try:
+            out[key] = param.coerce(value)
+            param.check(out[key])
+        except ValueError as exc:
+            raise ValueError(f"{node}: {exc}") from None
     return out
 
 
 def check_file_parameters(node_values: dict[str, dict]) -> dict[str, dict]:
     """Every node's node-level values from a parameter file (core.config.split_parameters),
     checked and converted as each node would (check_node_parameters)."""
-    specs = node_specs()
-    return {node: check_node_parameters(node, v, specs[node]) for node, v in node_values.items()}
+    return {node: check_node_parameters(node, v) for node, v in node_values.items()}
 
 
 def agreed_value(values: dict[str, dict], key: str, nodes: Iterable[str] | None = None):

@@ -84,7 +84,6 @@ from visualization_msgs.msg import Marker
 
 from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
 
-from ..core.fidelity import FIDELITY_KEYS
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
 from ..flight.plant import STATUS_OVER_THE_TOP, PlantSimulator
 from ..jsonable import to_json
@@ -94,24 +93,15 @@ from ..mission.reel_feedback import ACCEPTED, ANCHORED, REFUSED, ReelFeedback, R
 from ..mission.separation import PublishedState, SeparationInterlock, SeparationRequest
 from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .joint_states import (
-    JOINT_SPECS,
     JOINT_STATE_SUB_QOS,
     JOINT_STATES_TOPIC,
     JointMap,
     WithMessageInfo,
-    check_joint,
     read_joint,
 )
-from .params import (
-    DEPLOYMENT_KEYS,
-    DIAGNOSTICS_PERIOD_SPEC,
-    SPEEDUP_SPEC,
-    TIME_MODE_SPEC,
-    ParameterSet,
-    mission_specs,
-)
+from .params import declare_parameters, mission_keys
 from .runtime import run_node, stamp_to_ns
-from .sensors import SENSOR_KEYS, SensorPublisher
+from .sensors import SensorPublisher
 from .shape import set_tether_marker, tether_marker
 from .topics import (
     CAPSULE_POSITION_TOPIC,
@@ -132,13 +122,7 @@ from .topics import (
 )
 from .validation import check_finite
 
-PLANT_KEYS = ("model", "initial_amplitude_deg", "initial_length_m", "capsule_mass_kg",
-              "orbit_radius_m", "eccentricity", "initial_true_anomaly_deg", "tether_stiffness_n",
-              "tether_damping_n_s", "reel_rate_max_mps", "reel_accel_max_mps2",
-              "reel_length_min_m", "reel_length_max_m", "control_rate_hz",
-              "time_limit_orbits") + DEPLOYMENT_KEYS
-PLANT_KEYS += SENSOR_KEYS  # its sensors (nodes.sensors; published unless state_source truth)
-PLANT_KEYS += FIDELITY_KEYS  # gravity and the beads (core.fidelity)
+PLANT_KEYS = mission_keys("plant")  # what the plant takes of a MissionConfig (parameters.yaml)
 
 
 SEQUENCE_UNSUPPORTED = 2**64 - 1  # rmw: RMW_MESSAGE_INFO_SEQUENCE_NUMBER_UNSUPPORTED
@@ -149,79 +133,6 @@ LOCKSTEP_POLL_S = 0.02  # wall period of the lockstep start / resend check
 AUX_MATCH_REFRESH_S = 0.05  # wall period of asking the viewer topics for subscribers
 
 
-def plant_specs() -> dict:
-    specs = mission_specs(PLANT_KEYS)
-    specs.update({
-        "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
-        "speedup": (1.0, *SPEEDUP_SPEC),
-        "command_timeout_periods": (3.0, "reel watchdog: hold the reel after this many control "
-                                         "periods without a valid reel/command (simulated "
-                                         "time: plant steps) [1]", (1.0, 1.0e6), False),
-        "command_timeout_s": (0.0, "realtime: and at least this long without a valid command "
-                                   "[s, wall clock]; 0 = the periods alone", (0.0, 3600.0),
-                              False),
-        "lockstep_resends": (2, "lockstep: publish an unanswered state again this many times, "
-                                "then step without an answer (a missed step) [1]",
-                             (0, 1000000), False),
-        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
-        "command_stale_periods": (3.0, "refuse a reel command that answers a state more than "
-                                       "this many control periods old (simulated time) [1]",
-                                  (0.0, 1.0e6), False),
-        "separation_alpha_tolerance_rad": (0.01, "release only with |alpha| at most this at "
-                                                 "the releasing state [rad]", (1.0e-6, 0.5),
-                                           True),
-        "separation_max_age_steps": (10, "realtime: release only on a Separation computed from "
-                                         "a state at most this many steps old (lockstep: "
-                                         "LOCKSTEP_REACH_STEPS, 1000) [1]", (0, 255), True),
-        "lockstep_resend_s": (0.5, "lockstep: publish the current state again when no command "
-                                   "answered it for this long [s, wall clock]",
-                              (1.0e-3, 3600.0), False),
-        "lockstep_wait_subscribers": (1, "lockstep: publish the first state once tether/state "
-                                         "has this many subscribers [1]", (0, 1000), True),
-        "realtime_wait_for_command": (False, "realtime: publish the first state again every "
-                                             "period, and start the clock only once a valid "
-                                             "reel command answers it (a bench: no steps, no "
-                                             "watchdog periods before the commander is up)",
-                                      None, True),
-        "publish_clock": (True, "publish /clock with the simulated time", None, True),
-        "aux_every_steps": (1, "publish tether/capsule_position, tether/tension, tether/shape "
-                               "and /clock on "
-                               "every N-th step only (and on the first, and once detached); "
-                               "tether/state goes out every step [1]", (1, 1000000), True),
-        "reel_source": (REEL_MODEL, "where the reel length and rate come from: 'model' (the "
-                                    "plant's reel model follows reel/command) or "
-                                    "'joint_states' (the reel's joint on /joint_states: a reel "
-                                    "driver or a real reel, docs/hil.md)", None, True),
-        "reel_feedback_timeout_s": (0.5, "joint_states: no valid sample for this long is "
-                                         "feedback lost [s, wall clock]", (1.0e-3, 3600.0),
-                                    False),
-        "reel_feedback_extrapolation_periods": (1.0, "joint_states, realtime: extrapolate the "
-                                                     "newest sample with its rate for at most "
-                                                     "this many control periods, then hold "
-                                                     "(0 = zero-order hold) [1]", (0.0, 100.0),
-                                                False),
-        "reel_feedback_position_tolerance_m": (0.01, "joint_states: measurement noise allowed "
-                                                     "on the length (encoder counts, jitter) "
-                                                     "[m]", (1.0e-9, 100.0), True),
-        "reel_feedback_start_tolerance_m": (1.0, "joint_states: start once a sample's length "
-                                                 "is this close to the initial reel length "
-                                                 "[m]", (1.0e-9, 1.0e6), True),
-        "summary_file": ("", "write the mission summary and the plant's counters to this JSON "
-                             "file at exit; empty = none", None, True),
-        "halt_on_release": (False, "stop stepping after the first state published without the "
-                                   "capsule", None, True),
-    })
-    specs.update(JOINT_SPECS)
-    return specs
-
-
-def _check(values: dict) -> None:
-    if values.get("reel_source", REEL_MODEL) not in REEL_SOURCES:
-        raise ValueError(f"reel_source: must be one of {', '.join(REEL_SOURCES)}, got "
-                         f"{values['reel_source']!r}")
-    check_joint(values)
-
-
 class PlantNode(Node):
     """See the module docstring. record: flight.plant.PlantSimulator's (True: every sample for
     sim.result(); "summary": bounded memory, for sim.summary())."""
@@ -230,7 +141,7 @@ class PlantNode(Node):
 
     def __init__(self, *, record: bool | str = False, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, plant_specs(), extra_check=_check)
+        self.params = declare_parameters(self, self.NODE_NAME)  # parameters.yaml
         self.params.on_change(self._on_params)
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP

@@ -55,8 +55,7 @@ from std_msgs.msg import String
 from ..bag import record
 from ..bag.sink import WriterProcess
 from ..bag.writer import STORAGES, BagWriteError, CrashSafeWriter, TimeOrder, qos_profile
-from ..core.config import KEYS
-from .params import TIME_MODE_SPEC, ParameterSet, mission_specs
+from .params import declare_parameters
 from .runtime import run_node
 from .topics import (
     CONFIG_QOS,
@@ -86,37 +85,9 @@ def topic_names(text) -> list[str]:
     return [n for n in text.replace(",", " ").split() if n]
 
 
-def _storage_check(values: dict) -> None:
-    if values.get("storage", "mcap") not in STORAGES:
-        raise ValueError(f"storage: must be one of {', '.join(STORAGES)}, "
-                         f"got {values['storage']!r}")
-    recorded_topics(values.get("ros2_control_controller_name", ""),
-                    topic_names(values.get("topics", "")),
-                    topic_names(values.get("exclude", "")))
-
-
-def recorder_specs() -> dict:
-    specs = mission_specs(KEYS, read_only=KEYS)
-    specs.update({
-        "bag": ("", "bag folder to create (must not exist); empty: tether_bag_<UTC time>",
-                None, True),
-        "storage": ("mcap", "rosbag2 storage: 'mcap' or 'sqlite3'", None, True),
-        "flush_interval_s": (0.5, "make the bag durable this often [s, wall clock]: at most "
-                                  "this much is lost if the recorder is killed",
-                             (0.01, 60.0), True),
-        "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
-        "writer_process": (False, "write the bag in a child process (the recording process "
-                                  "only queues the bytes; for fast lockstep missions)",
-                           None, True),
-        "ros2_control_controller_name": ("", "also record /<name>/commands "
-                                             "(std_msgs/Float64MultiArray); empty = off",
-                                         None, True),
-        "topics": ("", "record only these topics of the suite (comma-separated names; "
-                       "/tether_deployer/config always); empty = all", None, True),
-        "exclude": ("", "do not record these topics of the suite (comma-separated names)",
-                    None, True),
-    })
-    return specs
+def _topics_check(values: dict) -> None:
+    recorded_topics(values["ros2_control_controller_name"], topic_names(values["topics"]),
+                    topic_names(values["exclude"]))
 
 
 def recorded_topics(ros2_control_controller_name: str = "", only=(), exclude=()) -> list[Topic]:
@@ -183,7 +154,7 @@ class RecorderNode(Node):
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, recorder_specs(), extra_check=_storage_check)
+        self.params = declare_parameters(self, self.NODE_NAME, extra_check=_topics_check)
         time_mode = self.params["time_mode"]
         bag = self.params["bag"] or time.strftime("tether_bag_%Y%m%d_%H%M%S", time.gmtime())
         config = self.params.mission_config().as_dict()
@@ -343,7 +314,7 @@ def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LO
     """
     from rclpy.parameter import Parameter
 
-    from .params import mission_overrides
+    from .params import mission_keys, mission_overrides
     from .runner import run_mission
 
     path = Path(bag)
@@ -359,7 +330,7 @@ def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LO
 
     def on_nodes(plant, controller, release, context):
         recorder = RecorderNode(context=context, parameter_overrides=(
-            mission_overrides(mission_cfg, KEYS) + [
+            mission_overrides(mission_cfg, mission_keys(RecorderNode.NODE_NAME)) + [
                 Parameter("bag", value=str(bag)), Parameter("storage", value=storage),
                 Parameter("time_mode", value=time_mode),
                 Parameter("flush_interval_s", value=float(flush_interval_s)),

@@ -65,19 +65,11 @@ from ..core.reel_motor import MotorParams, ReelMotor
 from ..mission.commands import CommandGate, ReelWatchdog
 from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .joint_states import (
-    JOINT_SPECS,
     JOINT_STATE_PUB_QOS,
     JOINT_STATES_TOPIC,
     JointMap,
-    check_joint,
 )
-from .params import (
-    DIAGNOSTICS_PERIOD_SPEC,
-    SPEEDUP_SPEC,
-    TIME_MODE_SPEC,
-    ParameterSet,
-    mission_specs,
-)
+from .params import declare_parameters, mission_keys
 from .runtime import run_node, stamp_to_ns
 from .topics import (
     CLOCK_QOS,
@@ -89,72 +81,12 @@ from .topics import (
     STATE_TOPIC,
 )
 
-DRIVER_KEYS = ("reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m",
-               "reel_length_max_m", "initial_length_m", "control_rate_hz", "deployment",
-               "deploy_start_length_m")
-COMMAND_SOURCES = ("reel_command", "ros2_control")
+DRIVER_KEYS = mission_keys("reel_driver")  # what it takes of a MissionConfig (parameters.yaml)
+
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m",
              "reel_length_max_m"}
 COMMANDERS_REFRESH_S = 0.05
 LATENCY_KEEP = 1_000_000  # latencies kept for the percentiles
-
-
-def driver_specs() -> dict:
-    specs = mission_specs(DRIVER_KEYS)
-    specs.update(JOINT_SPECS)
-    specs.update({
-        "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
-        "speedup": (1.0, *SPEEDUP_SPEC),
-        "command_source": ("reel_command", "'reel_command' (ReelCommand on reel/command) or "
-                                           "'ros2_control' (Float64MultiArray on "
-                                           "/<ros2_control_controller_name>/commands)",
-                           None, True),
-        "ros2_control_controller_name": ("reel_velocity_controller", "the "
-                                         "forward_command_controller whose commands topic is "
-                                         "read with command_source 'ros2_control'", None, True),
-        "publish_rate_hz": (100.0, "realtime: /joint_states samples per wall second "
-                                   "(lockstep: the rate of repeating the newest sample while "
-                                   "waiting) [Hz]", (0.1, 10000.0), True),
-        "publish_on_command": (True, "realtime: publish a sample as soon as a command acts "
-                                     "(with latency_s 0), besides the publish_rate_hz timer: "
-                                     "the answer does not wait up to one publish period", None,
-                               True),
-        "time_constant_s": (0.0, "velocity loop time constant (first-order lag) [s]",
-                            (0.0, 100.0), True),
-        "latency_s": (0.0, "command latency: from arrival to the drive's setpoint [s, "
-                           "simulated time]", (0.0, 100.0), True),
-        "deadband_mps": (0.0, "commanded rates below this are zero [m/s]", (0.0, 10.0), True),
-        "counts_per_rev": (0, "encoder counts per spool revolution; 0 = ideal [1]",
-                           (0, 1 << 30), True),
-        "motor_torque_max_n_m": (0.0, "motor torque limit at the spool; 0 = none [N m]",
-                                 (0.0, 1.0e9), True),
-        "spool_inertia_kg_m2": (1.0, "spool and motor inertia at the spool (with the torque "
-                                     "limit) [kg m^2]", (1.0e-6, 1.0e9), True),
-        "model_step_s": (1.0e-3, "integration step of the velocity loop [s, simulated]",
-                         (1.0e-6, 1.0), True),
-        "command_timeout_periods": (3.0, "watchdog: engage the brake after this many control "
-                                         "periods without a valid command [1]", (1.0, 1.0e6),
-                                    False),
-        "command_timeout_s": (0.0, "realtime: and at least this long without a valid command "
-                                   "[s, wall clock]", (0.0, 3600.0), False),
-        "command_stale_periods": (3.0, "refuse a command that answers a state more than this "
-                                       "many control periods old [1]", (0.0, 1.0e6), False),
-        "lockstep_resends": (2, "lockstep: step without a command once the plant has resent "
-                                "the state this many times (the plant's lockstep_resends) [1]",
-                             (0, 1000000), True),
-        "sync_from_state": (True, "take the reel length, rate and time from the first "
-                                  "tether/state if the driver is behind it (a restart)", None,
-                            True),
-        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
-    })
-    return specs
-
-
-def _check(values: dict) -> None:
-    check_joint(values)
-    if values.get("command_source", "reel_command") not in COMMAND_SOURCES:
-        raise ValueError(f"command_source: must be one of {', '.join(COMMAND_SOURCES)}, got "
-                         f"{values['command_source']!r}")
 
 
 def percentiles_ms(values: list[float]) -> dict:
@@ -171,7 +103,7 @@ class ReelDriverNode(Node):
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, driver_specs(), extra_check=_check)
+        self.params = declare_parameters(self, self.NODE_NAME)  # parameters.yaml
         self.params.on_change(self._on_params)
         p = self.params
         cfg = p.mission_config()

@@ -33,21 +33,12 @@ from tether_deployer_msgs.msg import Separation, TetherState
 
 from ..core.observer import evidence_tolerances
 from ..core.perigee import release_outcome
-from ..mission.evidence import EVIDENCE_KEYS
 from ..mission.outcome import PerigeeRule
 from ..mission.release import FIRE, RELEASED, ReleaseLogic
 from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .lifecycle import GuardedLifecycleNode
-from .params import (
-    AUTOSTART_SPEC,
-    DIAGNOSTICS_PERIOD_SPEC,
-    STATE_TIMEOUT_PERIODS_SPEC,
-    TIME_MODE_SPEC,
-    ParameterSet,
-    mission_specs,
-)
+from .params import declare_parameters, mission_keys
 from .runtime import autostart, run_node, stamp_to_ns
-from .sensors import STATE_INPUT_KEYS
 from .topics import (
     CLOCK_QOS,
     CLOCK_TOPIC,
@@ -62,38 +53,11 @@ from .topics import (
 )
 from .validation import state_evidence
 
-RELEASE_KEYS = ("target_amplitude_deg", "release_after_librations") + EVIDENCE_KEYS
-RELEASE_KEYS += STATE_INPUT_KEYS  # the input topic, its jitter allowance, the release rule
+# what the release logic takes of a MissionConfig (parameters.yaml): the arming, its evidence
+# gate (mission.evidence) and its input (nodes.sensors.STATE_INPUT_KEYS)
+RELEASE_KEYS = mission_keys("release_logic")
 
 PLANT_STATES_KEPT = 50  # steps of the plant's states kept for the Separation
-
-def release_specs() -> dict:
-    specs = mission_specs(RELEASE_KEYS)
-    specs.update({
-        "time_mode": (LOCKSTEP, *TIME_MODE_SPEC),
-        "autostart": (True, *AUTOSTART_SPEC),
-        "auto_arm": (True, "permit the release from the start (false: an operator must call "
-                           "~/arm first)", None, True),
-        "release_max_gap_steps": (3, "a state continues the previous accepted one only if it "
-                                     "is at most this many plant steps later [1]", (1, 1000),
-                                  True),
-        "arm_confirm_samples": (2, "arm on the amplitude only once it is at the target on this "
-                                   "many consecutive accepted states [1]", (1, 1000), True),
-        "evidence_alpha_tolerance_rad": (0.0, "measurement noise allowed on alpha on top of the "
-                                              "dynamics' bound between two states [rad]",
-                                         (0.0, 0.1), True),
-        "evidence_rate_tolerance_rad_s": (0.0, "measurement noise allowed on alpha_rate on top "
-                                               "of the dynamics' bound [rad/s]", (0.0, 0.01),
-                                          True),
-        "release_confirm_steps": (20, "a separation the plant's states do not confirm within "
-                                      "this many steps counts as refused: fire again at the "
-                                      "next crossing (lockstep: at least "
-                                      "LOCKSTEP_REACH_STEPS, 1000) [1]", (1, 100000), True),
-        "state_timeout_periods": (3.0, *STATE_TIMEOUT_PERIODS_SPEC),
-        "diagnostics_period_s": (1.0, *DIAGNOSTICS_PERIOD_SPEC),
-    })
-    return specs
-
 
 def separation_from_state(state: TetherState, orbit) -> Separation:
     """The Separation for a release from this state (orbit: core KeplerOrbit of the mother)."""
@@ -124,7 +88,7 @@ class ReleaseLogicNode(GuardedLifecycleNode):
 
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.params = ParameterSet(self, release_specs())
+        self.params = declare_parameters(self, self.NODE_NAME)  # parameters.yaml
         self.params.on_change(self._on_params)
         cfg = self.params.mission_config()
         self.orbit = cfg.orbit
