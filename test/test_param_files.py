@@ -122,9 +122,11 @@ def test_what_no_node_takes_is_refused_by_name(tmp_path, text, needles):
     refused(write(tmp_path, "bad.yaml", text), *needles, node_keys=NODE_KEYS)
 
 
-def test_without_the_nodes_a_node_key_is_an_unknown_parameter(tmp_path):
+def test_without_the_nodes_a_node_key_is_named_as_the_nodes_key(tmp_path):
+    """config.load without node keys takes mission keys only: a node key is refused, named as
+    the table's key of those nodes (it was 'unknown parameter')."""
     refused(write(tmp_path, "n.yaml", "/**:\n  ros__parameters:\n    time_mode: realtime\n"),
-            "time_mode: unknown parameter")
+            "time_mode: a key of the nodes plant, controller", "not a mission key")
 
 
 def test_simulate_takes_a_file_with_node_keys_and_still_names_an_unknown_one(tmp_path, capsys):

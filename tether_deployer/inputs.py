@@ -6,14 +6,10 @@ from __future__ import annotations
 
 
 def _node_keys() -> dict:
-    """The nodes' own keys (nodes.params: imports the nodes, so rclpy; only when a file has
-    keys that are not mission keys)."""
-    try:
-        from .nodes.params import node_parameter_keys
-    except ImportError as exc:
-        raise ValueError(f"the file has node-level keys, which need the ROS 2 nodes to be "
-                         f"recognised ({exc})") from None
-    return node_parameter_keys()
+    """The nodes' own keys (the parameter table's: no rclpy needed to place them)."""
+    from .core.schema import node_level_keys
+
+    return node_level_keys()
 
 
 def load_config(path: str | None, set_items: list[str], model: str | None = None):

@@ -2,19 +2,21 @@
 
 Config files are ROS 2 parameter files (`/**: ros__parameters: {...}`), so the same file feeds
 `tether-deployer simulate --config` and `ros2 run ... --ros-args --params-file`; a plain flat
-mapping is accepted too. Every value is checked here: each key alone against core.schema (type,
-finite, range), then the rules between keys; a bad one raises ValueError naming its key.
+mapping is accepted too. MissionConfig's fields and defaults are the mission rows of the one
+parameter table (tether_deployer/parameters.yaml, core.schema). Every value is checked here: each
+key alone by its row (type, finite, range), then the rules between keys; a bad one raises
+ValueError naming its key.
 Angles are in degrees only where the key says so (people write these files); everything the
 config hands to the physics is converted to SI.
 
 A file may also hold the nodes' own keys (time_mode, ros2_control_controller_name, ...): under
 `/**` (every node that declares the key takes it) or in a node's section (`controller:` or
 `/controller:`, with its `ros__parameters`), as ROS 2 reads them. Which keys the nodes declare
-is the nodes' knowledge (nodes.params.node_parameter_keys); this module, ROS-free, takes it as
-an argument. Mission keys belong under `/**` (or a flat file): the command line and every node
-must agree on them. Files are read with a YAML loader that refuses anchors and aliases and
-nesting deeper than MAX_DEPTH (parameter files are flat maps; an alias bomb of a few hundred
-bytes expands to gigabytes), and files over MAX_FILE_BYTES.
+is the table's (core.schema.node_level_keys), given as an argument. Mission keys belong
+under `/**` (or a flat file): the command line and every node must agree on them. Files are
+read with a YAML loader that refuses anchors and aliases and nesting deeper than MAX_DEPTH
+(parameter files are flat maps; an alias bomb of a few hundred bytes expands to gigabytes), and
+files over MAX_FILE_BYTES.
 """
 
 from __future__ import annotations

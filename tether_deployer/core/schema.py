@@ -265,7 +265,8 @@ def load_table(text: str) -> tuple[tuple[Param, ...], tuple[Param, ...], tuple[s
     key read-only) of the table's YAML text; ValueError naming the row of a malformed one."""
     import yaml
 
-    doc = yaml.safe_load(text)
+    # libyaml's loader where PyYAML has it: the table in 0.03 s instead of 0.2 s at import
+    doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     if not isinstance(doc, dict) or set(doc) != {"nodes", "every_mission_key", "mission", "node"}:
         raise _table_error("top level", "nodes, every_mission_key, mission and node")
     nodes, every = tuple(doc["nodes"]), tuple(doc["every_mission_key"])
@@ -331,6 +332,13 @@ def node_parameter(node: str, key: str) -> Param:
     return found
 
 
+def node_level_keys() -> dict[str, frozenset]:
+    """{node: the keys it declares that are not mission keys} (where a parameter file's node
+    keys go: core.config.split_parameters)."""
+    return {node: frozenset(p.name for p in NODE_PARAMETERS if node in p.nodes)
+            for node in NODES}
+
+
 def mission_keys(node: str) -> tuple[str, ...]:
     """The mission keys node declares, in the table's order."""
     return tuple(k for k in node_parameters(node) if k in BY_NAME)
@@ -356,7 +364,7 @@ def coerce(key: str, raw):
     param = BY_NAME.get(key)
     if param is None and key in NODE_BY_NAME:
         raise ValueError(f"{key}: a key of the nodes {', '.join(NODE_BY_NAME[key].nodes)}, not a "
-                         "mission key (a parameter file takes it, --set does not)")
+                         "mission key (the nodes read it from a parameter file)")
     if param is None:
         raise ValueError(f"{key}: unknown parameter (known: {', '.join(KEYS)})")
     return param.coerce(raw)

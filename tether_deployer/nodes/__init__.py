@@ -10,7 +10,7 @@
 
 What the nodes share, one concern a module:
     topics         -- topic names, the frame, the QoS profile of each topic, the time modes
-    params         -- parameter declaration (descriptors from core.schema) and checks
+    params         -- parameter declaration and checks (from parameters.yaml, core.schema)
     validation     -- the checks of received messages (check_state, STATE_BOUNDS, state_evidence)
     diagnostics    -- /diagnostics (Diagnostics, diagnostic_status) and throttled warnings
     runtime        -- executors, spin_until, run_node (every node's main()), autostart

@@ -215,8 +215,7 @@ def node_specs() -> dict[str, dict[str, Param]]:
 def node_parameter_keys() -> dict[str, frozenset]:
     """{node name: the keys it declares that are not mission keys} (core.config.split_parameters
     takes it to place a file's node-level keys)."""
-    return {node: frozenset(k for k in specs if k not in schema.BY_NAME)
-            for node, specs in node_specs().items()}
+    return schema.node_level_keys()
 
 
 def check_node_parameters(node: str, values: dict, specs: dict | None = None) -> dict:
