@@ -133,12 +133,30 @@ def test_hil_refuses_a_driver_or_plant_key_the_table_refuses_before_any_process(
 
 
 def test_a_node_names_a_key_it_does_not_declare(graph):
+    """A node's MissionConfig took every key it does not declare from the defaults, silently:
+    the release logic read lambda_m as 750 whatever the file said. Now reading one is an error
+    naming node and key; the declared keys read as given, and every rule still runs."""
     from tether_deployer.nodes.release_logic import ReleaseLogicNode
 
-    node = graph.add(ReleaseLogicNode(context=graph.context))
+    node = graph.add(ReleaseLogicNode(context=graph.context, parameter_overrides=[
+        Parameter("target_amplitude_deg", value=60.0)]))
     with pytest.raises(KeyError, match="release_logic: lambda_m: not a parameter of the "
                                        "release_logic node"):
         node.params["lambda_m"]
+    cfg = node.params.mission_config()
+    assert cfg.target_amplitude_deg == 60.0 and cfg.orbit == MissionConfig().orbit
+    with pytest.raises(params.UndeclaredParameter, match="^release_logic: lambda_m: read by "
+                                                         "the release_logic node"):
+        cfg.lambda_m  # noqa: B018 - the read is the test
+    with pytest.raises(params.UndeclaredParameter):
+        getattr(cfg, "lambda_m", 750.0)  # not taken as absent
+    assert cfg.replace(target_amplitude_deg=50.0).target_amplitude_deg == 50.0
+    assert "lambda_m" not in cfg.as_dict() and "lambda_m" not in repr(cfg)
+    with pytest.raises(params.UndeclaredParameter, match="^release_logic: lambda_m: not "
+                                                         "declared"):
+        params.node_config("release_logic", {"lambda_m": 600.0})
+    with pytest.raises(ValueError, match="^target_amplitude_deg: must be in"):
+        params.node_config("release_logic", {"target_amplitude_deg": 95.0})
 
 
 # -- the table's own form -------------------------------------------------------------------

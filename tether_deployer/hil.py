@@ -287,13 +287,11 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     summary's live_view."""
     from rclpy.utilities import get_rmw_implementation_identifier
 
+    from .core.schema import NODE_BY_NAME
     from .nodes.runner import choose_domain, discovery_environment, discovery_range
-    from .nodes.topics import TIME_MODES
 
-    if time_mode not in TIME_MODES:
-        raise ValueError(f"time_mode must be one of {', '.join(TIME_MODES)}, got {time_mode!r}")
-    if not (math.isfinite(speedup) and speedup > 0.0):
-        raise ValueError(f"speedup: must be finite and > 0, got {speedup}")
+    for key, value in (("time_mode", time_mode), ("speedup", speedup)):
+        NODE_BY_NAME[key].check(value)  # the parameter table's rows, as the nodes check them
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0.0):
         raise ValueError(f"duration_s: must be finite and > 0, got {duration_s}")
     if cfg.deployment == "dynamic":
@@ -302,10 +300,7 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
                          "dynamics): use 'none' or 'static' with hil")
     recording = bag is not None
     if recording:
-        from .bag.writer import STORAGES
-
-        if storage not in STORAGES:
-            raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
+        NODE_BY_NAME["storage"].check(storage)
         bag = Path(bag)
         if bag.exists() and (not bag.is_dir() or any(bag.iterdir())):
             raise ValueError(f"bag {bag}: exists already (not overwriting)")

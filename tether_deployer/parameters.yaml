@@ -39,7 +39,7 @@ mission:
     unit: "m"
     default_value: 750.0
     read_only: false
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [controller]
     description: "swing-law gain lambda: reel rate = -lambda * alpha_dot"
   initial_amplitude_deg:
@@ -55,7 +55,7 @@ mission:
     unit: "m"
     default_value: 25000.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [10000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller, reel_driver]
     description: "initial unstretched tether length l0 (with a deployment: the length it ends at); within [reel_length_min_m, reel_length_max_m], < 10 % of orbit_radius_m"
   target_amplitude_deg:
@@ -79,7 +79,7 @@ mission:
     unit: "kg"
     default_value: 6.0
     read_only: true
-    validation: {gt<>: [0.001], lt<>: [1000000.0]}
+    validation: {gt<>: [0.001], lt<>: [1.0e+6]}
     nodes: [plant, controller]
     description: "capsule mass"
   # above EARTH_RADIUS_M (core.constants; test_schema checks the bound); 1e8 m: the libration is
@@ -90,7 +90,7 @@ mission:
     unit: "m"
     default_value: 6645000.0
     read_only: true
-    validation: {gt<>: [6378137.0], lt_eq<>: [100000000.0]}
+    validation: {gt<>: [6378137.0], lt_eq<>: [1.0e+8]}
     nodes: [plant, controller, release_logic, estimator]
     description: "semi-major axis of the mother satellite's orbit (above Earth's equatorial radius; up to 1e8 m, where the Moon's tidal gradient is still 5e-4 of the Earth's)"
   eccentricity:
@@ -114,7 +114,7 @@ mission:
     unit: "N"
     default_value: 19635.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [10000000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+10]}
     nodes: [plant]
     description: "tether axial stiffness EA (full model)"
   tether_damping_n_s:
@@ -122,7 +122,7 @@ mission:
     unit: "N s"
     default_value: 10000.0
     read_only: true
-    validation: {bounds<>: [0.0, 10000000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+10]}
     nodes: [plant, controller]
     description: "tether strain-rate damping coefficient C (full model; > 0 with deployment: dynamic)"
   reel_rate_max_mps:
@@ -146,7 +146,7 @@ mission:
     unit: "m"
     default_value: 100.0
     read_only: false
-    validation: {gt<>: [0.0], lt_eq<>: [10000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller, release_logic, estimator, reel_driver]
     description: "shortest deployed tether length the reel allows"
   reel_length_max_m:
@@ -154,7 +154,7 @@ mission:
     unit: "m"
     default_value: 60000.0
     read_only: false
-    validation: {gt<>: [0.0], lt_eq<>: [10000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, reel_driver]
     description: "longest deployed tether length the reel allows; > reel_length_min_m"
   control_rate_hz:
@@ -189,7 +189,7 @@ mission:
     unit: "m"
     default_value: 500.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [10000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller, release_logic, estimator, reel_driver]
     description: "deployment: start length on the local vertical; within [reel_length_min_m, initial_length_m)"
   deploy_rate_gain:
@@ -213,7 +213,7 @@ mission:
     unit: "m"
     default_value: 50.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [10000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller]
     description: "hand over to the swing law this close to L = initial_length_m; shorter than the deployment"
   handover_s:
@@ -221,7 +221,7 @@ mission:
     unit: "s"
     default_value: 600.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, controller]
     description: "blend window of the hand-over"
   deploy_stage1_length_m:
@@ -229,7 +229,7 @@ mission:
     unit: "m"
     default_value: 3400.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [10000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller]
     description: "dynamic deployment: length of the first (static) stage; more than handover_length_m above deploy_start_length_m and below initial_length_m"
   deploy_speed_max_mps:
@@ -357,7 +357,7 @@ mission:
     unit: "m"
     default_value: 0.0
     read_only: false
-    validation: {bounds<>: [-6400000.0, 10000000.0]}
+    validation: {bounds<>: [-6.4e+6, 1.0e+7]}
     nodes: [controller, release_logic]
     description: "release_rule perigee: the capsule's two-body perigee altitude to arm at (above the equatorial radius; the entry interface is 120 km)"
   perigee_prediction_period_s:
@@ -365,7 +365,7 @@ mission:
     unit: "s"
     default_value: 10.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [100000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+5]}
     nodes: [controller, release_logic]
     description: "release_rule perigee: how often the sampled loop predicts the release's perigee"
   state_source:
@@ -396,7 +396,7 @@ mission:
     unit: "m"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "reel encoder, deployed length: white noise, standard deviation"
   sensor_reel_length_bias_walk_m_per_sqrt_s:
@@ -404,7 +404,7 @@ mission:
     unit: "m/s^0.5"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "reel encoder, deployed length: random-walk bias, standard deviation per square root of a second"
   sensor_reel_length_quantum_m:
@@ -412,7 +412,7 @@ mission:
     unit: "m"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "reel encoder, deployed length: resolution (0: none)"
   sensor_reel_length_max_m:
@@ -420,7 +420,7 @@ mission:
     unit: "m"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [plant, estimator]
     description: "reel encoder, deployed length: saturation, largest magnitude (0: none)"
   sensor_reel_length_latency_s:
@@ -452,7 +452,7 @@ mission:
     unit: "m/s"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "reel encoder, rate: white noise, standard deviation"
   sensor_reel_rate_bias_walk_mps_per_sqrt_s:
@@ -460,7 +460,7 @@ mission:
     unit: "m/s/s^0.5"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "reel encoder, rate: random-walk bias, standard deviation per square root of a second"
   sensor_reel_rate_quantum_mps:
@@ -468,7 +468,7 @@ mission:
     unit: "m/s"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "reel encoder, rate: resolution (0: none)"
   sensor_reel_rate_max_mps:
@@ -476,7 +476,7 @@ mission:
     unit: "m/s"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [plant, estimator]
     description: "reel encoder, rate: saturation, largest magnitude (0: none)"
   sensor_reel_rate_latency_s:
@@ -508,7 +508,7 @@ mission:
     unit: "N"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "deployer load cell: white noise, standard deviation"
   sensor_tension_bias_walk_n_per_sqrt_s:
@@ -516,7 +516,7 @@ mission:
     unit: "N/s^0.5"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "deployer load cell: random-walk bias, standard deviation per square root of a second"
   sensor_tension_quantum_n:
@@ -524,7 +524,7 @@ mission:
     unit: "N"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "deployer load cell: resolution (0: none)"
   sensor_tension_max_n:
@@ -532,7 +532,7 @@ mission:
     unit: "N"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [plant, estimator]
     description: "deployer load cell: saturation, largest magnitude (0: none)"
   sensor_tension_latency_s:
@@ -564,7 +564,7 @@ mission:
     unit: "rad"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, controller, release_logic, estimator]
     description: "tether exit-angle sensor: white noise, standard deviation"
   sensor_exit_angle_bias_walk_rad_per_sqrt_s:
@@ -572,7 +572,7 @@ mission:
     unit: "rad/s^0.5"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "tether exit-angle sensor: random-walk bias, standard deviation per square root of a second"
   sensor_exit_angle_quantum_rad:
@@ -580,7 +580,7 @@ mission:
     unit: "rad"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, controller, release_logic, estimator]
     description: "tether exit-angle sensor: resolution (0: none)"
   sensor_exit_angle_max_rad:
@@ -588,7 +588,7 @@ mission:
     unit: "rad"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [plant, estimator]
     description: "tether exit-angle sensor: saturation, largest magnitude (0: none)"
   sensor_exit_angle_latency_s:
@@ -620,7 +620,7 @@ mission:
     unit: "m"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "relative GNSS fix of the capsule (per axis): white noise, standard deviation"
   sensor_gnss_bias_walk_m_per_sqrt_s:
@@ -628,7 +628,7 @@ mission:
     unit: "m/s^0.5"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "relative GNSS fix of the capsule (per axis): random-walk bias, standard deviation per square root of a second"
   sensor_gnss_quantum_m:
@@ -636,7 +636,7 @@ mission:
     unit: "m"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
     description: "relative GNSS fix of the capsule (per axis): resolution (0: none)"
   sensor_gnss_max_m:
@@ -644,7 +644,7 @@ mission:
     unit: "m"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [plant, estimator]
     description: "relative GNSS fix of the capsule (per axis): saturation, largest magnitude (0: none)"
   sensor_gnss_latency_s:
@@ -676,7 +676,7 @@ mission:
     unit: "1"
     default_value: 16.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [1000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+6]}
     nodes: [estimator]
     description: "estimator: refuse a reading whose normalized innovation squared exceeds this (16: chi-square, 1 degree of freedom, p = 6e-5)"
   estimator_divergence_samples:
@@ -700,7 +700,7 @@ mission:
     unit: "s"
     default_value: 5.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [100000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+5]}
     nodes: [estimator]
     description: "estimator: readings older than this on arrival are refused as stale"
   # the high-fidelity plant (core.inertial, core.beads)
@@ -716,7 +716,7 @@ mission:
     unit: "kg"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [plant]
     description: "mother satellite's mass with exact gravity; 0 = infinitely heavy (its orbit Keplerian, as the linearised model takes it)"
   tether_segments:
@@ -740,7 +740,7 @@ mission:
     unit: "s"
     default_value: 600.0
     read_only: true
-    validation: {gt<>: [0.0], lt_eq<>: [1000000.0]}
+    validation: {gt<>: [0.0], lt_eq<>: [1.0e+6]}
     nodes: []
     description: "beads: longest wall time simulate may take: a run estimated longer (its RK4 step follows the tether's fastest mode) is refused before it starts"
   initial_out_of_plane_deg:
@@ -774,7 +774,7 @@ node:
     unit: "1"
     default_value: 1.0
     read_only: false
-    validation: {bounds<>: [0.001, 1000000.0]}
+    validation: {bounds<>: [0.001, 1.0e+6]}
     nodes: [plant, controller, reel_driver]
     description: "real-time factor in time_mode realtime: simulated seconds per wall second"
   command_timeout_periods:
@@ -782,7 +782,7 @@ node:
     unit: "1"
     default_value: 3.0
     read_only: false
-    validation: {bounds<>: [1.0, 1000000.0]}
+    validation: {bounds<>: [1.0, 1.0e+6]}
     nodes: [plant, reel_driver]
     description: "reel watchdog (plant: hold the reel; reel driver: engage the brake) after this many control periods without a valid reel/command (simulated time: plant steps)"
   command_timeout_s:
@@ -814,7 +814,7 @@ node:
     unit: "1"
     default_value: 3.0
     read_only: false
-    validation: {bounds<>: [0.0, 1000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, reel_driver]
     description: "refuse a reel command that answers a state more than this many control periods old (simulated time)"
   separation_alpha_tolerance_rad:
@@ -905,7 +905,7 @@ node:
     unit: "m"
     default_value: 1.0
     read_only: true
-    validation: {bounds<>: [1.0e-9, 1000000.0]}
+    validation: {bounds<>: [1.0e-9, 1.0e+6]}
     nodes: [plant]
     description: "joint_states: start once a sample's length is this close to the initial reel length"
   summary_file:
@@ -947,7 +947,7 @@ node:
     unit: "m"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [-10000000.0, 10000000.0]}
+    validation: {bounds<>: [-1.0e+7, 1.0e+7]}
     nodes: [plant, reel_driver]
     description: "deployed tether length at joint position 0"
   enabled:
@@ -969,7 +969,7 @@ node:
     unit: "1"
     default_value: 3.0
     read_only: false
-    validation: {bounds<>: [1.0, 1000000.0]}
+    validation: {bounds<>: [1.0, 1.0e+6]}
     nodes: [controller, release_logic]
     description: "realtime: a tether/state whose stamp is older than this many control periods behind /clock (simulated time) is stale"
   answer_on_state:
@@ -1139,7 +1139,7 @@ node:
     unit: "N m"
     default_value: 0.0
     read_only: true
-    validation: {bounds<>: [0.0, 1000000000.0]}
+    validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [reel_driver]
     description: "motor torque limit at the spool; 0 = none"
   spool_inertia_kg_m2:
@@ -1147,7 +1147,7 @@ node:
     unit: "kg m^2"
     default_value: 1.0
     read_only: true
-    validation: {bounds<>: [1.0e-6, 1000000000.0]}
+    validation: {bounds<>: [1.0e-6, 1.0e+9]}
     nodes: [reel_driver]
     description: "spool and motor inertia at the spool (with the torque limit)"
   model_step_s:

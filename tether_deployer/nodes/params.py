@@ -11,7 +11,9 @@ table's rows (Param.check) and, for the mission keys, by MissionConfig's rules b
 at start and in an on-set callback, which refuses a bad value with the reason and leaves the
 node running on its old value. An integer given for a floating-point parameter
 (`eccentricity: 0`, `ros2 param set ... 100`) is taken as the float it means. A key the table
-does not list for the node is an error (node_parameter), never a default.
+does not list for the node is an error, never a default: params[KEY] raises KeyError naming
+it, and the node's MissionConfig (ParameterSet.mission_config) raises UndeclaredParameter
+when one of its undeclared keys is read.
 """
 
 from __future__ import annotations
@@ -119,10 +121,12 @@ class ParameterSet:
                            "node (parameters.yaml lists the nodes of each key)") from None
 
     def mission_config(self, **changes) -> MissionConfig:
-        """A MissionConfig of the declared mission keys over the defaults."""
+        """The node's MissionConfig: its declared mission keys over the defaults, checked by
+        every rule; reading a key the node does not declare raises UndeclaredParameter (the
+        node would run on a default the parameter file cannot change)."""
         mission = {k: v for k, v in self.values.items() if k in schema.BY_NAME}
         mission.update(changes)
-        return _DEFAULTS.replace(**mission)
+        return node_config(self.node_name, mission)
 
     def check(self, values: dict) -> None:
         """Raise ValueError (naming the key) unless these values make a valid set."""
@@ -167,6 +171,75 @@ class ParameterSet:
         if changed:
             for callback in self._listeners:
                 callback(changed)
+
+
+class UndeclaredParameter(LookupError):
+    """A node read a mission key it does not declare (not an AttributeError: getattr with a
+    default would take that as absent and go on with the default)."""
+
+
+_MISSION_FIELDS = frozenset(schema.KEYS)
+
+
+class _NodeConfig(MissionConfig):
+    """A MissionConfig whose undeclared keys (type(self).declared) cannot be read once it is
+    built; replace() keeps the node's view."""
+
+    declared: frozenset = frozenset()
+    node_name = ""
+
+    def __getattribute__(self, name):
+        if name in _MISSION_FIELDS:
+            values = object.__getattribute__(self, "__dict__")
+            cls = type(self)
+            if values.get("_built") and name not in cls.declared:
+                raise UndeclaredParameter(
+                    f"{cls.node_name}: {name}: read by the {cls.node_name} node, which does "
+                    f"not declare it: parameters.yaml must list {cls.node_name} in its nodes")
+        return object.__getattribute__(self, name)
+
+    def replace(self, **changes):
+        values = {k: self.__dict__[k] for k in schema.KEYS}
+        values.update(changes)
+        return _built(type(self), values)
+
+    def as_dict(self) -> dict:
+        """The declared keys only (what the node knows of the mission)."""
+        return {k: self.__dict__[k] for k in schema.KEYS if k in type(self).declared}
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.as_dict()})"
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.as_dict() == self.as_dict()
+
+    def __hash__(self) -> int:
+        return hash(tuple(self.as_dict().items()))
+
+
+def _built(cls, values: dict):
+    cfg = cls(**values)
+    object.__setattr__(cfg, "_built", True)
+    return cfg
+
+
+_NODE_CONFIGS: dict[str, type] = {}
+
+
+def node_config(node_name: str, declared: dict) -> MissionConfig:
+    """A MissionConfig of node_name's declared mission values over the defaults (every rule
+    checked), whose other keys raise UndeclaredParameter when read."""
+    cls = _NODE_CONFIGS.get(node_name)
+    if cls is None:
+        cls = _NODE_CONFIGS[node_name] = type(
+            f"MissionConfig_{node_name}", (_NodeConfig,),
+            {"declared": frozenset(schema.mission_keys(node_name)), "node_name": node_name,
+             "__module__": __name__})
+    unknown = set(declared) - cls.declared
+    if unknown:
+        raise UndeclaredParameter(f"{node_name}: {', '.join(sorted(unknown))}: not declared by "
+                                  f"the {node_name} node")
+    return _built(cls, {**{k: getattr(_DEFAULTS, k) for k in schema.KEYS}, **declared})
 
 
 def declare_parameters(node, node_name: str,

@@ -54,7 +54,8 @@ from std_msgs.msg import String
 
 from ..bag import record
 from ..bag.sink import WriterProcess
-from ..bag.writer import STORAGES, BagWriteError, CrashSafeWriter, TimeOrder, qos_profile
+from ..bag.writer import BagWriteError, CrashSafeWriter, TimeOrder, qos_profile
+from ..core import schema
 from .params import declare_parameters
 from .runtime import run_node
 from .topics import (
@@ -320,8 +321,7 @@ def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LO
     path = Path(bag)
     if path.exists() and (not path.is_dir() or any(path.iterdir())):
         raise ValueError(f"bag {path}: exists already (not overwriting)")  # before any node
-    if storage not in STORAGES:
-        raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
+    schema.NODE_BY_NAME["storage"].check(storage)  # the parameter table's row
     topics, exclude = topic_names(topics), topic_names(exclude)
     recorded_topics(ros2_control_controller_name, topics, exclude)  # a bad name: before nodes
     holder = {}

@@ -23,6 +23,7 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 from rclpy.utilities import get_rmw_implementation_identifier
 
+from ..core import schema
 from ..core.config import MissionConfig
 from ..flight.plant import STATUS_RELEASED, STATUS_RUNNING
 from .controller import CONTROLLER_KEYS, ControllerNode, phase_records
@@ -30,7 +31,7 @@ from .params import mission_overrides
 from .plant import PLANT_KEYS, PlantNode
 from .release_logic import RELEASE_KEYS, ReleaseLogicNode
 from .runtime import make_executor, spin_until
-from .topics import LOCKSTEP, STATE_TOPIC, TIME_MODES
+from .topics import LOCKSTEP, STATE_TOPIC
 
 DOMAIN_RANGE = (101, 199)
 # ROS_DOMAIN_ID's range: the rmw's (Fast DDS and Cyclone DDS map a domain to UDP ports, and
@@ -78,8 +79,7 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
     faults (what the plant, controller, release logic and relay refused, clamped or injected,
     and the slack episodes).
     """
-    if time_mode not in TIME_MODES:
-        raise ValueError(f"time_mode must be one of {', '.join(TIME_MODES)}, got {time_mode!r}")
+    schema.NODE_BY_NAME["time_mode"].check(time_mode)  # the parameter table's row
     cfg = cfg.replace(model=model or cfg.model)
     domain_id, domain_source = choose_domain(domain_id)
     discovery = discovery_environment(domain_source)
