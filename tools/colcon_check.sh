@@ -68,6 +68,8 @@ for s in tether-deployer plant controller release_logic recorder; do
 done
 need install/tether_deployer/share/ament_index/resource_index/packages/tether_deployer
 need install/tether_deployer/share/tether_deployer/package.xml
+tdpy="$(ls -d install/tether_deployer/lib/python3*/site-packages 2>/dev/null | head -n 1)"
+need "${tdpy:-x}/tether_deployer/parameters.yaml"  # the parameter table (package data)
 pydir="$(ls -d install/tether_deployer_msgs/lib/python3*/site-packages 2>/dev/null | head -n 1)"
 need "${pydir:-install/tether_deployer_msgs/lib/python3.X/site-packages}/tether_deployer_msgs/msg/_tether_state.py"
 need "${pydir:-x}/tether_deployer_msgs/msg/_reel_command.py"

@@ -17,7 +17,7 @@ import math
 
 from .averaging import amplitude_estimate_rad
 from .estimation import Estimate, EstimatorSettings, LibrationEKF
-from .sensors import SensorSuite, plant_truth, specs_from_config
+from .sensors import ChannelSpec, SensorSuite, plant_truth, specs_from_config
 
 READY_AMPLITUDE_SIGMA_RAD = 0.0175  # 1 deg: the filter's amplitude is used from here on
 EVIDENCE_SIGMAS = 6.0  # the release logic's evidence gate allows this many sigmas of jitter
@@ -29,7 +29,10 @@ def evidence_tolerances(cfg) -> tuple[float, float]:
     a difference of two over a control period; none on the truth."""
     if cfg.state_source == "truth":
         return 0.0, 0.0
-    sigma = specs_from_config(cfg)["exit_angle"].sigma
+    # the exit angle's noise and quantum only (the controller and the release logic declare
+    # just those of the sensor keys)
+    sigma = ChannelSpec(noise=cfg.sensor_exit_angle_noise_rad,
+                        quantum=cfg.sensor_exit_angle_quantum_rad).sigma
     return EVIDENCE_SIGMAS * sigma, EVIDENCE_SIGMAS * 2.0 * sigma * cfg.control_rate_hz
 
 
