@@ -36,7 +36,7 @@ from . import tables
 KINDS = ("float", "int", "str", "choice", "bool")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)  # slots: check() runs for every key of every config
 class Param:
     """One parameter. Numbers have a finite range low..high (each bound inclusive or not); a
     choice has its allowed values; a str may be required not empty. mission: a MissionConfig
