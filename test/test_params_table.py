@@ -277,3 +277,30 @@ def test_a_remote_client_reads_the_tables_descriptor_and_a_refused_change(graph)
     future = client.set_parameters([Parameter("command_timeout_s", value=-1.0)])
     assert graph.spin_until(future.done)
     assert not future.result().results[0].successful
+
+
+def test_a_docs_table_that_quotes_a_default_quotes_the_tables():
+    """docs/delivery.md gives the capsule's defaults with their sources: each one is the
+    table's (to its 4 shown digits), so a change of a default cannot leave the docs behind."""
+    quoted = 0
+    for path in sorted((ROOT / "docs").rglob("*.md")):
+        for key, value in re.findall(r"^\| `(\w+)` \| ([-+0-9.e]+)[ |]", path.read_text(), re.M):
+            row = schema.BY_NAME.get(key) or schema.NODE_BY_NAME.get(key)
+            if row is None or not row.numeric or path.name == "interfaces.md":
+                continue
+            assert float(value) == pytest.approx(row.default, rel=5e-4), (path.name, key)
+            quoted += 1
+    assert quoted >= 4
+
+
+def test_a_row_written_twice_or_a_double_default_without_a_dot_is_refused():
+    """PyYAML keeps the last of two equal keys silently; a double's default 1 would make an
+    int field of MissionConfig."""
+    twice = TEXT.format(row="    type: string\n    default_value: z\n    description: y") + (
+        "  y:\n    type: string\n    default_value: w\n    description: y2\n")
+    with pytest.raises(ValueError, match="^parameters.yaml: y: written twice"):
+        schema.load_table(twice)
+    with pytest.raises(ValueError, match="^parameters.yaml: y: default_value: a double's"):
+        schema.load_table(TEXT.format(row="    type: double\n    unit: s\n    default_value: 1\n"
+                                          "    validation: {bounds<>: [0.0, 2.0]}\n"
+                                          "    description: y"))

@@ -126,9 +126,7 @@ class Param:
         """The value of raw (a YAML scalar or a --set string) in this key's type, or raise
         ValueError. Only the type: check() tests the value."""
         if self.kind == "bool":
-            if isinstance(raw, str) and raw.lower() in ("true", "false"):
-                return raw.lower() == "true"
-            if not isinstance(raw, bool):
+            if not isinstance(raw, bool):  # (a ROS 2 node refuses "true", a string, too)
                 raise ValueError(f"{self.name}: expected a bool (true or false), got {raw!r}")
             return raw
         if not self.numeric:
@@ -256,6 +254,10 @@ def _param(name: str, row, mission: bool, nodes: tuple[str, ...]) -> Param:
             p.check(p.default)
         except ValueError as exc:
             raise _table_error(name, f"default_value: {exc}") from None
+        if kind == "float" and not isinstance(p.default, float):
+            raise _table_error(name, f"default_value: a double's default is written with a dot "
+                               f"(MissionConfig and the descriptors keep its type), got "
+                               f"{p.default!r}")
     return param
 
 
@@ -266,7 +268,15 @@ def load_table(text: str) -> tuple[tuple[Param, ...], tuple[Param, ...], tuple[s
     import yaml
 
     # libyaml's loader where PyYAML has it: the table in 0.03 s instead of 0.2 s at import
-    doc = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    class TableLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+        def construct_mapping(self, node, deep=False):
+            keys = [self.construct_object(k, deep=True) for k, _v in node.value]
+            twice = sorted({str(k) for k in keys if keys.count(k) > 1})
+            if twice:  # PyYAML would keep the last one silently
+                raise _table_error(", ".join(twice), "written twice")
+            return super().construct_mapping(node, deep)
+
+    doc = yaml.load(text, Loader=TableLoader)
     if not isinstance(doc, dict) or set(doc) != {"nodes", "every_mission_key", "mission", "node"}:
         raise _table_error("top level", "nodes, every_mission_key, mission and node")
     nodes, every = tuple(doc["nodes"]), tuple(doc["every_mission_key"])
