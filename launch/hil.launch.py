@@ -24,6 +24,7 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 from launch import LaunchDescription
+from tether_deployer.core.schema import launch_argument
 
 
 def generate_launch_description():
@@ -52,31 +53,18 @@ def generate_launch_description():
         DeclareLaunchArgument(
             "params_file", default_value=os.path.join(share, "config", "aslanov2015.yaml"),
             description="ROS 2 parameter file of the mission (MissionConfig keys)"),
-        DeclareLaunchArgument("reel_joint_name", default_value="reel_joint",
-                              description="the reel's joint in /joint_states"),
-        DeclareLaunchArgument("reel_joint_type", default_value="revolute",
-                              description="'revolute' (rad of the spool) or 'prismatic' (m)"),
-        DeclareLaunchArgument("spool_radius_m", default_value="0.1",
-                              description="spool radius [m]: tether length per radian"),
-        DeclareLaunchArgument("time_constant_s", default_value="0.0",
-                              description="emulator: velocity loop time constant [s]"),
-        DeclareLaunchArgument("latency_s", default_value="0.0",
-                              description="emulator: command latency [s]"),
-        DeclareLaunchArgument("counts_per_rev", default_value="0",
-                              description="emulator: encoder counts per revolution (0 ideal)"),
-        DeclareLaunchArgument(
-            "time_mode", default_value="lockstep",
-            description="'lockstep' (deterministic, the emulator in the loop) or 'realtime'"),
-        DeclareLaunchArgument(
-            "speedup", default_value="1.0",
-            description="real-time factor in time_mode 'realtime' [1] (1 with a real reel)"),
+        DeclareLaunchArgument(**launch_argument("reel_driver", "reel_joint_name")),
+        DeclareLaunchArgument(**launch_argument("reel_driver", "reel_joint_type")),
+        DeclareLaunchArgument(**launch_argument("reel_driver", "spool_radius_m")),
+        DeclareLaunchArgument(**launch_argument("reel_driver", "time_constant_s", "emulator: ")),
+        DeclareLaunchArgument(**launch_argument("reel_driver", "latency_s", "emulator: ")),
+        DeclareLaunchArgument(**launch_argument("reel_driver", "counts_per_rev", "emulator: ")),
+        DeclareLaunchArgument(**launch_argument("reel_driver", "time_mode")),
+        DeclareLaunchArgument(**launch_argument("reel_driver", "speedup")),
         DeclareLaunchArgument(
             "use_emulator", default_value="true",
             description="start reel_driver (false: a real reel publishes /joint_states)"),
-        DeclareLaunchArgument(
-            "ros2_control_controller_name", default_value="",
-            description="also command /<name>/commands (forward_command_controller); the "
-                        "emulator then reads them instead of reel/command"),
+        DeclareLaunchArgument(**launch_argument("controller", "ros2_control_controller_name")),
         Node(package="tether_deployer", executable="plant", name="plant", output="screen",
              parameters=[params_file, timed, joint,
                          {"reel_source": "joint_states", "lockstep_wait_subscribers": wait,

@@ -26,6 +26,7 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 from launch import LaunchDescription
+from tether_deployer.core.schema import launch_argument
 
 
 def generate_launch_description():
@@ -40,12 +41,8 @@ def generate_launch_description():
         DeclareLaunchArgument(
             "params_file", default_value=os.path.join(share, "config", "aslanov2015.yaml"),
             description="ROS 2 parameter file of the mission (MissionConfig keys)"),
-        DeclareLaunchArgument(
-            "time_mode", default_value="lockstep",
-            description="'lockstep' (deterministic, simulated time) or 'realtime'"),
-        DeclareLaunchArgument(
-            "speedup", default_value="1.0",
-            description="real-time factor in time_mode 'realtime' [1]"),
+        DeclareLaunchArgument(**launch_argument("plant", "time_mode")),  # the table's
+        DeclareLaunchArgument(**launch_argument("plant", "speedup")),
         Node(package="tether_deployer", executable="plant", name="plant", output="screen",
              parameters=[params_file, timed, {"lockstep_wait_subscribers": 2}]),
         Node(package="tether_deployer", executable="controller", name="controller",

@@ -304,3 +304,30 @@ def test_a_row_written_twice_or_a_double_default_without_a_dot_is_refused():
         schema.load_table(TEXT.format(row="    type: double\n    unit: s\n    default_value: 1\n"
                                           "    validation: {bounds<>: [0.0, 2.0]}\n"
                                           "    description: y"))
+
+
+def test_the_launch_files_take_their_arguments_defaults_from_the_table():
+    """hil.launch.py and mission.launch.py wrote the defaults and descriptions of eight node
+    keys again (DeclareLaunchArgument("spool_radius_m", default_value="0.1", ...)). Now no
+    launch argument named after a table key is written out; each comes from launch_argument,
+    whose node and key the table has."""
+    every = set(schema.KEYS) | set(schema.NODE_BY_NAME)
+    taken = []
+    for path in sorted((ROOT / "launch").glob("*.launch.py")):
+        for call in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(call, ast.Call):
+                continue
+            name = getattr(call.func, "id", getattr(call.func, "attr", ""))
+            args = [a.value for a in call.args if isinstance(a, ast.Constant)]
+            if name == "DeclareLaunchArgument" and args:
+                assert args[0] not in every, f"{path.name}: {args[0]} written again"
+            if name == "launch_argument":
+                got = schema.launch_argument(*args)
+                row = schema.node_parameter(args[0], args[1])
+                assert got["name"] == args[1] and got["description"].endswith(
+                    row.long_description())
+                taken.append(args[1])
+    assert {"spool_radius_m", "counts_per_rev", "time_mode", "speedup"} <= set(taken)
+    assert schema.launch_argument("reel_driver", "spool_radius_m")["default_value"] == "0.1"
+    assert schema.launch_argument("plant", "publish_clock")["default_value"] == "true"
+    assert schema.launch_argument("plant", "time_mode")["choices"] == ["lockstep", "realtime"]

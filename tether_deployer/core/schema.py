@@ -349,6 +349,18 @@ def node_level_keys() -> dict[str, frozenset]:
             for node in NODES}
 
 
+def launch_argument(node: str, key: str, what: str = "") -> dict:
+    """DeclareLaunchArgument's keywords for a key of node (launch/*.launch.py): its name, the
+    table's default as launch text, its description (what: a prefix) and a choice's values."""
+    row = node_parameter(node, key)
+    default = row.default
+    text = ("true" if default else "false") if isinstance(default, bool) else str(default)
+    out = {"name": key, "default_value": text, "description": what + row.long_description()}
+    if row.kind == "choice":
+        out["choices"] = list(row.choices)
+    return out
+
+
 def mission_keys(node: str) -> tuple[str, ...]:
     """The mission keys node declares, in the table's order."""
     return tuple(k for k in node_parameters(node) if k in BY_NAME)
