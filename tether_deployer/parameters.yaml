@@ -33,7 +33,9 @@ mission:
     read_only: true
     validation: {one_of<>: [[reduced, full, beads]]}
     nodes: [plant, controller]
-    description: "dynamics model: reduced (inextensible tether), full (viscoelastic) or beads (lumped-mass tether in 3-D, core.beads; exact gravity)"
+    description: >-
+      dynamics model: reduced (inextensible tether), full (viscoelastic) or beads (lumped-mass
+      tether in 3-D, core.beads; exact gravity)
   lambda_m:
     type: double
     unit: "m"
@@ -57,7 +59,9 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller, reel_driver]
-    description: "initial unstretched tether length l0 (with a deployment: the length it ends at); within [reel_length_min_m, reel_length_max_m], < 10 % of orbit_radius_m"
+    description: >-
+      initial unstretched tether length l0 (with a deployment: the length it ends at); within
+      [reel_length_min_m, reel_length_max_m], < 10 % of orbit_radius_m
   target_amplitude_deg:
     type: double
     unit: "deg"
@@ -73,7 +77,9 @@ mission:
     read_only: false
     validation: {bounds<>: [0, 100000]}
     nodes: [release_logic]
-    description: "also arm the release after this many complete librations; 0 = on the amplitude only (must be 0 with a deployment)"
+    description: >-
+      also arm the release after this many complete librations; 0 = on the amplitude only (must be 0
+      with a deployment)
   capsule_mass_kg:
     type: double
     unit: "kg"
@@ -92,7 +98,9 @@ mission:
     read_only: true
     validation: {gt<>: [6378137.0], lt_eq<>: [1.0e+8]}
     nodes: [plant, controller, release_logic, estimator]
-    description: "semi-major axis of the mother satellite's orbit (above Earth's equatorial radius; up to 1e8 m, where the Moon's tidal gradient is still 5e-4 of the Earth's)"
+    description: >-
+      semi-major axis of the mother satellite's orbit (above Earth's equatorial radius; up to 1e8 m,
+      where the Moon's tidal gradient is still 5e-4 of the Earth's)
   eccentricity:
     type: double
     unit: "1"
@@ -124,7 +132,8 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+10]}
     nodes: [plant, controller]
-    description: "tether strain-rate damping coefficient C (full model; > 0 with deployment: dynamic)"
+    description: >-
+      tether strain-rate damping coefficient C (full model; > 0 with deployment: dynamic)
   reel_rate_max_mps:
     type: double
     unit: "m/s"
@@ -164,7 +173,8 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [10000.0]}
     nodes: [plant, controller, release_logic, estimator, reel_driver]
-    description: "control rate: plant step and controller period are 1 / control_rate_hz of simulated time"
+    description: >-
+      control rate: plant step and controller period are 1 / control_rate_hz of simulated time
   # 1000: the model has no drag; at the default 267 km a satellite lasts weeks, and 1000 orbits
   # are two months there (a mission pumps for a few orbits, a deployment for tens).
   time_limit_orbits:
@@ -174,7 +184,9 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1000.0]}
     nodes: [plant]
-    description: "give up after this many orbits without release (the model has no drag: 1000 orbits are two months in a low orbit)"
+    description: >-
+      give up after this many orbits without release (the model has no drag: 1000 orbits are two
+      months in a low orbit)
   # deployment before the final phase (core.deployment): with static or dynamic the mission
   # starts at deploy_start_length_m on the vertical, initial_length_m is where it ends
   deployment:
@@ -183,7 +195,9 @@ mission:
     read_only: true
     validation: {one_of<>: [[none, static, dynamic]]}
     nodes: [plant, controller, release_logic, estimator, reel_driver]
-    description: "deployment before the final phase: none, static, or dynamic (YES2-like: the static law to stage 1, then payout against the brake)"
+    description: >-
+      deployment before the final phase: none, static, or dynamic (YES2-like: the static law to
+      stage 1, then payout against the brake)
   deploy_start_length_m:
     type: double
     unit: "m"
@@ -191,7 +205,8 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller, release_logic, estimator, reel_driver]
-    description: "deployment: start length on the local vertical; within [reel_length_min_m, initial_length_m)"
+    description: >-
+      deployment: start length on the local vertical; within [reel_length_min_m, initial_length_m)
   deploy_rate_gain:
     type: double
     unit: "1"
@@ -215,7 +230,8 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller]
-    description: "hand over to the swing law this close to L = initial_length_m; shorter than the deployment"
+    description: >-
+      hand over to the swing law this close to L = initial_length_m; shorter than the deployment
   handover_s:
     type: double
     unit: "s"
@@ -231,7 +247,9 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
     nodes: [plant, controller]
-    description: "dynamic deployment: length of the first (static) stage; more than handover_length_m above deploy_start_length_m and below initial_length_m"
+    description: >-
+      dynamic deployment: length of the first (static) stage; more than handover_length_m above
+      deploy_start_length_m and below initial_length_m
   deploy_speed_max_mps:
     type: double
     unit: "m/s"
@@ -280,7 +298,9 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [10.0]}
     nodes: []
-    description: "capsule drag coefficient Cd on the reference area (a sphere in hypersonic continuum flow: 0.92)"
+    description: >-
+      capsule drag coefficient Cd on the reference area (a sphere in hypersonic continuum flow:
+      0.92)
   capsule_reference_area_m2:
     type: double
     unit: "m^2"
@@ -303,7 +323,9 @@ mission:
     read_only: true
     validation: {one_of<>: [[exponential, us1976]]}
     nodes: []
-    description: "air density: us1976 (US Standard Atmosphere 1976 to 81 km, ambiance) or exponential (Vallado's piecewise fit, 0..1000 km)"
+    description: >-
+      air density: us1976 (US Standard Atmosphere 1976 to 81 km, ambiance) or exponential (Vallado's
+      piecewise fit, 0..1000 km)
   atmosphere_density_scale:
     type: double
     unit: "1"
@@ -318,7 +340,8 @@ mission:
     read_only: true
     validation: {one_of<>: [[point_mass, j2]]}
     nodes: []
-    description: "gravity below the entry interface: point_mass or j2 (the coast to the interface is Keplerian)"
+    description: >-
+      gravity below the entry interface: point_mass or j2 (the coast to the interface is Keplerian)
   orbit_inclination_deg:
     type: double
     unit: "deg"
@@ -334,7 +357,9 @@ mission:
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
     nodes: []
-    description: "longitude of the mother's ascending node at the mission's start (t = 0): its right ascension measured from the Greenwich meridian then"
+    description: >-
+      longitude of the mother's ascending node at the mission's start (t = 0): its right ascension
+      measured from the Greenwich meridian then
   initial_argument_of_latitude_deg:
     type: double
     unit: "deg"
@@ -351,7 +376,10 @@ mission:
     read_only: true
     validation: {one_of<>: [[amplitude, perigee]]}
     nodes: [controller, release_logic]
-    description: "what arms the release (and holds the reel): amplitude (the estimate at target_amplitude_deg) or perigee (a release at the next vertical crossing predicted to bring the capsule's perigee to target_perigee_altitude_m or lower; the reel also holds at target_amplitude_deg)"
+    description: >-
+      what arms the release (and holds the reel): amplitude (the estimate at target_amplitude_deg)
+      or perigee (a release at the next vertical crossing predicted to bring the capsule's perigee
+      to target_perigee_altitude_m or lower; the reel also holds at target_amplitude_deg)
   target_perigee_altitude_m:
     type: double
     unit: "m"
@@ -359,7 +387,9 @@ mission:
     read_only: false
     validation: {bounds<>: [-6.4e+6, 1.0e+7]}
     nodes: [controller, release_logic]
-    description: "release_rule perigee: the capsule's two-body perigee altitude to arm at (above the equatorial radius; the entry interface is 120 km)"
+    description: >-
+      release_rule perigee: the capsule's two-body perigee altitude to arm at (above the equatorial
+      radius; the entry interface is 120 km)
   perigee_prediction_period_s:
     type: double
     unit: "s"
@@ -374,7 +404,10 @@ mission:
     read_only: true
     validation: {one_of<>: [[truth, measured, estimate]]}
     nodes: [plant, controller, release_logic, estimator]
-    description: "what the controller and the release logic read: truth (the plant's state), measured (raw sensor readings: alpha from the exit angle, its rate by differences) or estimate (the Kalman filter, core.estimation)"
+    description: >-
+      what the controller and the release logic read: truth (the plant's state), measured (raw
+      sensor readings: alpha from the exit angle, its rate by differences) or estimate (the Kalman
+      filter, core.estimation)
   sensor_seed:
     type: int
     unit: "1"
@@ -406,7 +439,9 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
-    description: "reel encoder, deployed length: random-walk bias, standard deviation per square root of a second"
+    description: >-
+      reel encoder, deployed length: random-walk bias, standard deviation per square root of a
+      second
   sensor_reel_length_quantum_m:
     type: double
     unit: "m"
@@ -438,7 +473,8 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0]}
     nodes: [plant, estimator]
-    description: "reel encoder, deployed length: probability that a sample is lost (1: the channel is off)"
+    description: >-
+      reel encoder, deployed length: probability that a sample is lost (1: the channel is off)
   sensor_reel_rate_rate_hz:
     type: double
     unit: "Hz"
@@ -462,7 +498,8 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
-    description: "reel encoder, rate: random-walk bias, standard deviation per square root of a second"
+    description: >-
+      reel encoder, rate: random-walk bias, standard deviation per square root of a second
   sensor_reel_rate_quantum_mps:
     type: double
     unit: "m/s"
@@ -518,7 +555,8 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
-    description: "deployer load cell: random-walk bias, standard deviation per square root of a second"
+    description: >-
+      deployer load cell: random-walk bias, standard deviation per square root of a second
   sensor_tension_quantum_n:
     type: double
     unit: "N"
@@ -574,7 +612,8 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
-    description: "tether exit-angle sensor: random-walk bias, standard deviation per square root of a second"
+    description: >-
+      tether exit-angle sensor: random-walk bias, standard deviation per square root of a second
   sensor_exit_angle_quantum_rad:
     type: double
     unit: "rad"
@@ -606,7 +645,8 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0]}
     nodes: [plant, estimator]
-    description: "tether exit-angle sensor: probability that a sample is lost (1: the channel is off)"
+    description: >-
+      tether exit-angle sensor: probability that a sample is lost (1: the channel is off)
   sensor_gnss_rate_hz:
     type: double
     unit: "Hz"
@@ -630,7 +670,9 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, estimator]
-    description: "relative GNSS fix of the capsule (per axis): random-walk bias, standard deviation per square root of a second"
+    description: >-
+      relative GNSS fix of the capsule (per axis): random-walk bias, standard deviation per square
+      root of a second
   sensor_gnss_quantum_m:
     type: double
     unit: "m"
@@ -646,7 +688,8 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [plant, estimator]
-    description: "relative GNSS fix of the capsule (per axis): saturation, largest magnitude (0: none)"
+    description: >-
+      relative GNSS fix of the capsule (per axis): saturation, largest magnitude (0: none)
   sensor_gnss_latency_s:
     type: double
     unit: "s"
@@ -654,7 +697,8 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 100.0]}
     nodes: [plant, estimator]
-    description: "relative GNSS fix of the capsule (per axis): delay from the sample to its delivery"
+    description: >-
+      relative GNSS fix of the capsule (per axis): delay from the sample to its delivery
   sensor_gnss_dropout:
     type: double
     unit: "1"
@@ -662,7 +706,9 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0]}
     nodes: [plant, estimator]
-    description: "relative GNSS fix of the capsule (per axis): probability that a sample is lost (1: the channel is off)"
+    description: >-
+      relative GNSS fix of the capsule (per axis): probability that a sample is lost (1: the channel
+      is off)
   estimator_accel_noise_rad2_s3:
     type: double
     unit: "rad^2/s^3"
@@ -670,7 +716,9 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0]}
     nodes: [estimator]
-    description: "estimator: process noise density on the libration's angular acceleration (the full model's stretch and snaps that the filter's reduced model lacks)"
+    description: >-
+      estimator: process noise density on the libration's angular acceleration (the full model's
+      stretch and snaps that the filter's reduced model lacks)
   estimator_gate_nis:
     type: double
     unit: "1"
@@ -678,7 +726,9 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+6]}
     nodes: [estimator]
-    description: "estimator: refuse a reading whose normalized innovation squared exceeds this (16: chi-square, 1 degree of freedom, p = 6e-5)"
+    description: >-
+      estimator: refuse a reading whose normalized innovation squared exceeds this (16: chi-square,
+      1 degree of freedom, p = 6e-5)
   estimator_divergence_samples:
     type: int
     unit: "1"
@@ -686,7 +736,10 @@ mission:
     read_only: true
     validation: {bounds<>: [1, 1000000]}
     nodes: [estimator]
-    description: "estimator: this many angle periods with no reading accepted (or a covariance not positive definite) declare the filter diverged; it re-initialises after this many consecutive agreeing readings of each angle channel (core.estimation)"
+    description: >-
+      estimator: this many angle periods with no reading accepted (or a covariance not positive
+      definite) declare the filter diverged; it re-initialises after this many consecutive agreeing
+      readings of each angle channel (core.estimation)
   estimator_taut_tension_n:
     type: double
     unit: "N"
@@ -694,7 +747,9 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 10000.0]}
     nodes: [estimator]
-    description: "estimator: exit-angle readings are used only while the measured tension is at least this (a slack tether bows away from the capsule)"
+    description: >-
+      estimator: exit-angle readings are used only while the measured tension is at least this (a
+      slack tether bows away from the capsule)
   estimator_stale_s:
     type: double
     unit: "s"
@@ -710,7 +765,10 @@ mission:
     read_only: true
     validation: {one_of<>: [[linear, exact, exact_j2]]}
     nodes: [plant]
-    description: "gravity of the full model: linear (the gravity gradient to first order in l/R), exact (inverse-square field, inertial frame) or exact_j2 (plus Earth's J2, equatorial orbit); beads is always exact"
+    description: >-
+      gravity of the full model: linear (the gravity gradient to first order in l/R), exact
+      (inverse-square field, inertial frame) or exact_j2 (plus Earth's J2, equatorial orbit); beads
+      is always exact
   mother_mass_kg:
     type: double
     unit: "kg"
@@ -718,7 +776,9 @@ mission:
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+9]}
     nodes: [plant]
-    description: "mother satellite's mass with exact gravity; 0 = infinitely heavy (its orbit Keplerian, as the linearised model takes it)"
+    description: >-
+      mother satellite's mass with exact gravity; 0 = infinitely heavy (its orbit Keplerian, as the
+      linearised model takes it)
   tether_segments:
     type: int
     unit: "1"
@@ -726,7 +786,9 @@ mission:
     read_only: true
     validation: {bounds<>: [1, 200]}
     nodes: [plant]
-    description: "beads: number of tether segments N at initial_length_m (nodes are inserted or removed at the reel as it pays out or reels in)"
+    description: >-
+      beads: number of tether segments N at initial_length_m (nodes are inserted or removed at the
+      reel as it pays out or reels in)
   tether_linear_density_kg_m:
     type: double
     unit: "kg/m"
@@ -742,7 +804,9 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+6]}
     nodes: []
-    description: "beads: longest wall time simulate may take: a run estimated longer (its RK4 step follows the tether's fastest mode) is refused before it starts"
+    description: >-
+      beads: longest wall time simulate may take: a run estimated longer (its RK4 step follows the
+      tether's fastest mode) is refused before it starts
   initial_out_of_plane_deg:
     type: double
     unit: "deg"
@@ -768,7 +832,9 @@ node:
     validation: {one_of<>: [[lockstep, realtime]]}
     read_only: true
     nodes: [plant, controller, release_logic, estimator, recorder, reel_driver]
-    description: "lockstep (plant waits for the command answering each state; simulated time) or realtime (plant, controller on wall timers scaled by speedup)"
+    description: >-
+      lockstep (plant waits for the command answering each state; simulated time) or realtime
+      (plant, controller on wall timers scaled by speedup)
   speedup:
     type: double
     unit: "1"
@@ -784,7 +850,9 @@ node:
     read_only: false
     validation: {bounds<>: [1.0, 1.0e+6]}
     nodes: [plant, reel_driver]
-    description: "reel watchdog (plant: hold the reel; reel driver: engage the brake) after this many control periods without a valid reel/command (simulated time: plant steps)"
+    description: >-
+      reel watchdog (plant: hold the reel; reel driver: engage the brake) after this many control
+      periods without a valid reel/command (simulated time: plant steps)
   command_timeout_s:
     type: double
     unit: "s"
@@ -792,15 +860,20 @@ node:
     read_only: false
     validation: {bounds<>: [0.0, 3600.0]}
     nodes: [plant, reel_driver]
-    description: "realtime: and at least this long without a valid command (wall clock; a margin for timer jitter at a high speedup); 0 = the periods alone"
+    description: >-
+      realtime: and at least this long without a valid command (wall clock; a margin for timer
+      jitter at a high speedup); 0 = the periods alone
   lockstep_resends:
     type: int
     unit: "1"
     default_value: 2
     read_only: false
     validation: {bounds<>: [0, 1000000]}
-    nodes: {plant: {}, reel_driver: {"read_only": true}}
-    description: "lockstep: the plant publishes an unanswered state again this many times, then steps without an answer (a missed step); the reel driver steps without a command once the plant has resent the state this many times (give both the same value)"
+    nodes: {plant: {}, reel_driver: {read_only: true}}
+    description: >-
+      lockstep: the plant publishes an unanswered state again this many times, then steps without an
+      answer (a missed step); the reel driver steps without a command once the plant has resent the
+      state this many times (give both the same value)
   diagnostics_period_s:
     type: double
     unit: "s"
@@ -808,7 +881,8 @@ node:
     read_only: false
     validation: {bounds<>: [0.01, 3600.0]}
     nodes: [plant, controller, release_logic, estimator, reel_driver]
-    description: "publish diagnostic_msgs/DiagnosticArray on /diagnostics every this many seconds (wall clock)"
+    description: >-
+      publish diagnostic_msgs/DiagnosticArray on /diagnostics every this many seconds (wall clock)
   command_stale_periods:
     type: double
     unit: "1"
@@ -816,7 +890,9 @@ node:
     read_only: false
     validation: {bounds<>: [0.0, 1.0e+6]}
     nodes: [plant, reel_driver]
-    description: "refuse a reel command that answers a state more than this many control periods old (simulated time)"
+    description: >-
+      refuse a reel command that answers a state more than this many control periods old (simulated
+      time)
   separation_alpha_tolerance_rad:
     type: double
     unit: "rad"
@@ -832,7 +908,9 @@ node:
     read_only: true
     validation: {bounds<>: [0, 255]}
     nodes: [plant]
-    description: "realtime: release only on a Separation computed from a state at most this many steps old (lockstep: LOCKSTEP_REACH_STEPS, 1000)"
+    description: >-
+      realtime: release only on a Separation computed from a state at most this many steps old
+      (lockstep: LOCKSTEP_REACH_STEPS, 1000)
   lockstep_resend_s:
     type: double
     unit: "s"
@@ -840,7 +918,9 @@ node:
     read_only: false
     validation: {bounds<>: [0.001, 3600.0]}
     nodes: [plant]
-    description: "lockstep: publish the current state again when no command answered it for this long (wall clock)"
+    description: >-
+      lockstep: publish the current state again when no command answered it for this long (wall
+      clock)
   lockstep_wait_subscribers:
     type: int
     unit: "1"
@@ -854,7 +934,9 @@ node:
     default_value: false
     read_only: true
     nodes: [plant]
-    description: "realtime: publish the first state again every period, and start the clock only once a valid reel command answers it (a bench: no steps, no watchdog periods before the commander is up)"
+    description: >-
+      realtime: publish the first state again every period, and start the clock only once a valid
+      reel command answers it (a bench: no steps, no watchdog periods before the commander is up)
   publish_clock:
     type: bool
     default_value: true
@@ -868,14 +950,18 @@ node:
     read_only: true
     validation: {bounds<>: [1, 1000000]}
     nodes: [plant]
-    description: "publish tether/capsule_position, tether/tension, tether/shape and /clock on every N-th step only (and on the first, and once detached); tether/state goes out every step"
+    description: >-
+      publish tether/capsule_position, tether/tension, tether/shape and /clock on every N-th step
+      only (and on the first, and once detached); tether/state goes out every step
   reel_source:
     type: string
     default_value: "model"
     validation: {one_of<>: [[model, joint_states]]}
     read_only: true
     nodes: [plant]
-    description: "where the reel length and rate come from: model (the plant's reel model follows reel/command) or joint_states (the reel's joint on /joint_states: a reel driver or a real reel, docs/hil.md)"
+    description: >-
+      where the reel length and rate come from: model (the plant's reel model follows reel/command)
+      or joint_states (the reel's joint on /joint_states: a reel driver or a real reel, docs/hil.md)
   reel_feedback_timeout_s:
     type: double
     unit: "s"
@@ -891,7 +977,9 @@ node:
     read_only: false
     validation: {bounds<>: [0.0, 100.0]}
     nodes: [plant]
-    description: "joint_states, realtime: extrapolate the newest sample with its rate for at most this many control periods, then hold (0 = zero-order hold)"
+    description: >-
+      joint_states, realtime: extrapolate the newest sample with its rate for at most this many
+      control periods, then hold (0 = zero-order hold)
   reel_feedback_position_tolerance_m:
     type: double
     unit: "m"
@@ -907,13 +995,17 @@ node:
     read_only: true
     validation: {bounds<>: [1.0e-9, 1.0e+6]}
     nodes: [plant]
-    description: "joint_states: start once a sample's length is this close to the initial reel length"
+    description: >-
+      joint_states: start once a sample's length is this close to the initial reel length
   summary_file:
     type: string
     default_value: ""
     read_only: true
     nodes: [plant, controller]
-    description: "write a JSON summary to this file (plant: the mission summary and its counters, at exit; controller: the deployment's phase records, stage1 into the brake stage and deployed into the hand-over, at each phase change); empty = none"
+    description: >-
+      write a JSON summary to this file (plant: the mission summary and its counters, at exit;
+      controller: the deployment's phase records, stage1 into the brake stage and deployed into the
+      hand-over, at each phase change); empty = none
   halt_on_release:
     type: bool
     default_value: false
@@ -933,7 +1025,9 @@ node:
     validation: {one_of<>: [[revolute, prismatic]]}
     read_only: true
     nodes: [plant, reel_driver]
-    description: "revolute (position in rad of the spool, velocity rad/s) or prismatic (m of tether paid out, m/s)"
+    description: >-
+      revolute (position in rad of the spool, velocity rad/s) or prismatic (m of tether paid out,
+      m/s)
   spool_radius_m:
     type: double
     unit: "m"
@@ -963,7 +1057,8 @@ node:
     read_only: false
     validation: {bounds<>: [0.001, 3600.0]}
     nodes: [controller]
-    description: "realtime: command MODE_HOLD when no valid tether/state arrived for this long (wall clock)"
+    description: >-
+      realtime: command MODE_HOLD when no valid tether/state arrived for this long (wall clock)
   state_timeout_periods:
     type: double
     unit: "1"
@@ -971,31 +1066,43 @@ node:
     read_only: false
     validation: {bounds<>: [1.0, 1.0e+6]}
     nodes: [controller, release_logic]
-    description: "realtime: a tether/state whose stamp is older than this many control periods behind /clock (simulated time) is stale"
+    description: >-
+      realtime: a tether/state whose stamp is older than this many control periods behind /clock
+      (simulated time) is stale
   answer_on_state:
     type: bool
     default_value: true
     read_only: true
     nodes: [controller]
-    description: "realtime: answer each new valid state at once (lowest latency for hardware in the loop); false: command from the newest state on the timer only"
+    description: >-
+      realtime: answer each new valid state at once (lowest latency for hardware in the loop);
+      false: command from the newest state on the timer only
   ros2_control_controller_name:
     type: string
     default_value: ""
     read_only: true
-    nodes: {controller: {}, recorder: {}, reel_driver: {"default_value": "reel_velocity_controller"}}
-    description: "the ros2_control forward_command_controller whose /<name>/commands topic (std_msgs/Float64MultiArray) carries the reel rate [m/s]: the controller also publishes there, the recorder also records it, the reel driver reads it with command_source ros2_control; empty = off"
+    nodes: {controller: {}, recorder: {}, reel_driver: {default_value: reel_velocity_controller}}
+    description: >-
+      the ros2_control forward_command_controller whose /<name>/commands topic
+      (std_msgs/Float64MultiArray) carries the reel rate [m/s]: the controller also publishes there,
+      the recorder also records it, the reel driver reads it with command_source ros2_control; empty
+      = off
   accept_replayed_states:
     type: bool
     default_value: false
     read_only: true
     nodes: [controller]
-    description: "also take states marked as replayed (frame 'orbital/replay', `tether-deployer replay`): to exercise a controller or a reel driver against a recorded mission, never in flight"
+    description: >-
+      also take states marked as replayed (frame 'orbital/replay', `tether-deployer replay`): to
+      exercise a controller or a reel driver against a recorded mission, never in flight
   autostart:
     type: bool
     default_value: true
     read_only: true
     nodes: [controller, release_logic, estimator]
-    description: "lifecycle: configure and activate the node by itself at start (false: wait for an operator's configure / activate transitions)"
+    description: >-
+      lifecycle: configure and activate the node by itself at start (false: wait for an operator's
+      configure / activate transitions)
   auto_arm:
     type: bool
     default_value: true
@@ -1009,7 +1116,8 @@ node:
     read_only: true
     validation: {bounds<>: [1, 1000]}
     nodes: [release_logic]
-    description: "a state continues the previous accepted one only if it is at most this many plant steps later"
+    description: >-
+      a state continues the previous accepted one only if it is at most this many plant steps later
   arm_confirm_samples:
     type: int
     unit: "1"
@@ -1017,7 +1125,8 @@ node:
     read_only: true
     validation: {bounds<>: [1, 1000]}
     nodes: [release_logic]
-    description: "arm on the amplitude only once it is at the target on this many consecutive accepted states"
+    description: >-
+      arm on the amplitude only once it is at the target on this many consecutive accepted states
   evidence_alpha_tolerance_rad:
     type: double
     unit: "rad"
@@ -1025,7 +1134,8 @@ node:
     read_only: true
     validation: {bounds<>: [0.0, 0.1]}
     nodes: [release_logic]
-    description: "measurement noise allowed on alpha on top of the dynamics' bound between two states"
+    description: >-
+      measurement noise allowed on alpha on top of the dynamics' bound between two states
   evidence_rate_tolerance_rad_s:
     type: double
     unit: "rad/s"
@@ -1041,7 +1151,9 @@ node:
     read_only: true
     validation: {bounds<>: [1, 100000]}
     nodes: [release_logic]
-    description: "a separation the plant's states do not confirm within this many steps counts as refused: fire again at the next crossing (lockstep: at least LOCKSTEP_REACH_STEPS, 1000)"
+    description: >-
+      a separation the plant's states do not confirm within this many steps counts as refused: fire
+      again at the next crossing (lockstep: at least LOCKSTEP_REACH_STEPS, 1000)
   bag:
     type: string
     default_value: ""
@@ -1062,19 +1174,25 @@ node:
     read_only: true
     validation: {bounds<>: [0.01, 60.0]}
     nodes: [recorder]
-    description: "make the bag durable this often (wall clock): at most this much is lost if the recorder is killed"
+    description: >-
+      make the bag durable this often (wall clock): at most this much is lost if the recorder is
+      killed
   writer_process:
     type: bool
     default_value: false
     read_only: true
     nodes: [recorder]
-    description: "write the bag in a child process (the recording process only queues the bytes; for fast lockstep missions)"
+    description: >-
+      write the bag in a child process (the recording process only queues the bytes; for fast
+      lockstep missions)
   topics:
     type: string
     default_value: ""
     read_only: true
     nodes: [recorder]
-    description: "record only these topics of the suite (comma-separated names; /tether_deployer/config always); empty = all"
+    description: >-
+      record only these topics of the suite (comma-separated names; /tether_deployer/config always);
+      empty = all
   exclude:
     type: string
     default_value: ""
@@ -1087,7 +1205,9 @@ node:
     validation: {one_of<>: [[reel_command, ros2_control]]}
     read_only: true
     nodes: [reel_driver]
-    description: "reel_command (ReelCommand on reel/command) or ros2_control (Float64MultiArray on /<ros2_control_controller_name>/commands)"
+    description: >-
+      reel_command (ReelCommand on reel/command) or ros2_control (Float64MultiArray on
+      /<ros2_control_controller_name>/commands)
   publish_rate_hz:
     type: double
     unit: "Hz"
@@ -1095,13 +1215,17 @@ node:
     read_only: true
     validation: {bounds<>: [0.1, 10000.0]}
     nodes: [reel_driver]
-    description: "realtime: /joint_states samples per wall second (lockstep: the rate of repeating the newest sample while waiting)"
+    description: >-
+      realtime: /joint_states samples per wall second (lockstep: the rate of repeating the newest
+      sample while waiting)
   publish_on_command:
     type: bool
     default_value: true
     read_only: true
     nodes: [reel_driver]
-    description: "realtime: publish a sample as soon as a command acts (with latency_s 0), besides the publish_rate_hz timer: the answer does not wait up to one publish period"
+    description: >-
+      realtime: publish a sample as soon as a command acts (with latency_s 0), besides the
+      publish_rate_hz timer: the answer does not wait up to one publish period
   time_constant_s:
     type: double
     unit: "s"
@@ -1163,4 +1287,6 @@ node:
     default_value: true
     read_only: true
     nodes: [reel_driver]
-    description: "take the reel length, rate and time from the first tether/state if the driver is behind it (a restart)"
+    description: >-
+      take the reel length, rate and time from the first tether/state if the driver is behind it (a
+      restart)
