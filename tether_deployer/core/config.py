@@ -2,19 +2,21 @@
 
 Config files are ROS 2 parameter files (`/**: ros__parameters: {...}`), so the same file feeds
 `tether-deployer simulate --config` and `ros2 run ... --ros-args --params-file`; a plain flat
-mapping is accepted too. Every value is checked here: each key alone against core.schema (type,
-finite, range), then the rules between keys; a bad one raises ValueError naming its key.
+mapping is accepted too. MissionConfig's fields and defaults are the mission rows of the one
+parameter table (tether_deployer/parameters.yaml, core.schema). Every value is checked here: each
+key alone by its row (type, finite, range), then the rules between keys; a bad one raises
+ValueError naming its key.
 Angles are in degrees only where the key says so (people write these files); everything the
 config hands to the physics is converted to SI.
 
 A file may also hold the nodes' own keys (time_mode, ros2_control_controller_name, ...): under
 `/**` (every node that declares the key takes it) or in a node's section (`controller:` or
 `/controller:`, with its `ros__parameters`), as ROS 2 reads them. Which keys the nodes declare
-is the nodes' knowledge (nodes.params.node_parameter_keys); this module, ROS-free, takes it as
-an argument. Mission keys belong under `/**` (or a flat file): the command line and every node
-must agree on them. Files are read with a YAML loader that refuses anchors and aliases and
-nesting deeper than MAX_DEPTH (parameter files are flat maps; an alias bomb of a few hundred
-bytes expands to gigabytes), and files over MAX_FILE_BYTES.
+is the table's (core.schema.node_level_keys), given as an argument. Mission keys belong
+under `/**` (or a flat file): the command line and every node must agree on them. Files are
+read with a YAML loader that refuses anchors and aliases and nesting deeper than MAX_DEPTH
+(parameter files are flat maps; an alias bomb of a few hundred bytes expands to gigabytes), and
+files over MAX_FILE_BYTES.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import math
 import os
 import re
 import stat
-from dataclasses import dataclass, fields
+from dataclasses import fields
 from pathlib import Path
 
 from . import schema
@@ -34,112 +36,14 @@ from .orbit import KeplerOrbit
 from .schema import DEPLOYMENTS, MODELS  # noqa: F401 - re-exported: the allowed values
 
 
-@dataclass(frozen=True)
-class MissionConfig:
-    """A mission from ejection of the final phase to release. Defaults: the paper's case."""
+class _MissionRules:
+    """MissionConfig's methods: the rules between keys and the SI views (its fields and their
+    defaults are the table's, tether_deployer/parameters.yaml, through core.schema)."""
 
-    model: str = "full"
-    lambda_m: float = 750.0  # swing-law gain: reel rate = -lambda * alpha_dot
-    initial_amplitude_deg: float = 40.0  # start at alpha = +amplitude, alpha_dot = 0
-    initial_length_m: float = 25000.0  # unstretched deployed length l0 at the start
-    target_amplitude_deg: float = 74.5  # hold the reel and arm the release above this
-    release_after_librations: int = 0  # > 0: also arm after this many complete librations
-    capsule_mass_kg: float = 6.0
-    orbit_radius_m: float = 6645.0e3  # semi-major axis of the mother satellite's orbit
-    eccentricity: float = 0.0
-    initial_true_anomaly_deg: float = 0.0
-    tether_stiffness_n: float = 19635.0  # EA
-    tether_damping_n_s: float = 1.0e4  # C, coefficient of the strain rate
-    reel_rate_max_mps: float = 3.0
-    reel_accel_max_mps2: float = 0.05
-    reel_length_min_m: float = 100.0
-    reel_length_max_m: float = 60000.0
-    control_rate_hz: float = 10.0
-    time_limit_orbits: float = 10.0
-    # Deployment before the final phase (core.deployment). With "static" or "dynamic" the
-    # mission starts at deploy_start_length_m on the vertical and initial_length_m is the length
-    # the deployment brings the tether to before the swing law takes over.
-    deployment: str = "none"
-    deploy_start_length_m: float = 500.0
-    deploy_rate_gain: float = 0.3  # dl0/dt = gain * omega * l0 in the exponential stage
-    deploy_approach_gain: float = 0.5  # dl0/dt = gain * omega * (L - l0) near the end
-    handover_length_m: float = 50.0  # hand over to the swing law this close to L
-    handover_s: float = 600.0  # blend window of the hand-over
-    # dynamic (YES2-like): the static law to stage 1, then payout against a friction brake
-    deploy_stage1_length_m: float = 3400.0  # YES2 held its first stage 3.4 km below Foton
-    deploy_speed_max_mps: float = 8.0  # brake stage: cruise speed of the speed reference
-    deploy_accel_mps2: float = 0.005  # brake stage: speed-up and slow-down of the reference
-    deploy_brake_gain_per_s: float = 0.05  # brake stage: speed feedback k [1/s]
-    brake_force_min_n: float = 0.01  # the brake's least friction (it cannot push)
-    brake_force_max_n: float = 5.0  # the brake's greatest friction
-    # The entry to the ground (core.descent): YES2's Fotino, a 40 cm sphere of 6 kg
-    capsule_drag_coefficient: float = 0.92  # sphere, hypersonic continuum
-    capsule_reference_area_m2: float = 0.12566370614359174  # pi (0.2 m)^2
-    capsule_nose_radius_m: float = 0.2
-    atmosphere_model: str = "us1976"
-    atmosphere_density_scale: float = 1.0
-    descent_gravity: str = "j2"
-    orbit_inclination_deg: float = 62.9  # Foton-M3
-    orbit_raan_deg: float = 0.0  # the node's longitude at t = 0
-    initial_argument_of_latitude_deg: float = 0.0
-    # Sensors, estimator, release rule (core.sensors, core.estimation, mission.outcome); the
-    # sensor_* keys are generated by core.schema.sensor_key (channel, field, unit).
-    release_rule: str = "amplitude"
-    target_perigee_altitude_m: float = 0.0
-    perigee_prediction_period_s: float = 10.0
-    state_source: str = "truth"
-    sensor_seed: int = 0
-    sensor_reel_length_rate_hz: float = 0.0
-    sensor_reel_length_noise_m: float = 0.0
-    sensor_reel_length_bias_walk_m_per_sqrt_s: float = 0.0
-    sensor_reel_length_quantum_m: float = 0.0
-    sensor_reel_length_max_m: float = 0.0
-    sensor_reel_length_latency_s: float = 0.0
-    sensor_reel_length_dropout: float = 0.0
-    sensor_reel_rate_rate_hz: float = 0.0
-    sensor_reel_rate_noise_mps: float = 0.0
-    sensor_reel_rate_bias_walk_mps_per_sqrt_s: float = 0.0
-    sensor_reel_rate_quantum_mps: float = 0.0
-    sensor_reel_rate_max_mps: float = 0.0
-    sensor_reel_rate_latency_s: float = 0.0
-    sensor_reel_rate_dropout: float = 0.0
-    sensor_tension_rate_hz: float = 0.0
-    sensor_tension_noise_n: float = 0.0
-    sensor_tension_bias_walk_n_per_sqrt_s: float = 0.0
-    sensor_tension_quantum_n: float = 0.0
-    sensor_tension_max_n: float = 0.0
-    sensor_tension_latency_s: float = 0.0
-    sensor_tension_dropout: float = 0.0
-    sensor_exit_angle_rate_hz: float = 0.0
-    sensor_exit_angle_noise_rad: float = 0.0
-    sensor_exit_angle_bias_walk_rad_per_sqrt_s: float = 0.0
-    sensor_exit_angle_quantum_rad: float = 0.0
-    sensor_exit_angle_max_rad: float = 0.0
-    sensor_exit_angle_latency_s: float = 0.0
-    sensor_exit_angle_dropout: float = 0.0
-    sensor_gnss_rate_hz: float = 0.0
-    sensor_gnss_noise_m: float = 0.0
-    sensor_gnss_bias_walk_m_per_sqrt_s: float = 0.0
-    sensor_gnss_quantum_m: float = 0.0
-    sensor_gnss_max_m: float = 0.0
-    sensor_gnss_latency_s: float = 0.0
-    sensor_gnss_dropout: float = 1.0
-    estimator_accel_noise_rad2_s3: float = 1e-14
-    estimator_gate_nis: float = 16.0
-    estimator_divergence_samples: int = 20
-    estimator_taut_tension_n: float = 0.05
-    estimator_stale_s: float = 5.0
-    # the high-fidelity plant (core.inertial, core.beads)
-    gravity: str = "linear"  # linear | exact | exact_j2
-    mother_mass_kg: float = 0.0  # exact gravity: 0 = infinitely heavy
-    tether_segments: int = 20  # beads: N at initial_length_m
-    tether_linear_density_kg_m: float = 1.9e-4  # beads: 0.5 mm Dyneema
-    beads_wall_budget_s: float = 600.0  # beads: simulate refuses a run estimated longer
-    initial_out_of_plane_deg: float = 0.0  # beads
-    initial_out_of_plane_rate_deg_s: float = 0.0  # beads
+    __slots__ = ()
 
     def __post_init__(self) -> None:
-        # Each key alone (type, finite, range): the schema's. Then the rules between keys.
+        # Each key alone (type, finite, range): the table's. Then the rules between keys.
         schema.check_all(self.__dict__)
         if self.deployment != "none":
             _check(self.reel_length_min_m <= self.deploy_start_length_m < self.initial_length_m,
@@ -210,11 +114,23 @@ class MissionConfig:
     def initial_true_anomaly_rad(self) -> float:
         return math.radians(self.initial_true_anomaly_deg)
 
-    def replace(self, **changes) -> MissionConfig:
+    def replace(self, **changes):
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+
+#: The mission: one field per mission key of the table (core.schema.PARAMETERS), in its order,
+#: with its default; the paper's case. Frozen; the table's per-key checks and the rules between
+#: keys run on construction. The field types are the table's ('float', 'int', 'str').
+MissionConfig = dataclasses.make_dataclass(
+    "MissionConfig",
+    [(p.name, {"choice": "str"}.get(p.kind, p.kind), dataclasses.field(default=p.default))
+     for p in schema.PARAMETERS],
+    bases=(_MissionRules,), frozen=True,
+    namespace={"__module__": __name__, "__doc__": "A mission from ejection of the final phase "
+               "to release (the keys, units and defaults: tether_deployer/parameters.yaml)."})
 
 
 def _check(ok: bool, key: str, value, rule: str) -> None:
@@ -270,12 +186,7 @@ def _check_axial_mode(cfg: MissionConfig) -> None:
             f"underdamped; the plant's fixed-step integrator is stable to about 2.8), got {c:g}")
 
 
-KEYS = tuple(f.name for f in fields(MissionConfig))
-# The schema describes exactly these keys, in this order, with these types.
-assert KEYS == schema.KEYS, "core.schema.PARAMETERS must list every MissionConfig key in order"
-assert all({"choice": "str"}.get(p.kind, p.kind) == f.type
-           for p, f in zip(schema.PARAMETERS, fields(MissionConfig), strict=True)), \
-    "core.schema.PARAMETERS: a type differs from MissionConfig's"
+KEYS = tuple(f.name for f in fields(MissionConfig))  # == schema.KEYS
 
 
 def coerce(key: str, value):
