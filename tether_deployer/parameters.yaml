@@ -348,7 +348,7 @@ mission:
     default_value: 62.9
     read_only: true
     validation: {bounds<>: [0.0, 180.0]}
-    nodes: []
+    nodes: [plant]
     description: "inclination of the mother satellite's orbit (Foton-M3: 62.9)"
   orbit_raan_deg:
     type: double
@@ -366,7 +366,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: []
+    nodes: [plant]
     description: "the mother's argument of latitude at the start (perigee argument + true anomaly)"
   # sensors, the estimator and the release rule (core.sensors, core.estimation, mission.outcome);
   # the sensor_* keys are named by core.schema.sensor_key (channel, field, unit)
