@@ -174,6 +174,10 @@ def test_one_worker_gives_the_rows_of_two_and_of_no_dask(two_worker_run, tmp_pat
     # the resolved config and the config's absolute path, in summary.json and every file
     resolved = json.loads(json.dumps(config.load(ROOT / "config" / "aslanov2015.yaml").as_dict()))
     assert on_disk["resolved_config"] == resolved
+    # the model's own uncertainty beside the spread (issue 22): the conic's coast, linear gravity
+    from tether_deployer.core.descent import DELIVERY_UNCERTAINTY
+    assert on_disk["model_uncertainty"]["landing_uncertainty_km"] == DELIVERY_UNCERTAINTY[
+        "conic"]["landing_km"]
     assert on_disk["run"]["config_path"] == str(ROOT / "config" / "aslanov2015.yaml")
     assert on_disk["complete"] is True and on_disk["chunks_missing"] == 0
     assert on_disk["run"]["workers_at_start"] == 2 and 1 <= on_disk["run"]["workers"] <= 2
@@ -254,3 +258,22 @@ def test_missing_values_are_nulls_with_types_and_the_run_in_the_file_metadata(tm
     assert versions["pyarrow"] == pa.__version__ and versions["numpy"] == np.__version__
     assert "tether_deployer" in versions and versions["python"]
     assert isinstance(meta["tether_deployer.command_line"], list)
+
+
+def _malloc_trim_threshold():
+    import os
+
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def test_the_local_workers_keep_glibcs_dynamic_mmap_threshold():
+    """distributed gives its workers MALLOC_TRIM_THRESHOLD_=65536, which switches off glibc's
+    dynamic mmap threshold: each numpy temporary was mmap'ed afresh and a chunk took 1.3x to 2x
+    as long in a worker (engine.WORKER_ENVIRON). The run's LocalCluster leaves it unset (unless
+    the user's own environment sets it)."""
+    import os
+
+    users = os.environ.get("MALLOC_TRIM_THRESHOLD_")  # before: distributed sets it in the parent
+    with engine.Cluster(None, 1) as cluster:
+        got = cluster.client.submit(_malloc_trim_threshold, pure=False).result(timeout=60)
+    assert got == users
