@@ -22,6 +22,7 @@ Integrators (see docs/derivation.md):
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -456,7 +457,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     events = []
     for rule in m.events():
         if rule.direction >= 0:
-            events.append((rule, lambda t, y, r=rule: r.condition(t, y, m)))
+            events.append((rule, functools.partial(rule.condition, m=m)))
         if rule.direction <= 0:
             events.append((rule, lambda t, y, r=rule: -r.condition(t, y, m)))
     if hasattr(dyn, "remesh"):  # core.beads: a node inserted or removed at the reel

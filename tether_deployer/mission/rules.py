@@ -52,32 +52,28 @@ from .librations import is_turning_point, librations_complete, turning_point_rec
 _SCALARS = (float, int, bool, np.bool_)
 
 
-def _scalar(x) -> bool:
-    return isinstance(x, _SCALARS)
-
-
 def select(cond, a, b):
     """np.where(cond, a, b); for a scalar cond, a if cond else b."""
-    if _scalar(cond):
+    if isinstance(cond, _SCALARS):
         return a if cond else b
     return np.where(cond, a, b)
 
 
 def clip(x, lo, hi):
     """np.clip(x, lo, hi); for a float, the same comparisons."""
-    if _scalar(x) and _scalar(lo):
+    if isinstance(x, _SCALARS) and isinstance(lo, _SCALARS):
         return hi if x > hi else lo if x < lo else x
     return np.clip(x, lo, hi)
 
 
 def maximum(a, b):
-    if _scalar(a) and _scalar(b):
+    """np.maximum(a, b); for floats, max (the first of equals)."""
+    if isinstance(a, _SCALARS) and isinstance(b, _SCALARS):
         return a if a >= b else b
     return np.maximum(a, b)
 
 
-def absolute(x):
-    return abs(x) if _scalar(x) else np.abs(x)
+absolute = abs  # abs() is np.abs on an array (its __abs__)
 
 
 # -- the amplitude estimate -------------------------------------------------------------------
@@ -125,7 +121,7 @@ class SwingLaw:
     @staticmethod
     def clamped(reel_rate_mps, rate_limit_mps):
         """The law's rate is at its clamp (its derivative is then zero)."""
-        return absolute(reel_rate_mps) >= rate_limit_mps
+        return abs(reel_rate_mps) >= rate_limit_mps
 
     @staticmethod
     def accel_mps2(alpha_accel, lambda_m):
@@ -195,7 +191,9 @@ class HoldLatch(Rule):
         return math.sin(self.threshold_rad(target_amplitude_rad)) ** 2
 
     def condition(self, t, y, m):
-        return select(m.pump, AMPLITUDE.x(y[1], y[2], m.radius_of(y), m.mu) - m.hold_x, -1.0)
+        # the formula's one place: core.averaging.amplitude_x (what AMPLITUDE.x calls)
+        return select(m.pump, averaging.amplitude_x(y[1], y[2], m.radius_of(y), m.mu) - m.hold_x,
+                      -1.0)
 
     def reached(self, amplitude_rad, target_amplitude_rad):
         return amplitude_rad >= self.threshold_rad(target_amplitude_rad)
@@ -281,10 +279,10 @@ class OverTheTop(Rule):
     name = "over"
 
     def condition(self, t, y, m):
-        return absolute(y[1]) - HALF_PI
+        return abs(y[1]) - HALF_PI
 
     def reached(self, alpha):
-        return absolute(alpha) >= HALF_PI
+        return abs(alpha) >= HALF_PI
 
     def transition(self, m, t, y) -> None:
         m.end(STATUS_OVER_THE_TOP)
