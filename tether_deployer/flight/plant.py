@@ -401,7 +401,7 @@ class PlantSimulator:
         point = turning_point_between(previous, (self.t, self.alpha_rad, self.alpha_rate_rad_s,
                                                  self.true_anomaly_rad, self.length_m))
         if point is not None:
-            self.machine.turning_point(point["time_s"], None, record=point)
+            self.machine.turning_point(point["time_s"], None, record=point, arm=False)
 
     def published_state(self, step: int) -> PublishedState | None:
         """The attached state of this step as it was sampled (state()), while in the history."""

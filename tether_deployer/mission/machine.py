@@ -40,6 +40,7 @@ when the machine is made: m.law.
 
 from __future__ import annotations
 
+import functools
 import math
 
 from ..core.deployment import (
@@ -71,21 +72,9 @@ class MissionMachine:
         self.release_record_of = release_record_of
         self.brake_payout_of = brake_payout_of  # (y, brake force) -> payout rate (full model)
         self.omega = cfg.orbit.mean_motion_rad_s
-        # parameters the kernels read (a machine of arrays holds arrays here)
-        self.law = R.control_law_of(cfg)
-        self.lambda_m = cfg.lambda_m
-        self.rate_limit_mps = cfg.reel_rate_max_mps
-        self.target_amplitude_rad = cfg.target_amplitude_rad
-        self.hold_x = R.HOLD.threshold_x(cfg.target_amplitude_rad)
-        self.reel_length_min_m = cfg.reel_length_min_m
-        self.reel_length_max_m = cfg.reel_length_max_m
-        self.target_perigee_altitude_m = cfg.target_perigee_altitude_m
-        self.by_perigee = cfg.release_rule == "perigee"
         self.deploying_config = cfg.deployment != "none"
         # the state
         self.stage: str | None = "static" if self.deploying_config else None
-        self.stage_end_m = (R.DEPLOYED.threshold_m(cfg, "static") if self.deploying_config
-                            else math.inf)
         self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
         self.handover: tuple[float, float] | None = None  # time, reel rate at its start
         self.pump = not self.deploying_config  # the reel-rate law commands (not held)
@@ -101,6 +90,50 @@ class MissionMachine:
         self.stage1: dict | None = None
         self.deployed: dict | None = None
         self.status = R.STATUS_RUNNING
+
+    # -- the parameters the kernels read (a machine of arrays holds arrays here); each read from
+    # the config when a rule first needs it, then a plain attribute (a machine that only keeps
+    # the records, the plant's, reads none of them: the plant node declares no controller key)
+    @functools.cached_property
+    def law(self):
+        return R.control_law_of(self.cfg)
+
+    @functools.cached_property
+    def lambda_m(self):
+        return self.cfg.lambda_m
+
+    @functools.cached_property
+    def rate_limit_mps(self):
+        return self.cfg.reel_rate_max_mps
+
+    @functools.cached_property
+    def target_amplitude_rad(self):
+        return self.cfg.target_amplitude_rad
+
+    @functools.cached_property
+    def hold_x(self):
+        return R.HOLD.threshold_x(self.cfg.target_amplitude_rad)
+
+    @functools.cached_property
+    def reel_length_min_m(self):
+        return self.cfg.reel_length_min_m
+
+    @functools.cached_property
+    def reel_length_max_m(self):
+        return self.cfg.reel_length_max_m
+
+    @functools.cached_property
+    def target_perigee_altitude_m(self):
+        return self.cfg.target_perigee_altitude_m
+
+    @functools.cached_property
+    def by_perigee(self):
+        return self.cfg.release_rule == "perigee"
+
+    @functools.cached_property
+    def stage_end_m(self):
+        """The reel length where the deployment's stage ends (DEPLOYED); set at each stage."""
+        return R.DEPLOYED.threshold_m(self.cfg, "static") if self.stage else math.inf
 
     # -- what the integrator asks ---------------------------------------------------------
     @property
@@ -206,11 +239,13 @@ class MissionMachine:
             self.enter_hold(t, y)
         self.armed = True
 
-    def turning_point(self, t, y, record: dict | None = None) -> None:
-        """One more turning point; after release_after_librations of the final phase: armed."""
+    def turning_point(self, t, y, record: dict | None = None, arm: bool = True) -> None:
+        """One more turning point; after release_after_librations of the final phase: armed
+        (arm=False: a machine that keeps the record only, the plant's: the release logic
+        arms)."""
         self.turning_points.append(record if record is not None else R.turning_point_record(
-            t, float(y[0]), float(y[1]), self.length_of(y)))
-        if not self.deploying and R.ARM_LIBRATIONS.reached(
+            t, y[0], y[1], self.length_of(y)))
+        if arm and not self.deploying and R.ARM_LIBRATIONS.reached(
                 len(self.turning_points) - self.tp_offset, self.cfg.release_after_librations):
             self.armed = True
 
