@@ -22,7 +22,6 @@ Integrators (see docs/derivation.md):
 from __future__ import annotations
 
 import contextlib
-import functools
 import math
 from dataclasses import dataclass, field
 
@@ -435,7 +434,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
 
     def reel_accel(t, y, rate) -> float:
         """d(reel rate)/dt, which the reduced model's tension needs."""
-        if m.stage or m.in_handover(t):
+        if m.stage or (m.handover is not None and m.in_handover(t)):
             h = 1e-3  # along the trajectory, by a forward difference
             f = dyn.derivatives(y, rate)
             ahead = [yi + h * fi for yi, fi in zip(y, f, strict=True)]
@@ -457,9 +456,9 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     events = []
     for rule in m.events():
         if rule.direction >= 0:
-            events.append((rule, functools.partial(rule.condition, m=m)))
+            events.append((rule, lambda t, y, c=rule.condition: c(t, y, m)))
         if rule.direction <= 0:
-            events.append((rule, lambda t, y, r=rule: -r.condition(t, y, m)))
+            events.append((rule, lambda t, y, c=rule.condition: -c(t, y, m)))
     if hasattr(dyn, "remesh"):  # core.beads: a node inserted or removed at the reel
         events.append((None, lambda _t, y: dyn.g_remesh(y)))
 

@@ -99,6 +99,10 @@ class MissionMachine:
         return R.control_law_of(self.cfg)
 
     @functools.cached_property
+    def _law_rate(self):  # the law's rate_mps, bound once (reel_rate_mps: every evaluation)
+        return self.law.rate_mps
+
+    @functools.cached_property
     def lambda_m(self):
         return self.cfg.lambda_m
 
@@ -178,7 +182,7 @@ class MissionMachine:
         the reel-rate law (blended in over the hand-over window); in the hold the reel brakes
         to rest at its deceleration limit (core.reel.braking_rate_mps)."""
         if self.pump:  # first: most of the mission, called on every evaluation
-            law = self.law.rate_mps(y[2], self.lambda_m, self.rate_limit_mps)
+            law = self._law_rate(y[2], self.lambda_m, self.rate_limit_mps)
             if self.handover is None:
                 return law
             w = handover_weight(t - self.handover[0], self.cfg.handover_s)
