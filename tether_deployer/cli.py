@@ -12,6 +12,7 @@ Commands:
   replay     publish a bag's state stream again, on its timing (--rate X)
   bag        bag recover DIR: complete a bag whose recorder was killed
   montecarlo dispersion of the delivery to the ground over many missions, on Dask
+  bound      the largest perigee drop any reel profile gives (optimal control, CasADi + IPOPT)
 
 Exit status: 0 done; 2 bad input (one line on stderr naming what is wrong, before any work:
 a value, a file, an output folder that cannot be written); 1 the run failed on good input (one
@@ -368,6 +369,57 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_bound(args) -> int:
+    """The bound (tether_deployer.optimal.bound): one set of constraints, or --study OUT."""
+    cfg, _node_values = _load_config(args)
+    if args.study:
+        check_output_dir(args.study, "--study")
+        from .reports.bound_study import run_bound_study
+
+        data = run_bound_study(args.study, cfg, mesh_per_orbit=args.mesh_per_orbit,
+                               progress=lambda line: print(line, flush=True))
+        print(f"bound: wrote {args.study}/bound.json, bound_table.md, bound_profile.png "
+              f"({data['wall_time_s']:.0f} s)")
+        return 0
+    from .optimal.bound import BoundProblem, reflight
+
+    orbits = cfg.time_limit_orbits if args.orbits is None else args.orbits
+    cap = cfg.reel_length_max_m if args.length_cap_m is None else args.length_cap_m
+    mesh = args.mesh if args.mesh is not None else int(round(args.mesh_per_orbit * orbits))
+    result = BoundProblem(cfg, mesh).bound(args.tension_min_n, cap, orbits)
+    summary = result.summary()
+    best = result.best
+    if best is not None:
+        summary["reflight"] = reflight(cfg, best).__dict__
+        if args.reflight_full:
+            summary["reflight_full"] = reflight(cfg, best, model="full").__dict__
+    if args.json:
+        print(json.dumps(to_json(summary), indent=2))
+        return 0
+    period = cfg.orbit.period_s
+    print(f"bound (reduced model): tension >= {args.tension_min_n:g} N, length <= "
+          f"{cap / 1e3:g} km, within {orbits:g} orbits, {mesh} intervals (Radau, degree 3)")
+    for s in result.solutions:
+        dh = f"{s.delta_h_two_body_m / 1e3:8.1f} km" if s.success else "   failed  "
+        print(f"  from {s.warm_start:<16} {dh}  {s.librations} librations, t_f "
+              f"{s.final_time_s / period:.3f} orbits, {s.iterations} iterations, "
+              f"{s.solve_time_s:.1f} s ({s.status})")
+    if best is None:
+        print("  infeasible: no warm start converged")
+        return 0
+    print(f"dh_max {best.delta_h_two_body_m / 1e3:.1f} km (from {best.warm_start}): release "
+          f"after {best.final_time_s / period:.3f} orbits, reel "
+          f"{best.reel_length_m.min() / 1e3:.2f} .. {best.reel_length_m.max() / 1e3:.2f} km, "
+          f"tension >= {best.tension_min_n:.3f} N")
+    for key in ("reflight", "reflight_full"):
+        if key in summary:
+            r = summary[key]
+            print(f"  re-flown ({r['model']}, solve_ivp): dh {r['delta_h_two_body_m'] / 1e3:.1f}"
+                  f" km, tension >= {r['tension_min_n']:.3f} N, release at "
+                  f"{r['release_time_s'] / period:.3f} orbits")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="tether-deployer", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -448,6 +500,26 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="the paper's figures and a comparison table")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("bound", help="the largest perigee drop any reel profile gives")
+    p.add_argument("--config", help="mission config (a ROS 2 parameter file)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one config value (repeatable)")
+    p.add_argument("--tension-min-n", type=_finite("--tension-min-n"), default=0.0,
+                   help="tension floor at every collocation point [N] (default 0)")
+    p.add_argument("--length-cap-m", type=_finite("--length-cap-m"),
+                   help="longest reel length [m] (default reel_length_max_m)")
+    p.add_argument("--orbits", type=_finite("--orbits"),
+                   help="time allowed [orbits] (default time_limit_orbits)")
+    p.add_argument("--mesh", type=int, help="collocation intervals (default 60 per orbit "
+                                            "allowed)")
+    p.add_argument("--mesh-per-orbit", type=int, default=60, help=argparse.SUPPRESS)
+    p.add_argument("--reflight-full", action="store_true",
+                   help="also fly the optimal profile on the full (elastic) model")
+    p.add_argument("--study", metavar="OUT", help="the whole grid, the mesh study and the "
+                   "figures into folder OUT (minutes)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_bound, model=None)
 
     from .hil import add_parser as add_hil_parser  # tether-deployer hil: tether_deployer/hil.py
     add_hil_parser(sub)

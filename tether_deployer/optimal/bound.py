@@ -59,11 +59,12 @@ class WarmStart:
 
 
 def default_warm_starts(orbits: float) -> list[WarmStart]:
-    """The paper's law at 65, 74.5 and 85 deg (lambda 750 m), and with lambda 500 m released
-    after 2, 3, 4 (and, given the time, 6) librations."""
+    """The paper's law at 65, 74.5 and 85 deg (lambda 750 m), and released after 2, 3, 4 (and,
+    given the time, 6 and 8) librations (lambda 500 m, less for 6 and 8 so that the law takes
+    them before its 85 deg target)."""
     starts = [WarmStart(f"law {t:g} deg", 750.0, t) for t in (65.0, 74.5, 85.0)]
-    starts += [WarmStart(f"{k} librations", 500.0, 85.0, k)
-               for k in (2, 3, 4, 6) if k <= 2.2 * orbits]  # about 1.4 librations per orbit
+    starts += [WarmStart(f"{k} librations", min(500.0, 2000.0 / k), 85.0, k)
+               for k in (2, 3, 4, 6, 8) if k <= 1.6 * orbits]  # about 1.4 librations per orbit
     return starts
 
 
@@ -300,7 +301,7 @@ class BoundProblem:
                               wall, int(stats.get("iter_count", -1)))
 
     def _solution(self, w, name, success, status, wall, iterations) -> BoundSolution:
-        n_int, d = self.intervals, DEGREE
+        n_int = self.intervals
         nk, nc, nu = self._shapes
         xk = w[:nk].reshape(n_int + 1, 4).T
         u = w[nk + nc:nk + nc + nu]
