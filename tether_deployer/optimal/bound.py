@@ -321,8 +321,11 @@ class BoundProblem:
             librations=turns // 2)
 
     def bound(self, tension_min_n: float = 0.0, length_cap_m: float | None = None,
-              orbits: float | None = None, warm_starts=None) -> BoundResult:
-        """The bound: every warm start solved, the best converged one kept (BoundResult.best)."""
+              orbits: float | None = None, warm_starts=None,
+              give_up_after: int | None = None) -> BoundResult:
+        """The bound: every warm start solved, the best converged one kept (BoundResult.best).
+        give_up_after k: stop once the first k warm starts all ended in IPOPT's
+        Infeasible_Problem_Detected (a local verdict: the study's 0.5 N column)."""
         length_cap_m = self.cfg.reel_length_max_m if length_cap_m is None else length_cap_m
         orbits = self.cfg.time_limit_orbits if orbits is None else orbits
         check_bound_inputs(self.cfg, tension_min_n, length_cap_m, orbits)
@@ -332,6 +335,9 @@ class BoundProblem:
             w0 = self.initial_guess(warm, orbits, length_cap_m)
             result.solutions.append(self.solve(tension_min_n, length_cap_m, orbits, w0,
                                                warm.name))
+            if give_up_after is not None and len(result.solutions) == give_up_after and all(
+                    s.status == "Infeasible_Problem_Detected" for s in result.solutions):
+                break
         return result
 
 
@@ -366,6 +372,8 @@ class Reflight:
     delta_h_two_body_m: float
     tension_min_n: float
     alpha_release_rad: float
+    reel_length_min_m: float
+    reel_length_max_m: float
     wall_time_s: float
 
 
@@ -409,5 +417,6 @@ def reflight(cfg: MissionConfig, sol: BoundSolution, model: str = "reduced",
     rates, accels = sol.reel_rate_at(grid), sol.reel_accel_at(grid)
     tension = min(dyn.tension_n(ys[:, i], float(rates[i]), float(accels[i]))
                   for i in range(len(grid)))
+    reel = ys[dyn.REEL]
     return Reflight(model, released, t_rel, float(dh), float(tension), float(y_rel[1]),
-                    time.perf_counter() - t0)
+                    float(reel.min()), float(reel.max()), time.perf_counter() - t0)

@@ -26,6 +26,7 @@ LENGTH_CAPS_M = (26400.0, 30000.0, 60000.0)
 ORBITS = (3.0, 5.0, 10.0)
 GRID_MESH_PER_ORBIT = 60  # intervals per orbit allowed
 MESH_STUDY_PER_ORBIT = (30, 60, 120)
+GIVE_UP_AFTER = 2  # warm starts found infeasible by IPOPT before a cell is called infeasible
 
 
 def _km(value_m) -> str:
@@ -43,7 +44,7 @@ def largest_floor_n(problem: BoundProblem, length_cap_m: float, orbits: float,
     """Bisection on the tension floor: (feasible, infeasible) floors [N] after steps."""
     for _ in range(steps):
         mid = 0.5 * (low + high)
-        result = problem.bound(mid, length_cap_m, orbits)
+        result = problem.bound(mid, length_cap_m, orbits, give_up_after=GIVE_UP_AFTER)
         if result.best is not None:
             low = mid
         else:
@@ -98,7 +99,7 @@ def run_bound_study(out: str | Path, cfg: MissionConfig | None = None,
         problem = problems.setdefault(n_int, BoundProblem(cfg, n_int))
         for cap in caps:
             for floor in floors:
-                result = problem.bound(floor, cap, orbits)
+                result = problem.bound(floor, cap, orbits, give_up_after=GIVE_UP_AFTER)
                 row = result.summary()
                 best = result.best
                 if best is not None:
