@@ -386,18 +386,19 @@ def cmd_bound(args) -> int:
     orbits = cfg.time_limit_orbits if args.orbits is None else args.orbits
     cap = cfg.reel_length_max_m if args.length_cap_m is None else args.length_cap_m
     mesh = args.mesh if args.mesh is not None else int(round(args.mesh_per_orbit * orbits))
-    result = BoundProblem(cfg, mesh).bound(args.tension_min_n, cap, orbits)
+    result = BoundProblem(cfg, mesh, model=args.bound_model).bound(args.tension_min_n, cap,
+                                                                   orbits)
     summary = result.summary()
     best = result.best
     if best is not None:
-        summary["reflight"] = reflight(cfg, best).__dict__
-        if args.reflight_full:
+        summary["reflight"] = reflight(cfg, best, model=args.bound_model).__dict__
+        if args.reflight_full and args.bound_model != "full":
             summary["reflight_full"] = reflight(cfg, best, model="full").__dict__
     if args.json:
         print(json.dumps(to_json(summary), indent=2))
         return 0
     period = cfg.orbit.period_s
-    print(f"bound (reduced model): tension >= {args.tension_min_n:g} N, length <= "
+    print(f"bound ({args.bound_model} model): tension >= {args.tension_min_n:g} N, length <= "
           f"{cap / 1e3:g} km, within {orbits:g} orbits, {mesh} intervals (Radau, degree 3)")
     for s in result.solutions:
         dh = f"{s.delta_h_two_body_m / 1e3:8.1f} km" if s.success else "   failed  "
@@ -514,6 +515,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mesh", type=int, help="collocation intervals (default 60 per orbit "
                                             "allowed)")
     p.add_argument("--mesh-per-orbit", type=int, default=60, help=argparse.SUPPRESS)
+    p.add_argument("--model", dest="bound_model", choices=("reduced", "full"),
+                   default="reduced", help="the model of the collocation (default reduced; full: "
+                   "the elastic tether, kept taut, slower)")
     p.add_argument("--reflight-full", action="store_true",
                    help="also fly the optimal profile on the full (elastic) model")
     p.add_argument("--study", metavar="OUT", help="the whole grid, the mesh study and the "

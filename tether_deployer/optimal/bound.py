@@ -1,7 +1,9 @@
 """The bound: the largest two-body perigee drop that any reel profile can give (issue 26).
 
 An optimal-control problem solved by direct collocation (CasADi, IPOPT) on the reduced model
-(core.models.ReducedDynamics: the inextensible tether, its tension from the radial equation):
+(core.models.ReducedDynamics: the inextensible tether, its tension from the radial equation),
+or on the full model (core.models.FullDynamics: the Kelvin-Voigt tether, two more states, the
+stretch and its rate; model="full", FullScaled):
 
     minimise   r_p(t_f) - R                  the two-body perigee of the release (objective.py)
     subject to the reduced model's equations, l0_dot = v, v_dot = a (a: the control)
@@ -124,6 +126,7 @@ class BoundResult:
     intervals: int
     solutions: list[BoundSolution] = field(default_factory=list)
     build_time_s: float = 0.0
+    model: str = "reduced"
 
     @property
     def best(self) -> BoundSolution | None:
@@ -132,7 +135,7 @@ class BoundResult:
 
     def summary(self) -> dict:
         best = self.best
-        return {"model": "reduced", "tension_min_n": self.tension_min_n,
+        return {"model": self.model, "tension_min_n": self.tension_min_n,
                 "length_cap_m": self.length_cap_m, "orbits": self.orbits,
                 "intervals": self.intervals, "feasible": best is not None,
                 "delta_h_two_body_m": best.delta_h_two_body_m if best else None,
@@ -172,30 +175,74 @@ def reduced_tension_scaled(x, a):
     return length * ((p + 1.0) ** 2 + 3.0 * ca.cos(alpha) ** 2 - 1.0) - a
 
 
+class FullScaled:
+    """The full model (core.models.FullDynamics: Kelvin-Voigt tether) in the scaled variables
+    x = [alpha, alpha', L0 = l0 / L0s, V = v / (n L0s), e, e'] with e = l - l0 the stretch in
+    metres and e' = (de/dt) / n. Its tension is the smooth Kelvin-Voigt formula: the floor
+    T >= tension_min_n (>= 0) keeps the tether taut, so this bound is over taut profiles."""
+
+    def __init__(self, cfg: MissionConfig, n: float, l_scale: float):
+        self.ea, self.c = cfg.tether_stiffness_n, cfg.tether_damping_n_s
+        self.m, self.n, self.l_scale = cfg.capsule_mass_kg, n, l_scale
+        self.t_scale = self.m * n * n * l_scale
+
+    def tension_n(self, x):
+        l0 = x[2] * self.l_scale
+        v = x[3] * self.n * self.l_scale
+        e, edot = x[4], x[5] * self.n
+        return self.ea * e / l0 + self.c * (edot * l0 - e * v) / (l0 * l0)
+
+    def rhs(self, x, a):
+        n, ls = self.n, self.l_scale
+        alpha, p = x[0], x[1]
+        l0, v = x[2] * ls, x[3] * n * ls
+        e, edot = x[4], x[5] * n
+        length, length_rate = l0 + e, v + edot
+        w = (p + 1.0) * n
+        alpha_ddot = -2.0 * length_rate / length * w - 3.0 * n * n * ca.sin(alpha) * ca.cos(alpha)
+        length_ddot = (length * (w * w + n * n * (3.0 * ca.cos(alpha) ** 2 - 1.0))
+                       - self.tension_n(x) / self.m)
+        accel = a * n * n * ls
+        return ca.vertcat(p, alpha_ddot / (n * n), x[3], a, x[5],
+                          (length_ddot - accel) / (n * n))
+
+    def tension_scaled(self, x, a):
+        return self.tension_n(x) / self.t_scale
+
+
 class BoundProblem:
     """The collocation NLP for one mission and mesh; the constraints' values (tension floor,
     length cap, time allowed) are bounds, so one built problem serves many solves."""
 
-    def __init__(self, cfg: MissionConfig, intervals: int, *, max_iter: int = 1500,
-                 max_wall_s: float = 120.0):
+    def __init__(self, cfg: MissionConfig, intervals: int, *, model: str = "reduced",
+                 max_iter: int = 1500, max_wall_s: float = 120.0):
         if cfg.eccentricity != 0.0:
             raise ValueError(f"eccentricity: the bound is for circular orbits (0), got "
                              f"{cfg.eccentricity}")
         if intervals < 4:
             raise ValueError(f"mesh: at least 4 intervals, got {intervals}")
+        if model not in ("reduced", "full"):
+            raise ValueError(f"model: the bound solves 'reduced' or 'full', got {model!r}")
         t0 = time.perf_counter()
         self.cfg, self.intervals = cfg, intervals
         orbit = cfg.orbit
         self.n = orbit.mean_motion_rad_s
         self.l_scale = cfg.initial_length_m
         self.t_scale = cfg.capsule_mass_kg * self.n**2 * self.l_scale  # tension unit [N]
+        self.model = model
+        nx = self.nx = 4 if model == "reduced" else 6
         n_int, d = intervals, DEGREE
         self.tau, c, dcoef = _collocation_matrices(d)
-        xs, us = ca.SX.sym("x", 4), ca.SX.sym("u")
-        f = ca.Function("f", [xs, us], [reduced_rhs_scaled(xs, us)])
-        g_t = ca.Function("T", [xs, us], [reduced_tension_scaled(xs, us)])
-        xk = ca.SX.sym("Xk", 4, n_int + 1)
-        xc = ca.SX.sym("Xc", 4, n_int * d)
+        xs, us = ca.SX.sym("x", nx), ca.SX.sym("u")
+        if model == "reduced":
+            rhs, tension_expr = reduced_rhs_scaled(xs, us), reduced_tension_scaled(xs, us)
+        else:
+            self.full = FullScaled(cfg, self.n, self.l_scale)
+            rhs, tension_expr = self.full.rhs(xs, us), self.full.tension_scaled(xs, us)
+        f = ca.Function("f", [xs, us], [rhs])
+        g_t = ca.Function("T", [xs, us], [tension_expr])
+        xk = ca.SX.sym("Xk", nx, n_int + 1)
+        xc = ca.SX.sym("Xc", nx, n_int * d)
         u = ca.SX.sym("U", 1, n_int)
         tf = ca.SX.sym("tf")
         h = tf / n_int
@@ -216,12 +263,14 @@ class BoundProblem:
         mu = orbit.mu_m3_s2
         r = orbit.semi_major_axis_m
         xf = xk[:, n_int]
-        rp = perigee_radius_sym(r, 0.0, self.n, xf[0], xf[1] * self.n, xf[2] * self.l_scale,
-                                xf[3] * self.n * self.l_scale, mu)
+        length_f, rate_f = xf[2] * self.l_scale, xf[3] * self.n * self.l_scale
+        if model == "full":
+            length_f, rate_f = length_f + xf[4], rate_f + xf[5] * self.n
+        rp = perigee_radius_sym(r, 0.0, self.n, xf[0], xf[1] * self.n, length_f, rate_f, mu)
         objective = (rp - r) / OBJECTIVE_SCALE_M
         w = ca.vertcat(ca.vec(xk), ca.vec(xc), ca.vec(u), tf)
         self.n_w = w.numel()
-        self._shapes = (4 * (n_int + 1), 4 * n_int * d, n_int)
+        self._shapes = (nx * (n_int + 1), nx * n_int * d, n_int)
         self._objective = ca.Function("J", [w], [objective])
         self._tension = ca.Function("T", [w], [tension])
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": max_iter,
@@ -237,22 +286,35 @@ class BoundProblem:
         amax = cfg.reel_accel_max_mps2 / (self.n**2 * self.l_scale)
         lmin = cfg.reel_length_min_m / self.l_scale
         lmax = min(length_cap_m, cfg.reel_length_max_m) / self.l_scale
-        lo_x = np.array([-0.5 * math.pi, -10.0, lmin, -vmax])
-        hi_x = np.array([0.5 * math.pi, 10.0, lmax, vmax])
+        lo_x = np.array([-0.5 * math.pi, -10.0, lmin, -vmax, -np.inf, -np.inf][:self.nx])
+        hi_x = np.array([0.5 * math.pi, 10.0, lmax, vmax, np.inf, np.inf][:self.nx])
+        nx = self.nx
         nk, nc, nu = self._shapes
-        lbx = np.concatenate([np.tile(lo_x, nk // 4), np.tile(lo_x, nc // 4),
+        lbx = np.concatenate([np.tile(lo_x, nk // nx), np.tile(lo_x, nc // nx),
                               np.full(nu, -amax), [1e-3]])
-        ubx = np.concatenate([np.tile(hi_x, nk // 4), np.tile(hi_x, nc // 4),
+        ubx = np.concatenate([np.tile(hi_x, nk // nx), np.tile(hi_x, nc // nx),
                               np.full(nu, amax), [orbits * 2.0 * math.pi]])
-        x0 = np.array([self.cfg.initial_amplitude_rad, 0.0, 1.0, 0.0])
-        lbx[:4] = ubx[:4] = x0
-        last = 4 * n_int
+        x0 = self.initial_state()
+        lbx[:nx] = ubx[:nx] = x0
+        last = nx * n_int
         lbx[last], ubx[last] = 0.0, 0.0  # alpha(t_f) = 0
         lbx[last + 1] = ALPHA_RELEASE_RATE_MIN  # rising through the vertical
         lbg = np.concatenate([self.lbg_eq, np.full(self.n_tension,
                                                    tension_min_n / self.t_scale)])
         ubg = np.concatenate([self.lbg_eq, np.full(self.n_tension, np.inf)])
         return lbx, ubx, lbg, ubg
+
+    def initial_state(self) -> np.ndarray:
+        """The mission's start, scaled; the full model's tether at its quasi-static stretch
+        (FullDynamics.initial_state)."""
+        cfg = self.cfg
+        x0 = [cfg.initial_amplitude_rad, 0.0, 1.0, 0.0]
+        if self.model == "full":
+            dyn = FullDynamics(cfg.orbit, cfg.tether, cfg.capsule_mass_kg)
+            y0 = dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad,
+                                   0.0, cfg.initial_length_m)
+            x0 += [y0[3] - y0[5], 0.0]
+        return np.array(x0)
 
     def mesh_times(self, tf_s: float) -> tuple[np.ndarray, np.ndarray]:
         """(nodes, collocation points) [s] of a mesh over [0, tf_s]."""
@@ -276,11 +338,16 @@ class BoundProblem:
         nodes, colloc = self.mesh_times(tf_s)
 
         def states(t):
-            return np.vstack([np.interp(t, res.time_s, res.alpha_rad),
-                              np.interp(t, res.time_s, res.alpha_rate_rad_s) / self.n,
-                              np.interp(t, res.time_s, res.reel_length_m) / self.l_scale,
-                              np.interp(t, res.time_s, res.reel_rate_mps)
-                              / (self.n * self.l_scale)])
+            rows = [np.interp(t, res.time_s, res.alpha_rad),
+                    np.interp(t, res.time_s, res.alpha_rate_rad_s) / self.n,
+                    np.interp(t, res.time_s, res.reel_length_m) / self.l_scale,
+                    np.interp(t, res.time_s, res.reel_rate_mps) / (self.n * self.l_scale)]
+            if self.model == "full":  # the quasi-static stretch of the rigid tension
+                stretch = (np.maximum(np.interp(t, res.time_s, res.tension_n), 0.0)
+                           * np.interp(t, res.time_s, res.reel_length_m)
+                           / self.cfg.tether_stiffness_n)
+                rows += [stretch, np.zeros_like(t)]
+            return np.vstack(rows)
         xk, xc = states(nodes), states(colloc)
         rate = np.interp(nodes, res.time_s, res.reel_rate_mps)
         accel = np.diff(rate) / np.diff(nodes) / (self.n**2 * self.l_scale)
@@ -303,7 +370,7 @@ class BoundProblem:
     def _solution(self, w, name, success, status, wall, iterations) -> BoundSolution:
         n_int = self.intervals
         nk, nc, nu = self._shapes
-        xk = w[:nk].reshape(n_int + 1, 4).T
+        xk = w[:nk].reshape(n_int + 1, self.nx).T
         u = w[nk + nc:nk + nc + nu]
         tf_s = w[-1] / self.n
         nodes, colloc = self.mesh_times(tf_s)
@@ -330,7 +397,7 @@ class BoundProblem:
         orbits = self.cfg.time_limit_orbits if orbits is None else orbits
         check_bound_inputs(self.cfg, tension_min_n, length_cap_m, orbits)
         result = BoundResult(tension_min_n, length_cap_m, orbits, self.intervals,
-                             build_time_s=self.build_time_s)
+                             build_time_s=self.build_time_s, model=self.model)
         for warm in (default_warm_starts(orbits) if warm_starts is None else warm_starts):
             w0 = self.initial_guess(warm, orbits, length_cap_m)
             result.solutions.append(self.solve(tension_min_n, length_cap_m, orbits, w0,
@@ -355,9 +422,9 @@ def check_bound_inputs(cfg: MissionConfig, tension_min_n: float, length_cap_m: f
 
 def solve_bound(cfg: MissionConfig, tension_min_n: float = 0.0,
                 length_cap_m: float | None = None, orbits: float | None = None,
-                intervals: int = 60, warm_starts=None) -> BoundResult:
+                intervals: int = 60, warm_starts=None, model: str = "reduced") -> BoundResult:
     """The bound for one set of constraints (a new problem of `intervals` intervals)."""
-    problem = BoundProblem(cfg, intervals)
+    problem = BoundProblem(cfg, intervals, model=model)
     return problem.bound(tension_min_n, length_cap_m, orbits, warm_starts)
 
 
