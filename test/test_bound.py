@@ -135,3 +135,22 @@ def test_cli_bound_json_and_bad_flag(capsys):
     assert cli.main(["bound", "--tension-min-n", "-1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--tension-min-n" in err[0]
+
+
+def test_full_model_bound_agrees_with_reduced():
+    """On the full model (elastic tether, two more states) the bound is the reduced one's within
+    0.1 km (the stretch is about 0.5 m), and the full re-flight (LSODA of FullDynamics) gives
+    the same dh within 0.1 km and stays taut; its tension dips below the floor between the
+    collocation points (the 17 s axial mode, rung by the acceleration's steps, is far below
+    this mesh's 170 s: the docs give the dip)."""
+    cfg = MissionConfig(model="full")
+    warm = [WarmStart("2 librations", 500.0, 85.0, 2)]
+    full = BoundProblem(cfg, 60, model="full").bound(0.15, 30000.0, 2.2, warm).best
+    reduced = BoundProblem(cfg, 60).bound(0.15, 30000.0, 2.2, warm).best
+    assert full is not None and reduced is not None
+    assert full.delta_h_two_body_m == pytest.approx(reduced.delta_h_two_body_m, abs=100.0)
+    assert full.tension_min_n >= 0.15 - 1e-6
+    check = reflight(cfg, full, model="full")
+    assert check.released
+    assert check.delta_h_two_body_m == pytest.approx(full.delta_h_two_body_m, abs=100.0)
+    assert check.tension_min_n > 0.0
