@@ -25,9 +25,10 @@ ROSDEP_KEYS = {
     "tqdm": "python3-tqdm",  # montecarlo's progress (package.xml lacked it)
     "numba": "python3-numba",  # core.beads_kernel (core.beads falls back to numpy without it)
     "foxglove": None,  # foxglove-sdk: the live view (nodes/live_view.py), pip only
+    "casadi": None,  # the bound (optimal/, tether-deployer bound): pip only
 }
 NO_ROSDEP_KEY = ("rosbags", "mcap", "dask", "distributed", "pyarrow", "ambiance",
-                 "foxglove-sdk")
+                 "foxglove-sdk", "casadi")
 
 
 def imported_modules() -> set[str]:
