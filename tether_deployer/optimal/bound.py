@@ -277,6 +277,11 @@ class BoundProblem:
                 "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6,
                 "ipopt.max_wall_time": max_wall_s, "ipopt.sb": "yes"}
         self.solver = ca.nlpsol("bound", "ipopt", {"x": w, "f": objective, "g": g}, opts)
+        # the largest floor (max_floor_n): the same collocation, objective -s, T - s >= 0
+        floor = ca.SX.sym("s")
+        self.floor_solver = ca.nlpsol(
+            "floor", "ipopt", {"x": ca.vertcat(w, floor), "f": -floor,
+                               "g": ca.vertcat(*eqs, ca.vec(tension) - floor)}, opts)
         self.build_time_s = time.perf_counter() - t0
 
     # -- bounds ---------------------------------------------------------------------------------
@@ -322,6 +327,29 @@ class BoundProblem:
         nodes = np.arange(self.intervals + 1) * h
         colloc = (nodes[:-1, None] + h * self.tau[None, 1:]).ravel()
         return nodes, colloc
+
+    def max_floor_n(self, horizon_s: float, length_cap_m: float | None = None,
+                    warm: WarmStart | None = None) -> tuple[float, str]:
+        """The largest tension floor any reel profile keeps over [0, horizon_s] (no release
+        condition): (floor [N], IPOPT's status). A floor above it is infeasible for any time
+        allowed and any release, since every mission flies this first stretch."""
+        length_cap_m = self.cfg.reel_length_max_m if length_cap_m is None else length_cap_m
+        orbits = horizon_s / self.cfg.orbit.period_s
+        lbx, ubx, _lbg, _ubg = self._bounds(0.0, length_cap_m, orbits)
+        last = self.nx * self.intervals
+        lbx[last], ubx[last] = -0.5 * math.pi, 0.5 * math.pi  # no release condition
+        lbx[last + 1], ubx[last + 1] = -10.0, 10.0
+        lbx[-1] = ubx[-1] = horizon_s * self.n
+        w0 = self.initial_guess(warm or WarmStart("law 74.5 deg", 750.0, 74.5), orbits,
+                                length_cap_m)
+        w0[-1] = horizon_s * self.n
+        eq = np.zeros(len(self.lbg_eq) + self.n_tension)
+        ubg = np.concatenate([self.lbg_eq, np.full(self.n_tension, np.inf)])
+        sol = self.floor_solver(x0=np.append(np.clip(w0, lbx, ubx), 0.0),
+                                lbx=np.append(lbx, -np.inf), ubx=np.append(ubx, np.inf),
+                                lbg=eq, ubg=ubg)
+        status = str(self.floor_solver.stats()["return_status"])
+        return float(np.asarray(sol["x"]).ravel()[-1]) * self.t_scale, status
 
     # -- warm starts ----------------------------------------------------------------------------
     def initial_guess(self, warm: WarmStart, orbits: float, length_cap_m: float) -> np.ndarray:

@@ -18,7 +18,7 @@ from ..core.config import MissionConfig
 from ..core.tables import markdown_table
 from ..flight.simulate import simulate
 from ..jsonable import to_json
-from ..optimal.bound import BoundProblem, reflight
+from ..optimal.bound import BoundProblem, default_warm_starts, reflight
 
 KM = 1e-3
 TENSION_FLOORS_N = (0.0, 0.15, 0.3, 0.5)
@@ -26,6 +26,8 @@ LENGTH_CAPS_M = (26400.0, 30000.0, 60000.0)
 ORBITS = (3.0, 5.0, 10.0)
 GRID_MESH_PER_ORBIT = 60  # intervals per orbit allowed
 MESH_STUDY_PER_ORBIT = (30, 60, 120)
+FIRST_STRETCH = ((0.25, 40), (0.25, 80), (1.0, 160))  # (orbits, intervals)
+MESH_CELLS = ((3.0, 30000.0, 0.0), (3.0, 30000.0, 0.3), (10.0, 60000.0, 0.0))
 GIVE_UP_AFTER = 2  # warm starts found infeasible by IPOPT before a cell is called infeasible
 
 
@@ -37,19 +39,6 @@ def paper_law(cfg: MissionConfig, target_deg: float):
     """The paper's law on the reduced model at a target: (dh two-body [m], min tension [N])."""
     res = simulate(replace(cfg, model="reduced", target_amplitude_deg=target_deg))
     return res.release["delta_h_two_body_m"], res.summary()["tension_min_n"], res
-
-
-def largest_floor_n(problem: BoundProblem, length_cap_m: float, orbits: float,
-                    low: float, high: float, steps: int = 6) -> tuple[float, float]:
-    """Bisection on the tension floor: (feasible, infeasible) floors [N] after steps."""
-    for _ in range(steps):
-        mid = 0.5 * (low + high)
-        result = problem.bound(mid, length_cap_m, orbits, give_up_after=GIVE_UP_AFTER)
-        if result.best is not None:
-            low = mid
-        else:
-            high = mid
-    return low, high
 
 
 def plot_profile(path: Path, sol, law, title: str) -> None:
@@ -94,11 +83,30 @@ def run_bound_study(out: str | Path, cfg: MissionConfig | None = None,
     t_start = time.perf_counter()
     grid = []
     problems: dict[int, BoundProblem] = {}
+    # the largest floor any profile keeps over the first stretch of the mission (no release):
+    # a floor above it is infeasible whatever the time allowed and the cap
+    period = cfg.orbit.period_s
+    first = []
+    for fraction, n_int in FIRST_STRETCH:
+        value, status = BoundProblem(cfg, n_int).max_floor_n(fraction * period)
+        first.append({"orbits": fraction, "intervals": n_int, "floor_n": value,
+                      "status": status})
+        progress(f"largest floor over the first {fraction:g} orbit ({n_int} intervals): "
+                 f"{value:.4f} N ({status})")
+    ceiling = max(r["floor_n"] for r in first if r["status"] == "Solve_Succeeded")
     for orbits in orbits_list:
         n_int = int(round(mesh_per_orbit * orbits))
         problem = problems.setdefault(n_int, BoundProblem(cfg, n_int))
         for cap in caps:
             for floor in floors:
+                if floor > ceiling:
+                    grid.append({"orbits": orbits, "length_cap_m": cap, "tension_min_n": floor,
+                                 "intervals": n_int, "feasible": False, "best": None,
+                                 "delta_h_two_body_m": None, "solves": [],
+                                 "infeasible_by": f"first-stretch floor {ceiling:.4f} N"})
+                    progress(f"bound: {orbits:g} orbits, cap {cap * KM:g} km, floor {floor:g} "
+                             f"N: infeasible (above {ceiling:.4f} N)")
+                    continue
                 result = problem.bound(floor, cap, orbits, give_up_after=GIVE_UP_AFTER)
                 row = result.summary()
                 best = result.best
@@ -110,11 +118,17 @@ def run_bound_study(out: str | Path, cfg: MissionConfig | None = None,
                          f"{_km(row['delta_h_two_body_m'])} km "
                          f"({sum(s.solve_time_s for s in result.solutions):.1f} s)")
     mesh = []
-    for orbits, cap, floor in ((3.0, 30000.0, 0.0), (3.0, 30000.0, 0.3), (10.0, 60000.0, 0.0)):
+    by_cell = {(r["orbits"], r["length_cap_m"], r["tension_min_n"]): r for r in grid}
+    for orbits, cap, floor in MESH_CELLS:
+        # the grid's best warm start, on each mesh
+        cell = by_cell.get((orbits, cap, floor))
+        if cell is None or cell["best"] is None:
+            continue
+        warm = [w for w in default_warm_starts(orbits) if w.name == cell["best"]["warm_start"]]
         for per_orbit in MESH_STUDY_PER_ORBIT:
             n_int = int(round(per_orbit * orbits))
             problem = problems.setdefault(n_int, BoundProblem(cfg, n_int))
-            result = problem.bound(floor, cap, orbits)
+            result = problem.bound(floor, cap, orbits, warm)
             row = result.summary()
             if result.best is not None:
                 row["reflight"] = to_json(reflight(cfg, result.best).__dict__)
@@ -122,16 +136,15 @@ def run_bound_study(out: str | Path, cfg: MissionConfig | None = None,
             progress(f"mesh: {n_int} intervals, {orbits:g} orbits, cap {cap * KM:g} km, floor "
                      f"{floor:g} N: {_km(row['delta_h_two_body_m'])} km")
     n3 = int(round(mesh_per_orbit * 3.0))
-    floor_lo, floor_hi = largest_floor_n(problems[n3], 30000.0, 3.0, 0.3, 0.5)
-    progress(f"largest floor (30 km, 3 orbits): {floor_lo:.4f} .. {floor_hi:.4f} N")
 
     law_rows = {t: paper_law(cfg, t) for t in (65.0, 74.5)}
-    fig_cell = problems[n3].bound(0.0, 30000.0, 3.0)
+    fig_problem = problems.setdefault(n3, BoundProblem(cfg, n3))
+    fig_cell = fig_problem.bound(0.0, 30000.0, 3.0)
     plot_profile(out / "bound_profile.png", fig_cell.best, law_rows[74.5][2],
                  f"bound, tension >= 0, length <= 30 km, 3 orbits ({n3} intervals): dh "
                  f"{fig_cell.best.delta_h_two_body_m * KM:.1f} km; paper's law "
                  f"{law_rows[74.5][0] * KM:.1f} km")
-    fig_cell_03 = problems[n3].bound(0.3, 30000.0, 3.0)
+    fig_cell_03 = fig_problem.bound(0.3, 30000.0, 3.0)
     plot_profile(out / "bound_profile_03.png", fig_cell_03.best, law_rows[74.5][2],
                  f"bound, tension >= 0.3 N, length <= 30 km, 3 orbits ({n3} intervals): dh "
                  f"{fig_cell_03.best.delta_h_two_body_m * KM:.1f} km")
@@ -150,7 +163,11 @@ def run_bound_study(out: str | Path, cfg: MissionConfig | None = None,
     law_table = markdown_table(
         ["paper's law target [deg]", "dh two-body [km]", "min tension [N]"],
         [[f"{t:g}", f"{v[0] * KM:.1f}", f"{v[1]:.3f}"] for t, v in law_rows.items()])
-    data = {"grid": grid, "mesh": mesh, "largest_floor_n": [floor_lo, floor_hi],
+    floor_table = markdown_table(
+        ["first stretch [orbits]", "intervals", "largest floor [N]", "IPOPT"],
+        [[f"{r['orbits']:g}", str(r["intervals"]), f"{r['floor_n']:.4f}", r["status"]]
+         for r in first])
+    data = {"grid": grid, "mesh": mesh, "largest_floor": first,
             "paper_law": {str(t): {"delta_h_two_body_m": v[0], "tension_min_n": v[1]}
                           for t, v in law_rows.items()},
             "mesh_per_orbit": mesh_per_orbit, "wall_time_s": time.perf_counter() - t_start}
@@ -158,8 +175,8 @@ def run_bound_study(out: str | Path, cfg: MissionConfig | None = None,
     (out / "bound_table.md").write_text(
         "## dh_max [km] (two-body perigee minus the orbit radius)\n\n" + table
         + "\n\n## Mesh study\n\n" + mesh_table + "\n\n## The paper's law (reduced)\n\n"
-        + law_table + f"\n\nLargest feasible floor (30 km, 3 orbits): {floor_lo:.4f} N "
-        f"(infeasible at {floor_hi:.4f} N)\n")
+        + law_table + "\n\n## The largest floor over the first stretch (no release)\n\n"
+        + floor_table + "\n")
     return data
 
 
