@@ -154,3 +154,13 @@ def test_full_model_bound_agrees_with_reduced():
     assert check.released
     assert check.delta_h_two_body_m == pytest.approx(full.delta_h_two_body_m, abs=100.0)
     assert check.tension_min_n > 0.0
+
+
+def test_no_profile_keeps_half_a_newton():
+    """From 40 deg at 25 km (0.359 N at rest) no reel profile keeps the tension above about
+    0.31 N over the first quarter orbit, so a 0.5 N floor is infeasible for any time allowed;
+    the 0.3 N floor of the grid is not."""
+    problem = BoundProblem(CFG, 40)
+    floor, status = problem.max_floor_n(0.25 * CFG.orbit.period_s)
+    assert status == "Solve_Succeeded"
+    assert 0.3 < floor < 0.33
