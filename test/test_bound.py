@@ -76,7 +76,8 @@ def test_scaled_dynamics_are_core_reduced_model():
 def test_bound_beats_the_paper_law(problem, target_deg):
     """With tension >= 0 the bound equals or beats the paper's law (flight.simulate, reduced) at
     each target, within the time the law takes (rounded up to the 3 orbits allowed here);
-    tolerance 1 km, the mesh's error at 30 intervals per orbit (docs/studies/bound.md)."""
+    tolerance 3 km, the mesh's error at 30 intervals per orbit (docs/studies/bound.md: 1.2 to
+    2.9 km below the mesh limit)."""
     law = simulate(replace(CFG, target_amplitude_deg=target_deg))
     law_dh = law.release["delta_h_two_body_m"]
     orbits = max(ORBITS, law.release["time_s"] / CFG.orbit.period_s)
@@ -84,7 +85,7 @@ def test_bound_beats_the_paper_law(problem, target_deg):
                            [WarmStart(f"law {target_deg:g}", CFG.lambda_m, target_deg)])
     best = result.best
     assert best is not None, [s.status for s in result.solutions]
-    assert best.delta_h_two_body_m <= law_dh + 1e3, (best.delta_h_two_body_m, law_dh)
+    assert best.delta_h_two_body_m <= law_dh + 3e3, (best.delta_h_two_body_m, law_dh)
     assert best.tension_min_n >= -1e-6
 
 
