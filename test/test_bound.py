@@ -133,9 +133,11 @@ def test_cli_bound_json_and_bad_flag(capsys):
     assert out["delta_h_two_body_m"] == out["best"]["delta_h_two_body_m"] < -300e3
     assert math.isclose(out["reflight"]["delta_h_two_body_m"], out["delta_h_two_body_m"],
                         abs_tol=2e3)
-    assert cli.main(["bound", "--tension-min-n", "-1"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--tension-min-n" in err[0]
+    for flag, value in (("--tension-min-n", "-1"), ("--orbits", "0"), ("--mesh", "2"),
+                        ("--length-cap-m", "1000")):
+        assert cli.main(["bound", flag, value]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and flag in err[0], (flag, err)
 
 
 def test_full_model_bound_agrees_with_reduced():

@@ -381,10 +381,11 @@ def cmd_bound(args) -> int:
         print(f"bound: wrote {args.study}/bound.json, bound_table.md, bound_profile.png "
               f"({data['wall_time_s']:.0f} s)")
         return 0
-    from .optimal.bound import BoundProblem, reflight
+    from .optimal.bound import BoundProblem, check_bound_inputs, reflight
 
     orbits = cfg.time_limit_orbits if args.orbits is None else args.orbits
     cap = cfg.reel_length_max_m if args.length_cap_m is None else args.length_cap_m
+    check_bound_inputs(cfg, args.tension_min_n, cap, orbits)
     mesh = args.mesh if args.mesh is not None else int(round(args.mesh_per_orbit * orbits))
     result = BoundProblem(cfg, mesh, model=args.bound_model).bound(args.tension_min_n, cap,
                                                                    orbits)

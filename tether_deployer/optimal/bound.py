@@ -220,7 +220,7 @@ class BoundProblem:
             raise ValueError(f"eccentricity: the bound is for circular orbits (0), got "
                              f"{cfg.eccentricity}")
         if intervals < 4:
-            raise ValueError(f"mesh: at least 4 intervals, got {intervals}")
+            raise ValueError(f"--mesh: at least 4 intervals, got {intervals}")
         if model not in ("reduced", "full"):
             raise ValueError(f"model: the bound solves 'reduced' or 'full', got {model!r}")
         t0 = time.perf_counter()
