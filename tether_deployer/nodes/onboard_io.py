@@ -1,0 +1,48 @@
+"""Between a node and its behaviour class (onboard/): messages to plain data, actions to ROS.
+
+The behaviour classes see no message and call no logger; the nodes convert with these.
+"""
+
+from __future__ import annotations
+
+from ..onboard.actions import INFO, WARNING, Log, Status
+from ..onboard.plant import CommandIn
+from ..onboard.state import PlantState
+from .diagnostics import diagnostic_status
+from .runtime import stamp_to_ns
+
+
+def log(node, throttle, entry: Log) -> None:
+    """One log line: throttled under its key (a warning), or at its level."""
+    if entry.key is not None:
+        throttle.warning(entry.key, entry.text)
+    elif entry.level == INFO:  # one call site per severity (rclpy's rule)
+        node.get_logger().info(entry.text)
+    elif entry.level == WARNING:
+        node.get_logger().warning(entry.text)
+    else:
+        node.get_logger().error(entry.text)
+
+
+def statuses(values: list[Status]) -> list:
+    """The DiagnosticStatus messages of plain statuses."""
+    return [diagnostic_status(*s) for s in values]
+
+
+def command_in(msg) -> CommandIn:
+    """A ReelCommand as plain data (every field read once: the lockstep loop's hot path)."""
+    return CommandIn(stamp_to_ns(msg.header.stamp), msg.sequence, msg.state_step, msg.mode,
+                     msg.reel_rate_mps, msg.brake_force_n)
+
+
+def state_in(msg) -> PlantState:
+    """A TetherState as plain data."""
+    stamp = msg.header.stamp
+    return _new_tuple(PlantState, (
+        msg.step, stamp.sec * 1_000_000_000 + stamp.nanosec, msg.alpha_rad, msg.alpha_rate_rad_s,
+        msg.length_m, msg.length_rate_mps, msg.reel_length_m, msg.reel_rate_mps, msg.tension_n,
+        msg.true_anomaly_rad, msg.true_anomaly_rate_rad_s, msg.orbit_radius_m,
+        msg.amplitude_estimate_rad, msg.capsule_attached))
+
+
+_new_tuple = tuple.__new__  # what PlantState(...) calls, without its Python-level __new__

@@ -1,0 +1,17 @@
+"""What each node does, without ROS: one pure class a node (nodes/) feeds and obeys.
+
+Each class takes the time (the plant's, in ns or s, and the wall clock's, in s, as arguments:
+never read here) and a received message as plain data, and returns what to do as a list of
+actions (onboard.actions): publish, send again, log, report on /diagnostics, notify. The node
+converts messages to plain data and back and owns parameters, QoS, publishers, subscribers and
+timers; so every decision here is tested without rclpy (test/test_onboard_*.py).
+
+  plant.py          PlantCore: the reel commands after the gate, the lockstep start and
+                    steps, the reel feedback's life cycle, slack and saturation bookkeeping
+  controller.py     ControllerCore: the stale-state hold and the command for a state
+                    (the perigee rule over the phases: command_for_state)
+  release_logic.py  ReleaseCore: the release logic's input policy (disarm on a lost
+                    estimate, stale states) and the Separation's contents
+  estimator.py      EstimatorCore: the readings of one state into the published estimate
+  reel_driver.py    ReelDriverCore: the driver's clock and its side of the lockstep protocol
+"""
