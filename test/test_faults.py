@@ -178,7 +178,7 @@ def test_controller_holds_on_invalid_stale_and_out_of_order_states_and_says_why(
     c = Clock()
     c.clock.sec = 16
     clock.publish(c)
-    assert graph.spin_until(lambda: controller._clock_ns is not None)
+    assert graph.spin_until(lambda: controller.core.clock_ns is not None)
     publish_and_expect(state_msg(6), ReelCommand.MODE_HOLD)
     assert "control periods old" in controller.hold_reason
     # Said on /diagnostics too.
