@@ -32,7 +32,7 @@ class FlakyDriver(ReelDriverNode):
         self._drop_until = None
 
     def _publish(self):
-        if self._t_ns * 1e-9 >= self.drop_from_s and self._drop_until is None:
+        if self.core.t_ns * 1e-9 >= self.drop_from_s and self._drop_until is None:
             self._drop_until = time.monotonic() + self.drop_wall_s
         if self._drop_until is not None and time.monotonic() < self._drop_until:
             self.dropped += 1
@@ -195,7 +195,7 @@ def test_a_command_before_the_driver_syncs_to_the_plant_trips_no_watchdog(graph,
                                        tension_n=0.1, capsule_attached=True))
 
     plant_at(100)
-    assert graph.spin_until(lambda: driver._clock_anchor is not None or driver._synced)
+    assert graph.spin_until(lambda: driver.core.clock_anchor is not None or driver.core.synced)
     graph.spin_until(lambda: False, 0.5)
     assert driver.watchdog.trips == 0 and not driver.motor.brake_engaged
     if time_mode == "lockstep":  # the answer to t = 0, taken before the sync, is not applied
@@ -227,7 +227,7 @@ def test_a_lockstep_driver_joins_the_loop_only_once_it_hears_a_commander(graph):
                         tension_n=0.1, capsule_attached=True)
     for _ in range(3):  # the state and the plant's two resends, no commander to answer
         states.publish(state)
-    assert graph.spin_until(lambda: driver._receipts == 3)
+    assert graph.spin_until(lambda: driver.core.receipts == 3)
     graph.spin_until(lambda: False, 0.3)  # 30 publish periods of the waiting driver
     assert driver.counts["samples"] == 0 and driver.counts["unanswered_steps"] == 0
     assert driver.motor.t_s == 0.0
