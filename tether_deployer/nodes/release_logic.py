@@ -1,6 +1,7 @@
 """Release-logic node: requests the capsule separation once, at the vertical.
 
-Subscribes tether/state and runs mission.release.ReleaseLogic on it: the evidence gate (a state
+Subscribes tether/state and runs onboard.release_logic.ReleaseCore (over
+mission.release.ReleaseLogic) on it: the evidence gate (a state
 counts only if valid, in the plant's frame, self-consistent, and a continuation of the last one
 that the dynamics allow), the trigger (armed at target_amplitude_deg on arm_confirm_samples
 consecutive states, or after release_after_librations librations; fires at the next crossing of
@@ -23,21 +24,18 @@ activates it at start); every transition request is answered.
 
 from __future__ import annotations
 
-import math
-
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from tether_deployer_msgs.msg import Separation, TetherState
 
-from ..core.observer import evidence_tolerances
-from ..core.perigee import release_outcome
 from ..mission.evidence import EVIDENCE_KEYS
-from ..mission.outcome import PerigeeRule
-from ..mission.release import FIRE, RELEASED, ReleaseLogic
+from ..onboard.actions import REPORT
+from ..onboard.release_logic import ReleaseCore, SeparationOut
 from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .lifecycle import GuardedLifecycleNode
+from .onboard_io import log, state_in
 from .params import (
     AUTOSTART_SPEC,
     DIAGNOSTICS_PERIOD_SPEC,
@@ -64,8 +62,6 @@ from .validation import state_evidence
 
 RELEASE_KEYS = ("target_amplitude_deg", "release_after_librations") + EVIDENCE_KEYS
 RELEASE_KEYS += STATE_INPUT_KEYS  # the input topic, its jitter allowance, the release rule
-
-PLANT_STATES_KEPT = 50  # steps of the plant's states kept for the Separation
 
 def release_specs() -> dict:
     specs = mission_specs(RELEASE_KEYS)
@@ -95,27 +91,22 @@ def release_specs() -> dict:
     return specs
 
 
-def separation_from_state(state: TetherState, orbit) -> Separation:
-    """The Separation for a release from this state (orbit: core KeplerOrbit of the mother)."""
-    _r, r_dot, _theta_dot, _ = orbit.kinematics(state.true_anomaly_rad)
-    out = release_outcome(state.orbit_radius_m, r_dot, state.true_anomaly_rate_rad_s,
-                          state.alpha_rad, state.alpha_rate_rad_s, state.length_m,
-                          state.length_rate_mps, orbit.mu_m3_s2)
+def separation_message(out: SeparationOut) -> Separation:
+    """The Separation message of its plain contents (onboard.release_logic.separation_for)."""
     msg = Separation()
-    msg.header.stamp = state.header.stamp
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(out.stamp_ns, 1_000_000_000)
     msg.header.frame_id = ORBITAL_FRAME
-    msg.true_anomaly_rad = state.true_anomaly_rad
-    msg.alpha_rad = state.alpha_rad
-    msg.alpha_rate_rad_s = state.alpha_rate_rad_s
-    msg.length_m = state.length_m
-    msg.amplitude_rad = state.amplitude_estimate_rad
+    msg.true_anomaly_rad = out.true_anomaly_rad
+    msg.alpha_rad = out.alpha_rad
+    msg.alpha_rate_rad_s = out.alpha_rate_rad_s
+    msg.length_m = out.length_m
+    msg.amplitude_rad = out.amplitude_rad
     msg.delta_h_m = out.delta_h_m
     msg.perigee_radius_m = out.perigee_radius_m
     msg.perigee_altitude_m = out.perigee_altitude_m
-    p, v = out.position_m, out.velocity_mps
-    msg.capsule_position_m.x, msg.capsule_position_m.y, msg.capsule_position_m.z = map(float, p)
-    msg.capsule_velocity_mps.x, msg.capsule_velocity_mps.y, msg.capsule_velocity_mps.z = map(
-        float, v)
+    p, v = msg.capsule_position_m, msg.capsule_velocity_mps
+    p.x, p.y, p.z = out.capsule_position_m
+    v.x, v.y, v.z = out.capsule_velocity_mps
     return msg
 
 
@@ -127,43 +118,32 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         self.params = ParameterSet(self, release_specs())
         self.params.on_change(self._on_params)
         cfg = self.params.mission_config()
-        self.orbit = cfg.orbit
-        p = self.params
-        jitter = evidence_tolerances(cfg)  # none on the plant's own states
-        # Lockstep: the plant may act on the request as long as it keeps the named state.
-        confirm_window = p["release_confirm_steps"]
-        if p["time_mode"] == LOCKSTEP:
-            confirm_window = max(confirm_window, LOCKSTEP_REACH_STEPS)
-        self.rule = PerigeeRule.from_config(cfg)
-        self.estimated = cfg.state_source != "truth"
-        # With the estimate as input the Separation still names a state the plant published
-        # (its interlock compares the fields): the plant's states of the last steps, by step.
-        self._plant_states: dict[int, TetherState] = {}
-        self.logic = ReleaseLogic.from_config(
-            cfg, arm_confirm_samples=p["arm_confirm_samples"],
-            max_gap_steps=p["release_max_gap_steps"],
-            alpha_tolerance_rad=max(p["evidence_alpha_tolerance_rad"], jitter[0]),
-            rate_tolerance_rad_s=max(p["evidence_rate_tolerance_rad_s"], jitter[1]),
-            permitted=p["auto_arm"], confirm_window_steps=confirm_window)
-        self.trigger = self.logic.trigger
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP
+        # Lockstep: the plant may act on the request as long as it keeps the named state.
+        self.core = ReleaseCore(cfg, self.params,
+                                confirm_window_steps=LOCKSTEP_REACH_STEPS if self.lockstep else 0)
+        self.orbit = cfg.orbit
+        self.logic = self.core.logic
+        self.trigger = self.logic.trigger
         self.published = {"separation": 0}
         self.separation: Separation | None = None
         self.foreign_separations = 0  # separations on the topic this node did not send
         self.active = False
-        self._clock_ns: int | None = None
         self._throttle = Throttle(self.get_logger())
         self._pub = self.create_publisher(Separation, SEPARATION_TOPIC, SEPARATION_QOS)
         self.create_subscription(TetherState, input_topic(cfg.state_source), self._on_state,
                                  STATE_QOS[self.time_mode])
-        if self.estimated:
-            self.create_subscription(TetherState, STATE_TOPIC, self._on_plant_state,
+        if self.core.estimated:
+            self.create_subscription(TetherState, STATE_TOPIC,
+                                     lambda msg: self.core.on_plant_state(state_in(msg)),
                                      STATE_QOS[self.time_mode])
         self.create_subscription(Separation, SEPARATION_TOPIC, self._on_separation,
                                  SEPARATION_QOS)
         if not self.lockstep:
-            self.create_subscription(Clock, CLOCK_TOPIC, self._on_clock, CLOCK_QOS)
+            self.create_subscription(Clock, CLOCK_TOPIC,
+                                     lambda msg: self.core.on_clock(stamp_to_ns(msg.clock)),
+                                     CLOCK_QOS)
         self.create_service(Trigger, "~/arm", self._srv_arm)
         self.create_service(Trigger, "~/disarm", self._srv_disarm)
         self.create_service(Trigger, "~/abort", self._srv_abort)
@@ -209,37 +189,19 @@ class ReleaseLogicNode(GuardedLifecycleNode):
 
     # -- operator services ---------------------------------------------------------------------
     def _srv_arm(self, _request, response):
-        aborted = self.logic.aborted
-        if aborted or self.fired:
-            response.success = False
-            response.message = "aborted: release latched off" if aborted else "already fired"
-        else:
-            self.logic.permitted = True
-            response.success = True
-            response.message = ("release permitted (fires at the vertical once the amplitude "
-                                "target is reached)")
-        self._service_log("arm", response)
-        return response
+        return self._answer("arm", response, self.core.arm())
 
     def _srv_disarm(self, _request, response):
-        self.logic.permitted = False
-        response.success = not self.fired
-        response.message = "already fired" if self.fired else "release not permitted"
-        self._service_log("disarm", response)
-        return response
+        return self._answer("disarm", response, self.core.disarm())
 
     def _srv_abort(self, _request, response):
-        self.logic.aborted = True
-        self.logic.permitted = False
-        response.success = not self.fired
-        response.message = ("already fired" if self.fired
-                            else "aborted: no release for the rest of the mission")
-        self._service_log("abort", response)
-        return response
+        return self._answer("abort", response, self.core.abort())
 
-    def _service_log(self, name: str, response) -> None:
+    def _answer(self, name: str, response, result: tuple[bool, str]):
+        response.success, response.message = result
         self.get_logger().warning(f"operator {name}: {response.message}")
         self.diagnostics_pub.publish()
+        return response
 
     # -- diagnostics -----------------------------------------------------------------------------
     def diagnostics(self) -> list:
@@ -272,14 +234,9 @@ class ReleaseLogicNode(GuardedLifecycleNode):
 
     # -- input ---------------------------------------------------------------------------------
     def _on_params(self, changed: set[str]) -> None:
-        cfg = self.params.mission_config()
-        self.trigger.target_amplitude_rad = cfg.target_amplitude_rad
-        self.trigger.arm_after_librations = cfg.release_after_librations
+        self.core.set_config(self.params.mission_config())
         if "diagnostics_period_s" in changed:
             self.diagnostics_pub.set_period(self.params["diagnostics_period_s"])
-
-    def _on_clock(self, msg: Clock) -> None:
-        self._clock_ns = stamp_to_ns(msg.clock)
 
     def _on_separation(self, msg: Separation) -> None:
         # Not evidence of a release (the plant's states are): counted and reported only.
@@ -288,53 +245,19 @@ class ReleaseLogicNode(GuardedLifecycleNode):
             self._throttle.warning("foreign", "a separation this node did not send is on the "
                                               "topic: ignored (the plant's states decide)")
 
-    def _on_plant_state(self, msg: TetherState) -> None:
-        states = self._plant_states
-        states[msg.step] = msg
-        for step in [k for k in states if k < msg.step - PLANT_STATES_KEPT]:
-            del states[step]
-
     def _on_state(self, msg: TetherState) -> None:
-        logic = self.logic
-        if not self.active or logic.released:
+        if not self.active:
             return
         sample, invalid = state_evidence(msg, self.orbit)
-        if invalid is not None and self.estimated and self.trigger.armed:
-            self.trigger.armed = False  # no estimate (diverged): disarm until it rearms
-            self.trigger.above_target = 0
-            self._throttle.warning("disarmed", f"step {msg.step}: no estimate: disarmed")
-        reached = None
-        if self.rule is not None and invalid is None:
-            reached = self.rule.update(sample.time_s, msg.true_anomaly_rad, msg.alpha_rad,
-                                       msg.alpha_rate_rad_s, msg.reel_length_m)
-        stale = ""
-        if self._clock_ns is not None:
-            periods = (self._clock_ns * 1e-9 - sample.time_s) * self.params["control_rate_hz"]
-            if periods > self.params["state_timeout_periods"]:
-                stale = f"stale state, {periods:.1f} control periods old"
-        step, amplitude = sample.step, sample.amplitude_rad
-        was_armed, reason = self.trigger.armed, logic.last_reason
-        event = logic.on_sample(sample, invalid, stale, reached)
-        if logic.last_reason != reason:
-            self._throttle.warning("refused", f"tether/state: {logic.last_reason}")
-        if self.trigger.armed and not was_armed:
-            self.get_logger().info(
-                f"release armed at step {step} (amplitude {math.degrees(amplitude):.2f} deg, "
-                f"{self.trigger.turning_points} turning points)")
-        if event == FIRE:
-            source = self._plant_states.get(msg.step, msg) if self.estimated else msg
-            self.separation = separation_from_state(source, self.orbit)
-            self._pub.publish(self.separation)
-            self.published["separation"] += 1
-            self.get_logger().info(
-                f"separation at step {step}: alpha {msg.alpha_rad:.2e} rad, alpha_rate "
-                f"{msg.alpha_rate_rad_s:.3e} rad/s, perigee altitude "
-                f"{self.separation.perigee_altitude_m / 1e3:.1f} km")
-            self.diagnostics_pub.publish()
-        elif event == RELEASED:
-            self.get_logger().info(f"the plant's states confirm the capsule is released (step "
-                                   f"{step}): this node will not fire")
-            self.diagnostics_pub.publish()
+        for a in self.core.on_state(state_in(msg), sample, invalid):
+            if type(a) is SeparationOut:
+                self.separation = separation_message(a)
+                self._pub.publish(self.separation)
+                self.published["separation"] += 1
+            elif a == REPORT:
+                self.diagnostics_pub.publish()
+            else:
+                log(self, self._throttle, a)
 
 
 def main(args=None) -> int:

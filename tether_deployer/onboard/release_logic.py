@@ -1,0 +1,165 @@
+"""The release-logic node's behaviour without ROS: ReleaseCore (nodes.release_logic is its ROS
+side).
+
+Each state, with its verdict (nodes.validation.state_evidence), goes to
+mission.release.ReleaseLogic: the evidence gate, the trigger, the operator's permission and the
+plant's confirmation. What this class adds is the node's input policy around it:
+- with the estimator's states as input (state_source not truth), a state that is no estimate
+  (NaN: the filter diverged) disarms the trigger until it rearms;
+- release_rule 'perigee': the rule (mission.outcome.PerigeeRule) is updated on every valid state
+  and arms the trigger;
+- realtime: a state more than state_timeout_periods control periods behind /clock is stale (it
+  counts for arming, never for a crossing);
+and the Separation's contents (separation_for): computed from the state it was decided on with
+core.perigee.release_outcome, from the plant's own state of that step when the input is the
+estimate (the plant's interlock compares the fields with the state it published).
+The operator's services: arm, disarm, abort (abort latches no-release).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from ..core.observer import evidence_tolerances
+from ..core.perigee import release_outcome
+from ..mission.outcome import PerigeeRule
+from ..mission.release import FIRE, RELEASED, ReleaseLogic
+from .actions import INFO, REPORT, WARNING, Log
+from .state import PlantState
+
+PLANT_STATES_KEPT = 50  # steps of the plant's states kept for the Separation
+
+
+class SeparationOut(NamedTuple):
+    """A Separation as plain data (stamp: the state's it was decided on)."""
+
+    stamp_ns: int
+    true_anomaly_rad: float
+    alpha_rad: float
+    alpha_rate_rad_s: float
+    length_m: float
+    amplitude_rad: float
+    delta_h_m: float
+    perigee_radius_m: float
+    perigee_altitude_m: float
+    capsule_position_m: tuple[float, float, float]
+    capsule_velocity_mps: tuple[float, float, float]
+
+
+def separation_for(state: PlantState, orbit) -> SeparationOut:
+    """The Separation for a release from this state (orbit: core KeplerOrbit of the mother)."""
+    _r, r_dot, _theta_dot, _ = orbit.kinematics(state.true_anomaly_rad)
+    out = release_outcome(state.orbit_radius_m, r_dot, state.true_anomaly_rate_rad_s,
+                          state.alpha_rad, state.alpha_rate_rad_s, state.length_m,
+                          state.length_rate_mps, orbit.mu_m3_s2)
+    return SeparationOut(state.stamp_ns, state.true_anomaly_rad, state.alpha_rad,
+                         state.alpha_rate_rad_s, state.length_m, state.amplitude_estimate_rad,
+                         out.delta_h_m, out.perigee_radius_m, out.perigee_altitude_m,
+                         tuple(map(float, out.position_m)), tuple(map(float, out.velocity_mps)))
+
+
+class ReleaseCore:
+    """See the module docstring. params: the node's parameter values by name
+    (arm_confirm_samples, release_max_gap_steps, evidence_*_tolerance_*, auto_arm,
+    release_confirm_steps, control_rate_hz, state_timeout_periods); confirm_window_steps: at
+    least this many steps for the plant to confirm a request (lockstep: its reach)."""
+
+    def __init__(self, cfg, params, *, confirm_window_steps: int = 0):
+        self.params = params
+        self.orbit = cfg.orbit
+        jitter = evidence_tolerances(cfg)  # none on the plant's own states
+        self.rule = PerigeeRule.from_config(cfg)
+        self.estimated = cfg.state_source != "truth"
+        # With the estimate as input the Separation still names a state the plant published
+        # (its interlock compares the fields): the plant's states of the last steps, by step.
+        self.plant_states: dict[int, PlantState] = {}
+        self.logic = ReleaseLogic.from_config(
+            cfg, arm_confirm_samples=params["arm_confirm_samples"],
+            max_gap_steps=params["release_max_gap_steps"],
+            alpha_tolerance_rad=max(params["evidence_alpha_tolerance_rad"], jitter[0]),
+            rate_tolerance_rad_s=max(params["evidence_rate_tolerance_rad_s"], jitter[1]),
+            permitted=params["auto_arm"],
+            confirm_window_steps=max(params["release_confirm_steps"], confirm_window_steps))
+        self.trigger = self.logic.trigger
+        self.separation: SeparationOut | None = None
+        self.clock_ns: int | None = None  # realtime: the newest /clock
+
+    @property
+    def fired(self) -> bool:
+        """A separation is requested or the plant confirmed the release."""
+        return self.logic.fired
+
+    def set_config(self, cfg) -> None:
+        """The parameters changeable at run time."""
+        self.trigger.target_amplitude_rad = cfg.target_amplitude_rad
+        self.trigger.arm_after_librations = cfg.release_after_librations
+
+    # -- the operator ----------------------------------------------------------------------------
+    def arm(self) -> tuple[bool, str]:
+        logic = self.logic
+        if logic.aborted or self.fired:
+            return False, "aborted: release latched off" if logic.aborted else "already fired"
+        logic.permitted = True
+        return True, "release permitted (fires at the vertical once the amplitude target is " \
+                     "reached)"
+
+    def disarm(self) -> tuple[bool, str]:
+        self.logic.permitted = False
+        return not self.fired, "already fired" if self.fired else "release not permitted"
+
+    def abort(self) -> tuple[bool, str]:
+        self.logic.aborted = True
+        self.logic.permitted = False
+        return not self.fired, ("already fired" if self.fired
+                                else "aborted: no release for the rest of the mission")
+
+    # -- input ---------------------------------------------------------------------------------
+    def on_clock(self, clock_ns: int) -> None:
+        self.clock_ns = clock_ns
+
+    def on_plant_state(self, state: PlantState) -> None:
+        """The plant's own state (kept for the Separation while the input is the estimate)."""
+        states = self.plant_states
+        states[state.step] = state
+        for step in [k for k in states if k < state.step - PLANT_STATES_KEPT]:
+            del states[step]
+
+    def on_state(self, state: PlantState, sample, invalid: str | None) -> list:
+        """A state and its verdict: the actions (logs, the SeparationOut to publish, REPORT)."""
+        logic, trigger, out = self.logic, self.trigger, []
+        if logic.released:
+            return out
+        if invalid is not None and self.estimated and trigger.armed:
+            trigger.armed = False  # no estimate (diverged): disarm until it rearms
+            trigger.above_target = 0
+            out.append(Log(WARNING, f"step {state.step}: no estimate: disarmed", "disarmed"))
+        reached = None
+        if self.rule is not None and invalid is None:
+            reached = self.rule.update(sample.time_s, state.true_anomaly_rad, state.alpha_rad,
+                                       state.alpha_rate_rad_s, state.reel_length_m)
+        stale = ""
+        if self.clock_ns is not None:
+            periods = (self.clock_ns * 1e-9 - sample.time_s) * self.params["control_rate_hz"]
+            if periods > self.params["state_timeout_periods"]:
+                stale = f"stale state, {periods:.1f} control periods old"
+        step, amplitude = sample.step, sample.amplitude_rad
+        was_armed, reason = trigger.armed, logic.last_reason
+        event = logic.on_sample(sample, invalid, stale, reached)
+        if logic.last_reason != reason:
+            out.append(Log(WARNING, f"tether/state: {logic.last_reason}", "refused"))
+        if trigger.armed and not was_armed:
+            out.append(Log(INFO, f"release armed at step {step} (amplitude "
+                                 f"{math.degrees(amplitude):.2f} deg, {trigger.turning_points} "
+                                 "turning points)"))
+        if event == FIRE:
+            source = self.plant_states.get(state.step, state) if self.estimated else state
+            self.separation = separation_for(source, self.orbit)
+            out += [self.separation, Log(INFO, (
+                f"separation at step {step}: alpha {state.alpha_rad:.2e} rad, alpha_rate "
+                f"{state.alpha_rate_rad_s:.3e} rad/s, perigee altitude "
+                f"{self.separation.perigee_altitude_m / 1e3:.1f} km")), REPORT]
+        elif event == RELEASED:
+            out += [Log(INFO, f"the plant's states confirm the capsule is released (step "
+                              f"{step}): this node will not fire"), REPORT]
+        return out
