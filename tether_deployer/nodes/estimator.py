@@ -16,7 +16,8 @@ alpha, alpha_rate, length and amplitude are not read. For each state it publishe
   /diagnostics                      accepted readings, refused by kind, NIS mean, diverged
                                     (divergences, re-initialisations, broken runs)
 
-The filter is core.observer.Observer's (one copy for the sampled loop and this node), and so is
+What it publishes for a state is onboard.estimator.EstimatorCore's. The filter is
+core.observer.Observer's (one copy for the sampled loop and this node), and so is
 its recovery rule (core.estimation: a diverged filter re-initialises from a run of agreeing
 readings; NaN is published until that new start has converged). Lifecycle like the
 controller: active after configure + activate (autostart); configure starts a fresh filter.
@@ -25,17 +26,18 @@ controller: active after configure + activate (autostart); configure starts a fr
 from __future__ import annotations
 
 import array
-import math
 
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from tether_deployer_msgs.msg import TetherState
 
-from ..core.observer import Observer
 from ..mission.evidence import EVIDENCE_KEYS
+from ..onboard.actions import REPORT
+from ..onboard.estimator import Estimate, EstimatorCore
 from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .lifecycle import GuardedLifecycleNode
+from .onboard_io import log, state_in
 from .params import (
     AUTOSTART_SPEC,
     DIAGNOSTICS_PERIOD_SPEC,
@@ -43,7 +45,7 @@ from .params import (
     ParameterSet,
     mission_specs,
 )
-from .runtime import autostart, run_node, stamp_to_ns
+from .runtime import autostart, run_node
 from .sensors import SENSOR_KEYS, TOPICS, TYPES, measurement_from
 from .topics import COVARIANCE_TOPIC, ESTIMATE_TOPIC, LOCKSTEP, STATE_QOS, STATE_TOPIC
 
@@ -69,16 +71,12 @@ class EstimatorNode(GuardedLifecycleNode):
     def __init__(self, *, node_name: str = NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
         self.params = ParameterSet(self, estimator_specs())
-        self.cfg = self.params.mission_config()
-        if self.cfg.state_source == "truth":
-            self.cfg = self.cfg.replace(state_source="estimate")  # run alone: estimate
-        self.observer = Observer(self.cfg)
+        self.core = EstimatorCore(self.params.mission_config())
+        self.cfg = self.core.cfg
         self.active = False
         self.published = {"state_estimate": 0, "covariance": 0}
-        self.readings = 0
         self.not_ours = 0
         self._pending: list = []
-        self._last_step: int | None = None
         self._throttle = Throttle(self.get_logger())
         qos = STATE_QOS[self.params["time_mode"]]
         self._pub = self.create_publisher(TetherState, ESTIMATE_TOPIC, qos)
@@ -98,9 +96,8 @@ class EstimatorNode(GuardedLifecycleNode):
     # -- lifecycle -----------------------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """A fresh filter (the operator's way to start over; a divergence recovers by itself)."""
-        self.observer = Observer(self.cfg)
+        self.core.reset()
         self._pending = []
-        self._last_step = None
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -133,7 +130,7 @@ class EstimatorNode(GuardedLifecycleNode):
             level, text = WARN, "converging: no estimate published yet"
         else:
             level, text = OK, "tracking"
-        values = {"accepted": ekf.accepted, "readings": self.readings,
+        values = {"accepted": ekf.accepted, "readings": self.core.readings,
                   "not_sensor_messages": self.not_ours,
                   "nis_mean_last_1000": sum(nis) / len(nis) if nis else "",
                   "diverged": self.observer.diverged, "divergences": ekf.divergences,
@@ -143,59 +140,49 @@ class EstimatorNode(GuardedLifecycleNode):
         return [diagnostic_status(f"{self.get_name()}: estimate", level, text, values)]
 
     # -- input ---------------------------------------------------------------------------------
+    @property
+    def observer(self):
+        return self.core.observer
+
     def _on_state(self, msg: TetherState) -> None:
         if not self.active:
             return
-        if msg.step == self._last_step:  # a resend: the same answer again
-            self._pub.publish(self._out)
+        if self.core.is_resend(msg.step):
+            self._pub.publish(self._out)  # the same answer again
             return
-        now = stamp_to_ns(msg.header.stamp) * 1e-9
+        state = state_in(msg)
+        now = state.stamp_ns * 1e-9
         readings = []
         for topic, m in self._pending:
-            reading = measurement_from(topic, m, now, self.observer.ekf_specs)
+            reading = measurement_from(topic, m, now, self.core.ekf_specs)
             if reading is None:
                 self.not_ours += 1
             else:
                 readings.append(reading)
         self._pending = []
-        self.readings += len(readings)
-        diverged_before = self.observer.diverged
-        seen = self.observer.observe_readings(now, msg.true_anomaly_rad, msg.orbit_radius_m,
-                                              readings) if msg.capsule_attached else None
-        if self.observer.diverged and not diverged_before:
-            self.get_logger().error(f"estimator diverged at step {msg.step}: "
-                                    f"{self.observer.ekf.diverged_reason}; publishing NaN "
-                                    "until it has re-initialised and converged")
-            self.diagnostics_pub.publish()
-        elif diverged_before and not self.observer.diverged:
-            self.get_logger().warning(f"estimator re-initialised at step {msg.step}: "
-                                      f"{self.observer.ekf.last_reason}; NaN until converged")
-            self.diagnostics_pub.publish()
+        for a in self.core.on_state(state, readings):
+            if type(a) is Estimate:
+                self._publish(msg, a)
+            elif a == REPORT:
+                self.diagnostics_pub.publish()
+            else:
+                log(self, self._throttle, a)
+
+    def _publish(self, msg: TetherState, e: Estimate) -> None:
         out = self._out
         for name in ("header", "step", "length_rate_mps", "reel_length_m", "reel_rate_mps",
                      "tension_n", "true_anomaly_rad", "true_anomaly_rate_rad_s",
                      "orbit_radius_m", "capsule_attached"):
             setattr(out, name, getattr(msg, name))
         out.length_m = msg.reel_length_m  # the filter's reduced model: l = l0
-        if seen is None or self.observer.diverged:
-            if msg.capsule_attached:
-                out.alpha_rad = out.alpha_rate_rad_s = out.amplitude_estimate_rad = math.nan
-            else:  # released: the plant's frozen state passes (its confirmation)
-                out.alpha_rad, out.alpha_rate_rad_s = msg.alpha_rad, msg.alpha_rate_rad_s
-                out.amplitude_estimate_rad = msg.amplitude_estimate_rad
-        else:
-            out.alpha_rad, out.alpha_rate_rad_s, out.amplitude_estimate_rad = seen
-        self._last_step = msg.step
+        out.alpha_rad, out.alpha_rate_rad_s = e.alpha_rad, e.alpha_rate_rad_s
+        out.amplitude_estimate_rad = e.amplitude_estimate_rad
         self._pub.publish(out)
         self.published["state_estimate"] += 1
-        e = self.observer.last
-        if e is not None:
-            cov = array.array("d", e.covariance.ravel().tolist())  # taken as it is (no checks)
-            cov.append(e.amplitude_sigma_rad)
-            self._cov.data = cov
+        if e.covariance is not None:
+            self._cov.data = array.array("d", e.covariance)  # taken as it is (no checks)
             self._cov_pub.publish(self._cov)
             self.published["covariance"] += 1
-
 
 def main(args=None) -> int:
     return run_node(EstimatorNode, args)
