@@ -1,0 +1,163 @@
+"""onboard.controller without ROS: the stale-state hold, the lockstep answers, the command for a
+state (the perigee rule over the phases)."""
+
+import math
+
+from tether_deployer.core.averaging import amplitude_estimate_rad
+from tether_deployer.core.config import MissionConfig
+from tether_deployer.core.reel import MODE_HOLD, MODE_RATE
+from tether_deployer.mission.evidence import Sample
+from tether_deployer.mission.phases import MissionSequencer
+from tether_deployer.onboard.actions import Log, logs
+from tether_deployer.onboard.controller import CommandOut, ControllerCore, command_for_state
+from tether_deployer.onboard.state import PlantState
+
+CFG = MissionConfig()
+DT = 0.1
+RATE = 0.001
+PARAMS = {"enabled": True, "state_timeout_s": 1.0, "state_timeout_periods": 3.0,
+          "control_rate_hz": 10.0, "answer_on_state": True}
+
+
+def state(step, alpha_rate=RATE, attached=True):
+    """State `step` of a possible motion (alpha moving at its rate), and its verdict."""
+    t = step * DT
+    alpha, radius = 0.1 + RATE * t, CFG.orbit.radius_m(0.00117 * t)
+    amplitude = amplitude_estimate_rad(alpha, alpha_rate, radius, CFG.orbit.mu_m3_s2)
+    s = PlantState(step, round(t * 1e9), alpha, alpha_rate, 25000.0, 0.0, 25000.0, 0.0, 1.0,
+                   0.00117 * t, 0.00117, radius, amplitude, attached)
+    return s, Sample(step, t, alpha, alpha_rate, amplitude, attached)
+
+
+def commands(actions):
+    return [a for a in actions if type(a) is CommandOut]
+
+
+def controller(lockstep=True, cfg=CFG, **params):
+    return ControllerCore(cfg, {**PARAMS, **params}, lockstep=lockstep)
+
+
+def test_lockstep_answers_each_state_with_the_swing_law_stamped_as_the_state():
+    c = controller()
+    s, sample = state(0)
+    [out] = commands(c.on_state(s, sample, None, 0.0))
+    assert out == CommandOut(s.stamp_ns, 0, MODE_RATE, -CFG.lambda_m * RATE)
+    s, sample = state(1)
+    assert commands(c.on_state(s, sample, None, 0.1))[0].state_step == 1
+
+
+def test_lockstep_holds_for_a_refused_state_only_and_says_why():
+    c = controller()
+    c.on_state(*state(0), None, 0.0)
+    s, sample = state(1)
+    out = c.on_state(s, sample, "alpha_rad not finite (nan)", 0.1)
+    assert commands(out) == [CommandOut(s.stamp_ns, 1, MODE_HOLD)]
+    assert c.hold_reason == "invalid state: alpha_rad not finite (nan)"
+    assert c.rejected["invalid"] == 1 and c.stale_holds == 1
+    assert [a.key for a in logs(out)] == ["invalid", None]  # the refusal, then the hold
+    out = c.on_state(*state(2), None, 0.2)
+    assert commands(out)[0].mode == MODE_RATE and c.hold_reason == ""
+
+
+def test_a_jump_the_dynamics_cannot_make_is_refused_out_of_order():
+    c = controller()
+    c.on_state(*state(0), None, 0.0)
+    s, sample = state(1)
+    far = s._replace(alpha_rad=1.0)
+    out = c.on_state(far, sample._replace(alpha_rad=1.0), None, 0.1)
+    assert c.rejected["out_of_order"] == 1 and commands(out)[0].mode == MODE_HOLD
+
+
+def test_realtime_holds_once_the_newest_state_is_stale_on_the_wall_clock():
+    c = controller(lockstep=False)
+    assert c.tick(0.0, 0.1) == []  # nothing measured yet: no command
+    out = c.on_state(*state(0), None, 0.0)
+    assert commands(out)[0].mode == MODE_RATE  # answered on arrival
+    assert c.tick(0.05, 0.1) == []  # answered within this period: the timer only fills gaps
+    assert commands(c.tick(0.5, 0.1))[0].mode == MODE_RATE  # a gap: the newest state again
+    out = c.tick(1.2, 0.1)  # > state_timeout_s without a valid state
+    assert commands(out) == [CommandOut(0, 0, MODE_HOLD)]
+    assert c.hold_reason.startswith("stale state: no valid state for 1.20 s")
+    assert len(logs(out)) == 1
+    assert logs(c.tick(1.3, 0.1)) == []  # the same reason: logged once
+    assert c.stale_holds == 2
+    out = c.on_state(*state(1), None, 1.4)
+    assert commands(out)[0].mode == MODE_RATE and c.hold_reason == ""
+    assert logs(out) == [Log("info", "valid states again at step 1: commanding")]
+
+
+def test_realtime_holds_on_a_state_too_old_behind_the_clock():
+    c = controller(lockstep=False)
+    c.on_clock(round(0.35 * 1e9))  # 3.5 control periods after state 0
+    out = c.on_state(*state(0), None, 0.0)
+    assert commands(out)[0].mode == MODE_HOLD
+    assert c.hold_reason == "stale state: state 3.5 control periods old (simulated time)"
+    c.on_clock(round(0.25 * 1e9))
+    assert commands(c.tick(0.5, 0.1))[0].mode == MODE_RATE
+
+
+def test_realtime_an_invalid_state_holds_until_a_valid_one_comes():
+    c = controller(lockstep=False)
+    c.on_state(*state(0), None, 0.0)
+    s, sample = state(1)
+    assert commands(c.on_state(s, sample, "tension_n not finite (nan)", 0.1)) == []
+    out = c.tick(0.2, 0.1)
+    assert commands(out)[0].mode == MODE_HOLD and c.hold_reason.startswith("invalid state")
+    assert commands(c.on_state(*state(2), None, 0.3))[0].mode == MODE_RATE
+
+
+def test_a_released_capsule_is_answered_with_a_hold():
+    c = controller()
+    s, sample = state(0, attached=False)
+    assert commands(c.on_state(s, sample, None, 0.0))[0].mode == MODE_HOLD
+
+
+def test_the_hold_reset_and_deactivation_hold():
+    c = controller(lockstep=False)
+    assert c.hold_now(0.0) == CommandOut(None, 0, MODE_HOLD)  # no state: keep the last stamp
+    c.on_state(*state(3), None, 0.0)
+    assert c.hold_now(0.1).stamp_ns == state(3)[0].stamp_ns
+    c.reset()
+    assert c.latest is None and c.gate.last is None
+
+
+class RecordingRule:
+    def __init__(self, hold):
+        self.calls, self._hold = [], hold
+
+    def update(self, *args):
+        self.calls.append(("update", args))
+        return self._hold
+
+    def hold(self, amplitude_rad):
+        self.calls.append(("hold", amplitude_rad))
+        return self._hold
+
+
+def test_command_for_state_updates_the_rule_on_the_state_and_holds_on_its_verdict():
+    s, _ = state(5)
+    rule = RecordingRule(True)
+    command = command_for_state(MissionSequencer(CFG), rule, s)
+    assert command.mode == MODE_HOLD
+    assert rule.calls == [("update", (s.stamp_ns * 1e-9, s.true_anomaly_rad, s.alpha_rad,
+                                      s.alpha_rate_rad_s, s.reel_length_m)),
+                          ("hold", s.amplitude_estimate_rad)]
+    command = command_for_state(MissionSequencer(CFG), RecordingRule(False), s)
+    assert command.mode == MODE_RATE and math.isclose(command.reel_rate_mps, -CFG.lambda_m * RATE)
+    assert command_for_state(MissionSequencer(CFG), None, s) == command
+
+
+def test_the_perigee_rule_holds_the_controller_when_its_prediction_is_at_the_target():
+    armed = controller(cfg=CFG.replace(release_rule="perigee", target_perigee_altitude_m=1.0e7))
+    assert commands(armed.on_state(*state(0), None, 0.0))[0].mode == MODE_HOLD
+    assert armed.law.holding
+    never = controller(cfg=CFG.replace(release_rule="perigee", target_perigee_altitude_m=-6.4e6))
+    assert commands(never.on_state(*state(0), None, 0.0))[0].mode == MODE_RATE
+
+
+def test_disabled_holds_and_the_parameters_follow_set_config():
+    c = controller(enabled=False)
+    assert commands(c.on_state(*state(0), None, 0.0))[0].mode == MODE_HOLD
+    c.set_config(CFG.replace(lambda_m=100.0), True)
+    out = commands(c.on_state(*state(1), None, 0.1))[0]
+    assert out.mode == MODE_RATE and math.isclose(out.reel_rate_mps, -100.0 * RATE)
