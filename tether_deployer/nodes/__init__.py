@@ -1,8 +1,10 @@
-"""ROS 2 (rclpy) nodes of tether_deployer: thin wrappers around tether_deployer.core.
+"""ROS 2 (rclpy) nodes of tether_deployer: thin; what each node does is its onboard/ class.
 
-    plant          -- the tethered system and its reel (flight.plant.PlantSimulator)
-    controller     -- the swing law with its hold latch (mission.swing.SwingController)
-    release_logic  -- the release trigger and the Separation event (mission.release.ReleaseLogic)
+    plant          -- the tethered system and its reel (onboard.plant.PlantCore)
+    controller     -- the swing law with its hold latch (onboard.controller.ControllerCore)
+    release_logic  -- the release trigger and the Separation event (onboard.release_logic)
+    estimator      -- the libration estimate from the sensors (onboard.estimator)
+    reel_driver    -- an emulated reel motor on /joint_states (onboard.reel_driver)
     runner         -- all three in one process on one executor: run_mission(cfg) -> summary
     recorder       -- every topic into a crash-safe rosbag2 bag (docs/bags.md)
     replay         -- a recorded plant stream published again, its states marked as replayed
@@ -14,6 +16,7 @@ What the nodes share, one concern a module:
     validation     -- the checks of received messages (check_state, STATE_BOUNDS, state_evidence)
     diagnostics    -- /diagnostics (Diagnostics, diagnostic_status) and throttled warnings
     runtime        -- executors, spin_until, run_node (every node's main()), autostart
+    onboard_io     -- messages to the onboard classes' plain data, their actions to ROS
 
 The fault relay and the fault campaign are test tooling, outside the package: faultlab/.
 Topics, QoS and the lockstep protocol: docs/interfaces.md. Importing this package does not

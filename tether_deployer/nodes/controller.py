@@ -1,32 +1,22 @@
 """Controller node: the deployment phases, the hand-over and the swing law with its hold latch
-on ROS 2 topics (onboard.controller.ControllerCore, whose docstring says what it decides).
+on ROS 2 topics (onboard.controller.ControllerCore, whose docstring says what it decides: the
+evidence it takes, the stale-state hold, the command for a state).
 
-With deployment 'static' or 'dynamic' the controller first deploys (the static law in MODE_RATE;
-dynamic: then MODE_BRAKE with brake_force_n from the brake law), hands over to the swing law
-without a jump in the commanded rate, and then acts as below; phase changes go by the measured
-reel length, so a restarted controller picks up the phase the tether is in. The phase is in the
-diagnostics.
+Subscribes tether/state (or the estimate, state_source), publishes reel/command (ReelCommand):
+with deployment 'static' or 'dynamic' first the deployment (MODE_RATE; dynamic: then MODE_BRAKE
+with brake_force_n), a hand-over without a jump in the rate, then reel_rate = -lambda_m *
+alpha_rate clamped to reel_rate_max_mps; MODE_HOLD from the first state whose amplitude
+estimate reaches target_amplitude_deg on (the latch), while `enabled` is false, and once the
+capsule is released. Phase changes go by the measured reel length, so a restarted controller
+picks up the phase the tether is in. lambda_m, target_amplitude_deg, reel_rate_max_mps and
+enabled can be changed at run time; a bad value is refused with its reason.
 
-Subscribes tether/state, publishes reel/command (ReelCommand): reel_rate = -lambda_m * alpha_rate,
-clamped to reel_rate_max_mps; MODE_HOLD from the first state whose amplitude estimate reaches
-target_amplitude_deg on (the latch), while `enabled` is false, and once the capsule is released.
-lambda_m, target_amplitude_deg, reel_rate_max_mps and enabled can be changed at run time; a bad
-value is refused with its reason and the node goes on with the old one.
-
-A lifecycle (managed) node: it commands only while active. With autostart (default true) it
-configures and activates itself at start; with autostart false an operator brings it up
-(configure, activate). Deactivating it publishes one MODE_HOLD (and the plant's watchdog holds
-the reel anyway when the commands stop).
-
+A lifecycle (managed) node: it commands only while active (autostart, default true, activates
+it at start). Deactivating it publishes one MODE_HOLD (the plant's watchdog holds anyway).
 time_mode 'lockstep': every state is answered by one command with state_step = the state's step
-(a repeated state is answered again, with a new sequence number). time_mode 'realtime': each
-new valid state is answered on arrival (`answer_on_state`, default true: the lowest latency for
-hardware in the loop), and a timer at control_rate_hz * speedup (wall clock) fills the periods
-in which no state came (from the newest valid one) and holds the reel when the states go stale;
-with answer_on_state false the timer alone commands, from the newest valid state. Every state
-is checked (validation.state_evidence) and passes the release logic's evidence gate; a refused
-or stale state is answered with a hold (ControllerCore). A restarted plant's stream is accepted
-from its second state (the gate re-anchors on two consecutive states).
+(a repeated state again, with a new sequence number). 'realtime': each new valid state is
+answered on arrival (`answer_on_state`), and a timer at control_rate_hz * speedup (wall clock)
+fills the periods in which none came and holds the reel when the states go stale.
 
 Optional ros2_control output: with ros2_control_controller_name set (e.g.
 "reel_velocity_controller"), the same reel rate [m/s] (0 in hold) also goes out as
@@ -51,9 +41,9 @@ from ..jsonable import to_json
 from ..mission.evidence import EVIDENCE_KEYS
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
 from ..onboard.controller import PHASE_CHANGED, CommandOut, ControllerCore
-from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
+from .diagnostics import Diagnostics, Throttle
 from .lifecycle import GuardedLifecycleNode
-from .onboard_io import log, state_in
+from .onboard_io import log, state_in, statuses
 from .params import (
     AUTOSTART_SPEC,
     DEPLOYMENT_KEYS,
@@ -204,26 +194,9 @@ class ControllerNode(GuardedLifecycleNode):
         self.get_logger().info(f"controller {why}: reel held")
         self.diagnostics_pub.publish()
 
-    # -- diagnostics -----------------------------------------------------------------------------
     def diagnostics(self) -> list:
-        core = self.core
-        if not self.active:
-            level, text = WARN, "inactive: not commanding"
-        elif core.hold_reason:
-            level, text = WARN, f"holding: {core.hold_reason}"
-        elif core.law.holding:
-            level, text = OK, "target amplitude reached: holding the reel"
-        else:
-            level, text = OK, "pumping" if core.law.enabled else "disabled: holding the reel"
-        return [diagnostic_status(f"{self.get_name()}: control", level, text, {
-            "active": self.active, "latched_hold": core.law.holding,
-            "enabled": core.law.enabled, "commands": self.published["command"],
-            "rejected_invalid": core.rejected["invalid"],
-            "rejected_out_of_order": core.rejected["out_of_order"],
-            "rejected_repeated": core.rejected["repeated"],
-            "stale_holds": core.stale_holds, "last_reject_reason": core.last_reject_reason,
-            "phase": core.sequencer.phase,
-            "last_step": core.gate.last.step if core.gate.last is not None else ""})]
+        return statuses(self.core.diagnostics(self.get_name(), self.active,
+                                              self.published["command"]))
 
     # -- parameters ------------------------------------------------------------------------------
     def _period_wall(self) -> float:

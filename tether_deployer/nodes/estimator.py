@@ -144,6 +144,10 @@ class EstimatorNode(GuardedLifecycleNode):
     def observer(self):
         return self.core.observer
 
+    @property
+    def readings(self) -> int:
+        return self.core.readings
+
     def _on_state(self, msg: TetherState) -> None:
         if not self.active:
             return

@@ -21,17 +21,13 @@ from __future__ import annotations
 import json
 import time
 
-from geometry_msgs.msg import PointStamped, Vector3Stamped
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from visualization_msgs.msg import Marker
 
-from tether_deployer_msgs.msg import ReelCommand, Separation, TetherState
+from tether_deployer_msgs.msg import ReelCommand, Separation
 
 from ..core.fidelity import FIDELITY_KEYS
 from ..core.reel import ReelLimits
-from ..flight.plant import PlantSimulator
 from ..jsonable import to_json
 from ..mission.separation import SeparationRequest
 from ..onboard.actions import CLOCK, PUBLISH, REPORT, RESEND, Event
@@ -55,25 +51,16 @@ from .params import (
     ParameterSet,
     mission_specs,
 )
+from .plant_topics import AUX_MATCH_REFRESH_S, PlantTopics, fill_state  # noqa: F401 - re-exported
 from .runtime import run_node, stamp_to_ns
-from .sensors import SENSOR_KEYS, SensorPublisher
-from .shape import set_tether_marker, tether_marker
+from .sensors import SENSOR_KEYS
 from .topics import (
-    CAPSULE_POSITION_TOPIC,
-    CLOCK_QOS,
-    CLOCK_TOPIC,
     COMMAND_QOS,
     COMMAND_TOPIC,
     LOCKSTEP,
     LOCKSTEP_REACH_STEPS,
-    ORBITAL_FRAME,
     SEPARATION_QOS,
     SEPARATION_TOPIC,
-    SHAPE_QOS,
-    STATE_QOS,
-    STATE_TOPIC,
-    TENSION_TOPIC,
-    TETHER_SHAPE_TOPIC,
 )
 from .validation import check_finite
 
@@ -89,7 +76,6 @@ PLANT_KEYS += FIDELITY_KEYS  # gravity and the beads (core.fidelity)
 REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
 REEL_MODEL, REEL_JOINT_STATES = "model", "joint_states"
 REEL_SOURCES = (REEL_MODEL, REEL_JOINT_STATES)
-AUX_MATCH_REFRESH_S = 0.05  # wall period of asking the viewer topics for subscribers
 
 
 def plant_specs() -> dict:
@@ -164,6 +150,7 @@ def _check(values: dict) -> None:
                          f"{values['reel_source']!r}")
     check_joint(values)
 
+
 class PlantNode(Node):
     """See the module docstring. record: flight.plant.PlantSimulator's (True: every sample for
     sim.result(); "summary": bounded memory, for sim.summary())."""
@@ -195,40 +182,16 @@ class PlantNode(Node):
             history_steps=LOCKSTEP_REACH_STEPS if self.lockstep else 256,
             separation_max_age_steps=(LOCKSTEP_REACH_STEPS if self.lockstep
                                       else self.params["separation_max_age_steps"]))
-        self.published = {"state": 0, "capsule_position": 0, "tension": 0, "clock": 0,
-                          "shape": 0}
         self._state_listeners = []
         self._event_listeners = []
         self._commanders_wall = 0.0  # next time the command topic's publishers are counted
         self._throttle = Throttle(self.get_logger())
-
-        state_qos = STATE_QOS[self.time_mode]
-        self._state_pub = self.create_publisher(TetherState, STATE_TOPIC, state_qos)
-        self._aux_every = self.params["aux_every_steps"]
-        self._position_pub = self.create_publisher(PointStamped, CAPSULE_POSITION_TOPIC,
-                                                   state_qos)
-        self._tension_pub = self.create_publisher(Vector3Stamped, TENSION_TOPIC, state_qos)
-        self._shape_pub = self.create_publisher(Marker, TETHER_SHAPE_TOPIC, SHAPE_QOS)
-        sensor_cfg = self.params.mission_config()
-        self.sensors = (SensorPublisher(self, sensor_cfg, state_qos)
-                        if sensor_cfg.state_source != "truth" else None)
-        self._clock_pub = (self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
-                           if self.params["publish_clock"] else None)
+        self.topics = PlantTopics(self, self.params.mission_config(), self.time_mode,
+                                  self.params["aux_every_steps"], self.params["publish_clock"])
+        self.published = self.topics.published
         self.create_subscription(ReelCommand, COMMAND_TOPIC, self._on_command, COMMAND_QOS)
         self.create_subscription(Separation, SEPARATION_TOPIC, self._on_separation,
                                  SEPARATION_QOS)
-
-        self._state_msg = TetherState()
-        self._state_msg.header.frame_id = ORBITAL_FRAME
-        self._position_msg = PointStamped()
-        self._position_msg.header.frame_id = ORBITAL_FRAME
-        self._tension_msg = Vector3Stamped()
-        self._tension_msg.header.frame_id = ORBITAL_FRAME
-        self._shape_msg = tether_marker()
-        self._clock_msg = Clock()
-        self._aux_match_wall = 0.0  # next time the viewer topics' subscribers are counted
-        self._aux_matched = [False, False, False, False]
-
         if self.lockstep:
             self._timer = self.create_timer(LOCKSTEP_POLL_S, self._lockstep_tick)
         else:
@@ -254,15 +217,20 @@ class PlantNode(Node):
             return getattr(self.__dict__["core"], name)
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
+    @property
+    def sensors(self):
+        """The sensor topics' publisher (nodes.sensors), None with state_source truth."""
+        return self.topics.sensors
+
     def _run(self, actions: list) -> None:
         """Do what the behaviour asked, in its order."""
         for a in actions:
             if a == PUBLISH:
                 self._publish()
             elif a == RESEND:
-                self._state_pub.publish(self._state_msg)
+                self.topics.resend()
             elif a == CLOCK:
-                self._publish_clock()
+                self.topics.publish_clock(self.core.sim)
             elif a == REPORT:
                 self.diagnostics_pub.publish()
             elif type(a) is Event:
@@ -322,68 +290,15 @@ class PlantNode(Node):
             self._timer = self.create_timer(self.sim.dt / self.params["speedup"],
                                             self._realtime_tick)
 
-    # -- publishing ------------------------------------------------------------------------------
     def _publish(self) -> None:
-        s = self.core.sim
-        m = self._state_msg
-        fill_state(m, s)
-        if self.sensors is not None:  # the readings due by now, before the state
-            self.sensors.publish(s)
-        self._state_pub.publish(m)
-        self.published["state"] += 1
-        if s.step_index % self._aux_every == 0 or not s.attached:
-            self._publish_aux(s, m)
+        m = self.topics.publish(self.core.sim)
         for callback in self._state_listeners:
             callback(m)
-
-    def _publish_aux(self, s, m: TetherState) -> None:
-        """The viewer topics and /clock, which the control loop itself does not need.
-
-        Each goes out only while it has a subscriber: a volatile topic nobody is matched to
-        would drop the sample anyway, and building and serializing it for nobody cost a few per
-        cent of the lockstep loop (counted in `published` only when sent). The subscriber
-        counts are asked again every AUX_MATCH_REFRESH_S of wall time (a count is about a
-        microsecond, a lockstep step about 70)."""
-        now = time.monotonic()
-        if now >= self._aux_match_wall:
-            self._aux_match_wall = now + AUX_MATCH_REFRESH_S
-            self._aux_matched = [pub is not None and pub.get_subscription_count() > 0
-                                 for pub in (self._position_pub, self._tension_pub,
-                                             self._clock_pub, self._shape_pub)]
-        position, tension, clock, shape = self._aux_matched
-        for matched, pub, msg, vector, values, key in (
-                (position, self._position_pub, self._position_msg, "point",
-                 s.capsule_position_m, "capsule_position"),
-                (tension, self._tension_pub, self._tension_msg, "vector", s.tension_vector_n,
-                 "tension")):
-            if matched:
-                msg.header.stamp = m.header.stamp
-                xyz = getattr(msg, vector)
-                xyz.x, xyz.y, xyz.z = values()
-                pub.publish(msg)
-                self.published[key] += 1
-        if clock:
-            self._clock_msg.clock = m.header.stamp
-            self._clock_pub.publish(self._clock_msg)
-            self.published["clock"] += 1
-        if shape and (s.attached or self._shape_msg.action == Marker.ADD):
-            # After the release the model has no tether left to draw: the strip is deleted.
-            set_tether_marker(self._shape_msg, m.header.stamp,
-                              s.tether_shape_m() if s.attached else None)
-            self._shape_pub.publish(self._shape_msg)
-            self.published["shape"] += 1
-
-    def _publish_clock(self) -> None:
-        if self._clock_pub is not None:
-            stamp = self._clock_msg.clock
-            stamp.sec, stamp.nanosec = divmod(int(self.sim.t * 1e9 + 0.5), 1_000_000_000)
-            self._clock_pub.publish(self._clock_msg)
-            self.published["clock"] += 1
 
     # -- timers and subscriptions -----------------------------------------------------------------
     def _lockstep_tick(self) -> None:
         peers = (not self.core.protocol.started
-                 and self._state_pub.get_subscription_count()
+                 and self.topics.state_pub.get_subscription_count()
                  >= self.params["lockstep_wait_subscribers"]
                  and self.count_publishers(COMMAND_TOPIC) >= 1)
         self._run(self.core.lockstep_tick(time.monotonic(), peers))
@@ -421,25 +336,6 @@ class PlantNode(Node):
         self._run(self.core.on_joint_sample(
             stamp_to_ns(msg.header.stamp), length, rate,
             info.get("publication_sequence_number"), time.monotonic()))
-
-
-def fill_state(m: TetherState, s: PlantSimulator) -> None:
-    """The plant's current sample into m (frame_id is left as it is: set it once)."""
-    stamp = m.header.stamp  # simulated time, to the nanosecond
-    stamp.sec, stamp.nanosec = divmod(int(s.t * 1e9 + 0.5), 1_000_000_000)
-    m.step = s.step_index
-    m.alpha_rad = s.alpha_rad
-    m.alpha_rate_rad_s = s.alpha_rate_rad_s
-    m.length_m = s.length_m
-    m.length_rate_mps = s.length_rate_mps
-    m.reel_length_m = s.reel_length_m
-    m.reel_rate_mps = s.reel_rate_mps
-    m.tension_n = s.tension_n
-    m.true_anomaly_rad = s.true_anomaly_rad
-    m.true_anomaly_rate_rad_s = s.true_anomaly_rate_rad_s
-    m.orbit_radius_m = s.orbit_radius_m
-    m.amplitude_estimate_rad = s.amplitude_estimate_rad
-    m.capsule_attached = s.attached
 
 
 SEPARATION_FLOATS = ("true_anomaly_rad", "alpha_rad", "alpha_rate_rad_s", "length_m",

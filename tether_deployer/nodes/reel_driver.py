@@ -36,7 +36,7 @@ from ..core.reel import ReelLimits
 from ..core.reel_motor import MotorParams, ReelMotor
 from ..onboard.actions import PUBLISH, REPORT
 from ..onboard.reel_driver import ReelDriverCore
-from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
+from .diagnostics import Diagnostics, Throttle
 from .joint_states import (
     JOINT_SPECS,
     JOINT_STATE_PUB_QOS,
@@ -44,7 +44,7 @@ from .joint_states import (
     JointMap,
     check_joint,
 )
-from .onboard_io import log, state_in
+from .onboard_io import log, state_in, statuses
 from .params import (
     DIAGNOSTICS_PERIOD_SPEC,
     SPEEDUP_SPEC,
@@ -202,33 +202,8 @@ class ReelDriverNode(Node):
             return getattr(self.__dict__["core"], name)
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
-    # -- diagnostics -----------------------------------------------------------------------------
     def diagnostics(self) -> list:
-        c = self.core
-        m, w = c.motor, c.watchdog
-        if w.holding:
-            level, text = WARN, "watchdog: no valid command, brake engaged"
-        else:
-            level, text = OK, "following commands"
-        name = self.get_name()
-        reel = diagnostic_status(f"{name}: reel", level, text, {
-            "time_s": c.t_ns * 1e-9, "length_m": m.length_m, "rate_mps": m.rate_mps,
-            "setpoint_rate_mps": m.setpoint.rate_mps, "brake_engaged": m.brake_engaged,
-            "watchdog_trips": w.trips, "watchdog_holding": w.holding,
-            "commands_accepted": c.counts["accepted"],
-            "commands_refused": c.counts["refused"],
-            **{f"commands_refused_{kind}": n for kind, n in c.gate.refused.items()},
-            "commands_late": c.counts["late"],
-            "invalid_commands": c.counts["invalid"],
-            "clamped_commands": c.counts["clamped"],
-            "unanswered_steps": c.counts["unanswered_steps"],
-            "samples_published": c.counts["samples"], "syncs": c.counts["syncs"],
-            "torque_limited_s": m.torque_limited_s, "last_refusal": c.last_refusal})
-        lat = percentiles_ms(c.latencies)
-        latency = diagnostic_status(f"{name}: latency", OK, (
-            f"state -> sample p50 {lat['p50_ms']:.3f} ms" if lat["n"] else "no commands yet"),
-            {k: ("" if v is None else v) for k, v in lat.items()})
-        return [reel, latency]
+        return statuses(self.core.diagnostics(self.get_name(), percentiles_ms(self.latencies)))
 
     def _on_params(self, changed: set[str]) -> None:
         p, core = self.params, self.core

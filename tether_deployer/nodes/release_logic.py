@@ -33,9 +33,9 @@ from tether_deployer_msgs.msg import Separation, TetherState
 from ..mission.evidence import EVIDENCE_KEYS
 from ..onboard.actions import REPORT
 from ..onboard.release_logic import ReleaseCore, SeparationOut
-from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_status
+from .diagnostics import Diagnostics, Throttle
 from .lifecycle import GuardedLifecycleNode
-from .onboard_io import log, state_in
+from .onboard_io import log, state_in, statuses
 from .params import (
     AUTOSTART_SPEC,
     DIAGNOSTICS_PERIOD_SPEC,
@@ -203,34 +203,11 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         self.diagnostics_pub.publish()
         return response
 
-    # -- diagnostics -----------------------------------------------------------------------------
     def diagnostics(self) -> list:
-        logic = self.logic
-        if logic.released:
-            level, text = OK, "released (confirmed by the plant)"
-        elif logic.request_step is not None:
-            level, text = OK, "fired: waiting for the plant"
-        elif logic.aborted:
-            level, text = ERROR, "aborted: no release"
-        elif not self.active:
-            level, text = WARN, "inactive: no release"
-        elif not logic.permitted:
-            level, text = WARN, "disarmed by the operator"
-        else:
-            level, text = OK, "armed" if self.trigger.armed else "waiting for the target"
-        return [diagnostic_status(f"{self.get_name()}: release", level, text, {
-            "active": self.active, "armed": self.trigger.armed, "permitted": logic.permitted,
-            "aborted": logic.aborted, "fired": self.fired, "released": logic.released,
-            "turning_points": self.trigger.turning_points,
-            "interlocked_crossings": logic.interlocked_crossings,
-            "refused_requests": logic.refused_requests,
-            "rejected_invalid": logic.rejected["invalid"],
-            "rejected_sequence": logic.rejected["sequence"],
-            "rejected_stale": logic.rejected["stale"], "reanchors": logic.gate.reanchors,
-            "foreign_separations": self.foreign_separations,
-            "last_reject_reason": logic.last_reason,
-            "separation_step_stamp_s": (stamp_to_ns(self.separation.header.stamp) * 1e-9
-                                        if self.separation is not None else "")})]
+        stamp = self.separation.header.stamp if self.separation is not None else None
+        return statuses(self.core.diagnostics(
+            self.get_name(), self.active, self.foreign_separations,
+            "" if stamp is None else stamp_to_ns(stamp) * 1e-9))
 
     # -- input ---------------------------------------------------------------------------------
     def _on_params(self, changed: set[str]) -> None:

@@ -29,7 +29,7 @@ from ..mission.evidence import REFUSED, REPEATED, EvidenceGate, EvidenceLimits
 from ..mission.outcome import PerigeeRule
 from ..mission.phases import Command, MissionSequencer
 from ..mission.swing import SwingController
-from .actions import INFO, WARNING, Log
+from .actions import DIAG_OK, DIAG_WARN, INFO, WARNING, Log, Status
 from .state import PlantState
 
 PHASE_CHANGED = "phase_changed"  # an action: the phase records changed (summary_file)
@@ -108,6 +108,24 @@ class ControllerCore:
 
     def on_clock(self, clock_ns: int) -> None:
         self.clock_ns = clock_ns
+
+    def diagnostics(self, name: str, active: bool, commands: int) -> list[Status]:
+        """The control status (active: the node's lifecycle; commands: published so far)."""
+        if not active:
+            level, text = DIAG_WARN, "inactive: not commanding"
+        elif self.hold_reason:
+            level, text = DIAG_WARN, f"holding: {self.hold_reason}"
+        elif self.law.holding:
+            level, text = DIAG_OK, "target amplitude reached: holding the reel"
+        else:
+            level, text = DIAG_OK, "pumping" if self.law.enabled else "disabled: holding the reel"
+        return [Status(f"{name}: control", level, text, {
+            "active": active, "latched_hold": self.law.holding, "enabled": self.law.enabled,
+            "commands": commands, "rejected_invalid": self.rejected["invalid"],
+            "rejected_out_of_order": self.rejected["out_of_order"],
+            "rejected_repeated": self.rejected["repeated"], "stale_holds": self.stale_holds,
+            "last_reject_reason": self.last_reject_reason, "phase": self.sequencer.phase,
+            "last_step": self.gate.last.step if self.gate.last is not None else ""})]
 
     def _take(self) -> list:
         out, self._out = self._out, []

@@ -40,7 +40,7 @@ from collections.abc import Callable
 from ..core.reel import MODE_HOLD, MODE_RATE
 from ..core.reel_motor import ReelMotor
 from ..mission.commands import CommandGate, ReelWatchdog
-from .actions import INFO, PUBLISH, REPORT, WARNING, Log
+from .actions import DIAG_OK, DIAG_WARN, INFO, PUBLISH, REPORT, WARNING, Log, Status
 from .state import PlantState
 
 LATENCY_KEEP = 1_000_000  # latencies kept for the percentiles
@@ -104,6 +104,27 @@ class ReelDriverCore:
                 else:
                     keep.append((due_ns, rx_wall))
             self._waiting = keep
+
+    def diagnostics(self, name: str, latency: dict) -> list[Status]:
+        """The reel's status and the latency's (latency: n, p50_ms, p99_ms, max_ms)."""
+        m, w, counts = self.motor, self.watchdog, self.counts
+        if w.holding:
+            level, text = DIAG_WARN, "watchdog: no valid command, brake engaged"
+        else:
+            level, text = DIAG_OK, "following commands"
+        reel = Status(f"{name}: reel", level, text, {
+            "time_s": self.t_ns * 1e-9, "length_m": m.length_m, "rate_mps": m.rate_mps,
+            "setpoint_rate_mps": m.setpoint.rate_mps, "brake_engaged": m.brake_engaged,
+            "watchdog_trips": w.trips, "watchdog_holding": w.holding,
+            "commands_accepted": counts["accepted"], "commands_refused": counts["refused"],
+            **{f"commands_refused_{kind}": n for kind, n in self.gate.refused.items()},
+            "commands_late": counts["late"], "invalid_commands": counts["invalid"],
+            "clamped_commands": counts["clamped"], "unanswered_steps": counts["unanswered_steps"],
+            "samples_published": counts["samples"], "syncs": counts["syncs"],
+            "torque_limited_s": m.torque_limited_s, "last_refusal": self.last_refusal})
+        return [reel, Status(f"{name}: latency", DIAG_OK, (
+            f"state -> sample p50 {latency['p50_ms']:.3f} ms" if latency["n"]
+            else "no commands yet"), {k: ("" if v is None else v) for k, v in latency.items()})]
 
     # -- commands ------------------------------------------------------------------------------
     def on_command(self, stamp_ns: int, sequence: int, mode: int, rate: float,

@@ -25,7 +25,7 @@ from ..core.observer import evidence_tolerances
 from ..core.perigee import release_outcome
 from ..mission.outcome import PerigeeRule
 from ..mission.release import FIRE, RELEASED, ReleaseLogic
-from .actions import INFO, REPORT, WARNING, Log
+from .actions import DIAG_ERROR, DIAG_OK, DIAG_WARN, INFO, REPORT, WARNING, Log, Status
 from .state import PlantState
 
 PLANT_STATES_KEPT = 50  # steps of the plant's states kept for the Separation
@@ -94,6 +94,35 @@ class ReleaseCore:
         """The parameters changeable at run time."""
         self.trigger.target_amplitude_rad = cfg.target_amplitude_rad
         self.trigger.arm_after_librations = cfg.release_after_librations
+
+    def diagnostics(self, name: str, active: bool, foreign_separations: int,
+                    separation_stamp_s) -> list[Status]:
+        """The release status (active: the node's lifecycle; foreign_separations: others'
+        Separations seen; separation_stamp_s: the sent one's stamp, "" if none)."""
+        logic, trigger = self.logic, self.trigger
+        if logic.released:
+            level, text = DIAG_OK, "released (confirmed by the plant)"
+        elif logic.request_step is not None:
+            level, text = DIAG_OK, "fired: waiting for the plant"
+        elif logic.aborted:
+            level, text = DIAG_ERROR, "aborted: no release"
+        elif not active:
+            level, text = DIAG_WARN, "inactive: no release"
+        elif not logic.permitted:
+            level, text = DIAG_WARN, "disarmed by the operator"
+        else:
+            level, text = DIAG_OK, "armed" if trigger.armed else "waiting for the target"
+        return [Status(f"{name}: release", level, text, {
+            "active": active, "armed": trigger.armed, "permitted": logic.permitted,
+            "aborted": logic.aborted, "fired": self.fired, "released": logic.released,
+            "turning_points": trigger.turning_points,
+            "interlocked_crossings": logic.interlocked_crossings,
+            "refused_requests": logic.refused_requests,
+            "rejected_invalid": logic.rejected["invalid"],
+            "rejected_sequence": logic.rejected["sequence"],
+            "rejected_stale": logic.rejected["stale"], "reanchors": logic.gate.reanchors,
+            "foreign_separations": foreign_separations, "last_reject_reason": logic.last_reason,
+            "separation_step_stamp_s": separation_stamp_s})]
 
     # -- the operator ----------------------------------------------------------------------------
     def arm(self) -> tuple[bool, str]:
