@@ -3,6 +3,8 @@ state (the perigee rule over the phases)."""
 
 import math
 
+import pytest
+
 from tether_deployer.core.averaging import amplitude_estimate_rad
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.reel import MODE_HOLD, MODE_RATE
@@ -161,3 +163,14 @@ def test_disabled_holds_and_the_parameters_follow_set_config():
     c.set_config(CFG.replace(lambda_m=100.0), True)
     out = commands(c.on_state(*state(1), None, 0.1))[0]
     assert out.mode == MODE_RATE and math.isclose(out.reel_rate_mps, -100.0 * RATE)
+
+
+def test_the_stale_state_rule_is_one_function_for_the_controller_and_the_release_logic():
+    from tether_deployer.onboard.state import periods_old
+
+    assert periods_old(None, 0, 10.0, 3.0) is None  # no /clock: nothing is stale by it
+    assert periods_old(350_000_000, 0, 10.0, 3.0) == pytest.approx(3.5)
+    assert periods_old(250_000_000, 0, 10.0, 3.0) is None
+    c = controller(lockstep=False)
+    c.on_clock(250_000_000)
+    assert commands(c.on_state(*state(0), None, 0.0))[0].mode == MODE_RATE

@@ -89,6 +89,10 @@ def test_a_state_stale_behind_the_clock_never_fires():
     out = fly(core, range(6))
     assert not core.fired and core.logic.rejected["stale"] >= 1
     assert not [a for a in out if type(a) is SeparationOut]
+    fresh = release()
+    fresh.on_clock(round(0.55 * 1e9))  # 2.5 periods after state 3, the crossing: fires
+    fly(fresh, range(6))
+    assert fresh.fired and fresh.logic.rejected["stale"] == 3  # states 0-2: stale, still armed
 
 
 def test_the_operator_disarm_and_abort():

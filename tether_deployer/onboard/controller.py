@@ -30,7 +30,7 @@ from ..mission.outcome import PerigeeRule
 from ..mission.phases import Command, MissionSequencer
 from ..mission.swing import SwingController
 from .actions import DIAG_OK, DIAG_WARN, INFO, WARNING, Log, Status
-from .state import PlantState
+from .state import PlantState, periods_old
 
 PHASE_CHANGED = "phase_changed"  # an action: the phase records changed (summary_file)
 
@@ -175,10 +175,10 @@ class ControllerCore:
         age_wall = wall_s - self.latest_wall
         if age_wall > self.params["state_timeout_s"]:
             return f"no valid state for {age_wall:.2f} s (wall)"
-        if self.clock_ns is not None:
-            periods = (self.clock_ns - state.stamp_ns) * 1e-9 * self.params["control_rate_hz"]
-            if periods > self.params["state_timeout_periods"]:
-                return f"state {periods:.1f} control periods old (simulated time)"
+        periods = periods_old(self.clock_ns, state.stamp_ns, self.params["control_rate_hz"],
+                              self.params["state_timeout_periods"])
+        if periods is not None:
+            return f"state {periods:.1f} control periods old (simulated time)"
         return ""
 
     def tick(self, wall_s: float, period_wall_s: float) -> list:

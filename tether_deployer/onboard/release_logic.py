@@ -26,7 +26,7 @@ from ..core.perigee import release_outcome
 from ..mission.outcome import PerigeeRule
 from ..mission.release import FIRE, RELEASED, ReleaseLogic
 from .actions import DIAG_ERROR, DIAG_OK, DIAG_WARN, INFO, REPORT, WARNING, Log, Status
-from .state import PlantState
+from .state import PlantState, periods_old
 
 PLANT_STATES_KEPT = 50  # steps of the plant's states kept for the Separation
 
@@ -168,10 +168,10 @@ class ReleaseCore:
             reached = self.rule.update(sample.time_s, state.true_anomaly_rad, state.alpha_rad,
                                        state.alpha_rate_rad_s, state.reel_length_m)
         stale = ""
-        if self.clock_ns is not None:
-            periods = (self.clock_ns * 1e-9 - sample.time_s) * self.params["control_rate_hz"]
-            if periods > self.params["state_timeout_periods"]:
-                stale = f"stale state, {periods:.1f} control periods old"
+        periods = periods_old(self.clock_ns, state.stamp_ns, self.params["control_rate_hz"],
+                              self.params["state_timeout_periods"])
+        if periods is not None:
+            stale = f"stale state, {periods:.1f} control periods old"
         step, amplitude = sample.step, sample.amplitude_rad
         was_armed, reason = trigger.armed, logic.last_reason
         event = logic.on_sample(sample, invalid, stale, reached)

@@ -26,3 +26,14 @@ class PlantState(NamedTuple):
     @property
     def time_s(self) -> float:
         return self.stamp_ns * 1e-9
+
+
+def periods_old(clock_ns: int | None, stamp_ns: int, control_rate_hz: float,
+                limit_periods: float) -> float | None:
+    """How many control periods a state stamped stamp_ns is behind /clock, if more than
+    limit_periods (the stale-state rule of the controller and the release logic, realtime);
+    None if it is not (or no /clock is known)."""
+    if clock_ns is None:
+        return None
+    periods = (clock_ns - stamp_ns) * 1e-9 * control_rate_hz
+    return periods if periods > limit_periods else None
