@@ -174,3 +174,20 @@ def test_the_stale_state_rule_is_one_function_for_the_controller_and_the_release
     c = controller(lockstep=False)
     c.on_clock(250_000_000)
     assert commands(c.on_state(*state(0), None, 0.0))[0].mode == MODE_RATE
+
+
+def test_the_control_status_says_why_it_holds():
+    from tether_deployer.onboard.actions import DIAG_OK, DIAG_WARN
+
+    c = controller()
+    [status] = c.diagnostics("controller", False, 0)
+    assert (status.level, status.message) == (DIAG_WARN, "inactive: not commanding")
+    c.on_state(*state(0), None, 0.0)
+    c.on_state(*state(1), "tension_n not finite (nan)", 0.1)
+    [status] = c.diagnostics("controller", True, 2)
+    assert status.level == DIAG_WARN and status.message.startswith("holding: invalid state")
+    assert status.values["rejected_invalid"] == 1 and status.values["commands"] == 2
+    c.on_state(*state(2), None, 0.2)
+    [status] = c.diagnostics("controller", True, 3)
+    assert (status.level, status.message) == (DIAG_OK, "pumping")
+    assert status.values["last_step"] == 2

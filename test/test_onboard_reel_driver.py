@@ -160,3 +160,20 @@ def test_the_latency_is_from_the_states_receipt_to_the_sample_showing_its_comman
     d.on_state(state(0), 1.3)  # the resend's sample: no second latency
     d.published(1.35)
     assert len(d.latencies) == 1
+
+
+def test_the_reel_status_reports_the_brake_and_the_latency():
+    from tether_deployer.onboard.actions import DIAG_OK, DIAG_WARN
+
+    d = driver()
+    no_latency = {"n": 0, "p50_ms": None, "p99_ms": None, "max_ms": None}
+    reel, latency = d.diagnostics("reel_driver", no_latency)
+    assert reel.level == DIAG_WARN and reel.values["brake_engaged"]  # powered up braked
+    assert latency.message == "no commands yet" and latency.values["p50_ms"] == ""
+    d.on_state(state(0), 0.0)
+    d.on_command(0, 1, MODE_RATE, 0.05, 0.0)
+    reel, latency = d.diagnostics("reel_driver", {"n": 1, "p50_ms": 0.5, "p99_ms": 0.5,
+                                                  "max_ms": 0.5})
+    assert reel.level == DIAG_OK and reel.values["commands_accepted"] == 1
+    assert reel.values["time_s"] == pytest.approx(0.1)
+    assert latency.message == "state -> sample p50 0.500 ms"

@@ -130,3 +130,17 @@ def test_a_released_capsule_passes_the_plants_frozen_state():
     [e] = [a for a in core.on_state(s, []) if type(a) is Estimate]
     assert (e.alpha_rad, e.alpha_rate_rad_s, e.amplitude_estimate_rad) == pytest.approx(
         (s.alpha_rad, s.alpha_rate_rad_s, s.amplitude_estimate_rad))
+
+
+def test_the_release_status():
+    from tether_deployer.onboard.actions import DIAG_ERROR, DIAG_OK, DIAG_WARN
+
+    core = release()
+    [s] = core.diagnostics("release_logic", False, 0, "")
+    assert (s.level, s.message) == (DIAG_WARN, "inactive: no release")
+    fly(core, range(2))
+    [s] = core.diagnostics("release_logic", True, 1, "")
+    assert (s.level, s.message) == (DIAG_OK, "armed") and s.values["foreign_separations"] == 1
+    core.abort()
+    [s] = core.diagnostics("release_logic", True, 1, "")
+    assert (s.level, s.message) == (DIAG_ERROR, "aborted: no release")
