@@ -19,8 +19,33 @@ PARAMS = {"command_stale_periods": 3.0, "separation_alpha_tolerance_rad": 0.01,
           "reel_feedback_start_tolerance_m": 1.0}
 
 
+class Driven:
+    """A PlantCore as its node drives it: each state it asks for is sent at once (sent())."""
+
+    def __init__(self, plant):
+        self.core = plant
+
+    def __getattr__(self, name):
+        return getattr(self.core, name)
+
+    def _send(self, actions, wall_s):
+        if PUBLISH in actions:
+            self.core.sent(wall_s)
+        return actions
+
+    def on_command(self, cmd, wall_s):
+        return self._send(self.core.on_command(cmd, wall_s), wall_s)
+
+    def lockstep_tick(self, wall_s, peers_ready):
+        return self._send(self.core.lockstep_tick(wall_s, peers_ready), wall_s)
+
+    def on_joint_sample(self, *args):
+        return self._send(self.core.on_joint_sample(*args), args[-1])
+
+
 def core(lockstep=True, cfg=None, **params):
-    return PlantCore(cfg or MissionConfig(), {**PARAMS, **params}, lockstep=lockstep, wall_s=0.0)
+    return Driven(PlantCore(cfg or MissionConfig(), {**PARAMS, **params}, lockstep=lockstep,
+                            wall_s=0.0))
 
 
 def command(plant, mode=MODE_RATE, rate=0.0, force=0.0, sequence=None, step=None):
@@ -60,6 +85,15 @@ def test_an_unanswered_state_is_resent_then_stepped_as_a_missed_step():
     assert plant.lockstep_tick(1.2, True) == [RESEND]
     assert plant.lockstep_tick(1.8, True) == [PUBLISH]  # the resends spent: a missed step
     assert plant.protocol.missed_steps == 1 and plant.sim.step_index == 1
+
+
+def test_the_wait_for_the_answer_starts_when_the_state_is_sent_not_when_it_was_decided():
+    plant = core(lockstep_resend_s=0.5).core  # undriven: the test sends
+    assert plant.lockstep_tick(0.0, True) == [PUBLISH]
+    assert plant.protocol.awaiting is False  # not sent yet: nothing awaited
+    plant.sent(0.3)  # a slow step: sent 0.3 s after it was decided
+    assert plant.lockstep_tick(0.6, True) == []  # 0.3 s after sending: no resend yet
+    assert plant.lockstep_tick(0.9, True) == [RESEND]
 
 
 def test_missed_steps_trip_the_watchdog_which_holds_the_reel():

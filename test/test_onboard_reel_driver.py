@@ -177,3 +177,12 @@ def test_the_reel_status_reports_the_brake_and_the_latency():
     assert reel.level == DIAG_OK and reel.values["commands_accepted"] == 1
     assert reel.values["time_s"] == pytest.approx(0.1)
     assert latency.message == "state -> sample p50 0.500 ms"
+
+
+def test_the_wait_to_repeat_a_sample_starts_when_the_step_was_published():
+    d = driver(publish_rate_hz=100.0)
+    d.on_state(state(0), 0.0)
+    assert d.on_command(0, 1, MODE_RATE, 0.05, 0.0)[-1] == PUBLISH
+    d.published(0.05)  # a slow step: published 50 ms after the command came
+    assert d.tick(0.055) == []  # 5 ms after the sample went out: not again yet
+    assert d.tick(0.061) == [PUBLISH]

@@ -31,8 +31,8 @@ def statuses(values: list[Status]) -> list:
 
 def command_in(msg) -> CommandIn:
     """A ReelCommand as plain data (every field read once: the lockstep loop's hot path)."""
-    return CommandIn(stamp_to_ns(msg.header.stamp), msg.sequence, msg.state_step, msg.mode,
-                     msg.reel_rate_mps, msg.brake_force_n)
+    return _new_tuple(CommandIn, (stamp_to_ns(msg.header.stamp), msg.sequence, msg.state_step,
+                                  msg.mode, msg.reel_rate_mps, msg.brake_force_n))
 
 
 def state_in(msg) -> PlantState:
@@ -46,3 +46,4 @@ def state_in(msg) -> PlantState:
 
 
 _new_tuple = tuple.__new__  # what PlantState(...) calls, without its Python-level __new__
+# (every state, every command)

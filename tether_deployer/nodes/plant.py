@@ -292,6 +292,7 @@ class PlantNode(Node):
 
     def _publish(self) -> None:
         m = self.topics.publish(self.core.sim)
+        self.core.sent(time.monotonic())
         for callback in self._state_listeners:
             callback(m)
 

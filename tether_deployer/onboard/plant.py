@@ -141,6 +141,7 @@ class PlantCore:
         self._used_stamp: int | None = None
         self._lost_at: dict | None = None
         self.start_refusal = ""
+        self._sent_done: bool | None = None  # lockstep: a state to send, then awaited (False)
         self._out: list = []
 
     @property
@@ -158,6 +159,13 @@ class PlantCore:
     def halt(self) -> None:
         """Stop stepping (used at the end of a run)."""
         self.finished = True
+
+    def sent(self, wall_s: float) -> None:
+        """The node has sent the state PUBLISH asked for, at wall_s (after the step and the
+        publishing): lockstep, the wait for its answer (and the resend clock) starts now."""
+        if self._sent_done is not None:
+            self.protocol.published(wall_s, self._sent_done)
+            self._sent_done = None
 
     # -- inputs ----------------------------------------------------------------------------------
     def on_command(self, cmd: CommandIn, wall_s: float) -> list:
@@ -274,7 +282,7 @@ class PlantCore:
         if not protocol.started:
             if peers_ready and (not self.feedback_mode or self._feedback_ready()):
                 self._publish()
-                protocol.published(wall_s, self._done())
+                self._sent_done = self._done()
             return self._take()
         if self.feedback_mode and self._answered:
             self._wait_for_sample(wall_s)
@@ -326,7 +334,7 @@ class PlantCore:
             return
         if self._step(None, wall_s):
             self._publish()
-            self.protocol.published(wall_s, self._done())
+            self._sent_done = self._done()
 
     def _step(self, reel_motion: tuple[float, float] | None, wall_s: float) -> bool:
         """One plant step; False if it left the plant in an impossible state (core.invariants):
@@ -403,7 +411,7 @@ class PlantCore:
         self._used(sample)
         if self._step((sample.length_m, sample.rate_mps), wall_s):
             self._publish()
-            self.protocol.published(wall_s, self._done())
+            self._sent_done = self._done()
 
     def _wait_for_sample(self, wall_s: float) -> None:
         """Lockstep, waiting for the sample: resend the state (a restarted driver learns where

@@ -78,6 +78,7 @@ class ReelDriverCore:
         self.receipts = 0  # receipts of that state
         self.answer = None  # the command answering the state at t_ns: (mode, rate, stamp)
         self.last_step_wall = wall_s
+        self._stepped = False
         # realtime
         self.clock_anchor: tuple[int, float] | None = None  # (newest /clock [ns], wall then)
         self.period_ns = 0  # model time up to which the watchdog counted periods
@@ -93,8 +94,10 @@ class ReelDriverCore:
         return out
 
     def published(self, wall_s: float) -> None:
-        """The node published the sample of now (t_ns): the latencies it shows."""
+        """The node published the sample of now (t_ns) at wall_s: the latencies it shows."""
         self.counts["samples"] += 1
+        if self._stepped:
+            self.last_step_wall, self._stepped = wall_s, False
         if self._waiting:
             keep = []
             for due_ns, rx_wall in self._waiting:
@@ -275,6 +278,7 @@ class ReelDriverCore:
         self.t_ns += self.dt_ns
         self.motor.t_s = self.t_ns * 1e-9
         self.last_step_wall = wall_s
+        self._stepped = True  # published(): the step's wall time is the sample's
         self._out.append(PUBLISH)
 
     def _trip(self) -> None:
