@@ -312,6 +312,7 @@ class PlantNode(Node):
         if now >= self._commanders_wall:
             self._commanders_wall = now + AUX_MATCH_REFRESH_S
             self.core.command_gate.commanders = self.count_publishers(COMMAND_TOPIC)
+            now = time.monotonic()  # the count may take a while: the wait starts after it
         self._run(self.core.on_command(command_in(msg), now))
 
     def _on_separation(self, msg: Separation) -> None:
