@@ -524,7 +524,8 @@ def test_cli_mission_bag_report_agrees_with_what_it_printed(tmp_path, capsys):
 # the release record's entries that depend on the mother's radial rate, which TetherState does
 # not carry (bag.mission takes the orbit's; the plant's integrated one differs by ~1e-11 m/s)
 RADIAL_RATE_KEYS = ("capsule_velocity_mps", "entry", "delta_h_two_body_m", "perigee_radius_m",
-                    "perigee_altitude_m")
+                    "perigee_altitude_m", "delta_h_coast_m", "orbit_radial_rate_mps",
+                    "true_anomaly_rate_rad_s")  # the last three: exact gravity's coast
 
 
 def _flat(value):
@@ -557,9 +558,13 @@ def test_bag_of_an_exact_gravity_or_beads_mission_reports_its_release(tmp_path, 
             assert reported[key] == printed[key], key
     release, expected = reported["release"], printed["release"]
     assert release.keys() == expected.keys()
+    # an inclined J2 mother's R_dot is not the conic's and TetherState has none: the bag's is
+    # the derivative of the published radii (core.inertial.radial_rate_from_radii): mm in the
+    # two-body dh, 0.2 m in the integrated coast's perigee (its rtol 1e-11 on a nearby state)
+    rel, tol = (1e-7, 0.5) if "gravity=exact_j2" in fidelity else (1e-9, 1e-9)
     for key, value in expected.items():
         if key in RADIAL_RATE_KEYS:
-            assert _flat(release[key]) == pytest.approx(_flat(value), rel=1e-9, abs=1e-9), key
+            assert _flat(release[key]) == pytest.approx(_flat(value), rel=rel, abs=tol), key
         else:
             assert release[key] == value, key
 
