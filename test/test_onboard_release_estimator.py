@@ -10,9 +10,15 @@ from tether_deployer.core.averaging import amplitude_estimate_rad
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.perigee import release_outcome
 from tether_deployer.mission.evidence import Sample
+from tether_deployer.mission.release import FIRE
 from tether_deployer.onboard.actions import REPORT, logs
 from tether_deployer.onboard.estimator import Estimate, EstimatorCore
-from tether_deployer.onboard.release_logic import ReleaseCore, SeparationOut, separation_for
+from tether_deployer.onboard.release_logic import (
+    ReleaseCore,
+    RuleInput,
+    SeparationOut,
+    separation_for,
+)
 from tether_deployer.onboard.state import PlantState
 
 CFG = MissionConfig()
@@ -39,10 +45,21 @@ def release(cfg=CFG, **params):
     return ReleaseCore(cfg, {**PARAMS, **params})
 
 
+def feed(core, k, invalid=None):
+    """State k to the release logic as its node feeds it (FIRE: the Separation from fire())."""
+    s, sample = state(k)
+    seen = RuleInput(s.stamp_ns, s.true_anomaly_rad, s.alpha_rad, s.alpha_rate_rad_s,
+                     s.reel_length_m)
+    out = []
+    for a in core.on_state(sample, invalid, seen):
+        out += core.fire(s) if a == FIRE else [a]
+    return out
+
+
 def fly(core, steps, invalid=None):
     out = []
     for k in steps:
-        out += core.on_state(*state(k), invalid)
+        out += feed(core, k, invalid)
     return out
 
 
@@ -74,12 +91,12 @@ def test_a_lost_estimate_disarms_until_it_rearms():
     core = release(cfg=CFG.replace(state_source="estimate"))
     fly(core, range(2))
     assert core.trigger.armed
-    out = core.on_state(*state(2), "alpha_rad not finite (nan)")
+    out = feed(core, 2, "alpha_rad not finite (nan)")
     assert not core.trigger.armed and core.trigger.above_target == 0
     assert "disarmed" in [a.key for a in logs(out)]
     truth = release()  # the plant's own states: an invalid one does not disarm
     fly(truth, range(2))
-    truth.on_state(*state(2), "alpha_rad not finite (nan)")
+    feed(truth, 2, "alpha_rad not finite (nan)")
     assert truth.trigger.armed
 
 

@@ -30,8 +30,9 @@ from std_srvs.srv import Trigger
 
 from tether_deployer_msgs.msg import Separation, TetherState
 
+from ..mission.release import FIRE
 from ..onboard.actions import REPORT
-from ..onboard.release_logic import ReleaseCore, SeparationOut
+from ..onboard.release_logic import ReleaseCore, RuleInput, SeparationOut
 from .diagnostics import Diagnostics, Throttle
 from .lifecycle import GuardedLifecycleNode
 from .onboard_io import log, state_in, statuses
@@ -191,8 +192,15 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         if not self.active:
             return
         sample, invalid = state_evidence(msg, self.orbit)
-        for a in self.core.on_state(state_in(msg), sample, invalid):
-            if type(a) is SeparationOut:
+        seen = RuleInput(stamp_to_ns(msg.header.stamp), msg.true_anomaly_rad, msg.alpha_rad,
+                         msg.alpha_rate_rad_s, msg.reel_length_m)
+        self._run(self.core.on_state(sample, invalid, seen), msg)
+
+    def _run(self, actions: list, msg: TetherState) -> None:
+        for a in actions:
+            if a == FIRE:  # the whole state, for the Separation
+                self._run(self.core.fire(state_in(msg)), msg)
+            elif type(a) is SeparationOut:
                 self.separation = separation_message(a)
                 self._pub.publish(self.separation)
                 self.published["separation"] += 1
@@ -200,7 +208,6 @@ class ReleaseLogicNode(GuardedLifecycleNode):
                 self.diagnostics_pub.publish()
             else:
                 log(self, self._throttle, a)
-
 
 def main(args=None) -> int:
     return run_node(ReleaseLogicNode, args)

@@ -31,6 +31,17 @@ from .state import PlantState, periods_old
 PLANT_STATES_KEPT = 50  # steps of the plant's states kept for the Separation
 
 
+class RuleInput(NamedTuple):
+    """What the release logic reads of a state besides its Sample (the perigee rule's input,
+    the stamp for the stale-state rule)."""
+
+    stamp_ns: int
+    true_anomaly_rad: float
+    alpha_rad: float
+    alpha_rate_rad_s: float
+    reel_length_m: float
+
+
 class SeparationOut(NamedTuple):
     """A Separation as plain data (stamp: the state's it was decided on)."""
 
@@ -154,22 +165,24 @@ class ReleaseCore:
         for step in [k for k in states if k < state.step - PLANT_STATES_KEPT]:
             del states[step]
 
-    def on_state(self, state: PlantState, sample, invalid: str | None) -> list:
-        """A state and its verdict: the actions (logs, the SeparationOut to publish, REPORT)."""
+    def on_state(self, sample, invalid: str | None, seen: RuleInput) -> list:
+        """A state's verdict (its Sample and why it is invalid, None if it is valid) and what
+        the rules read of it besides: the actions (logs; FIRE: the node asks fire() for the
+        Separation, with the whole state)."""
         logic, trigger, out = self.logic, self.trigger, []
         if logic.released:
             return out
         if invalid is not None and self.estimated and trigger.armed:
             trigger.armed = False  # no estimate (diverged): disarm until it rearms
             trigger.above_target = 0
-            out.append(Log(WARNING, f"step {state.step}: no estimate: disarmed", "disarmed"))
+            out.append(Log(WARNING, f"step {sample.step}: no estimate: disarmed", "disarmed"))
         reached = None
         if self.rule is not None and invalid is None:
-            reached = self.rule.update(sample.time_s, state.true_anomaly_rad, state.alpha_rad,
-                                       state.alpha_rate_rad_s, state.reel_length_m)
+            reached = self.rule.update(sample.time_s, seen.true_anomaly_rad, seen.alpha_rad,
+                                       seen.alpha_rate_rad_s, seen.reel_length_m)
         stale = ""
-        periods = periods_old(self.clock_ns, state.stamp_ns, self.params["control_rate_hz"],
-                              self.params["state_timeout_periods"])
+        periods = periods_old(self.clock_ns, seen.stamp_ns,
+                              self.params["control_rate_hz"], self.params["state_timeout_periods"])
         if periods is not None:
             stale = f"stale state, {periods:.1f} control periods old"
         step, amplitude = sample.step, sample.amplitude_rad
@@ -182,13 +195,18 @@ class ReleaseCore:
                                  f"{math.degrees(amplitude):.2f} deg, {trigger.turning_points} "
                                  "turning points)"))
         if event == FIRE:
-            source = self.plant_states.get(state.step, state) if self.estimated else state
-            self.separation = separation_for(source, self.orbit)
-            out += [self.separation, Log(INFO, (
-                f"separation at step {step}: alpha {state.alpha_rad:.2e} rad, alpha_rate "
-                f"{state.alpha_rate_rad_s:.3e} rad/s, perigee altitude "
-                f"{self.separation.perigee_altitude_m / 1e3:.1f} km")), REPORT]
+            out.append(FIRE)
         elif event == RELEASED:
             out += [Log(INFO, f"the plant's states confirm the capsule is released (step "
                               f"{step}): this node will not fire"), REPORT]
         return out
+
+    def fire(self, state: PlantState) -> list:
+        """After FIRE: the Separation for the state it fired on (the plant's own of that step
+        when the input is the estimate), to publish, and its log line."""
+        source = self.plant_states.get(state.step, state) if self.estimated else state
+        self.separation = separation_for(source, self.orbit)
+        return [self.separation, Log(INFO, (
+            f"separation at step {state.step}: alpha {state.alpha_rad:.2e} rad, alpha_rate "
+            f"{state.alpha_rate_rad_s:.3e} rad/s, perigee altitude "
+            f"{self.separation.perigee_altitude_m / 1e3:.1f} km")), REPORT]
