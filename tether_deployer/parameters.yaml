@@ -356,7 +356,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: []
+    nodes: [plant]
     description: >-
       longitude of the mother's ascending node at the mission's start (t = 0): its right ascension
       measured from the Greenwich meridian then
