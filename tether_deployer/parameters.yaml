@@ -764,11 +764,11 @@ mission:
     default_value: "linear"
     read_only: true
     validation: {one_of<>: [[linear, exact, exact_j2]]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: >-
       gravity of the full model: linear (the gravity gradient to first order in l/R), exact
-      (inverse-square field, inertial frame) or exact_j2 (plus Earth's J2, equatorial orbit); beads
-      is always exact
+      (inverse-square field, inertial frame) or exact_j2 (plus Earth's J2 at the orbit's
+      inclination); beads is always exact
   mother_mass_kg:
     type: double
     unit: "kg"

@@ -93,6 +93,7 @@ class ControllerNode(GuardedLifecycleNode):
         self.active = False
         self._sequence = 0
         self.orbit = cfg.orbit
+        self.j2 = cfg.gravity == "exact_j2"  # validation.state_evidence: the radius off the conic
         self._frames = ((ORBITAL_FRAME, REPLAY_FRAME) if self.params["accept_replayed_states"]
                         else (ORBITAL_FRAME,))
         self._throttle = Throttle(self.get_logger())
@@ -171,7 +172,7 @@ class ControllerNode(GuardedLifecycleNode):
 
     def _on_state(self, msg: TetherState) -> None:
         if self.active:
-            sample, reason = state_evidence(msg, self.orbit, self._frames)
+            sample, reason = state_evidence(msg, self.orbit, self._frames, self.j2)
             self._run(self.core.on_state(state_in(msg), sample, reason, time.monotonic()))
 
     def _tick(self) -> None:

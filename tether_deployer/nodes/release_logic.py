@@ -90,6 +90,7 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         self.core = ReleaseCore(cfg, self.params,
                                 confirm_window_steps=LOCKSTEP_REACH_STEPS if self.lockstep else 0)
         self.orbit = cfg.orbit
+        self.j2 = cfg.gravity == "exact_j2"  # validation.state_evidence: the radius off the conic
         self.logic = self.core.logic
         self.trigger = self.logic.trigger
         self.published = {"separation": 0}
@@ -191,7 +192,7 @@ class ReleaseLogicNode(GuardedLifecycleNode):
     def _on_state(self, msg: TetherState) -> None:
         if not self.active:
             return
-        sample, invalid = state_evidence(msg, self.orbit)
+        sample, invalid = state_evidence(msg, self.orbit, j2=self.j2)
         seen = RuleInput(stamp_to_ns(msg.header.stamp), msg.true_anomaly_rad, msg.alpha_rad,
                          msg.alpha_rate_rad_s, msg.reel_length_m)
         self._run(self.core.on_state(sample, invalid, seen), msg)

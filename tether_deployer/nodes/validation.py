@@ -68,13 +68,16 @@ def check_finite(msg, names: Iterable[str]) -> str | None:
     return None
 
 
-def state_evidence(m, orbit, frames=(ORBITAL_FRAME,)) -> tuple[Sample, str | None]:
+def state_evidence(m, orbit, frames=(ORBITAL_FRAME,), j2: bool = False
+                   ) -> tuple[Sample, str | None]:
     """The state as mission.evidence sees it, and why it cannot be evidence at all (None if it
     can): check_state, the plant's frame (a replay marks its states), an orbit radius that is
     the orbit's at the state's true anomaly, and an amplitude estimate that is the one of its
     own alpha and alpha_rate (so a forged amplitude cannot arm anything). The sample carries the
     amplitude computed here. frames: the frame ids taken (a controller may be told to take a
-    replay's, topics.REPLAY_FRAME; the release logic never is)."""
+    replay's, topics.REPLAY_FRAME; the release logic never is). j2: the plant flies the mother
+    in J2 (gravity exact_j2), whose radius departs from the conic's by up to
+    core.gravity.j2_radius_departure_m; otherwise the radius must be the conic's to 1e-6."""
     stamp = m.header.stamp
     alpha, rate = m.alpha_rad, m.alpha_rate_rad_s
     reason = check_state(m)
@@ -85,8 +88,8 @@ def state_evidence(m, orbit, frames=(ORBITAL_FRAME,)) -> tuple[Sample, str | Non
         if m.header.frame_id not in frames:
             reason = (f"frame_id {m.header.frame_id!r} is not the plant's {ORBITAL_FRAME!r} "
                       "(replayed?)")
-        elif abs(radius - expected) > 1e-6 * radius + j2_radius_departure_m(expected):
-            # (issue 22: an inclined J2 mother's own radius departs from the conic's)
+        elif abs(radius - expected) > 1e-6 * radius + (
+                j2_radius_departure_m(expected) if j2 else 0.0):
             reason = (f"orbit_radius_m {radius:.1f} is not the orbit's {expected:.1f} at the "
                       "true anomaly")
         elif abs(amplitude - m.amplitude_estimate_rad) > 1e-9:
