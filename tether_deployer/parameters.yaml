@@ -356,7 +356,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: []
+    nodes: [plant]
     description: >-
       longitude of the mother's ascending node at the mission's start (t = 0): its right ascension
       measured from the Greenwich meridian then
@@ -764,11 +764,11 @@ mission:
     default_value: "linear"
     read_only: true
     validation: {one_of<>: [[linear, exact, exact_j2]]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: >-
       gravity of the full model: linear (the gravity gradient to first order in l/R), exact
-      (inverse-square field, inertial frame) or exact_j2 (plus Earth's J2, equatorial orbit); beads
-      is always exact
+      (inverse-square field, inertial frame) or exact_j2 (plus Earth's J2 at the orbit's
+      inclination); beads is always exact
   mother_mass_kg:
     type: double
     unit: "kg"
