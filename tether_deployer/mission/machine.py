@@ -51,6 +51,7 @@ from ..core.deployment import (
 )
 from ..core.reel import braking_rate_mps
 from . import rules as R
+from .outcome import ARM_PERIGEE
 from .phases import PHASE_BRAKE, PHASE_HANDOVER, PHASE_STATIC, PHASE_SWING
 from .swing import lasting_hold
 
@@ -165,7 +166,7 @@ class MissionMachine:
         release_rule perigee the perigee's arming."""
         out = [R.TURN, R.HOLD, R.RELEASE, R.OVER, R.REEL, R.DEPLOYED]
         if self.by_perigee:
-            out.append(R.ARM_PERIGEE)
+            out.append(ARM_PERIGEE)
         return out
 
     def handover_weight(self, t) -> float:
@@ -220,7 +221,7 @@ class MissionMachine:
         if not self.deploying_config and R.HOLD.reached_at_start(self.amplitude_of(y),
                                                                  self.target_amplitude_rad):
             self.enter_hold(t, y)
-        if self.by_perigee and R.ARM_PERIGEE.condition(t, y, self) > 0.0:
+        if self.by_perigee and ARM_PERIGEE.condition(t, y, self) > 0.0:
             self.arm_by_perigee(t, y)
 
     # -- the transitions (called by the rules) --------------------------------------------

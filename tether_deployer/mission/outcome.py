@@ -13,7 +13,7 @@ that gives it.
 
 The prediction is a propagation (about a millisecond), so the sampled loops evaluate it every
 perigee_prediction_period_s and keep the verdict in between; flight.simulate evaluates it as an
-event on its own steps (mission.rules.ARM_PERIGEE).
+event on its own steps (ARM_PERIGEE below: a rule object as mission.rules describes them).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 from ..core.constants import EARTH_RADIUS_M, ENTRY_INTERFACE_ALTITUDE_M
 from ..core.prediction import predicted_release
-from .swing import hold_reached
+from .rules import HOLD, Rule
 
 
 def perigee_reached(perigee_altitude_m: float, target_perigee_altitude_m: float) -> bool:
@@ -73,4 +73,24 @@ class PerigeeRule:
 
     def hold(self, amplitude_rad: float) -> bool:
         """The controller's hold: armed, or at the amplitude cap."""
-        return self.armed or hold_reached(amplitude_rad, self.target_amplitude_rad)
+        return self.armed or HOLD.reached(amplitude_rad, self.target_amplitude_rad)
+
+
+class ArmByPerigee(Rule):
+    """release_rule perigee (mission.outcome): armed where the predicted perigee of a release at
+    the next crossing is at the target (a propagation per evaluation: only until armed, not
+    during a deployment). Its transition holds the reel if it is pumping, and arms."""
+
+    name = "arm"
+
+    def condition(self, t, y, m):
+        if m.armed or m.deploying:
+            return -1.0
+        predicted = predicted_perigee_altitude_m(m.orbit, y[0], y[1], y[2], m.length_of(y))
+        return 1.0 if perigee_reached(predicted, m.target_perigee_altitude_m) else -1.0
+
+    def transition(self, m, t, y) -> None:
+        m.arm_by_perigee(t, y)
+
+
+ARM_PERIGEE = ArmByPerigee()

@@ -20,8 +20,9 @@ The state vector y: y[0] the true anomaly [rad], y[1] alpha [rad], y[2] alpha_do
 y[m.reel] the reel length [m] (every model: core.models, core.inertial, core.beads). The rules'
 parameters are the machine's attributes (m.target_amplitude_rad, m.lambda_m, ...), so a machine
 of arrays (one value a mission) drives the same kernels (TURN, HOLD, RELEASE, OVER, REEL and
-the laws take arrays; DEPLOYED and ARM_PERIGEE are for one mission at a time: a vectorized
-integrator flies neither a deployment nor the perigee rule). How an integrator drives them:
+the laws take arrays; DEPLOYED and mission.outcome.ARM_PERIGEE, the perigee rule's arming, are
+for one mission at a time: a vectorized integrator flies neither a deployment nor the perigee
+rule). How an integrator drives them:
 mission.machine (its module docstring).
 
 The sampled forms (one sample at a time: the controller, the release logic, the plant, a bag)
@@ -251,25 +252,6 @@ class ArmAfterLibrations:
         return librations_complete(turning_points, librations)
 
 
-class ArmByPerigee(Rule):
-    """release_rule perigee (mission.outcome): armed where the predicted perigee of a release at
-    the next crossing is at the target (a propagation per evaluation: only until armed, not
-    during a deployment). Its transition holds the reel if it is pumping, and arms."""
-
-    name = "arm"
-
-    def condition(self, t, y, m):
-        from .outcome import perigee_reached, predicted_perigee_altitude_m
-
-        if m.armed or m.deploying:
-            return -1.0
-        predicted = predicted_perigee_altitude_m(m.orbit, y[0], y[1], y[2], m.length_of(y))
-        return 1.0 if perigee_reached(predicted, m.target_perigee_altitude_m) else -1.0
-
-    def transition(self, m, t, y) -> None:
-        m.arm_by_perigee(t, y)
-
-
 HALF_PI = 0.5 * math.pi  # |alpha| from here: over the top
 
 
@@ -349,7 +331,6 @@ HOLD = HoldLatch()
 RELEASE = ReleaseCrossing()
 TURN = TurningPoint()
 ARM_LIBRATIONS = ArmAfterLibrations()
-ARM_PERIGEE = ArmByPerigee()
 OVER = OverTheTop()
 REEL = ReelLimit()
 DEPLOYED = DeploymentHandover()
@@ -365,7 +346,7 @@ STATUS_INVALID_STATE = "invalid_state"  # core.invariants: a state no reel or te
 STATUS_INCOMPLETE = "incomplete"  # a bag (bag.mission) that ends before any end of the mission
 
 __all__ = [
-    "AMPLITUDE", "ARM_LIBRATIONS", "ARM_PERIGEE", "CONTROL_LAWS", "DEPLOYED", "HALF_PI", "HOLD",
+    "AMPLITUDE", "ARM_LIBRATIONS", "CONTROL_LAWS", "DEPLOYED", "HALF_PI", "HOLD",
     "OVER", "REEL", "RELEASE", "STATUS_INCOMPLETE", "STATUS_INVALID_STATE",
     "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT", "STATUS_RELEASED", "STATUS_RUNNING",
     "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw", "absolute", "clip", "control_law",
