@@ -1,4 +1,11 @@
-"""flight.batch's vectorised forms bound to the scalar rules they mirror, input by input.
+"""flight.batch's vectorised forms bound to the scalar code they mirror, input by input.
+
+The rules themselves (mission.rules' conditions, mission.machine's transitions) are not copied in
+flight.batch: it calls them on arrays. What is bound here is what is the batch's own: the
+vectorised physics, the mission set as a machine of arrays (the rules' conditions on it are their
+conditions on each mission's MissionMachine), the transitions applied by mask (the machine's
+state after them is each mission's MissionMachine's), the sampled forms over a step (turning
+points, arming, the release crossing).
 
 Every test draws a few thousand seeded inputs, with the edge cases of its rule among them (exact
 zeros of alpha_rate of both signs, values at the clamp limits, the amplitude at the target
@@ -25,7 +32,9 @@ from tether_deployer.core.orbit import KeplerOrbit
 from tether_deployer.core.reel import braking_rate_mps
 from tether_deployer.flight import batch
 from tether_deployer.flight.plant import HALF_PI
-from tether_deployer.mission.librations import is_turning_point, librations_complete
+from tether_deployer.mission import rules
+from tether_deployer.mission.librations import is_turning_point
+from tether_deployer.mission.machine import MissionMachine
 from tether_deployer.mission.release import is_release_crossing
 from tether_deployer.mission.swing import hold_reached, swing_law_rate_mps
 
@@ -82,10 +91,34 @@ def mission_set(rng, n, orbits=None):
                            initial_length_m=min(25e3, 0.09 * o.semi_major_axis_m))
              for o in orbits])
     m, mu = batch._arrays(cfgs)
-    m["lam"][:] = rng.uniform(0.0, 1000.0, n)
-    m["rmax"][:] = rng.uniform(0.2, 5.0, n)
+    m["lambda_m"][:] = rng.uniform(0.0, 1000.0, n)
+    m["rate_limit_mps"][:] = rng.uniform(0.2, 5.0, n)
     m["dec"][:] = rng.uniform(0.01, 0.5, n)
     return m, mu, cfgs
+
+
+def machines(m, cfgs):
+    """Each mission's MissionMachine, its parameters and state those of the mission set m (the
+    drawn lambda, rate limit and brake; pump, holding, armed, hold time and rate)."""
+    out = []
+    for i, c in enumerate(cfgs):
+        c = c.replace(lambda_m=float(m["lambda_m"][i]),
+                      reel_rate_max_mps=float(m["rate_limit_mps"][i]),
+                      reel_accel_max_mps2=float(m["dec"][i]))
+        machine = MissionMachine(c, release_record_of=lambda t, y: {"time_s": t})
+        machine.reel_rate_of = machine.reel_rate_mps  # as simulate drives it
+        for k in ("pump", "holding", "armed"):
+            setattr(machine, k, bool(m[k][i]))
+        machine.hold_t, machine.hold_rate = float(m["hold_t"][i]), float(m["hold_rate"][i])
+        machine.hold_x = float(m["hold_x"][i])
+        machine.target_amplitude_rad = float(m["target_amplitude_rad"][i])
+        out.append(machine)
+    return out
+
+
+def column(y, i):
+    """Mission i's state vector (Python floats) of the rows y."""
+    return [float(v) for v in y[:, i]]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -114,16 +147,17 @@ def test_kepler_kinematics_is_the_orbits_own():
 
 
 def test_the_mission_sets_orbit_parameters_are_the_orbits_own():
-    """flight.batch._arrays: p, h, the time limit, the circular constants (theta_dot, n2 = mu/R^3
-    as models.libration_acceleration computes them) and the hold threshold sin^2(target) (as
-    simulate's) from the scalar objects, bit for bit."""
+    """flight.batch._arrays: p, h, the circular constants (theta_dot, n2 = mu/R^3 as
+    models.libration_acceleration computes them) from the scalar objects, and the rules' time
+    limit (rules.TIME_LIMIT.limit_s) and hold threshold (rules.HOLD.threshold_x, what
+    MissionMachine holds), bit for bit."""
     rng = np.random.default_rng(2)
     orbits = random_orbits(rng, 300, circular_share=0.5)
     m, mu, cfgs = mission_set(rng, 300, orbits)
     assert_exact(m["p"], [o.semi_latus_rectum_m for o in orbits])
     assert_exact(m["h"], [o.angular_momentum_m2_s for o in orbits])
-    assert_exact(m["tend"], [c.time_limit_orbits * c.orbit.period_s for c in cfgs])
-    assert_exact(m["xt"], [math.sin(c.target_amplitude_rad) ** 2 for c in cfgs])
+    assert_exact(m["tend"], [rules.TIME_LIMIT.limit_s(c) for c in cfgs])
+    assert_exact(m["hold_x"], [MissionMachine(c).hold_x for c in cfgs])
     circular = m["e"] == 0.0
     assert_exact(m["td_circ"][circular], [o.kinematics(0.0)[2] for o, c in
                                           zip(orbits, circular, strict=True) if c])
@@ -188,9 +222,9 @@ def test_libration_acceleration_is_the_models():
 @pytest.mark.parametrize("eccentric", [False, True])
 def test_the_right_hand_side_is_the_reduced_dynamics(eccentric):
     """flight.batch._rhs of a mission set (pumping, braking and stopped missions) against
-    ReducedDynamics.derivatives with the reel rate of the scalar laws (swing_law_rate_mps,
-    braking_rate_mps, 0 at rest): theta_dot, alpha_dot and the reel rate bit for bit, alpha_ddot
-    as in test_libration_acceleration_is_the_models."""
+    ReducedDynamics.derivatives with each mission's MissionMachine.reel_rate_mps (the law, the
+    brake, 0 at rest): theta_dot, alpha_dot and the reel rate bit for bit, alpha_ddot as in
+    test_libration_acceleration_is_the_models."""
     rng = np.random.default_rng(4 + eccentric)
     n = 3000
     orbits = random_orbits(rng, n, circular_share=0.0 if eccentric else 1.0)
@@ -200,6 +234,7 @@ def test_the_right_hand_side_is_the_reduced_dynamics(eccentric):
     y = np.vstack([theta, alpha, rate, length])
     t = rng.uniform(0.0, 1e5, n)
     m["pump"][:] = rng.random(n) < 0.5
+    m["holding"][:] = ~m["pump"]
     m["hold_t"][:] = t - rng.uniform(0.0, 100.0, n)
     m["hold_rate"][:] = rng.uniform(-5.0, 5.0, n)
     m["t_stop"][:] = m["hold_t"] + np.abs(m["hold_rate"]) / m["dec"]
@@ -207,15 +242,8 @@ def test_the_right_hand_side_is_the_reduced_dynamics(eccentric):
     batch._refresh(m, mu)
     assert m.circular is not eccentric and m.braking.size > 200 and m.stopped.size > 200
     f = batch._rhs(m, t, y)
-
-    def reel_rate(i):
-        if m["pump"][i]:
-            return swing_law_rate_mps(rate[i], m["lam"][i], m["rmax"][i])
-        if t[i] >= m["t_stop"][i]:
-            return 0.0
-        return braking_rate_mps(m["hold_rate"][i], m["dec"][i], t[i] - m["hold_t"][i])
-
-    rates = [reel_rate(i) for i in range(n)]
+    rates = [machine.reel_rate_mps(float(t[i]), column(y, i))
+             for i, machine in enumerate(machines(m, cfgs))]
     scalar = np.array([models.ReducedDynamics(o, c.capsule_mass_kg).derivatives(yi, u)
                        for o, c, yi, u in zip(orbits, cfgs, y.T.tolist(), rates, strict=True)]).T
     assert_exact(f[0], scalar[0])
@@ -248,38 +276,51 @@ def clamp_inputs(rng, n):
     return rate, lam, limit
 
 
-def test_swing_law_rate_is_mission_swing():
-    """Exact: -lambda alpha_dot clamped by min/max, the scalar one by comparisons; the same
-    result for every float (the clamp's value at the limit, -0.0 at lambda = 0 or alpha_dot =
-    0). Both forms in flight.batch: swing_law_rate and the in-place one of _reel_rate (-lambda
-    stored, (-lambda) alpha_dot = -(lambda alpha_dot) exactly)."""
+def test_the_reel_rate_of_pumping_missions_is_the_laws_on_each_mission():
+    """Exact: the law's kernel on arrays (rules.SwingLaw.rate_mps: -lambda alpha_dot clamped by
+    maximum and minimum) and on each float (by comparisons) give the same result for every
+    float (the clamp's value at the limit, -0.0 at lambda = 0 or alpha_dot = 0); _reel_rate of
+    pumping missions is it, with or without an output array; swing_law_rate_mps is it too."""
     rng = np.random.default_rng(6)
     rate, lam, limit = clamp_inputs(rng, N)
-    scalar = [swing_law_rate_mps(a, lm, rl) for a, lm, rl in zip(rate, lam, limit, strict=True)]
+    law = rules.control_law("swing")
+    scalar = [law.rate_mps(float(a), float(lm), float(rl))
+              for a, lm, rl in zip(rate, lam, limit, strict=True)]
+    assert scalar == [swing_law_rate_mps(a, lm, rl) for a, lm, rl in
+                      zip(rate.tolist(), lam.tolist(), limit.tolist(), strict=True)]
     at_limit = np.abs(-lam * rate) == limit
     assert at_limit.sum() > 100
-    assert_exact(batch.swing_law_rate(rate, lam, limit), scalar)
     m, mu, _ = mission_set(rng, N)
-    m["lam"][:], m["rmax"][:] = lam, limit
+    m["lambda_m"][:], m["rate_limit_mps"][:] = lam, limit
     batch._refresh(m, mu)
+    assert m.law is law
     assert_exact(batch._reel_rate(m, None, rate, np.empty(N)), scalar)
+    assert_exact(batch._reel_rate(m, None, rate), scalar)
 
 
-def test_clamp_switches_are_where_the_swing_law_clamps():
-    """_g_clamp_on > 0 exactly where swing_law_rate_mps clamps (|lambda alpha_dot| > limit),
-    _g_clamp_off its negative (rmax - x = -(x - rmax) exactly, +0.0 at the limit); both -1 off
-    the pump."""
+def test_clamp_switches_are_where_the_law_clamps():
+    """The clamp's rows (_events and _G: CLAMP_ON, CLAMP_OFF) are the law's clamp_margin on each
+    float, exactly, and its negative, while pumping (-1 off the pump); > 0 exactly where the law
+    clamps (its rate is not -lambda alpha_dot)."""
     rng = np.random.default_rng(7)
     rate, lam, limit = clamp_inputs(rng, N)
     m, mu, _ = mission_set(rng, N)
-    m["lam"][:], m["rmax"][:] = lam, limit
+    m["lambda_m"][:], m["rate_limit_mps"][:] = lam, limit
     m["pump"][:] = rng.random(N) < 0.8
     batch._refresh(m, mu)
     y = np.vstack([np.zeros(N), np.zeros(N), rate, np.full(N, 2e4)])
-    on, off = batch._g_clamp_on(m, y), batch._g_clamp_off(m, y)
-    clamps = [swing_law_rate_mps(a, lm, rl) != -lm * a
+    t = np.zeros(N)
+    g = batch._events(m, t, y)
+    on, off = g[batch.CLAMP_ON], g[batch.CLAMP_OFF]
+    assert_exact(batch._G[batch.CLAMP_ON](m, t, y), on)
+    assert_exact(batch._G[batch.CLAMP_OFF](m, t, y), off)
+    law = m.law
+    margin = [law.clamp_margin(float(a), float(lm), float(rl))
+              for a, lm, rl in zip(rate, lam, limit, strict=True)]
+    clamps = [law.rate_mps(float(a), float(lm), float(rl)) != -lm * a
               for a, lm, rl in zip(rate, lam, limit, strict=True)]
     pump = m["pump"]
+    assert_exact(on[pump], np.array(margin)[pump])
     assert (on[pump] > 0.0).tolist() == np.array(clamps)[pump].tolist()
     assert (off[pump] == -on[pump]).all()
     assert (on[~pump] == -1.0).all() and (off[~pump] == -1.0).all()
@@ -316,18 +357,23 @@ def amplitude_inputs(rng, orbits, n):
     return theta, alpha, rate, r
 
 
-def test_amplitude_x_is_the_averaging_theorys():
-    """Within 1e-12 relative: sin^2 alpha + alpha_dot^2 R^3 / (3 mu), the same operations in the
-    same order except R**3, numpy's power on arrays and libm's pow on floats, which differ in
-    the last bit for some R; x is a sum of non-negative terms, so that is its relative error.
-    Exact where alpha_dot = 0."""
+def test_the_amplitude_estimate_on_arrays_is_the_estimate_on_floats():
+    """The rules' estimate (rules.AMPLITUDE.x, core.averaging.amplitude_x) on arrays, as the
+    batch calls it, on the mission set's radius (radius_of: exact, the orbit's radius_m), within
+    1e-12 relative of it on floats: sin^2 alpha + alpha_dot^2 R^3 / (3 mu), the same operations
+    in the same order except R**3, numpy's power on arrays and libm's pow on floats, which
+    differ in the last bit for some R; x is a sum of non-negative terms, so that is its
+    relative error. Exact where alpha_dot = 0."""
     rng = np.random.default_rng(9)
     orbits = random_orbits(rng, N)
     theta, alpha, rate, r = amplitude_inputs(rng, orbits, N)
-    mu = orbits[0].mu_m3_s2
-    vec = batch.amplitude_x(alpha, rate, r, mu)
-    scalar = np.array([averaging.amplitude_x(a, ad, rr, mu) for a, ad, rr in
-                       zip(alpha, rate, r, strict=True)])
+    m, mu, _ = mission_set(rng, N, orbits)
+    batch._refresh(m, mu)
+    y = np.vstack([theta, alpha, rate, np.full(N, 2e4)])
+    assert_exact(m.radius_of(y), r)
+    vec = rules.AMPLITUDE.x(alpha, rate, m.radius_of(y), mu)
+    scalar = np.array([rules.AMPLITUDE.x(a, ad, rr, mu) for a, ad, rr in
+                       zip(alpha.tolist(), rate.tolist(), r.tolist(), strict=True)])
     assert (vec > 1.0).sum() > 200
     assert_close(vec, scalar)
     still = rate == 0.0
@@ -350,28 +396,32 @@ def hold_inputs(rng, n):
 
 
 def test_the_hold_event_is_the_hold_latch():
-    """_g_hold = amplitude_x - sin^2(target) on pumping missions, -1 on the others (simulate's
-    g_hold). Its sign is mission.swing.hold_reached of the amplitude estimate (amplitude_
-    estimate_rad >= target) except where the estimate is within 1e-12 relative of the target:
-    the event is written on x = sin^2 of the amplitude, smooth up to the separatrix (the
-    capped angle is not), and asin(sqrt(x)) >= target and x >= sin^2(target) are the same
-    condition in exact arithmetic only. The value: within 1e-12 of max(x, sin^2 target)
-    (amplitude_x's R**3)."""
+    """The hold's row (_events, HOLD_ROW) on the mission set is rules.HOLD.condition on each
+    mission's MissionMachine (on floats): the same -1 off the pump, within 1e-12 of max(x,
+    hold_x) elsewhere (amplitude_x's R**3). Its sign is the latch's sampled form
+    (hold_reached: the amplitude estimate >= target) except where the estimate is within 1e-12
+    relative of the target: the event is written on x = sin^2 of the amplitude, smooth up to
+    the separatrix (the capped angle is not), and asin(sqrt(x)) >= target and x >=
+    sin^2(target) are the same condition in exact arithmetic only."""
     rng = np.random.default_rng(10)
     orbits = random_orbits(rng, N)
     theta, alpha, rate, target = hold_inputs(rng, N)
-    m, mu, _ = mission_set(rng, N, orbits)
-    m["xt"][:] = [math.sin(t) ** 2 for t in target]
+    m, mu, cfgs = mission_set(rng, N, orbits)
+    m["target_amplitude_rad"][:] = target
+    m["hold_x"][:] = [rules.HOLD.threshold_x(t) for t in target.tolist()]
     m["pump"][:] = rng.random(N) < 0.9
     batch._refresh(m, mu)
     y = np.vstack([theta, alpha, rate, np.full(N, 2e4)])
-    g = batch._g_hold(m, y)
+    g = batch._events(m, np.zeros(N), y)[batch.HOLD_ROW]
+    assert_exact(batch._G[batch.HOLD_ROW](m, np.zeros(N), y), g)
     pump = m["pump"]
-    assert (g[~pump] == -1.0).all()
+    scalar = np.array([rules.HOLD.condition(0.0, column(y, i), machine)
+                       for i, machine in enumerate(machines(m, cfgs))])
+    assert (g[~pump] == -1.0).all() and (scalar[~pump] == -1.0).all()
     r = [o.radius_m(t) for o, t in zip(orbits, theta, strict=True)]
     x = np.array([averaging.amplitude_x(a, ad, rr, mu) for a, ad, rr in
                   zip(alpha, rate, r, strict=True)])
-    assert_close(g[pump], (x - m["xt"])[pump], np.maximum(x, m["xt"])[pump])
+    assert_close(g[pump], scalar[pump], np.maximum(x, m["hold_x"])[pump])
     amplitude = np.array([averaging.amplitude_estimate_rad(a, ad, rr, mu) for a, ad, rr in
                           zip(alpha, rate, r, strict=True)])
     reached = np.array([hold_reached(a, t) for a, t in zip(amplitude, target, strict=True)])
@@ -382,10 +432,11 @@ def test_the_hold_event_is_the_hold_latch():
     assert (reached & pump).sum() > N // 4 and (~reached & pump).sum() > N // 8
 
 
-def test_the_start_of_mission_hold_is_the_scalar_rule():
-    """Missions at their target from the start are held (and armed) at t = 0 exactly when
-    hold_reached(amplitude_estimate_rad(state), target - 1e-9) (simulate's margin), by the scalar
-    functions themselves; their recorded amplitude is the scalar estimate's, bit for bit."""
+def test_the_start_of_mission_hold_is_the_machines_start():
+    """Missions at their target from the start are held (and armed) at t = 0 exactly where
+    MissionMachine.start holds them (rules.HOLD.reached_at_start of the estimate: its 1e-9 rad
+    margin; the old literal below), by the scalar functions themselves; their recorded
+    amplitude is the machine's record's, bit for bit."""
     base = MissionConfig(lambda_m=0.0, time_limit_orbits=0.05)
     steps = [-1e-6, -6.1e-8, -5.6e-8, -1e-12, 0.0, 1e-12, 1e-7]  # deg; 1e-9 rad = 5.73e-8 deg
     cfgs = [base.replace(target_amplitude_deg=40.0, initial_amplitude_deg=40.0 + d,
@@ -400,6 +451,12 @@ def test_the_start_of_mission_hold_is_the_scalar_rule():
                                                      o.mu_m3_s2)
         expected.append((hold_reached(amplitude, c.target_amplitude_rad - 1e-9),
                          math.degrees(amplitude)))
+        machine = MissionMachine(c)
+        machine.start(0.0, [c.initial_true_anomaly_rad, c.initial_amplitude_rad, 0.0,
+                            c.initial_length_m])
+        assert machine.holding is expected[-1][0] and machine.armed is expected[-1][0]
+        if machine.holding:
+            assert machine.hold["amplitude_deg"] == expected[-1][1]
     assert (result.hold_time_s == 0.0).tolist() == [held for held, _ in expected]
     assert [held for held, _ in expected].count(True) == 10
     held = result.hold_time_s == 0.0
@@ -410,11 +467,11 @@ def test_the_start_of_mission_hold_is_the_scalar_rule():
 # the release, the end events
 
 def test_the_release_is_the_mission_release_crossing():
-    """The release over a step (flight.batch._hits, row RELEASE) is exactly armed and
-    mission.release.is_release_crossing(alpha before, alpha after, alpha_dot after); before, it
-    was a sign change of _g_release (alpha if armed and alpha_dot > 0, else -1), which also fires
-    where alpha_dot turns positive above the vertical (a turning point at alpha > 0, as on an
-    eccentric orbit's small librations). _g_release's value is simulate's g_release, exactly."""
+    """The release over a step (flight.batch._hits, row RELEASE) is exactly armed and the rule's
+    sampled form on the step's states (rules.RELEASE.crossed on arrays: is_release_crossing of
+    alpha before, alpha after, alpha_dot after, on each float), not a sign change of the row:
+    above the vertical a mission armed inside a step jumps from -1 to alpha > 0. The row is
+    rules.RELEASE.condition on each mission's MissionMachine, exactly (alpha once armed)."""
     rng = np.random.default_rng(11)
     n = N
     alpha0, alpha1 = rng.normal(0.0, 0.3, n), rng.normal(0.0, 0.3, n)
@@ -426,28 +483,29 @@ def test_the_release_is_the_mission_release_crossing():
     k = n // 10
     alpha0[:k], alpha1[:k] = np.abs(alpha0[:k]) + 1e-3, np.abs(alpha1[:k]) + 1e-3
     rate0[:k], rate1[:k] = -np.abs(rate0[:k]), np.abs(rate1[:k]) + 1e-6
-    m, mu, _ = mission_set(rng, n)
+    m, mu, cfgs = mission_set(rng, n)
     m["armed"][:] = rng.random(n) < 0.7
     batch._refresh(m, mu)
     y0 = np.vstack([np.zeros(n), alpha0, rate0, np.full(n, 2e4)])
     y1 = np.vstack([np.zeros(n), alpha1, rate1, np.full(n, 2e4)])
-    g0, g1 = batch._events(m, y0), batch._events(m, y1)
+    t = np.zeros(n)
+    g0, g1 = batch._events(m, t, y0), batch._events(m, t, y1)
     armed = m["armed"].tolist()
-    assert_exact(g1[batch.RELEASE], [a if (arm and ad > 0.0) else -1.0 for arm, a, ad in
-                                     zip(armed, alpha1, rate1, strict=True)])
+    assert_exact(g1[batch.RELEASE_ROW], [rules.RELEASE.condition(0.0, column(y1, i), machine)
+                                         for i, machine in enumerate(machines(m, cfgs))])
     expected = [arm and is_release_crossing(a0, a1, ad1) for arm, a0, a1, ad1 in
-                zip(armed, alpha0, alpha1, rate1, strict=True)]
+                zip(armed, alpha0.tolist(), alpha1.tolist(), rate1.tolist(), strict=True)]
     hits = batch._hits(m, y0, g0, y1, g1)
-    assert hits[batch.RELEASE].tolist() == expected
+    assert hits[batch.RELEASE_ROW].tolist() == expected
     assert sum(expected) > n // 20
-    assert not hits[batch.RELEASE, :k].any()
-    assert ((g0[batch.RELEASE] < 0.0) & (g1[batch.RELEASE] >= 0.0))[:k].any()  # the old rule
+    assert not hits[batch.RELEASE_ROW, :k].any()
 
 
 def test_over_the_top_and_the_reel_limits_are_the_scalar_tests():
-    """_g_over = |alpha| - pi/2 and _g_reel = max(lmin - l, l - lmax), simulate's g_over and
-    g_reel, exactly; their signs are flight.plant's over-the-top test |alpha| >= pi/2 and the
-    bag's reel-limit status not (lmin < l < lmax), exactly (x - y >= 0 iff x >= y in IEEE
+    """The rows OVER_ROW and REEL_ROW on the mission set (reel limits drawn at random) are
+    rules.OVER.condition (|alpha| - pi/2) and rules.REEL.condition (max(lmin - l, l - lmax)) on
+    each float, exactly; their signs are the rules' sampled forms (OVER.reached: |alpha| >=
+    pi/2, REEL.reached: not lmin < l < lmax), exactly (x - y >= 0 iff x >= y in IEEE
     arithmetic)."""
     rng = np.random.default_rng(12)
     alpha = rng.uniform(-1.7, 1.7, N)
@@ -455,23 +513,32 @@ def test_over_the_top_and_the_reel_limits_are_the_scalar_tests():
     alpha[:k] = rng.choice([HALF_PI, -HALF_PI, np.nextafter(HALF_PI, 0.0),
                             np.nextafter(HALF_PI, 4.0), -np.nextafter(HALF_PI, 0.0)], k)
     m, mu, _ = mission_set(rng, N)
-    m["lmin"][:] = rng.uniform(10.0, 1000.0, N)
-    m["lmax"][:] = rng.uniform(2e4, 6e4, N)
+    m["reel_length_min_m"][:] = rng.uniform(10.0, 1000.0, N)
+    m["reel_length_max_m"][:] = rng.uniform(2e4, 6e4, N)
     batch._refresh(m, mu)
-    lmin, lmax = m["lmin"], m["lmax"]
+    lmin, lmax = m["reel_length_min_m"], m["reel_length_max_m"]
     length = rng.uniform(0.0, 7e4, N)
     length[:k] = lmin[:k]
     length[k:2 * k] = lmax[k:2 * k]
     length[2 * k:3 * k] = np.nextafter(lmax[2 * k:3 * k], 0.0)
     length[3 * k:4 * k] = np.nextafter(lmin[3 * k:4 * k], 1e9)
     y = np.vstack([np.zeros(N), alpha, np.zeros(N), length])
-    over, reel = batch._g_over(m, y), batch._g_reel(m, y)
-    assert_exact(over, [abs(a) - 0.5 * math.pi for a in alpha])
+    g = batch._events(m, np.zeros(N), y)
+    over, reel = g[batch.OVER_ROW], g[batch.REEL_ROW]
+    probe = MissionMachine(MissionConfig())
+    assert_exact(over, [rules.OVER.condition(0.0, [0.0, a, 0.0, 2e4], probe)
+                        for a in alpha.tolist()])
+    assert (over >= 0.0).tolist() == [rules.OVER.reached(a) for a in alpha.tolist()]
     assert (over >= 0.0).tolist() == [abs(a) >= HALF_PI for a in alpha]
-    assert_exact(reel, [max(lo - v, v - hi) for lo, v, hi in
-                        zip(lmin, length, lmax, strict=True)])
-    assert (reel >= 0.0).tolist() == [not (lo < v < hi) for lo, v, hi in
-                                      zip(lmin, length, lmax, strict=True)]
+
+    def reel_condition(lo, v, hi):
+        probe.reel_length_min_m, probe.reel_length_max_m = lo, hi
+        return rules.REEL.condition(0.0, [0.0, 0.0, 0.0, v], probe)
+
+    args = list(zip(lmin.tolist(), length.tolist(), lmax.tolist(), strict=True))
+    assert_exact(reel, [reel_condition(*a) for a in args])
+    assert (reel >= 0.0).tolist() == [rules.REEL.reached(v, lo, hi) for lo, v, hi in args]
+    assert (reel >= 0.0).tolist() == [not (lo < v < hi) for lo, v, hi in args]
 
 
 def release_states(rng, n):
@@ -550,27 +617,126 @@ def test_the_recorded_amplitudes_and_release_are_the_scalar_ones():
 # ---------------------------------------------------------------------------------------------
 # turning points and arming
 
-def test_turning_points_are_mission_librations():
-    """Exact, zeros of both signs, the smallest numbers, infinities and NaN included: the same
-    comparisons (< 0 to >= 0, > 0 to <= 0)."""
+def test_turning_points_are_the_rules_sign_changes():
+    """A turning point over a step (_fires(rules.TURN, ...): its condition alpha_dot through zero
+    both ways, direction 0) is TURN.between (is_turning_point) on each pair of floats, exactly:
+    zeros of both signs, the smallest numbers, infinities and NaN included."""
     rng = np.random.default_rng(14)
     special = [0.0, -0.0, 5e-324, -5e-324, 1e-3, -1e-3, np.inf, -np.inf, np.nan]
     grid = np.array([(a, b) for a in special for b in special]).T
     rate0 = np.concatenate([grid[0], alpha_rates(rng, N)])
     rate1 = np.concatenate([grid[1], alpha_rates(rng, N)])
-    vec = batch._turned(rate0, rate1)
-    assert vec.tolist() == [is_turning_point(a, b) for a, b in zip(rate0, rate1, strict=True)]
+    n = rate0.size
+    m, mu, _ = mission_set(rng, n)
+    batch._refresh(m, mu)
+    y0 = np.vstack([np.zeros(n), np.zeros(n), rate0, np.full(n, 2e4)])
+    y1 = np.vstack([np.zeros(n), np.zeros(n), rate1, np.full(n, 2e4)])
+    vec = batch._fires(rules.TURN, m, np.zeros(n), y0, np.ones(n), y1)
+    pairs = list(zip(rate0.tolist(), rate1.tolist(), strict=True))
+    assert vec.tolist() == [rules.TURN.between(a, b) for a, b in pairs]
+    assert vec.tolist() == [is_turning_point(a, b) for a, b in pairs]
     assert vec.sum() > 100 and (~vec).sum() > 100
 
 
-def test_arming_after_librations_is_mission_librations():
-    """Exact: nlib > 0 and turns >= 2 nlib, on the mission set's types (int64 turns, float nlib
-    from the configs)."""
-    turns, nlib = np.meshgrid(np.arange(0, 14, dtype=np.int64), np.arange(0.0, 7.0))
-    turns, nlib = turns.ravel(), nlib.ravel()
-    vec = batch._librations_complete(turns, nlib)
-    assert vec.tolist() == [librations_complete(int(t), int(k)) for t, k in
-                            zip(turns, nlib, strict=True)]
-    cfgs = [MissionConfig(release_after_librations=k) for k in range(4)]
-    m, _mu = batch._arrays(cfgs)
-    assert m["nlib"].tolist() == [0.0, 1.0, 2.0, 3.0]
+def test_arming_after_librations_is_the_machines():
+    """_count_turns over a step with a turning point arms exactly the missions whose
+    MissionMachine is armed after as many turning points (MissionMachine.turning_point:
+    rules.ARM_LIBRATIONS.reached), for every release_after_librations in one set (0: never)."""
+    cfgs = [MissionConfig(release_after_librations=k) for k in range(5) for _ in range(14)]
+    before = np.array([t for _k in range(5) for t in range(14)], dtype=np.int64)
+    m, mu = batch._arrays(cfgs)
+    batch._refresh(m, mu)
+    assert m["nlib"].tolist()[::14] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    n = len(cfgs)
+    y0 = np.vstack([np.zeros(n), np.zeros(n), np.full(n, -1e-3), np.full(n, 2e4)])
+    y1 = np.vstack([np.zeros(n), np.zeros(n), np.full(n, 1e-3), np.full(n, 2e4)])
+    turns, armed = before.copy(), np.zeros(n, bool)
+    batch._count_turns(m, np.zeros(n), y0, np.ones(n), y1, turns, armed)
+    assert (turns == before + 1).all()
+    expected = []
+    for c, k in zip(cfgs, turns.tolist(), strict=True):
+        machine = MissionMachine(c, length_of=lambda y: y[3])
+        for _ in range(k):
+            machine.turning_point(0.0, [0.0, 0.0, 0.0, 2e4])
+        expected.append(machine.armed)
+    assert armed.tolist() == expected
+    assert 0 < sum(expected) < n
+
+
+# ---------------------------------------------------------------------------------------------
+# the machine's transitions by mask
+
+def state_of(m, i):
+    return {k: m[k][i].item() for k in ("pump", "holding", "armed", "released", "hold_t",
+                                        "hold_rate")} | {"status": m["status"][i]}
+
+
+def machine_state(machine):
+    return {k: getattr(machine, k) for k in ("pump", "holding", "armed", "released", "hold_t",
+                                             "hold_rate", "status")}
+
+
+def test_the_transitions_by_mask_are_the_machines_on_each_mission():
+    """_apply(rule.transition) on chosen missions of a set (flags mixed: pumping or not, armed
+    or not) leaves every mission in the state its own MissionMachine is in after the same
+    transition at the same time and state (the others untouched): the hold (the law's rate at
+    the hold, bit for bit), the release, over the top, the reel limit, the time limit."""
+    rng = np.random.default_rng(15)
+    n = 600
+    orbits = random_orbits(rng, n)
+    m, mu, cfgs = mission_set(rng, n, orbits)
+    m["pump"][:] = rng.random(n) < 0.8
+    m["holding"][:] = ~m["pump"]
+    m["armed"][:] = rng.random(n) < 0.4
+    m["hold_t"][~m["pump"]] = rng.uniform(0.0, 100.0, (~m["pump"]).sum())
+    batch._refresh(m, mu)
+    mach = machines(m, cfgs)
+    t = rng.uniform(0.0, 1e4, n)
+    y = np.vstack([rng.uniform(-7, 7, n), rng.uniform(-1, 1, n), alpha_rates(rng, n),
+                   np.full(n, 2e4)])
+    acts = [rules.HOLD.transition, rules.RELEASE.transition, rules.OVER.transition,
+            rules.REEL.transition, batch._end_at_time_limit, None]
+    which = rng.integers(0, len(acts), n)
+    which[~m["pump"] & (which == 0)] = 5  # the hold fires while pumping only
+    for k, act in enumerate(acts):
+        if act is None:
+            continue
+        sel = np.flatnonzero(which == k)
+        assert sel.size > 20
+        batch._apply(m, sel, act, t[sel], y[:, sel])
+        for i in sel.tolist():
+            act(mach[i], float(t[i]), column(y, i))
+    for i in range(n):
+        assert state_of(m, i) == machine_state(mach[i]), (i, which[i])
+    statuses = {s: (m["status"] == s).sum() for s in set(m["status"].tolist())}
+    assert set(statuses) == {rules.STATUS_RUNNING, rules.STATUS_RELEASED,
+                             rules.STATUS_OVER_THE_TOP, rules.STATUS_REEL_LIMIT,
+                             rules.STATUS_TIME_LIMIT}
+    held = which == 0
+    assert (~m["pump"][held]).all() and (m["hold_t"][held] == t[held]).all()
+    assert (m["hold_rate"][held] != 0.0).sum() > 10
+
+
+def test_a_transition_that_changes_what_the_batch_does_not_carry_is_refused(monkeypatch):
+    """A transition of the machine that changes state the batch has no array for (here a
+    made-up counter) raises instead of being dropped: the batch would fly a different mission."""
+    original = MissionMachine.enter_hold
+
+    def enter_hold(self, t, y, record=None):
+        original(self, t, y, record)
+        self.holds = 1
+
+    monkeypatch.setattr(MissionMachine, "enter_hold", enter_hold)
+    with pytest.raises(RuntimeError, match="holds"):
+        batch.simulate_batch([MissionConfig(target_amplitude_deg=45.0, time_limit_orbits=2.0)],
+                             workers=1)
+
+
+def test_the_located_rules_are_the_machines_events():
+    """The batch locates the machine's events (MissionMachine.events, in its order: the order
+    ties are taken in) but the turning points, which it counts over each step, and the
+    deployment's stages, which it does not fly."""
+    events = MissionMachine(MissionConfig(model="reduced")).events()
+    assert list(batch.LOCATED) == [r for r in events
+                                   if r is not rules.TURN and r is not rules.DEPLOYED]
+    assert batch.EVENT_NAMES[:len(batch.LOCATED)] == tuple(r.name for r in batch.LOCATED)

@@ -1,36 +1,49 @@
 """Many reduced-model missions at once: a batch integrator for Monte Carlo and parameter sweeps.
 
-The same physics and mission logic as `simulate.simulate(cfg, "reduced")`, with one numpy array
-entry per mission instead of one integrator per mission:
+The same physics and the same mission rules as `simulate.simulate(cfg, "reduced")`, with one
+numpy array entry per mission instead of one integrator per mission. The rules are mission.rules'
+objects and mission.machine's transitions, driven here on arrays (nothing below decides a hold,
+an arming, a release or an end status):
 
-  pump    reel rate = the swing law -lambda alpha_dot clamped to +-reel_rate_max_mps
-          (`mission.swing.swing_law_rate_mps`), until the amplitude estimate
-          sin^2 a + a_dot^2 R^3 / (3 mu) (`averaging.amplitude_estimate_rad`) reaches the target;
-  hold    the reel brakes from its rate at the hold to rest at reel_accel_max_mps2
-          (`core.reel.braking_rate_mps`) and the release is armed (also armed after
-          release_after_librations complete librations, two turning points each, if > 0:
-          `mission.librations`);
-  release at the next crossing alpha < 0 -> alpha >= 0 with alpha_dot > 0 once armed
-          (`mission.release.is_release_crossing` on a step's two states);
-  end     over the top (|alpha| = 90 deg), a reel length limit, or the time limit.
+  pump    reel rate = the config's reel-rate law (`mission.rules.control_law_of`: the swing law
+          -lambda alpha_dot clamped to +-reel_rate_max_mps by default), its `rate_mps` kernel
+          on arrays, until the hold's condition (`rules.HOLD.condition`: the amplitude estimate
+          `rules.AMPLITUDE.x` against `HOLD.threshold_x`) rises through zero;
+  hold    `HOLD.transition` (`MissionMachine.enter_hold`): the reel brakes from its rate at the
+          hold to rest at reel_accel_max_mps2 (`core.reel.braking_rate_mps`, vectorised below)
+          and the release is armed (also armed after release_after_librations complete
+          librations: turning points are `rules.TURN.condition`'s sign changes over a step, the
+          arming `rules.ARM_LIBRATIONS.reached`);
+  release once armed, `rules.RELEASE.crossed` on a step's two states; located on
+          `RELEASE.condition`; `RELEASE.transition`;
+  end     `rules.OVER`, `rules.REEL` (conditions and transitions), the time limit
+          (`rules.TIME_LIMIT.limit_s`, `MissionMachine.end`); the statuses are mission.rules'.
+
+The transitions are MissionMachine's own methods, applied by mask (_apply): the missions that
+take a transition together are grouped by the machine's flags (pump, holding, armed, released,
+status), and for each group the machine's method runs once on a MissionMachine standing for the
+group, its flags the group's and its numbers (hold time, hold rate) and parameters the group's
+arrays; what it sets is written back to the group's entries. A transition that changes anything
+the batch does not carry raises (the batch would otherwise go its own way). The hold and the
+release records are the batch's columns (`BatchResult`), the same fields as the machine's.
 
 Integration: a fixed-step explicit Runge-Kutta scheme of order 8 (the 12 stages of DOP853's
 8th-order solution, scipy's coefficients), one time and one step length per mission, so every
 mission keeps its own clock. A step never straddles a kink of the right-hand side: steps end at
-the brake's stop time and at the time limit, and the switches of the swing law's clamp are
-located like events. An event is detected by a sign change of its function g from - to + over a
-step (as in simulate), the release by the crossing rule on the step's two states (_hits). The
-mission is then parked (its step undone); parked missions are handled together, some dozens at
-a time: the root of g on the cubic Hermite interpolant of the step is the first guess, the
-state is integrated from the step start to it, then Newton corrections with dg/dt along the
-trajectory: integrate to the corrected time, correct once more. Event times are exact to the
-integration's accuracy rather than the interpolant's (simulate stops at the interpolant's root:
-its hold amplitude misses the target by up to ~3e-6 rad on ~100 s steps, which moves its
-release by up to ~1.5e-5 rad). A finished mission is frozen while the others go on; the working
-set is compacted as missions end.
+the brake's stop time and at the time limit, and the switches of the law's clamp (its
+`clamp_margin`) are located like events. An event is detected by a sign change of its function
+g from - to + over a step (as in simulate), the release by the crossing rule on the step's two
+states (_hits). The mission is then parked (its step undone); parked missions are handled
+together, some dozens at a time: the root of g on the cubic Hermite interpolant of the step is
+the first guess, the state is integrated from the step start to it, then Newton corrections with
+dg/dt along the trajectory: integrate to the corrected time, correct once more. Event times are
+exact to the integration's accuracy rather than the interpolant's (simulate stops at the
+interpolant's root: its hold amplitude misses the target by up to ~3e-6 rad on ~100 s steps,
+which moves its release by up to ~1.5e-5 rad). A finished mission is frozen while the others go
+on; the working set is compacted as missions end.
 
-Each rule is written once (docs/architecture.md); the functions below are its vectorised form,
-and test/test_batch_bindings.py binds each to the scalar rule it mirrors, input by input on a
+What stays here is physics in vectorised form and the integrator's own bookkeeping;
+test/test_batch_bindings.py binds each piece to the scalar one it mirrors, input by input on a
 few thousand seeded inputs with the edge cases: bit for bit ("exact") where both do the same
 floating-point operations in the same order, else within 1e-12 (why, in brackets):
 
@@ -40,29 +53,25 @@ floating-point operations in the same order, else within 1e-12 (why, in brackets
                           derivatives`: alpha_ddot 1e-12 of its terms' size ((3/2) n2 sin 2 alpha
                           for 3 n2 sin alpha cos alpha, one sine a stage; numpy's R**3), the other
                           rows exact (the e = 0 constants are the scalar model's)
-  swing_law_rate          `mission.swing.swing_law_rate_mps`: exact (and _reel_rate's in-place form)
-  _g_clamp_on, _off       where `swing_law_rate_mps` clamps: exact
   braking_rate            `core.reel.braking_rate_mps`: exact, +0.0 at rest
-  amplitude_x             `averaging.amplitude_x`: 1e-12 (numpy's R**3 is not libm's pow)
-  _g_hold                 `mission.swing.hold_reached` of `averaging.amplitude_estimate_rad`: on
-                          x = sin^2 of the amplitude (smooth, as simulate's); its sign agrees except
-                          within 1e-12 of the target
-  _hits, _release_crossing  `mission.release.is_release_crossing` once armed: exact; _g_release
-                          (simulate's g_release) only locates the crossing within the step
-  _g_over, _g_reel        `flight.plant`'s |alpha| >= pi/2, the bag's reel-limit status, simulate's
-                          g_over and g_reel: exact
-  _turned                 `mission.librations.is_turning_point`: exact
-  _librations_complete    `mission.librations.librations_complete`: exact
+  _reel_rate              `MissionMachine.reel_rate_mps` (the law, the brake, 0 at rest): exact
+  the mission set         a machine of arrays: the rules' conditions on it are their conditions
+                          on each mission's MissionMachine (the hold's within 1e-12: numpy's
+                          R**3; the others exact); _apply is the machine's transitions
   release_outcome         `perigee.release_outcome`: delta_h within 1e-12 of R (the paper's
                           scalar formula called on arrays, where x**2 is numpy's square, not
                           libm's pow), the perigee 1e-12 for capsule orbits with e >= 1e-3 (hypot
                           and numpy's sums for norm and BLAS's dot; e -> 0 loses digits)
 
-What is done once per mission calls the scalar functions themselves: the hold of a mission at
-its target from the start (`hold_reached`, `amplitude_estimate_rad`, simulate's 1e-9 rad margin),
-the recorded hold and release amplitudes (`amplitude_estimate_rad`), the orbit's p, h, period
-and the release's kinematics (`KeplerOrbit`), the hold threshold (simulate's sin(target)**2).
-release_outcome stays vectorised: its scalar form costs ~45 us a mission.
+What is done once per mission calls the scalar functions themselves: the amplitude estimate at
+the start (for the hold's start margin, `HOLD.reached_at_start`) and in the recorded hold and
+release amplitudes (`rules.AMPLITUDE.rad`), the orbit's p, h, period and the release's
+kinematics (`KeplerOrbit`), the hold threshold (`HOLD.threshold_x`). release_outcome stays
+vectorised: its scalar form costs ~45 us a mission.
+
+The batch flies release_rule amplitude only (with release_rule perigee the arming is a
+propagation per evaluation, `rules.ARM_PERIGEE`: use simulate), no deployment, and one reel-rate
+law per part (missions of several laws run as one part per law).
 
 Large batches run in parts of at most CHUNK_MISSIONS; `simulate_batch(..., workers=2)` spreads
 interleaved parts over a process pool (the default from PARALLEL_MIN_MISSIONS missions).
@@ -72,6 +81,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import operator
 import os
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -80,16 +90,23 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import DOP853
 
-from ..core.averaging import amplitude_estimate_rad
 from ..core.config import MissionConfig, coerce
 from ..core.constants import EARTH_RADIUS_M
 from ..core.perigee import paper_delta_h_m, paper_release_speed_mps
-from ..mission.swing import hold_reached
-from .simulate import (
-    STATUS_OVER_THE_TOP,
-    STATUS_REEL_LIMIT,
+from ..mission.machine import MissionMachine
+from ..mission.rules import (
+    AMPLITUDE,
+    ARM_LIBRATIONS,
+    HOLD,
+    OVER,
+    REEL,
+    RELEASE,
     STATUS_RELEASED,
+    STATUS_RUNNING,
     STATUS_TIME_LIMIT,
+    TIME_LIMIT,
+    TURN,
+    control_law_of,
 )
 
 #: Fixed step [s], about 1/26 of a libration. On the benchmark's missions the release true
@@ -113,11 +130,13 @@ _A = np.ascontiguousarray(DOP853.A)
 _B = np.ascontiguousarray(DOP853.B)
 _C = np.ascontiguousarray(DOP853.C)
 
-# Event functions, in this order (rows of the arrays of g values).
-HOLD, RELEASE, OVER, REEL, CLAMP_ON, CLAMP_OFF = range(6)
-EVENT_NAMES = ("hold", "release", "over_the_top", "reel_limit", "clamp_on", "clamp_off")
-_TERMINAL = {RELEASE: STATUS_RELEASED, OVER: STATUS_OVER_THE_TOP, REEL: STATUS_REEL_LIMIT}
-_HALF_PI = 0.5 * math.pi
+# The rules located as events, in MissionMachine.events()'s order (the order ties are taken in),
+# less the turning points (counted over each step: TURN) and the deployment's stages (the batch
+# flies none); then the two switches of the law's clamp (kinks of the right-hand side, not
+# rules: a step must not straddle them). Rows of the arrays of g values, in this order.
+LOCATED = (HOLD, RELEASE, OVER, REEL)
+HOLD_ROW, RELEASE_ROW, OVER_ROW, REEL_ROW, CLAMP_ON, CLAMP_OFF = range(6)
+EVENT_NAMES = tuple(rule.name for rule in LOCATED) + ("clamp_on", "clamp_off")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -134,10 +153,6 @@ def kepler_kinematics(theta, e, p, h):
     return r, r_dot, theta_dot, -2.0 * theta_dot * r_dot / r
 
 
-def swing_law_rate(alpha_rate, lambda_m, rate_limit):
-    """The swing law's reel rate [m/s], clamped (`mission.swing.swing_law_rate_mps`)."""
-    return np.minimum(rate_limit, np.maximum(-rate_limit, -lambda_m * alpha_rate))
-
 
 def braking_rate(initial_rate, decel, elapsed):
     """Reel rate [m/s] while braking to rest at decel (`core.reel.braking_rate_mps`): +0.0 at
@@ -145,11 +160,6 @@ def braking_rate(initial_rate, decel, elapsed):
     remaining = np.abs(initial_rate) - decel * np.maximum(0.0, elapsed)
     return np.where(remaining > 0.0, np.copysign(remaining, initial_rate), 0.0)
 
-
-def amplitude_x(alpha, alpha_rate, r, mu):
-    """sin^2 of the amplitude estimate (`averaging.amplitude_estimate_rad`, before the asin)."""
-    s = np.sin(alpha)
-    return s * s + alpha_rate * alpha_rate * r**3 / (3.0 * mu)
 
 
 def release_outcome(r, r_dot, theta_dot, alpha, alpha_rate, length, length_rate, mu):
@@ -179,36 +189,63 @@ def libration_acceleration(alpha, alpha_rate, length, length_rate, theta_dot, th
     return acc if theta_ddot is None else acc - theta_ddot
 
 
+
 # ---------------------------------------------------------------------------------------------
-# Per-mission arrays. Parameters (constant), then the state and the mission's phase.
+# Per-mission arrays: a machine of arrays. Parameters (constant), then the state.
 
 class _Set(dict):
-    """A set of missions: a dict of arrays whose last axis is the mission.
+    """A set of missions: a dict of arrays whose last axis is the mission, and the machine of
+    arrays the rules' kernels read (mission.rules: a key is read as an attribute, m.pump for
+    m["pump"], under MissionMachine's names).
 
-    Parameters: lam, rmax (rate limit), dec (brake), orbit (the KeplerOrbit), e, p, h (its
-    eccentricity, semi-latus rectum, angular momentum), td_circ, n2_circ (theta_dot and mu / R^3
-    if e = 0), tend (time limit), lmin, lmax (reel limits), xt (sin^2 of the target amplitude),
-    nlib (release_after_librations), theta0.
-    State: t, y (rows theta, alpha, alpha_dot, l0), g (event functions at y), pump, armed,
-    hold_t, hold_rate, t_stop (the brake's stop), turns (turning points), idx (position in the
-    batch); parked, done, and for a parked mission its step: step (length), y1 (end), hit.
+    Parameters: lambda_m, rate_limit_mps (the law's), dec (brake), orbit (the KeplerOrbit), e,
+    p, h (its eccentricity, semi-latus rectum, angular momentum), td_circ, n2_circ (theta_dot and
+    mu / R^3 if e = 0), tend (time limit), reel_length_min_m, reel_length_max_m, hold_x
+    (HOLD.threshold_x of the target), target_amplitude_rad, nlib (release_after_librations),
+    theta0. The machine's state: pump, holding, armed, released, status, hold_t, hold_rate. The
+    integrator's: t, y (rows theta, alpha, alpha_dot, l0), g (event functions at y), t_stop (the
+    brake's stop), turns (turning points), idx (position in the batch); parked, done, and for a
+    parked mission its step: step (length), y1 (end), hit. Not arrays: law (the reel-rate law),
+    mu, and what _refresh caches.
     """
 
+    reel = 3  # the row of the reel length in y (MissionMachine.reel)
+
+    def __getattr__(self, name):
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
     def take(self, sel) -> _Set:
-        return _Set({k: v[..., sel] for k, v in self.items()})
+        out = _Set({k: v[..., sel] for k, v in self.items()})
+        out.law, out.librations = self.law, self.librations
+        return out
 
     @property
     def n(self) -> int:
         return self["t"].shape[0]
 
+    def radius_of(self, y):
+        """The mother's orbit radius at states y (MissionMachine.radius_of, the orbit's
+        radius_m: the same p / (1 + e cos theta), a on circular orbits)."""
+        return self.r_c if self.circular else self["p"] / (1.0 + self["e"] * np.cos(y[0]))
+
+
+# the machine's names the kernels read, as properties (a dict key through __getattr__ is slower)
+for _name in ("pump", "holding", "armed", "released", "status", "hold_t", "hold_rate",
+              "lambda_m", "rate_limit_mps", "hold_x", "target_amplitude_rad",
+              "reel_length_min_m", "reel_length_max_m"):
+    setattr(_Set, _name, property(operator.itemgetter(_name)))
+
 
 def _reel_rate(m: _Set, t, alpha_rate, out=None):
-    """The reel rate of every mission: the swing law while pumping, else the brake."""
-    u = swing_law_rate(alpha_rate, m["lam"], m["rmax"]) if out is None else out
-    if out is not None:  # the swing law again, in place (it runs in every stage)
-        np.multiply(m.neg_lam, alpha_rate, out=u)
-        np.maximum(u, m.neg_rmax, out=u)
-        np.minimum(u, m["rmax"], out=u)
+    """The reel rate of every mission (MissionMachine.reel_rate_mps): the law while pumping,
+    else the brake, 0 at rest."""
+    u = m.law.rate_mps(alpha_rate, m.lambda_m, m.rate_limit_mps)
+    if out is not None:
+        out[...] = u
+        u = out
     if m.held.size:
         u[m.stopped] = 0.0
         if m.braking.size:
@@ -257,73 +294,90 @@ def _rk_step(m: _Set, t, y, h):
     return ys
 
 
-# Event functions g(m, y); an event is a sign change of g from - to + over a step.
-def _g_hold(m: _Set, y):
-    r = m.r_c if m.circular else m["p"] / (1.0 + m["e"] * np.cos(y[0]))
-    g = amplitude_x(y[1], y[2], r, m.mu) - m["xt"]
-    return g if m.all_pump else np.where(m["pump"], g, -1.0)
 
 
-def _g_release(m: _Set, y):
-    return np.where(m["armed"] & (y[2] > 0.0), y[1], -1.0)
+# Event functions g(m, t, y); an event is a sign change of g from - to + over a step. The rules'
+# own conditions (direction +1 each: checked here), then the clamp's switches: the law's
+# clamp_margin rising through zero and falling through zero, while pumping.
+def _clamp_margin(m: _Set, y):
+    return m.law.clamp_margin(y[2], m.lambda_m, m.rate_limit_mps)
 
 
-def _g_over(m: _Set, y):
-    return np.abs(y[1]) - _HALF_PI
+def _g_clamp_on(m: _Set, t, y):
+    g = _clamp_margin(m, y)
+    return g if m.all_pump else np.where(m.pump, g, -1.0)
 
 
-def _g_reel(m: _Set, y):
-    return np.maximum(m["lmin"] - y[3], y[3] - m["lmax"])
+def _g_clamp_off(m: _Set, t, y):
+    g = -_clamp_margin(m, y)
+    return g if m.all_pump else np.where(m.pump, g, -1.0)
 
 
-def _g_clamp_on(m: _Set, y):
-    g = m["lam"] * np.abs(y[2]) - m["rmax"]
-    return g if m.all_pump else np.where(m["pump"], g, -1.0)
+for _rule in LOCATED:  # located on g = condition: a rule of another direction needs its own g
+    assert _rule.direction == 1 and _rule.terminal, _rule.name
+_G = tuple((lambda m, t, y, r=rule: r.condition(t, y, m)) for rule in LOCATED) + (
+    _g_clamp_on, _g_clamp_off)  # EVENT_NAMES order
 
 
-def _g_clamp_off(m: _Set, y):
-    g = m["rmax"] - m["lam"] * np.abs(y[2])
-    return g if m.all_pump else np.where(m["pump"], g, -1.0)
-
-
-_G = (_g_hold, _g_release, _g_over, _g_reel, _g_clamp_on, _g_clamp_off)  # EVENT_NAMES order
-
-
-def _events(m: _Set, y):
-    """g of every event (rows in EVENT_NAMES order) at states y."""
+def _events(m: _Set, t, y):
+    """g of every event (rows in EVENT_NAMES order) at times t, states y (the clamp's margin
+    computed once for both its rows)."""
     g = np.empty((len(_G), y.shape[1]))
-    for k, fn in enumerate(_G):
-        g[k] = fn(m, y)
+    for k, rule in enumerate(LOCATED):
+        g[k] = rule.condition(t, y, m)
+    margin = _clamp_margin(m, y)
+    if m.all_pump:
+        g[CLAMP_ON] = margin
+        np.negative(margin, out=g[CLAMP_OFF])
+    else:
+        g[CLAMP_ON] = np.where(m.pump, margin, -1.0)
+        g[CLAMP_OFF] = np.where(m.pump, -margin, -1.0)
     return g
 
 
-def _turned(rate0, rate1):
-    """A turning point between two consecutive states: `mission.librations.is_turning_point`,
-    alpha_dot from < 0 to >= 0 or from > 0 to <= 0."""
-    return ((rate0 < 0.0) & (rate1 >= 0.0)) | ((rate0 > 0.0) & (rate1 <= 0.0))
-
-
-def _librations_complete(turns, nlib):
-    """`mission.librations.librations_complete`: nlib > 0 complete librations (two turning
-    points each) in turns."""
-    return (nlib > 0) & (turns >= 2 * nlib)
-
-
-def _release_crossing(alpha0, alpha1, alpha_rate1):
-    """`mission.release.is_release_crossing` between consecutive states: alpha from < 0 to
-    >= 0, alpha_dot > 0 at the second."""
-    return (alpha0 < 0.0) & (alpha1 >= 0.0) & (alpha_rate1 > 0.0)
+def _fires(rule, m: _Set, t0, y0, t1, y1):
+    """Where rule's condition changes sign in its direction between states y0 and y1 (- to +
+    for +1, + to - for -1, both for 0: solve_ivp's event.direction)."""
+    g0, g1 = rule.condition(t0, y0, m), rule.condition(t1, y1, m)
+    up = (g0 < 0.0) & (g1 >= 0.0) if rule.direction >= 0 else None
+    down = (g0 > 0.0) & (g1 <= 0.0) if rule.direction <= 0 else None
+    return down if up is None else up if down is None else up | down
 
 
 def _hits(m: _Set, y0, g0, y1, g1):
     """Which events happen over steps from states y0 (event values g0) to y1 (g1), rows in
-    EVENT_NAMES order: a sign change of g from - to +; the release is the mission's rule on the
-    two states (an armed mission and `_release_crossing`), not a sign change of _g_release,
-    which also jumps from -1 to alpha > 0 where alpha_dot turns positive above the vertical.
-    _g_release locates the crossing inside the step; armed is the flag the step began with."""
+    EVENT_NAMES order: a sign change of g from - to +; the release is the rule's sampled form on
+    the two states (armed and RELEASE.crossed), not a sign change of its condition, which also
+    jumps from -1 to alpha > 0 where a mission is armed above the vertical. The condition
+    locates the crossing inside the step; armed is the flag the step began with."""
     hit = (g0 < 0.0) & (g1 >= 0.0)
-    hit[RELEASE] = m["armed"] & _release_crossing(y0[1], y1[1], y1[2])
+    hit[RELEASE_ROW] = m.armed & RELEASE.crossed(y0[1], y1[1], y1[2])
     return hit
+
+
+def _by_librations(m: _Set):
+    """(release_after_librations value, the mask of m's missions that take it, None for all),
+    once a set."""
+    groups = m.__dict__.get("by_librations")
+    if groups is None:
+        nlib = m["nlib"]
+        groups = m.by_librations = [(k, None if len(m.librations) == 1 else nlib == k)
+                                    for k in m.librations]
+    return groups
+
+
+def _count_turns(m: _Set, t0, y0, t1, y1, turns, armed, keep=None):
+    """Turning points (rules.TURN) between states y0 and y1 of the set m added to turns, and the
+    missions whose librations are then complete armed (MissionMachine.turning_point's arming,
+    rules.ARM_LIBRATIONS.reached, for each release_after_librations value on the missions that
+    take it; no deployment here: every turning point is the final phase's). turns, armed: m's
+    arrays or arrays over m's missions; changed in place. keep: count only there (a mask)."""
+    turned = _fires(TURN, m, t0, y0, t1, y1)
+    turns += turned if keep is None else turned & keep
+    for librations, mask in _by_librations(m):
+        reached = ARM_LIBRATIONS.reached(turns, librations)
+        if reached is not False:
+            armed |= reached if mask is None else reached & mask
 
 
 def _hermite_coefficients(y0, f0, h, y1, f1):
@@ -436,7 +490,10 @@ def missions(base: MissionConfig, columns: Mapping[str, Sequence] | None = None
     return out
 
 
-def _arrays(configs: Sequence[MissionConfig]) -> tuple[_Set, float]:
+
+
+def _arrays(configs: Sequence[MissionConfig], laws=None) -> tuple[_Set, float]:
+    """The mission set of configs (laws: their reel-rate laws, control_law_of, if known)."""
     def col(name):
         return np.array([getattr(c, name) for c in configs], dtype=float)
 
@@ -458,22 +515,43 @@ def _arrays(configs: Sequence[MissionConfig]) -> tuple[_Set, float]:
     per_orbit = np.array([row[1:] for row in rows]).T
     mu = orbit[0].mu_m3_s2
     p, h, period, theta_dot_c, n2_c = per_orbit
-    m = _Set(lam=col("lambda_m"), rmax=col("reel_rate_max_mps"), dec=col("reel_accel_max_mps2"),
-             e=col("eccentricity"), p=p, h=h, td_circ=theta_dot_c, n2_circ=n2_c, orbit=orbit,
-             tend=col("time_limit_orbits") * period,  # simulate's t_end
-             lmin=col("reel_length_min_m"), lmax=col("reel_length_max_m"),
-             xt=np.array([math.sin(c.target_amplitude_rad) ** 2 for c in configs]),  # simulate's
-             nlib=col("release_after_librations"),
+    target = np.array([c.target_amplitude_rad for c in configs])
+    m = _Set(lambda_m=col("lambda_m"), rate_limit_mps=col("reel_rate_max_mps"),
+             dec=col("reel_accel_max_mps2"), e=col("eccentricity"), p=p, h=h,
+             td_circ=theta_dot_c, n2_circ=n2_c, orbit=orbit,
+             # the rule's time limit on the configs' columns (one period a distinct orbit)
+             tend=TIME_LIMIT.limit_s(_Columns(time_limit_orbits=col("time_limit_orbits"),
+                                              orbit=_Columns(period_s=period))),
+             reel_length_min_m=col("reel_length_min_m"),
+             reel_length_max_m=col("reel_length_max_m"),
+             hold_x=np.array([HOLD.threshold_x(a) for a in target.tolist()]),
+             target_amplitude_rad=target, nlib=col("release_after_librations"),
              theta0=np.radians(col("initial_true_anomaly_deg")))
+    laws = set(laws if laws is not None else map(control_law_of, configs))
+    if len(laws) != 1:
+        raise ValueError("control_law: one reel-rate law a part (simulate_batch splits them)")
+    m.law = laws.pop()
+    m.librations = sorted({c.release_after_librations for c in configs})  # the values taken
     theta0 = m["theta0"]
     y = np.vstack([theta0, np.radians(col("initial_amplitude_deg")), np.zeros(n),
                    col("initial_length_m")])
-    m.update(t=np.zeros(n), y=y, g=np.zeros((6, n)), pump=np.ones(n, bool),
-             armed=np.zeros(n, bool), hold_t=np.zeros(n), hold_rate=np.zeros(n),
-             t_stop=np.full(n, -np.inf), turns=np.zeros(n, np.int64),
-             parked=np.zeros(n, bool), done=np.zeros(n, bool), step=np.zeros(n),
-             y1=np.zeros((4, n)), hit=np.zeros((6, n), bool), idx=np.arange(n))
+    # the machine's state (MissionMachine's names and initial values, the batch flying no
+    # deployment) and the integrator's
+    m.update(pump=np.ones(n, bool), holding=np.zeros(n, bool), armed=np.zeros(n, bool),
+             released=np.zeros(n, bool), status=np.full(n, STATUS_RUNNING, dtype=object),
+             hold_t=np.zeros(n), hold_rate=np.zeros(n),
+             t=np.zeros(n), y=y, g=np.zeros((len(_G), n)), t_stop=np.full(n, -np.inf),
+             turns=np.zeros(n, np.int64), parked=np.zeros(n, bool), done=np.zeros(n, bool),
+             step=np.zeros(n), y1=np.zeros((4, n)), hit=np.zeros((len(_G), n), bool),
+             idx=np.arange(n))
     return m, mu
+
+
+class _Columns:
+    """Named columns for a rule's kernel that reads a config's attributes (TIME_LIMIT.limit_s)."""
+
+    def __init__(self, **columns):
+        self.__dict__.update(columns)
 
 
 def _split_held(m: _Set) -> None:
@@ -496,10 +574,71 @@ def _refresh(m: _Set, mu: float) -> _Set:
     m.held = np.flatnonzero(~m["pump"])
     m.all_pump = not m.held.size
     _split_held(m)
-    m.neg_lam = -m["lam"]
-    m.neg_rmax = -m["rmax"]
-    m.by_librations = bool(np.any(m["nlib"] > 0))
     return m
+
+
+# ---------------------------------------------------------------------------------------------
+# The machine's transitions by mask
+
+# What the batch carries of MissionMachine's state (arrays of _Set under the machine's names):
+# flags (a Python value in a group's stand-in) and numbers (the group's arrays).
+_FLAGS = ("pump", "holding", "armed", "released", "status")
+_NUMBERS = ("hold_t", "hold_rate")
+_WRITTEN = frozenset(_FLAGS + _NUMBERS)
+# The parameters the machine's transitions read (arrays: the law's, for the reel rate at a hold)
+_PARAMETERS = ("lambda_m", "rate_limit_mps")
+#: the hold's and the release's records are the batch's columns (the same fields)
+RECORDED = "recorded in flight.batch.BatchResult's columns"
+
+
+def _stand_in(m: _Set, idx, flags) -> MissionMachine:
+    """A MissionMachine standing for the missions idx of m, which share the flags: its flags
+    those, its numbers and parameters their arrays. Nothing else: a transition that reads any
+    other attribute (a config, a deployment's state) fails here rather than guess."""
+    machine = MissionMachine.__new__(MissionMachine)
+    state = dict(zip(_FLAGS, flags, strict=True))
+    state.update({k: m[k][idx] for k in _NUMBERS + _PARAMETERS})
+    state.update(mu=m.mu, reel=m.reel, law=m.law, by_perigee=False, deploying_config=False,
+                 stage=None, handover=None, hold=RECORDED, release=None,
+                 reel_rate_of=lambda t, y: machine.reel_rate_mps(t, y),
+                 release_record_of=lambda t, y: RECORDED)
+    machine.__dict__.update(state)
+    return machine
+
+
+def _apply(m: _Set, sel, act, t, y) -> None:
+    """act(machine, t, y), a transition of mission.machine.MissionMachine (a rule's
+    transition, or the machine's end), on the missions sel (indices into m) at times t and
+    states y (their columns). The missions are grouped by the machine's flags; act runs once a
+    group on its stand-in (_stand_in) and what it sets is written to the group's entries."""
+    sel = np.asarray(sel)
+    if not sel.size:
+        return
+    status = m["status"][sel]
+    code = (m["pump"][sel] * 1 + m["holding"][sel] * 2 + m["armed"][sel] * 4
+            + m["released"][sel] * 8)
+    groups = {(c, s) for c, s in zip(code.tolist(), status.tolist(), strict=True)}
+    for c, s in sorted(groups):
+        pos = (slice(None) if len(groups) == 1 else
+               np.flatnonzero((code == c) & (status == s)))
+        idx = sel[pos]
+        machine = _stand_in(m, idx, (bool(c & 1), bool(c & 2), bool(c & 4), bool(c & 8), s))
+        before = dict(machine.__dict__)
+        act(machine, t[pos], y[:, pos])
+        changed = [k for k, v in machine.__dict__.items()
+                   if k not in before or v is not before[k]]
+        unknown = sorted(set(changed) - _WRITTEN - {"hold", "release"})
+        if unknown:
+            raise RuntimeError(f"flight.batch: the transition {act.__qualname__} sets "
+                               f"{', '.join(unknown)}, which the batch does not carry")
+        for k in changed:
+            if k in _WRITTEN:
+                m[k][idx] = machine.__dict__[k]
+
+
+def _end_at_time_limit(machine: MissionMachine, t, y) -> None:
+    """The time limit (rules.TIME_LIMIT) ends the mission (as simulate: MissionMachine.end)."""
+    machine.end(STATUS_TIME_LIMIT)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -508,7 +647,12 @@ def _refresh(m: _Set, mu: float) -> _Set:
 def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
     configs = list(configs)
     n = len(configs)
-    work, mu = _arrays(configs)
+    laws = [control_law_of(c) for c in configs]
+    if len(set(laws)) > 1:  # one law a part: the right-hand side calls one law's kernel
+        parts = [[j for j in range(n) if laws[j] is law] for law in dict.fromkeys(laws)]
+        return BatchResult.concatenate([_run([configs[j] for j in part], step_s)
+                                        for part in parts], np.concatenate(parts))
+    work, mu = _arrays(configs, laws[:1])
     params = work.take(slice(None))  # the parameters, kept whole as the working set shrinks
     out = {name: np.full(n, np.nan) for name in
            ("end_time_s", "end_theta_rad", "hold_time_s", "hold_theta_rad", "hold_amplitude_deg",
@@ -520,27 +664,25 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
     counts = {"steps": 0, "event_groups": 0, "events": 0}
 
     _refresh(work, mu)
-    # At the target already (within 1e-9 rad, as simulate): no pumping, armed at once. Once per
-    # mission: the scalar rule itself.
-    start_held = np.array([
-        hold_reached(amplitude_estimate_rad(alpha, rate, o.radius_m(theta), mu), target - 1e-9)
-        for o, (theta, alpha, rate, _l), target in zip(
-            work["orbit"], work["y"].T.tolist(), (c.target_amplitude_rad for c in configs),
-            strict=True)], dtype=bool)
+    # MissionMachine.start: a mission at its target from the start holds (and arms) at once,
+    # HOLD.reached_at_start of the amplitude estimate (once per mission: the scalar estimate)
+    amplitude = [AMPLITUDE.rad(alpha, rate, o.radius_m(theta), mu)
+                 for o, (theta, alpha, rate, _l) in zip(work["orbit"], work["y"].T.tolist(),
+                                                        strict=True)]
+    start_held = HOLD.reached_at_start(np.array(amplitude), work["target_amplitude_rad"])
     if start_held.any():
         _enter_hold(work, np.flatnonzero(start_held), out, mu)
         _refresh(work, mu)
-    work["g"] = _events(work, work["y"])
+    work["g"] = _events(work, work["t"], work["y"])
 
-    def finish(m: _Set, sel, why=None):
-        """Record the missions sel of set m as ended (why: status, default the time limit)."""
+    def finish(m: _Set, sel):
+        """Record the missions sel of set m as ended (their status is the machine's)."""
         idx = m["idx"][sel]
         y = m["y"][:, sel]
         out["end_time_s"][idx] = m["t"][sel]
         out["end_theta_rad"][idx] = y[0]
         turns[idx] = m["turns"][sel]
-        if why is not None:
-            status[idx] = why
+        status[idx] = m["status"][sel]
         m["done"][sel] = True
 
     while work.n:
@@ -551,12 +693,11 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
                 work["done"])):
             counts["event_groups"] += 1
             counts["events"] += n_parked
-            terminal = _process_events(work, out, mu, release_state, release_rate)
+            _process_events(work, out, mu, release_state, release_rate)
             _refresh(work, mu)  # some now hold
-            for code, name in _TERMINAL.items():
-                sel = terminal == code
-                if sel.any():
-                    finish(work, sel, name)
+            ended = (work["status"] != STATUS_RUNNING) & ~work["done"]
+            if ended.any():
+                finish(work, ended)
             inactive = work["parked"] | work["done"]
         if inactive.all() or np.count_nonzero(inactive) > work.n // 4:
             work = _refresh(work.take(~work["done"]), mu)
@@ -579,7 +720,7 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
         h = t_next - t
         y1 = _rk_step(work, t, y, h)
         counts["steps"] += 1
-        g1 = _events(work, y1)
+        g1 = _events(work, t_next, y1)
         hit = _hits(work, y, work["g"], y1, g1)
         hit_any = hit.any(axis=0) & ~inactive
         if hit_any.any():
@@ -592,30 +733,27 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
             work["t"] = np.where(keep, t_next, t)
             work["y"] = np.where(keep, y1, y)
             work["g"] = np.where(keep, g1, work["g"])
-            work["turns"] += _turned(y[2], y1[2]) & keep
+            _count_turns(work, t, y, t_next, y1, work["turns"], work["armed"], keep)
         else:
             work["t"] = t_next
             work["y"] = y1
             work["g"] = g1
-            work["turns"] += _turned(y[2], y1[2])
-        if work.by_librations:
-            work["armed"] |= _librations_complete(work["turns"], work["nlib"])
+            _count_turns(work, t, y, t_next, y1, work["turns"], work["armed"])
         ended = (work["t"] >= work["tend"]) & ~work["parked"] & ~work["done"]
         if ended.any():
-            finish(work, ended)
+            sel = np.flatnonzero(ended)
+            _apply(work, sel, _end_at_time_limit, work["t"][sel], work["y"][:, sel])
+            finish(work, sel)
 
     return _outputs(configs, params, mu, out, status, turns, release_state, release_rate, counts)
 
 
 def _enter_hold(m: _Set, sel, out, mu):
-    """Stop pumping in missions sel of m (the reel brakes from its present rate); arm."""
+    """The hold (rules.HOLD.transition: MissionMachine.enter_hold) in missions sel of m, with
+    its record and the brake's stop time (a kink of the reel rate: steps end there)."""
     y = m["y"][:, sel]
-    rate = swing_law_rate(y[2], m["lam"][sel], m["rmax"][sel])
-    t = m["t"][sel]
-    m["pump"][sel] = False
-    m["armed"][sel] = True
-    m["hold_t"][sel] = t
-    m["hold_rate"][sel] = rate
+    _apply(m, sel, HOLD.transition, m["t"][sel], y)
+    t, rate = m["hold_t"][sel], m["hold_rate"][sel]
     m["t_stop"][sel] = t + np.abs(rate) / m["dec"][sel]
     idx = m["idx"][sel]
     out["hold_time_s"][idx] = t
@@ -623,11 +761,9 @@ def _enter_hold(m: _Set, sel, out, mu):
     out["hold_amplitude_deg"][idx] = _amplitudes_deg(m["orbit"][sel], y, mu)
 
 
-def _process_events(m: _Set, out, mu, release_state, release_rate) -> np.ndarray:
-    """Locate the first event in the step of every parked mission and apply it.
-
-    Returns an array over m: the terminal event's code where a mission ended, else -1.
-    """
+def _process_events(m: _Set, out, mu, release_state, release_rate) -> None:
+    """Locate the first event in the step of every parked mission and apply its rule's
+    transition (the missions a terminal one ends have their status set)."""
     sel = np.flatnonzero(m["parked"])
     p = _refresh(m.take(sel), mu)
     t0, y0, h, y1, hit = p["t"], p["y"], p["step"], p["y1"], p["hit"]
@@ -643,14 +779,15 @@ def _process_events(m: _Set, out, mu, release_state, release_rate) -> np.ndarray
         _refresh(q, mu)
         a, b = np.zeros(j.size), np.ones(j.size)
         g_of = _G[k]
-        ga, gb = p["g"][k, j], g_of(q, y1[:, j])
-        c = _hermite_coefficients(y0[:, j], f0[:, j], h[j], y1[:, j], f1[:, j])
+        tj, hj = t0[j], h[j]
+        ga, gb = p["g"][k, j], g_of(q, tj + hj, y1[:, j])
+        c = _hermite_coefficients(y0[:, j], f0[:, j], hj, y1[:, j], f1[:, j])
         side = np.zeros(j.size)
         s_last = np.full(j.size, -1.0)
         for _ in range(40):
             s = b - gb * (b - a) / (gb - ga)
             s = np.where(np.isfinite(s) & (s > a) & (s < b), s, 0.5 * (a + b))
-            gs = g_of(q, _hermite(c, s))
+            gs = g_of(q, tj + s * hj, _hermite(c, s))
             up = gs >= 0.0
             # Illinois: halve the retained end's g when the same end is kept twice
             ga = np.where(up, np.where(side == -1, 0.5 * ga, ga), gs)
@@ -675,12 +812,12 @@ def _process_events(m: _Set, out, mu, release_state, release_rate) -> np.ndarray
     y_e = _rk_step(p, t0, y0, tau)
     f_e = _rhs(p, t0 + tau, y_e)
     eps = np.maximum(1e-3 * h, 1e-6)
-    slope = (_events(p, y_e + eps * f_e)[which, cols]
-             - _events(p, y_e - eps * f_e)[which, cols]) / (2.0 * eps)
+    slope = (_events(p, t0 + tau + eps, y_e + eps * f_e)[which, cols]
+             - _events(p, t0 + tau - eps, y_e - eps * f_e)[which, cols]) / (2.0 * eps)
     slope = np.where(slope > 0.0, slope, np.inf)  # no correction where g does not rise
 
     def corrected(tau, y):
-        return np.clip(tau - _events(p, y)[which, cols] / slope, 0.0, h)
+        return np.clip(tau - _events(p, t0 + tau, y)[which, cols] / slope, 0.0, h)
 
     tau1 = corrected(tau, y_e)
     y_e = _rk_step(p, t0, y0, tau1)
@@ -688,38 +825,40 @@ def _process_events(m: _Set, out, mu, release_state, release_rate) -> np.ndarray
     y_e = y_e + (tau - tau1) * _rhs(p, t0 + tau1, y_e)
     t_e = t0 + tau
 
-    # 3. apply: count the turning point, if any, on the way; then the event
-    m["turns"][sel] += _turned(y0[2], y_e[2])
+    # 3. apply: count the turning point, if any, on the way; then the event's rule
+    turns, armed = m["turns"][sel], m["armed"][sel]
+    _count_turns(p, t0, y0, t_e, y_e, turns, armed)
+    m["turns"][sel], m["armed"][sel] = turns, armed
     m["t"][sel] = t_e
     m["y"][:, sel] = y_e
     m["parked"][sel] = False
-    m["armed"][sel] |= _librations_complete(m["turns"][sel], m["nlib"][sel])
-    held = sel[which == HOLD]
+    held = sel[which == HOLD_ROW]
     if held.size:
         _enter_hold(m, held, out, mu)
     q = _refresh(m.take(sel), mu)
-    g = _events(q, y_e)
+    g = _events(q, t_e, y_e)
     switch = (which == CLAMP_ON) | (which == CLAMP_OFF)
     # a switch is left with g >= 0 so that the same root is not found again at the step start
     g[which[switch], cols[switch]] = np.maximum(g[which[switch], cols[switch]], 0.0)
     m["g"][:, sel] = g
 
-    terminal = np.full(m.n, -1)
-    ended = np.isin(which, list(_TERMINAL))
-    terminal[sel[ended]] = which[ended]
-    rel = sel[which == RELEASE]
+    for row, rule in enumerate(LOCATED):
+        k = which == row
+        if rule is not HOLD and k.any():
+            _apply(m, sel[k], rule.transition, t_e[k], y_e[:, k])
+    rel = sel[which == RELEASE_ROW]
     if rel.size:
         idx = m["idx"][rel]
         release_state[:, idx] = m["y"][:, rel]
-        release_rate[idx] = _reel_rate(q, q["t"], q["y"][2])[which == RELEASE]
+        release_rate[idx] = _reel_rate(q, q["t"], q["y"][2])[which == RELEASE_ROW]
         out["release_time_s"][idx] = m["t"][rel]
-    return terminal
 
 
 def _amplitudes_deg(orbits, y, mu):
     """The amplitude estimate [deg] of states y (rows theta, alpha, alpha_dot, ...) on their
-    missions' orbits: once per mission, so by the scalar functions (as simulate records it)."""
-    return np.array([math.degrees(amplitude_estimate_rad(alpha, rate, o.radius_m(theta), mu))
+    missions' orbits (rules.AMPLITUDE.rad): once per mission, so by the scalar functions (as
+    MissionMachine records it)."""
+    return np.array([math.degrees(AMPLITUDE.rad(alpha, rate, o.radius_m(theta), mu))
                      for o, theta, alpha, rate in zip(orbits, y[0].tolist(), y[1].tolist(),
                                                       y[2].tolist(), strict=True)])
 
@@ -752,6 +891,8 @@ def _outputs(configs, m0: _Set, mu, out, status, turns, release_state, release_r
         turning_points=turns, hold_time_s=out["hold_time_s"],
         hold_theta_rad=out["hold_theta_rad"], hold_amplitude_deg=out["hold_amplitude_deg"],
         release_time_s=out["release_time_s"], extra=counts, **rel)
+
+
 
 
 def _run_part(args):

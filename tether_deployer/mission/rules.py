@@ -118,7 +118,9 @@ class SwingLaw:
         if isinstance(rate, float):
             return (rate_limit_mps if rate > rate_limit_mps else -rate_limit_mps
                     if rate < -rate_limit_mps else rate)
-        return np.clip(rate, -rate_limit_mps, rate_limit_mps)
+        # arrays: np.clip's numbers (its ufunc is max then min), without np.clip's wrappers
+        # and in the new array rate (flight.batch evaluates it in every stage)
+        return np.minimum(np.maximum(rate, -rate_limit_mps, out=rate), rate_limit_mps, out=rate)
 
     @staticmethod
     def clamped(reel_rate_mps, rate_limit_mps):
