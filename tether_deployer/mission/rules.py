@@ -19,7 +19,9 @@ A rule is an object with
 The state vector y: y[0] the true anomaly [rad], y[1] alpha [rad], y[2] alpha_dot [rad/s],
 y[m.reel] the reel length [m] (every model: core.models, core.inertial, core.beads). The rules'
 parameters are the machine's attributes (m.target_amplitude_rad, m.lambda_m, ...), so a machine
-of arrays (one value a mission) drives the same kernels. How an integrator drives them:
+of arrays (one value a mission) drives the same kernels (TURN, HOLD, RELEASE, OVER, REEL and
+the laws take arrays; DEPLOYED and ARM_PERIGEE are for one mission at a time: a vectorized
+integrator flies neither a deployment nor the perigee rule). How an integrator drives them:
 mission.machine (its module docstring).
 
 The sampled forms (one sample at a time: the controller, the release logic, the plant, a bag)
@@ -272,16 +274,19 @@ class ArmByPerigee(Rule):
         m.arm_by_perigee(t, y)
 
 
+HALF_PI = 0.5 * math.pi  # |alpha| from here: over the top
+
+
 class OverTheTop(Rule):
     """End: |alpha| reaches pi/2 (the tether goes over the top)."""
 
     name = "over"
 
     def condition(self, t, y, m):
-        return absolute(y[1]) - 0.5 * math.pi
+        return absolute(y[1]) - HALF_PI
 
     def reached(self, alpha):
-        return absolute(alpha) >= 0.5 * math.pi
+        return absolute(alpha) >= HALF_PI
 
     def transition(self, m, t, y) -> None:
         m.end(STATUS_OVER_THE_TOP)
@@ -338,8 +343,10 @@ class TimeLimit:
     def limit_s(cfg):
         return cfg.time_limit_orbits * cfg.orbit.period_s
 
-    def reached(self, t, cfg):
-        return t >= self.limit_s(cfg)
+    @staticmethod
+    def reached(t, limit_s):
+        """limit_s: limit_s(cfg), computed once."""
+        return t >= limit_s
 
 
 HOLD = HoldLatch()
@@ -358,11 +365,13 @@ STATUS_RELEASED = "released"
 STATUS_TIME_LIMIT = "time_limit"
 STATUS_OVER_THE_TOP = "over_the_top"
 STATUS_REEL_LIMIT = "reel_limit"
+STATUS_INVALID_STATE = "invalid_state"  # core.invariants: a state no reel or tether can be in
+STATUS_INCOMPLETE = "incomplete"  # a bag (bag.mission) that ends before any end of the mission
 
 __all__ = [
-    "AMPLITUDE", "ARM_LIBRATIONS", "ARM_PERIGEE", "CONTROL_LAWS", "DEPLOYED", "HOLD", "OVER",
-    "REEL", "RELEASE", "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT", "STATUS_RELEASED",
-    "STATUS_RUNNING", "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw", "absolute", "clip",
-    "control_law", "control_law_of", "maximum", "register_control_law", "select",
-    "turning_point_record",
+    "AMPLITUDE", "ARM_LIBRATIONS", "ARM_PERIGEE", "CONTROL_LAWS", "DEPLOYED", "HALF_PI", "HOLD",
+    "OVER", "REEL", "RELEASE", "STATUS_INCOMPLETE", "STATUS_INVALID_STATE",
+    "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT", "STATUS_RELEASED", "STATUS_RUNNING",
+    "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw", "absolute", "clip", "control_law",
+    "control_law_of", "maximum", "register_control_law", "select", "turning_point_record",
 ]
