@@ -196,3 +196,85 @@ def test_control_law_is_chosen_by_name(monkeypatch):
         assert got.hold is None and got.status == rules.STATUS_TIME_LIMIT, name
     with pytest.raises(ValueError, match="control_law: unknown law 'nope'"):
         rules.control_law("nope")
+
+
+# ---------------------------------------------------------------------------------------------
+# The batch integrator (flight.batch) and what flies through it: `sweep` (reports.sweep, the
+# reduced model) and `montecarlo` (montecarlo.chunk.run_chunk, the reduced model). The batch
+# flies no deployment (simulate_batch refuses one: test_core_deployment.py), so the hand-over
+# rule is not its; every other rule is. sweep and montecarlo record the release only (their
+# columns): they must move under each change exactly as the batch does for the same mission.
+
+def _batch(cfg):
+    from tether_deployer.flight.batch import simulate_batch
+
+    rec = simulate_batch([cfg], workers=1).record(0)
+    hold = None if math.isnan(rec["hold_time_s"]) else {
+        "time_s": rec["hold_time_s"], "theta_rad": rec["hold_theta_rad"],
+        "amplitude_deg": rec["hold_amplitude_deg"]}
+    release = None if rec["status"] != rules.STATUS_RELEASED else {
+        "time_s": rec["release_time_s"], "theta_rad": rec["release_theta_rad"],
+        "alpha_rad": rec["release_alpha_rad"], "amplitude_deg": rec["release_amplitude_deg"]}
+    return SimpleNamespace(status=rec["status"], hold=hold, release=release, deployed=None)
+
+
+def _sweep(cfg):
+    from tether_deployer.reports.sweep import run
+
+    row = run([cfg], "reduced")[0]
+    return {"status": row["status"], "theta_rad": row["release_theta_rad"],
+            "amplitude_deg": row["release_amplitude_deg"]}
+
+
+def _montecarlo(cfg):
+    import dataclasses
+
+    from tether_deployer.montecarlo.chunk import run_chunk
+
+    cols = run_chunk(dataclasses.asdict(cfg), (), 0, 0, 1, model="reduced")
+    return {"status": cols["status"][0], "time_s": float(cols["release_time_s"][0]),
+            "amplitude_deg": float(cols["release_amplitude_deg"][0])}
+
+
+BATCH_RULES = [r for r in RULES if r[2].deployment == "none"]
+THROUGH_THE_BATCH = [("sweep", _sweep), ("montecarlo", _montecarlo)]
+
+
+@pytest.mark.parametrize("rule, change, cfg, measure, follows", BATCH_RULES,
+                         ids=[r[0] for r in BATCH_RULES])
+def test_the_batch_follows_the_rule(rule, change, cfg, measure, follows, monkeypatch):
+    base = _baseline("batch", _batch, cfg, measure)
+    change(monkeypatch)
+    got = measure(_batch(cfg))
+    assert follows(base, got), f"batch does not follow '{rule}': {base} -> {got}"
+
+
+@pytest.mark.parametrize("through, fly", THROUGH_THE_BATCH, ids=[n for n, _f in THROUGH_THE_BATCH])
+@pytest.mark.parametrize("rule, change, cfg", [r[:3] for r in BATCH_RULES],
+                         ids=[r[0] for r in BATCH_RULES])
+def test_sweep_and_montecarlo_follow_the_rule_as_the_batch(rule, change, cfg, through, fly,
+                                                           monkeypatch):
+    base = _baseline(through, fly, cfg, lambda r: r)
+    change(monkeypatch)
+    got, batch = fly(cfg), _batch(cfg)
+    assert got["status"] == batch.status == rules.STATUS_RELEASED
+    assert got == {"status": got["status"], **{k: batch.release[k] for k in got if k != "status"}}
+    assert got != base, f"{through} does not follow '{rule}': {base} -> {got}"
+
+
+def test_the_batch_takes_the_control_law_by_name(monkeypatch):
+    """As test_control_law_is_chosen_by_name, for the batch and what flies through it."""
+
+    class Still(rules.SwingLaw):
+        name = "still"
+
+        def rate_mps(self, alpha_rate, lambda_m, rate_limit_mps):
+            return 0.0 * alpha_rate
+
+    monkeypatch.setitem(rules.CONTROL_LAWS, "still", Still())
+    monkeypatch.setattr(rules, "DEFAULT_CONTROL_LAW", "still")
+    cfg = PUMPING.replace(time_limit_orbits=0.8)
+    got = _batch(cfg)
+    assert got.hold is None and got.status == rules.STATUS_TIME_LIMIT
+    for name, fly in THROUGH_THE_BATCH:
+        assert fly(cfg)["status"] == rules.STATUS_TIME_LIMIT, name
