@@ -129,6 +129,7 @@ _STAGES = DOP853.n_stages
 _A = np.ascontiguousarray(DOP853.A)
 _B = np.ascontiguousarray(DOP853.B)
 _C = np.ascontiguousarray(DOP853.C)
+_A_ROWS = [_A[i, :i] for i in range(_STAGES)]
 
 # The rules located as events, in MissionMachine.events()'s order (the order ties are taken in),
 # less the turning points (counted over each step: TURN) and the deployment's stages (the batch
@@ -142,13 +143,14 @@ EVENT_NAMES = tuple(rule.name for rule in LOCATED) + ("clamp_on", "clamp_off")
 # ---------------------------------------------------------------------------------------------
 # The vectorised model: one definition, used by the step, the events and the outputs.
 
-def kepler_kinematics(theta, e, p, h):
+def kepler_kinematics(theta, e, p, h, h_p_e=None):
     """(R, dR/dt, dtheta/dt, d2theta/dt2) of the Keplerian orbit (`KeplerOrbit.kinematics`).
 
     e: eccentricity, p: semi-latus rectum [m], h: specific angular momentum [m^2/s], all arrays.
+    h_p_e: h / p * e if known (the same product, computed once a set).
     """
     r = p / (1.0 + e * np.cos(theta))
-    r_dot = h / p * e * np.sin(theta)
+    r_dot = (h / p * e if h_p_e is None else h_p_e) * np.sin(theta)
     theta_dot = h / (r * r)
     return r, r_dot, theta_dot, -2.0 * theta_dot * r_dot / r
 
@@ -181,11 +183,14 @@ def release_outcome(r, r_dot, theta_dot, alpha, alpha_rate, length, length_rate,
     return paper_delta_h_m(r - length, v_a, r, mu), h * h / mu / (1.0 + ecc)
 
 
-def libration_acceleration(alpha, alpha_rate, length, length_rate, theta_dot, theta_ddot, n2):
+def libration_acceleration(alpha, alpha_rate, length, length_rate, theta_dot, theta_ddot, n2,
+                           gradient=None):
     """alpha_ddot [rad/s^2] of the angular equation (`models.libration_acceleration`):
     -theta_ddot - 2 (l_dot / l)(alpha_dot + theta_dot) - 3 n2 sin(alpha) cos(alpha), the last
-    term written (3/2) n2 sin(2 alpha). theta_ddot None: a circular orbit (theta_ddot = 0)."""
-    acc = -2.0 * length_rate / length * (alpha_rate + theta_dot) - 1.5 * n2 * np.sin(2.0 * alpha)
+    term written (3/2) n2 sin(2 alpha). theta_ddot None: a circular orbit (theta_ddot = 0).
+    gradient: 1.5 n2 if known (the same product, computed once a set on circular orbits)."""
+    acc = (-2.0 * length_rate / length * (alpha_rate + theta_dot)
+           - (1.5 * n2 if gradient is None else gradient) * np.sin(2.0 * alpha))
     return acc if theta_ddot is None else acc - theta_ddot
 
 
@@ -263,15 +268,16 @@ def _rhs(m: _Set, t, y, out=None, theta_row_set=False):
         out = np.empty_like(y)
     u = _reel_rate(m, t, y[2], out[3])
     if m.circular:
-        theta_dot, theta_ddot, n2 = m.td_c, None, m.n2_c
+        theta_dot, theta_ddot, n2, gradient = m.td_c, None, m.n2_c, m.gradient_c
         if not theta_row_set:
             out[0] = theta_dot
     else:
-        r, _r_dot, theta_dot, theta_ddot = kepler_kinematics(y[0], m["e"], m["p"], m["h"])
-        n2 = m.mu / r**3
+        r, _r_dot, theta_dot, theta_ddot = kepler_kinematics(y[0], m["e"], m["p"], m["h"],
+                                                             m.h_p_e)
+        n2, gradient = m.mu / r**3, None
         out[0] = theta_dot
     out[1] = y[2]
-    out[2] = libration_acceleration(y[1], y[2], y[3], u, theta_dot, theta_ddot, n2)
+    out[2] = libration_acceleration(y[1], y[2], y[3], u, theta_dot, theta_ddot, n2, gradient)
     return out
 
 
@@ -286,7 +292,7 @@ def _rk_step(m: _Set, t, y, h):
     timed = m.held.size > 0 and m.braking.size > 0  # the stage times matter to the brake only
     _rhs(m, t, y, stage[0], m.circular)
     for i in range(1, _STAGES):
-        np.multiply(np.dot(_A[i, :i], k[:i]).reshape(4, n), h, out=ys)
+        np.multiply(np.dot(_A_ROWS[i], k[:i]).reshape(4, n), h, out=ys)
         ys += y
         _rhs(m, t + _C[i] * h if timed else None, ys, stage[i], m.circular)
     np.multiply(np.dot(_B, k).reshape(4, n), h, out=ys)
@@ -571,6 +577,9 @@ def _refresh(m: _Set, mu: float) -> _Set:
         m.r_c = m["p"]  # = a
         m.td_c = m["td_circ"]
         m.n2_c = m["n2_circ"]
+        m.gradient_c = 1.5 * m.n2_c  # libration_acceleration's 1.5 n2, once
+    else:
+        m.h_p_e = m["h"] / m["p"] * m["e"]  # kepler_kinematics' h / p * e, once
     m.held = np.flatnonzero(~m["pump"])
     m.all_pump = not m.held.size
     _split_held(m)
@@ -591,18 +600,23 @@ _PARAMETERS = ("lambda_m", "rate_limit_mps")
 RECORDED = "recorded in flight.batch.BatchResult's columns"
 
 
+def _record_elsewhere(t, y):
+    return RECORDED
+
+
 def _stand_in(m: _Set, idx, flags) -> MissionMachine:
     """A MissionMachine standing for the missions idx of m, which share the flags: its flags
-    those, its numbers and parameters their arrays. Nothing else: a transition that reads any
-    other attribute (a config, a deployment's state) fails here rather than guess."""
+    those, its numbers and parameters their arrays, the law and mu the set's, no deployment and
+    no perigee arming (the batch flies neither). Nothing else: a transition that reads any other
+    attribute (a config, a deployment's state) fails here rather than guess."""
     machine = MissionMachine.__new__(MissionMachine)
-    state = dict(zip(_FLAGS, flags, strict=True))
-    state.update({k: m[k][idx] for k in _NUMBERS + _PARAMETERS})
+    state = machine.__dict__
+    state.update(zip(_FLAGS, flags, strict=True))
+    for k in _NUMBERS + _PARAMETERS:
+        state[k] = m[k][idx]
     state.update(mu=m.mu, reel=m.reel, law=m.law, by_perigee=False, deploying_config=False,
                  stage=None, handover=None, hold=RECORDED, release=None,
-                 reel_rate_of=lambda t, y: machine.reel_rate_mps(t, y),
-                 release_record_of=lambda t, y: RECORDED)
-    machine.__dict__.update(state)
+                 reel_rate_of=machine.reel_rate_mps, release_record_of=_record_elsewhere)
     return machine
 
 
@@ -614,15 +628,13 @@ def _apply(m: _Set, sel, act, t, y) -> None:
     sel = np.asarray(sel)
     if not sel.size:
         return
-    status = m["status"][sel]
-    code = (m["pump"][sel] * 1 + m["holding"][sel] * 2 + m["armed"][sel] * 4
-            + m["released"][sel] * 8)
-    groups = {(c, s) for c, s in zip(code.tolist(), status.tolist(), strict=True)}
-    for c, s in sorted(groups):
+    keys = list(zip(*(m[k][sel].tolist() for k in _FLAGS), strict=True))
+    groups = dict.fromkeys(keys)
+    for flags in groups:
         pos = (slice(None) if len(groups) == 1 else
-               np.flatnonzero((code == c) & (status == s)))
+               np.array([j for j, key in enumerate(keys) if key == flags]))
         idx = sel[pos]
-        machine = _stand_in(m, idx, (bool(c & 1), bool(c & 2), bool(c & 4), bool(c & 8), s))
+        machine = _stand_in(m, idx, flags)
         before = dict(machine.__dict__)
         act(machine, t[pos], y[:, pos])
         changed = [k for k, v in machine.__dict__.items()
