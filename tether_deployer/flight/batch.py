@@ -223,7 +223,13 @@ class _Set(dict):
             raise AttributeError(name) from None
 
     def take(self, sel) -> _Set:
-        out = _Set({k: v[..., sel] for k, v in self.items()})
+        """The missions sel (a slice: views; a mask or indices: copies) of the set."""
+        if isinstance(sel, slice):
+            out = _Set({k: v[..., sel] for k, v in self.items()})
+        else:  # by indices, the last axis (numpy's fastest way for these sizes)
+            idx = np.flatnonzero(sel) if np.asarray(sel).dtype == bool else sel
+            out = _Set({k: v[idx] if v.ndim == 1 else v.take(idx, axis=-1)
+                        for k, v in self.items()})
         out.law, out.librations = self.law, self.librations
         return out
 
@@ -792,8 +798,9 @@ def _process_events(m: _Set, out, mu, release_state, release_rate) -> None:
         a, b = np.zeros(j.size), np.ones(j.size)
         g_of = _G[k]
         tj, hj = t0[j], h[j]
-        ga, gb = p["g"][k, j], g_of(q, tj + hj, y1[:, j])
-        c = _hermite_coefficients(y0[:, j], f0[:, j], hj, y1[:, j], f1[:, j])
+        y0j, y1j, f0j, f1j = (a.take(j, axis=1) for a in (y0, y1, f0, f1))
+        ga, gb = p["g"][k, j], g_of(q, tj + hj, y1j)
+        c = _hermite_coefficients(y0j, f0j, hj, y1j, f1j)
         side = np.zeros(j.size)
         s_last = np.full(j.size, -1.0)
         for _ in range(40):
