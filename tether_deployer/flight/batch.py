@@ -79,6 +79,7 @@ interleaved parts over a process pool (the default from PARALLEL_MIN_MISSIONS mi
 
 from __future__ import annotations
 
+import functools
 import math
 import multiprocessing
 import operator
@@ -600,6 +601,10 @@ def _refresh(m: _Set, mu: float) -> _Set:
 _FLAGS = ("pump", "holding", "armed", "released", "status")
 _NUMBERS = ("hold_t", "hold_rate")
 _WRITTEN = frozenset(_FLAGS + _NUMBERS)
+#: the machine's cached properties (its parameters and bound laws, computed on first use): a
+#: transition that first reads one caches it on the stand-in; that is not a change of state
+_CACHES = frozenset(k for k, v in vars(MissionMachine).items()
+                    if isinstance(v, functools.cached_property))
 # The parameters the machine's transitions read (arrays: the law's, for the reel rate at a hold)
 _PARAMETERS = ("lambda_m", "rate_limit_mps")
 #: the hold's and the release's records are the batch's columns (the same fields)
@@ -645,7 +650,7 @@ def _apply(m: _Set, sel, act, t, y) -> None:
         act(machine, t[pos], y[:, pos])
         changed = [k for k, v in machine.__dict__.items()
                    if k not in before or v is not before[k]]
-        unknown = sorted(set(changed) - _WRITTEN - {"hold", "release"})
+        unknown = sorted(set(changed) - _WRITTEN - _CACHES - {"hold", "release"})
         if unknown:
             raise RuntimeError(f"flight.batch: the transition {act.__qualname__} sets "
                                f"{', '.join(unknown)}, which the batch does not carry")
