@@ -88,6 +88,18 @@ def _bag_report(cfg):
     return result
 
 
+def _nodes_mission(cfg):
+    """The nodes' `mission`: plant, controller and release logic in one process, lockstep,
+    on real rclpy (what `tether-deployer mission` runs). `hil` runs the same node classes in
+    four processes, which a monkeypatch here does not reach: its agreement with `mission` is
+    test_hil.py's."""
+    from tether_deployer.nodes.runner import run_mission
+
+    s = run_mission(cfg)
+    return SimpleNamespace(status=s["status"], hold=s["hold"], release=s["release"],
+                           deployed=s["deployed"])
+
+
 INTEGRATORS = [
     ("simulate reduced", lambda cfg: simulate(cfg, "reduced")),
     ("simulate full", lambda cfg: simulate(cfg, "full")),
@@ -95,6 +107,7 @@ INTEGRATORS = [
     ("simulate beads", lambda cfg: simulate(cfg, "beads")),
     ("sampled loop", run_sampled_mission),
     ("bag report", _bag_report),
+    ("nodes mission", _nodes_mission),
 ]
 
 

@@ -23,6 +23,7 @@ import math
 from typing import NamedTuple
 
 from .evidence import STAMP_TOLERANCE_NS
+from .rules import RELEASE
 
 
 def step_of_stamp(stamp_ns: int, dt_s: float) -> int | None:
@@ -97,7 +98,10 @@ class SeparationInterlock:
             if not s.alpha_rate_rad_s > 0.0:
                 return (f"alpha_rate {s.alpha_rate_rad_s:.3g} rad/s <= 0 at the {what} step "
                         f"{s.step} (the swing that raises the capsule)")
-            if abs(s.alpha_rad) > self.alpha_tolerance_rad:
-                return (f"|alpha| {abs(s.alpha_rad):.3g} rad at the {what} step {s.step} is off "
-                        f"the vertical (at most {self.alpha_tolerance_rad:g} rad)")
+            # the vertical is where the release rule crosses it (mission.rules.RELEASE)
+            off = abs(s.alpha_rad - RELEASE.CROSSING_RAD)
+            if off > self.alpha_tolerance_rad:
+                return (f"|alpha| {off:.3g} rad from the release crossing at the {what} step "
+                        f"{s.step} is off the vertical (at most {self.alpha_tolerance_rad:g} "
+                        "rad)")
         return ""
