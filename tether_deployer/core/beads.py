@@ -55,6 +55,7 @@ from .constants import EARTH_RADIUS_M
 from .gravity import POLAR_Z, OrbitPlane, gravity_mps2
 from .inertial import J2_EARTH, MotherInField, mother_initial_state
 from .models import ElasticStateAccessors, quasi_static_length_m
+from .rk4 import rk4_step
 
 try:  # the compiled right-hand side (core.beads_kernel); the numpy form without numba
     from .beads_kernel import beads_advance, beads_rhs, reel_tension
@@ -306,11 +307,7 @@ class BeadsDynamics(MotherInField, ElasticStateAccessors):
             return beads_advance(y, float(reel_rate), float(h), n, *self._kernel_args())
         dt = h / n
         for _ in range(n):
-            k1 = self.derivatives_numpy(y, reel_rate)
-            k2 = self.derivatives_numpy(y + 0.5 * dt * k1, reel_rate)
-            k3 = self.derivatives_numpy(y + 0.5 * dt * k2, reel_rate)
-            k4 = self.derivatives_numpy(y + dt * k3, reel_rate)
-            y = y + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+            y = rk4_step(self.derivatives_numpy, y, dt, reel_rate)
         return y
 
     def substep_cost_s(self, y, substeps: int = CALIBRATION_SUBSTEPS) -> float:

@@ -52,6 +52,7 @@ from .constants import (
 from .entry import entry_interface
 from .gravity import GravityField, OrbitPlane, gravity_mps2, orbit_frame
 from .perigee import capsule_inertial_state
+from .rk4 import rk4_step
 
 #: Sutton-Graves constant for Earth air [kg^0.5 / m]: q [W/m^2] = K sqrt(rho / r_n) v^3.
 SUTTON_GRAVES_K = 1.7415e-4
@@ -447,6 +448,9 @@ def descend_batch(r0, v0, vehicle: Vehicle, beta, density_scale=None, step_scale
                                  lambda h: density(h, cols_scale))
         return np.concatenate((yy[3:6], acc, q[None, :])), q, d
 
+    def slope(yy, cols_beta, cols_scale):
+        return f(yy, cols_beta, cols_scale)[0]
+
     while idx.size:
         k1, q, d = f(y, beta, scale)
         better = d > peak_d[idx]
@@ -454,10 +458,7 @@ def descend_batch(r0, v0, vehicle: Vehicle, beta, density_scale=None, step_scale
         peak_h[idx] = np.where(better, h0 + stop_altitude_m, peak_h[idx])
         peak_q[idx] = np.maximum(peak_q[idx], q)
         dt = np.minimum(_step_lengths(y, d, step_scale), DESCENT_TIME_LIMIT_S - t)
-        k2 = f(y + 0.5 * dt * k1, beta, scale)[0]
-        k3 = f(y + 0.5 * dt * k2, beta, scale)[0]
-        k4 = f(y + dt * k3, beta, scale)[0]
-        y1 = y + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+        y1 = rk4_step(slope, y, dt, beta, scale, k1=k1)
         t1 = t + dt
         h1 = altitude_m(y1[:3]) - stop_altitude_m
         landed = h1 <= 0.0

@@ -16,6 +16,7 @@ import math
 from .models import libration_acceleration
 from .orbit import KeplerOrbit
 from .perigee import ReleaseOutcome, release_outcome
+from .rk4 import rk4_step_floats
 
 STEP_S = 20.0  # against a libration of ~3,000 s: RK4's error ~ (omega h)^5 ~ 1e-7 per step
 
@@ -26,12 +27,9 @@ def _f(orbit: KeplerOrbit, y: tuple[float, float, float], length: float):
 
 
 def _rk4(orbit, y, length, h):
+    """One RK4 step (core.rk4) and the slope at its start (the Hermite interpolant's)."""
     k1 = _f(orbit, y, length)
-    k2 = _f(orbit, tuple(a + 0.5 * h * b for a, b in zip(y, k1, strict=True)), length)
-    k3 = _f(orbit, tuple(a + 0.5 * h * b for a, b in zip(y, k2, strict=True)), length)
-    k4 = _f(orbit, tuple(a + h * b for a, b in zip(y, k3, strict=True)), length)
-    return tuple(a + h / 6.0 * (b + 2.0 * (c + d) + e)
-                 for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True)), k1
+    return tuple(rk4_step_floats(lambda s: _f(orbit, s, length), y, h, k1=k1)), k1
 
 
 def next_crossing(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float,

@@ -50,6 +50,7 @@ from ..core.fidelity import dynamics_for
 from ..core.invariants import LENGTH_MARGIN_M, LengthEnvelope, state_violation
 from ..core.observer import Observer
 from ..core.reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
+from ..core.rk4 import rk4_step, rk4_step_floats
 from ..mission.evidence import Sample
 from ..mission.librations import turning_point_between
 from ..mission.machine import MissionMachine
@@ -467,20 +468,14 @@ def _fold(extrema: SampleExtrema | None, samples: list[tuple]) -> SampleExtrema:
 
 
 def _rk4(f, y, rate, h):
-    """One classical RK4 step of dy/dt = f(y, rate) (plain lists: a state has 4 or 6 floats)."""
-    h2 = 0.5 * h
-    k1 = f(y, rate)
-    k2 = f([a + h2 * b for a, b in zip(y, k1, strict=False)], rate)
-    k3 = f([a + h2 * b for a, b in zip(y, k2, strict=False)], rate)
-    k4 = f([a + h * b for a, b in zip(y, k3, strict=False)], rate)
-    h6 = h / 6.0
-    return [a + h6 * (b + 2.0 * (c + d) + e)
-            for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=False)]
+    """One RK4 step of dy/dt = f(y, rate) on a state of plain floats (core.rk4)."""
+    return rk4_step_floats(f, y, h, rate)
 
 
 def _rk4_6(f, y, rate, h):
-    """_rk4 written out for the full model's six states, bit for bit the same numbers
-    (test_plant checks it): the loops of _rk4 cost about half of a lockstep plant step."""
+    """_rk4 (core.rk4.rk4_step_floats) written out for the full model's six states, bit for
+    bit the same numbers (test_plant checks it): the loops cost about half of a lockstep plant
+    step."""
     h2 = 0.5 * h
     y0, y1, y2, y3, y4, y5 = y
     a0, a1, a2, a3, a4, a5 = f(y, rate)
@@ -498,13 +493,7 @@ def _rk4_6(f, y, rate, h):
 
 def _rk4_theta(orbit, theta, h):
     """The mother's true anomaly advanced by h (RK4 on dtheta/dt = h_orbit / R^2)."""
-    def f(th):
-        return orbit.kinematics(th)[2]
-    k1 = f(theta)
-    k2 = f(theta + 0.5 * h * k1)
-    k3 = f(theta + 0.5 * h * k2)
-    k4 = f(theta + h * k3)
-    return theta + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+    return rk4_step(lambda th: orbit.kinematics(th)[2], theta, h)
 
 
 def apply_command(plant: PlantSimulator, command: Command) -> None:
