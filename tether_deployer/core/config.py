@@ -137,6 +137,11 @@ class MissionConfig:
     beads_wall_budget_s: float = 600.0  # beads: simulate refuses a run estimated longer
     initial_out_of_plane_deg: float = 0.0  # beads
     initial_out_of_plane_rate_deg_s: float = 0.0  # beads
+    control_law: str = "swing"  # swing | taut_swing (mission.taut)
+    tension_min_n: float = 0.0  # the tension floor (taut_swing)
+    taut_tension_margin_n: float = 0.05
+    taut_out_of_plane_gain_mps: float = 1.0
+    taut_final_reel_in_mps: float = 3.0
 
     def __post_init__(self) -> None:
         # Each key alone (type, finite, range): the schema's. Then the rules between keys.

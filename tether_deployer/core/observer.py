@@ -47,6 +47,7 @@ class Observer:
         self.angle_sigma = specs["exit_angle"].sigma
         self.raw: list[tuple[float, float]] = []  # the last two (stamp, angle) readings
         self.last: Estimate | None = None
+        self.tension_n: float | None = None  # the load cell's last finite reading
         self.dt = 1.0 / cfg.control_rate_hz
         self._ready = False
         self._epoch = 0  # the filter's start that _ready is about
@@ -81,6 +82,9 @@ class Observer:
         call (the estimator node calls this with the readings off its topics); theta and
         orbit_radius_m: the mother's own (its navigation)."""
         mu = self.cfg.orbit.mu_m3_s2
+        for m in readings:
+            if m.channel == "tension" and math.isfinite(m.value):
+                self.tension_n = m.value
         if self.source == "measured":
             for m in readings:
                 if m.channel == "exit_angle" and math.isfinite(m.value):

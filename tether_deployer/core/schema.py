@@ -145,6 +145,7 @@ DESCENT_GRAVITIES = ("point_mass", "j2")  # core.descent, below the entry interf
 MODELS = ("reduced", "full", "beads")
 GRAVITIES = ("linear", "exact", "exact_j2")  # core.fidelity: linearised, core.inertial
 DEPLOYMENTS = ("none", "static", "dynamic")
+CONTROL_LAWS = ("swing", "taut_swing")  # mission.swing, mission.taut
 _F, _I = "float", "int"
 RW = False  # read_only: changeable at run time in the nodes that declare it
 
@@ -342,6 +343,22 @@ PARAMETERS += (
             "beads: initial angle of the tether out of the orbit plane"),
     _number("initial_out_of_plane_rate_deg_s", _F, "deg/s", 0.0, "[-0.5, 0.5]", True,
             "beads: initial out-of-plane angular rate of the tether"),
+    # the taut-tether law (mission.taut)
+    _choice("control_law", "swing", CONTROL_LAWS,
+            "reel law of the final phase: swing (the paper's, mission.swing) or taut_swing (the "
+            "swing law with a tension guard, out-of-plane damping and a final reel-in, "
+            "mission.taut)"),
+    _number("tension_min_n", _F, "N", 0.0, "[0, 1e4]", True,
+            "least tether tension a mission must keep in every segment (taut_swing's floor)"),
+    _number("taut_tension_margin_n", _F, "N", 0.05, "[0, 1e4]", True,
+            "taut_swing: the reel stops paying out, or reels in, when the predicted or measured "
+            "tension falls to tension_min_n plus this"),
+    _number("taut_out_of_plane_gain_mps", _F, "m/s", 1.0, "[0, 1000]", True,
+            "taut_swing: reel rate that damps the out-of-plane libration (paid out near its "
+            "vertical, reeled in near its turning points; 0: off)"),
+    _number("taut_final_reel_in_mps", _F, "m/s", 3.0, "[0, 1000]", True,
+            "taut_swing: after the hold latch, reel in at this rate on the swing toward the "
+            "vertical until the release (clamped to reel_rate_max_mps; 0: hold)"),
 )
 
 BY_NAME: dict[str, Param] = {p.name: p for p in PARAMETERS}

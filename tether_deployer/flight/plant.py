@@ -354,6 +354,13 @@ class PlantSimulator:
             "capsule_attached": self.attached,
         }
 
+    def out_of_plane(self) -> tuple[float, float] | None:
+        """(angle [rad], rate [rad/s]) of the capsule out of the orbit plane (core.beads), None
+        for the planar models or after the release. No sensor measures it (core.sensors)."""
+        if self.attached and hasattr(self.dyn, "capsule"):
+            return self.y[9], self.y[10]
+        return None
+
     def capsule_position_m(self) -> tuple[float, float, float]:
         """Capsule position relative to the mother satellite in the orbital frame [m]:
         rho = -l (cos alpha, sin alpha, 0) (x radial outward, y along-track)."""
@@ -543,7 +550,8 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
         pending.append(controller.command(
             plant.t, plant.reel_length_m, plant.reel_rate_mps, seen[0], seen[1], plant.length_m,
             plant.length_rate_mps, plant.true_anomaly_rate_rad_s, plant.orbit_radius_m, seen[2],
-            hold))
+            hold, plant.tension_n if observer is None else observer.tension_n,
+            plant.out_of_plane() if observer is None else None))
         if len(pending) > delay_steps:
             apply_command(plant, pending.popleft())
         plant.step()

@@ -17,6 +17,7 @@ from ..core.deployment import (
 )
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, braking_rate_mps
 from .swing import SwingController
+from .taut import TautInputs, swing_law_for
 
 
 class Command(NamedTuple):
@@ -54,8 +55,7 @@ class MissionSequencer:
         self.cfg = cfg
         self.omega = cfg.orbit.mean_motion_rad_s
         self.mu = cfg.orbit.mu_m3_s2
-        self.swing = swing or SwingController(cfg.lambda_m, cfg.target_amplitude_rad,
-                                              cfg.reel_rate_max_mps)
+        self.swing = swing or swing_law_for(cfg)  # cfg.control_law (mission.taut)
         self.phase = PHASE_SWING if cfg.deployment == "none" else PHASE_STATIC
         self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
         self.handover: tuple[float, float] | None = None  # time, reel rate at its start
@@ -88,7 +88,8 @@ class MissionSequencer:
     def command(self, time_s: float, reel_length_m: float, reel_rate_mps: float, alpha: float,
                 alpha_rate: float, length_m: float, length_rate_mps: float,
                 theta_dot: float, orbit_radius_m: float, amplitude_rad: float,
-                hold_reached: bool | None = None) -> Command:
+                hold_reached: bool | None = None, tension_n: float | None = None,
+                out_of_plane: tuple[float, float] | None = None) -> Command:
         cfg = self.cfg
         if not self.swing.enabled:
             return Command(MODE_HOLD)  # disabled: hold the reel in every phase
@@ -104,7 +105,14 @@ class MissionSequencer:
                                             alpha_rate, length_m, length_rate_mps)
                 return Command(MODE_BRAKE, brake_force_n=force)
             self._enter(PHASE_HANDOVER, time_s, reel_length_m, reel_rate_mps)
-        hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached)
+        if cfg.control_law == "swing":
+            hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached)
+        else:  # mission.taut: what the sensors give (tension_n: the load cell; out_of_plane:
+            # (angle, rate), None where nothing measures it)
+            beta, beta_rate = out_of_plane or (None, None)
+            hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached, TautInputs(
+                time_s, alpha, alpha_rate, reel_length_m, reel_rate_mps, theta_dot,
+                self.mu / orbit_radius_m**3, tension_n, beta, beta_rate))
         if hold:
             return Command(MODE_HOLD)
         if self.phase == PHASE_HANDOVER:

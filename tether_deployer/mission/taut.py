@@ -1,0 +1,240 @@
+"""The taut-tether law (control_law: taut_swing): the swing law that keeps the tether taut.
+
+The paper's swing law (mission.swing) with four additions, each a kernel below and derived in
+docs/derivation.md ("The taut-tether law"):
+
+1. Tension guard. The tension the next command would give is predicted from the dynamics: the
+   reduced model's radial equation (core.models.radial_tidal_and_centripetal, F = l ((alpha_dot
+   + theta_dot)^2 + n2 (3 cos^2 alpha - 1))) for a rigid tether of line density rho carrying the
+   capsule m_c, with the commanded reel acceleration a:
+
+       T(s) = m_c (F - a) + rho integral_s^l (F s' / l - a) ds'     (s from the reel)
+
+   the least of it over the tether (predicted_tension_min_n). The reel acceleration is capped so
+   that this prediction, and the measured tension corrected by the same change of acceleration
+   (T_meas - (m_c + rho l) (a - a_now)), stay at tension_min_n + taut_tension_margin_n: the reel
+   stops paying out, or reels in, as the tension nears the floor.
+2. Out-of-plane damping (out_of_plane_rate_mps). The out-of-plane libration beta obeys
+   d/dt(l^2 beta_dot) = -l^2 W^2 beta, W^2 = (alpha_dot + theta_dot)^2 + 3 n2 cos^2 alpha, so
+   its amplitude A (A^2 = beta^2 + beta_dot^2 / W^2) changes as d(A^2)/dt = -4 (l_dot / l)
+   beta_dot^2 / W^2: paying out while the out-of-plane rate is large and reeling in near its
+   turning points damps it. The law adds  u = k (beta_dot^2 - W^2 beta^2) / (beta_dot^2 + W^2
+   beta^2), zero on average over a cycle, so d(ln A)/dt = -k / (2 l).
+3. The final swing. After the hold latch (the target amplitude) the reel holds while the swing
+   goes away from the vertical and reels in at taut_final_reel_in_mps on the swing toward it,
+   up to the release at the crossing: what the optimal reel profile does (issue 26: the bound
+   reels in at the rate limit over the last half-swing), since reeling in spins the libration up
+   (l^2 (alpha_dot + theta_dot) is conserved) and its inward acceleration adds tension where the
+   Coriolis term cuts it.
+4. The reel's length limits: payout is capped at sqrt(2 a_max d), d the distance left to
+   reel_length_max_m less LENGTH_MARGIN_M, so that the reel never reaches its end stop (which
+   ends a mission).
+
+Inputs are what the sensors give (TautInputs): alpha and its rate (the exit angle, through the
+estimator with state_source: estimate), the reel's length and rate (encoder), the measured
+tension (load cell), the orbit's rate and radius; the out-of-plane angle and rate only where a
+plant provides them (no sensor or TetherState field carries them: without them the damping is
+off). No rclpy, no integrator: the controller node and flight.plant call it through
+mission.phases.MissionSequencer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core.models import radial_tidal_and_centripetal
+from .swing import SwingController, hold_reached, swing_law_rate_mps
+
+LENGTH_MARGIN_M = 100.0  # payout stops this short of reel_length_max_m
+#: below this out-of-plane amplitude the damping fades out (A^2 / (A^2 + A0^2)): its phase is
+#: undefined at zero
+OUT_OF_PLANE_FADE_RAD = math.radians(0.05)
+
+
+class TautInputs(NamedTuple):
+    """One sample of what the taut law reads (SI). beta, beta_rate: out-of-plane angle and rate
+    (None: not measured); tension_n: the load cell (None: not measured)."""
+
+    time_s: float
+    alpha: float
+    alpha_rate: float
+    reel_length_m: float
+    reel_rate_mps: float
+    theta_dot: float
+    n2: float
+    tension_n: float | None = None
+    beta: float | None = None
+    beta_rate: float | None = None
+
+
+def predicted_tension_min_n(capsule_mass_kg: float, density_kg_m: float, n2: float,
+                            theta_dot: float, alpha: float, alpha_rate: float, length_m: float,
+                            reel_accel_mps2: float) -> float:
+    """The least tension along a rigid tether [N] (module docstring, 1.) at reel acceleration
+    reel_accel_mps2 (positive: paying out faster). The tension at distance s from the reel is
+    T(s) = m_c (F - a) + rho ((l^2 - s^2) F / (2 l) - (l - s) a), smallest at s = 0, s = l or
+    where F s / l = a. With density 0 it is core.models.reduced_tension_n."""
+    f = radial_tidal_and_centripetal(n2, theta_dot, alpha, alpha_rate, length_m)
+    a, m, rho, ln = reel_accel_mps2, capsule_mass_kg, density_kg_m, length_m
+
+    def t(s):
+        return m * (f - a) + rho * ((ln * ln - s * s) * f / (2.0 * ln) - (ln - s) * a)
+    best = min(t(0.0), t(ln))
+    if f != 0.0 and 0.0 < a * ln / f < ln:
+        best = min(best, t(a * ln / f))
+    return best
+
+
+def guard_accel_mps2(capsule_mass_kg: float, density_kg_m: float, n2: float, theta_dot: float,
+                     alpha: float, alpha_rate: float, length_m: float, floor_n: float,
+                     accel_max_mps2: float) -> float:
+    """The largest reel acceleration in [-accel_max, accel_max] whose predicted least tension
+    (predicted_tension_min_n) is at least floor_n; -accel_max if none is (bisection: the
+    prediction falls as the acceleration rises)."""
+    def ok(a):
+        return predicted_tension_min_n(capsule_mass_kg, density_kg_m, n2, theta_dot, alpha,
+                                       alpha_rate, length_m, a) >= floor_n
+    lo, hi = -accel_max_mps2, accel_max_mps2
+    if ok(hi):
+        return hi
+    if not ok(lo):
+        return lo
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def out_of_plane_frequency_sq(n2, theta_dot, alpha, alpha_rate):
+    """W^2 [1/s^2] of the out-of-plane libration: (alpha_dot + theta_dot)^2 + 3 n2 cos^2 alpha
+    (4 n2 on the vertical at rest). Floats or numpy arrays."""
+    return (alpha_rate + theta_dot) ** 2 + 3.0 * n2 * np.cos(alpha) ** 2
+
+
+def out_of_plane_amplitude_rad(beta, beta_rate, frequency_sq):
+    """A = sqrt(beta^2 + beta_dot^2 / W^2) [rad]: the out-of-plane amplitude of the frozen
+    oscillator. Floats or numpy arrays."""
+    return np.sqrt(beta * beta + beta_rate * beta_rate / frequency_sq)
+
+
+def out_of_plane_rate_mps(beta, beta_rate, frequency_sq, gain_mps):
+    """The reel rate [m/s] that damps the out-of-plane libration (module docstring, 2.):
+    gain (beta_dot^2 - W^2 beta^2) / (beta_dot^2 + W^2 beta^2), faded out below
+    OUT_OF_PLANE_FADE_RAD. Floats or numpy arrays."""
+    kinetic = beta_rate * beta_rate / frequency_sq
+    potential = beta * beta
+    total = kinetic + potential
+    fade = total / (total + OUT_OF_PLANE_FADE_RAD**2)
+    return gain_mps * fade * (kinetic - potential) / np.maximum(total, 1e-300)
+
+
+def length_cap_rate_mps(reel_length_m, rate_mps, length_min_m, length_max_m, accel_max_mps2,
+                        margin_m: float = LENGTH_MARGIN_M):
+    """rate_mps capped so that the reel can stop margin_m inside its length limits at its
+    deceleration limit (module docstring, 4.). Floats or numpy arrays."""
+    out = np.sqrt(2.0 * accel_max_mps2 * np.maximum(0.0, length_max_m - margin_m
+                                                    - reel_length_m))
+    inward = -np.sqrt(2.0 * accel_max_mps2 * np.maximum(0.0, reel_length_m - margin_m
+                                                        - length_min_m))
+    return np.minimum(np.maximum(rate_mps, inward), out)
+
+
+@dataclass
+class TautSwingController:
+    """The taut-tether law with the swing law's hold latch: the interface of
+    mission.swing.SwingController (command, reset, holding, enabled) plus the inputs it reads
+    (TautInputs). from_config(cfg) takes every gain and limit from a MissionConfig."""
+
+    lambda_m: float
+    target_amplitude_rad: float
+    rate_limit_mps: float
+    accel_limit_mps2: float
+    capsule_mass_kg: float
+    density_kg_m: float
+    tension_floor_n: float  # tension_min_n + taut_tension_margin_n
+    out_of_plane_gain_mps: float
+    final_reel_in_mps: float
+    length_min_m: float
+    length_max_m: float
+    control_period_s: float
+    enabled: bool = True
+    holding: bool = False
+    guarding: bool = False  # the tension guard cut the last command
+    _last: tuple[float, float] | None = None  # (time, reel rate) of the last sample
+
+    @classmethod
+    def from_config(cls, cfg) -> TautSwingController:
+        return cls(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,
+                   cfg.reel_accel_max_mps2, cfg.capsule_mass_kg,
+                   cfg.tether_linear_density_kg_m if cfg.model == "beads" else 0.0,
+                   cfg.tension_min_n + cfg.taut_tension_margin_n, cfg.taut_out_of_plane_gain_mps,
+                   cfg.taut_final_reel_in_mps, cfg.reel_length_min_m, cfg.reel_length_max_m,
+                   1.0 / cfg.control_rate_hz)
+
+    def command(self, alpha_rate: float, amplitude_rad: float, reached: bool | None = None,
+                inputs: TautInputs | None = None) -> tuple[bool, float]:
+        """(hold, reel_rate_mps) answering one sample. Without inputs: the swing law with its
+        latch (mission.swing.SwingController's answer)."""
+        if (hold_reached(amplitude_rad, self.target_amplitude_rad) if reached is None
+                else reached):
+            self.holding = True
+        if not self.enabled:
+            return True, 0.0
+        if inputs is None:
+            return (True, 0.0) if self.holding else (
+                False, swing_law_rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps))
+        x = inputs
+        if self.holding:  # the final swing: hold, then reel in toward the vertical
+            target = (-min(self.final_reel_in_mps, self.rate_limit_mps)
+                      if x.alpha * x.alpha_rate < 0.0 else 0.0)
+        else:
+            target = swing_law_rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
+            if x.beta is not None and x.beta_rate is not None and self.out_of_plane_gain_mps:
+                w2 = out_of_plane_frequency_sq(x.n2, x.theta_dot, x.alpha, x.alpha_rate)
+                target += float(out_of_plane_rate_mps(x.beta, x.beta_rate, w2,
+                                                      self.out_of_plane_gain_mps))
+            target = max(-self.rate_limit_mps, min(self.rate_limit_mps, target))
+        target = float(length_cap_rate_mps(x.reel_length_m, target, self.length_min_m,
+                                           self.length_max_m, self.accel_limit_mps2))
+        rate = self._guarded(target, x)
+        if self.holding and rate == 0.0 and not self.guarding:
+            return True, 0.0
+        return False, rate
+
+    def _guarded(self, target: float, x: TautInputs) -> float:
+        """target with the reel acceleration capped by the tension guard (module docstring)."""
+        dt = self.control_period_s
+        accel_now = 0.0
+        if self._last is not None and x.time_s > self._last[0]:
+            dt = x.time_s - self._last[0]
+            accel_now = (x.reel_rate_mps - self._last[1]) / dt
+        self._last = (x.time_s, x.reel_rate_mps)
+        a_max = self.accel_limit_mps2
+        allowed = guard_accel_mps2(self.capsule_mass_kg, self.density_kg_m, x.n2, x.theta_dot,
+                                   x.alpha, x.alpha_rate, x.reel_length_m, self.tension_floor_n,
+                                   a_max)
+        if x.tension_n is not None and math.isfinite(x.tension_n):
+            moving = self.capsule_mass_kg + self.density_kg_m * x.reel_length_m
+            allowed = min(allowed, accel_now + (x.tension_n - self.tension_floor_n) / moving)
+        wanted = (target - x.reel_rate_mps) / dt
+        self.guarding = wanted > allowed
+        if not self.guarding:
+            return target
+        return x.reel_rate_mps + max(-a_max, allowed) * dt
+
+    def reset(self) -> None:
+        self.holding = False
+        self.guarding = False
+        self._last = None
+
+
+def swing_law_for(cfg):
+    """The law cfg.control_law names: mission.swing.SwingController (swing) or
+    TautSwingController (taut_swing)."""
+    if cfg.control_law == "taut_swing":
+        return TautSwingController.from_config(cfg)
+    return SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps)
