@@ -142,6 +142,7 @@ class MissionConfig:
     taut_tension_margin_n: float = 0.05
     taut_out_of_plane_gain_mps: float = 1.0
     taut_final_reel_in_mps: float = 3.0
+    taut_payout_bias_mps: float = 0.5
 
     def __post_init__(self) -> None:
         # Each key alone (type, finite, range): the schema's. Then the rules between keys.

@@ -359,6 +359,9 @@ PARAMETERS += (
     _number("taut_final_reel_in_mps", _F, "m/s", 3.0, "[0, 1000]", True,
             "taut_swing: after the hold latch, reel in at this rate on the swing toward the "
             "vertical until the release (clamped to reel_rate_max_mps; 0: hold)"),
+    _number("taut_payout_bias_mps", _F, "m/s", 0.5, "[-1000, 1000]", True,
+            "taut_swing: constant reel rate added to the swing law while pumping, so that the "
+            "tether grows toward reel_length_max_m"),
 )
 
 BY_NAME: dict[str, Param] = {p.name: p for p in PARAMETERS}

@@ -20,15 +20,20 @@ docs/derivation.md ("The taut-tether law"):
    beta_dot^2 / W^2: paying out while the out-of-plane rate is large and reeling in near its
    turning points damps it. The law adds  u = k (beta_dot^2 - W^2 beta^2) / (beta_dot^2 + W^2
    beta^2), zero on average over a cycle, so d(ln A)/dt = -k / (2 l).
-3. The final swing. After the hold latch (the target amplitude) the reel holds while the swing
+3. Payout toward the length cap: a constant taut_payout_bias_mps on top of the swing law, so
+   that the tether grows toward reel_length_max_m while it pumps (the optimal profile pays out
+   to the cap; the release's perigee drop grows with the length).
+4. The final swing. After the hold latch (the target amplitude) the reel holds while the swing
    goes away from the vertical and reels in at taut_final_reel_in_mps on the swing toward it,
    up to the release at the crossing: what the optimal reel profile does (issue 26: the bound
    reels in at the rate limit over the last half-swing), since reeling in spins the libration up
    (l^2 (alpha_dot + theta_dot) is conserved) and its inward acceleration adds tension where the
    Coriolis term cuts it.
-4. The reel's length limits: payout is capped at sqrt(2 a_max d), d the distance left to
-   reel_length_max_m less LENGTH_MARGIN_M, so that the reel never reaches its end stop (which
-   ends a mission).
+5. The reel's length limits: payout is capped at sqrt(a_max d) and d / CAP_APPROACH_S, d the
+   distance left to reel_length_max_m less LENGTH_MARGIN_M, so that the reel never reaches its
+   end stop (which ends a mission) and its deceleration fades out.
+6. A jerk limit (JERK_TIME_S): the reel's acceleration changes gradually, since a step of it
+   rings the tether's longitudinal mode with a tension swing of (m_c + rho l) times the step.
 
 Inputs are what the sensors give (TautInputs): alpha and its rate (the exit angle, through the
 estimator with state_source: estimate), the reel's length and rate (encoder), the measured
@@ -49,7 +54,24 @@ import numpy as np
 from ..core.models import radial_tidal_and_centripetal
 from .swing import SwingController, hold_reached, swing_law_rate_mps
 
+#: the MissionConfig keys the law reads beyond the swing law's (a controller declares them)
+TAUT_KEYS = ("control_law", "tension_min_n", "taut_tension_margin_n", "taut_out_of_plane_gain_mps",
+             "taut_final_reel_in_mps", "taut_payout_bias_mps", "reel_accel_max_mps2",
+             "reel_length_min_m", "reel_length_max_m", "tether_linear_density_kg_m")
 LENGTH_MARGIN_M = 100.0  # payout stops this short of reel_length_max_m
+#: the reel's acceleration changes by at most accel_max over this time (a jerk limit): a step
+#: of the reel's acceleration rings the tether's longitudinal mode (about 17 s at 25 km) with a
+#: tension swing of about (m_c + rho l) x the step, 0.5 N at the limit, more than the taut
+#: mission's whole tension
+JERK_TIME_S = 60.0
+#: the reel approaches the law's rate as exp(-t / TRACKING_S): its acceleration fades out as it
+#: arrives (at the jerk limit alone it would overshoot and stop on the rate limit at once)
+TRACKING_S = 20.0
+#: the law's rates stay within this share of reel_rate_max_mps (room for the approach)
+RATE_SHARE = 0.95
+#: the length cap's approach: at most sqrt(2 (a_max / 2) d), and d / CAP_APPROACH_S near the
+#: cap, so that the reel's deceleration fades out instead of ending in a step
+CAP_APPROACH_S = 300.0
 #: below this out-of-plane amplitude the damping fades out (A^2 / (A^2 + A0^2)): its phase is
 #: undefined at zero
 OUT_OF_PLANE_FADE_RAD = math.radians(0.05)
@@ -134,12 +156,13 @@ def out_of_plane_rate_mps(beta, beta_rate, frequency_sq, gain_mps):
 
 def length_cap_rate_mps(reel_length_m, rate_mps, length_min_m, length_max_m, accel_max_mps2,
                         margin_m: float = LENGTH_MARGIN_M):
-    """rate_mps capped so that the reel can stop margin_m inside its length limits at its
-    deceleration limit (module docstring, 4.). Floats or numpy arrays."""
-    out = np.sqrt(2.0 * accel_max_mps2 * np.maximum(0.0, length_max_m - margin_m
-                                                    - reel_length_m))
-    inward = -np.sqrt(2.0 * accel_max_mps2 * np.maximum(0.0, reel_length_m - margin_m
-                                                        - length_min_m))
+    """rate_mps capped so that the reel stops margin_m inside its length limits: at most
+    sqrt(2 (a_max / 2) d) and d / CAP_APPROACH_S, d the room left (module docstring, 5.), so
+    that its deceleration fades out. Floats or numpy arrays."""
+    room_out = np.maximum(0.0, length_max_m - margin_m - reel_length_m)
+    room_in = np.maximum(0.0, reel_length_m - margin_m - length_min_m)
+    out = np.minimum(np.sqrt(accel_max_mps2 * room_out), room_out / CAP_APPROACH_S)
+    inward = -np.minimum(np.sqrt(accel_max_mps2 * room_in), room_in / CAP_APPROACH_S)
     return np.minimum(np.maximum(rate_mps, inward), out)
 
 
@@ -158,6 +181,7 @@ class TautSwingController:
     tension_floor_n: float  # tension_min_n + taut_tension_margin_n
     out_of_plane_gain_mps: float
     final_reel_in_mps: float
+    payout_bias_mps: float
     length_min_m: float
     length_max_m: float
     control_period_s: float
@@ -165,6 +189,7 @@ class TautSwingController:
     holding: bool = False
     guarding: bool = False  # the tension guard cut the last command
     _last: tuple[float, float] | None = None  # (time, reel rate) of the last sample
+    _accel: float = 0.0  # the reel acceleration of the last command [m/s^2]
 
     @classmethod
     def from_config(cls, cfg) -> TautSwingController:
@@ -172,8 +197,8 @@ class TautSwingController:
                    cfg.reel_accel_max_mps2, cfg.capsule_mass_kg,
                    cfg.tether_linear_density_kg_m if cfg.model == "beads" else 0.0,
                    cfg.tension_min_n + cfg.taut_tension_margin_n, cfg.taut_out_of_plane_gain_mps,
-                   cfg.taut_final_reel_in_mps, cfg.reel_length_min_m, cfg.reel_length_max_m,
-                   1.0 / cfg.control_rate_hz)
+                   cfg.taut_final_reel_in_mps, cfg.taut_payout_bias_mps, cfg.reel_length_min_m,
+                   cfg.reel_length_max_m,                   1.0 / cfg.control_rate_hz)
 
     def command(self, alpha_rate: float, amplitude_rad: float, reached: bool | None = None,
                 inputs: TautInputs | None = None) -> tuple[bool, float]:
@@ -189,15 +214,17 @@ class TautSwingController:
                 False, swing_law_rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps))
         x = inputs
         if self.holding:  # the final swing: hold, then reel in toward the vertical
-            target = (-min(self.final_reel_in_mps, self.rate_limit_mps)
+            target = (-min(self.final_reel_in_mps, RATE_SHARE * self.rate_limit_mps)
                       if x.alpha * x.alpha_rate < 0.0 else 0.0)
         else:
-            target = swing_law_rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
+            target = (swing_law_rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
+                      + self.payout_bias_mps)
             if x.beta is not None and x.beta_rate is not None and self.out_of_plane_gain_mps:
                 w2 = out_of_plane_frequency_sq(x.n2, x.theta_dot, x.alpha, x.alpha_rate)
                 target += float(out_of_plane_rate_mps(x.beta, x.beta_rate, w2,
                                                       self.out_of_plane_gain_mps))
-            target = max(-self.rate_limit_mps, min(self.rate_limit_mps, target))
+            limit = RATE_SHARE * self.rate_limit_mps
+            target = max(-limit, min(limit, target))
         target = float(length_cap_rate_mps(x.reel_length_m, target, self.length_min_m,
                                            self.length_max_m, self.accel_limit_mps2))
         rate = self._guarded(target, x)
@@ -208,11 +235,11 @@ class TautSwingController:
     def _guarded(self, target: float, x: TautInputs) -> float:
         """target with the reel acceleration capped by the tension guard (module docstring)."""
         dt = self.control_period_s
-        accel_now = 0.0
         if self._last is not None and x.time_s > self._last[0]:
             dt = x.time_s - self._last[0]
-            accel_now = (x.reel_rate_mps - self._last[1]) / dt
         self._last = (x.time_s, x.reel_rate_mps)
+        accel_now = self._accel  # the last command's (a measured one would be the encoder's
+        # rate noise over one period: 0.05 m/s^2 at 5 mm/s)
         a_max = self.accel_limit_mps2
         allowed = guard_accel_mps2(self.capsule_mass_kg, self.density_kg_m, x.n2, x.theta_dot,
                                    x.alpha, x.alpha_rate, x.reel_length_m, self.tension_floor_n,
@@ -220,16 +247,19 @@ class TautSwingController:
         if x.tension_n is not None and math.isfinite(x.tension_n):
             moving = self.capsule_mass_kg + self.density_kg_m * x.reel_length_m
             allowed = min(allowed, accel_now + (x.tension_n - self.tension_floor_n) / moving)
-        wanted = (target - x.reel_rate_mps) / dt
+        wanted = (target - x.reel_rate_mps) / max(dt, TRACKING_S)
         self.guarding = wanted > allowed
-        if not self.guarding:
-            return target
-        return x.reel_rate_mps + max(-a_max, allowed) * dt
+        accel = min(wanted, allowed)
+        step = a_max * dt / JERK_TIME_S  # the jerk limit (JERK_TIME_S)
+        accel = max(-a_max, accel_now - step, min(a_max, accel_now + step, accel))
+        self._accel = accel
+        return x.reel_rate_mps + accel * dt
 
     def reset(self) -> None:
         self.holding = False
         self.guarding = False
         self._last = None
+        self._accel = 0.0
 
 
 def swing_law_for(cfg):

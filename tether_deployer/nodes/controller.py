@@ -62,7 +62,7 @@ from ..jsonable import to_json
 from ..mission.evidence import EVIDENCE_KEYS, REFUSED, REPEATED, EvidenceGate, EvidenceLimits
 from ..mission.outcome import PerigeeRule
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
-from ..mission.swing import SwingController
+from ..mission.taut import TAUT_KEYS, swing_law_for
 from .diagnostics import OK, WARN, Diagnostics, Throttle, diagnostic_status
 from .lifecycle import GuardedLifecycleNode
 from .params import (
@@ -98,6 +98,7 @@ CONTROLLER_KEYS = ("lambda_m", "target_amplitude_deg", "reel_rate_max_mps", "con
 # and what its evidence gate needs (mission.evidence)
 CONTROLLER_KEYS += tuple(k for k in EVIDENCE_KEYS if k not in CONTROLLER_KEYS)
 CONTROLLER_KEYS += tuple(k for k in STATE_INPUT_KEYS if k not in CONTROLLER_KEYS)
+CONTROLLER_KEYS += tuple(k for k in TAUT_KEYS if k not in CONTROLLER_KEYS)  # mission.taut
 
 
 def _check_name(values: dict) -> None:
@@ -150,8 +151,8 @@ class ControllerNode(GuardedLifecycleNode):
         self.params = ParameterSet(self, controller_specs(), extra_check=_check_name)
         self.params.on_change(self._on_params)
         cfg = self.params.mission_config()
-        self.law = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,
-                                   enabled=self.params["enabled"])
+        self.law = swing_law_for(cfg)  # cfg.control_law: mission.swing or mission.taut
+        self.law.enabled = self.params["enabled"]
         self.sequencer = MissionSequencer(cfg, swing=self.law)
         self.time_mode = self.params["time_mode"]
         self.lockstep = self.time_mode == LOCKSTEP
@@ -378,7 +379,7 @@ class ControllerNode(GuardedLifecycleNode):
                 stamp_to_ns(stamp) * 1e-9, state.reel_length_m, state.reel_rate_mps,
                 state.alpha_rad, state.alpha_rate_rad_s, state.length_m, state.length_rate_mps,
                 state.true_anomaly_rate_rad_s, state.orbit_radius_m,
-                state.amplitude_estimate_rad, hold)
+                state.amplitude_estimate_rad, hold, state.tension_n)
             if self.sequencer.phase != phase:
                 self.get_logger().info(f"step {state.step}: {phase} -> {self.sequencer.phase} "
                                        f"at reel length {state.reel_length_m:.1f} m")
