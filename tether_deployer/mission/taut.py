@@ -252,6 +252,11 @@ class TautSwingController:
         accel = min(wanted, allowed)
         step = a_max * dt / JERK_TIME_S  # the jerk limit (JERK_TIME_S)
         accel = max(-a_max, accel_now - step, min(a_max, accel_now + step, accel))
+        # the rate limit approached as the law's rates are, even when the guard pushes: an
+        # acceleration ended at once by the limit drops the tension by (m_c + rho l) a
+        limit = RATE_SHARE * self.rate_limit_mps
+        accel = min(max(accel, (-limit - x.reel_rate_mps) / TRACKING_S),
+                    (limit - x.reel_rate_mps) / TRACKING_S)
         self._accel = accel
         return x.reel_rate_mps + accel * dt
 

@@ -77,7 +77,7 @@ def _row(name: str, s: dict, watch) -> list:
     return [name, s["status"], f"{hold['time_s']:.0f}" if hold else "-",
             f"{rel['time_s']:.0f}" if rel else "-",
             f"{rel['amplitude_deg']:.1f}" if rel else "-", f"{s['amplitude_max_deg']:.1f}",
-            f"{rel['delta_h_m'] * KM:.1f}" if rel else "-",
+            f"{rel['delta_h_two_body_m'] * KM:.1f}" if rel else "-",
             f"{slack.get('episodes', 0)} / {slack.get('total_s', 0.0):.0f}",
             f"{100 * watch.bow:.2f}" if watch else "-",
             f"{math.degrees(watch.out_capsule):.2f}" if watch else "-",
@@ -85,7 +85,7 @@ def _row(name: str, s: dict, watch) -> list:
 
 
 HEAD = ["case", "status", "hold [s]", "release [s]", "amplitude at release [deg]",
-        "largest amplitude estimate [deg]", "dh [km]", "slack at the reel: episodes / s",
+        "largest amplitude estimate [deg]", "dh, two-body [km]", "slack at the reel: episodes / s",
         "largest bow [% of l]", "largest out-of-plane [deg]", "most slack segments"]
 
 
