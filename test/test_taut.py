@@ -120,13 +120,13 @@ def test_the_sequencer_flies_the_law_control_law_names():
     assert 0.0 < taut.command(*args, tension_n=0.4).reel_rate_mps < 1e-3
 
 
-#: A short beads mission for the convergence test (the goal's mission, issue 26, released
-#: after one libration instead of four orbits: from a libration of 60 deg, already beyond the
-#: 59 deg target, so the law holds, reels in on each swing toward the vertical and releases at
-#: the first crossing the separation allows, alpha_dot > 0). About 3,000 s of flight.
+#: A short beads mission for the convergence test: the goal's mission (issue 26: 5 deg out of
+#: plane, the 30 km cap, 0.1 N floor) released after one libration instead of four orbits, at
+#: a 41 deg target with a 1 m/s final reel-in, at the first crossing the separation allows
+#: (alpha_dot > 0, about 2,900 s). The same law, guard and damping; a smaller swing.
 SHORT = dict(model="beads", tether_linear_density_kg_m=1.9e-4, gravity="exact",
              reel_length_max_m=30000.0, tension_min_n=0.1, initial_out_of_plane_deg=5.0,
-             control_law="taut_swing", initial_amplitude_deg=60.0, target_amplitude_deg=59.0,
+             control_law="taut_swing", target_amplitude_deg=41.0, taut_final_reel_in_mps=1.0,
              time_limit_orbits=0.65)
 
 
