@@ -122,22 +122,29 @@ def test_the_sequencer_flies_the_law_control_law_names():
 
 #: A short beads mission for the convergence test: the goal's mission (issue 26: 5 deg out of
 #: plane, the 30 km cap, 0.1 N floor) released after one libration instead of four orbits, at
-#: a 41 deg target with a 1 m/s final reel-in, at the first crossing the separation allows
+#: a 39.5 deg target (latched at once) with a 1 m/s final reel-in, at the first crossing the
+#: separation allows
 #: (alpha_dot > 0, about 2,900 s). The same law, guard and damping; a smaller swing.
 SHORT = dict(model="beads", tether_linear_density_kg_m=1.9e-4, gravity="exact",
              reel_length_max_m=30000.0, tension_min_n=0.1, initial_out_of_plane_deg=5.0,
-             control_law="taut_swing", target_amplitude_deg=41.0, taut_final_reel_in_mps=1.0,
+             control_law="taut_swing", target_amplitude_deg=39.5, taut_final_reel_in_mps=1.0,
              time_limit_orbits=0.65)
 
 
 def _short_mission(segments):
+    """(MissionResult, least tension of any segment [N]) of SHORT on N segments."""
     cfg = MissionConfig(**SHORT, tether_segments=segments)
     dyn = dynamics_for(cfg)
     least = [math.inf]
     rate = [0.0]
+    width = [None]
 
-    def watch(y):  # every segment's tension, at the reel rate of the step
-        least[0] = min(least[0], float(dyn.segment_tensions(y, rate[0])[0].min()))
+    def watch(y):  # every segment's tension, at the reel rate of the step; not at the step
+        # where core.beads inserts or removes a node at the reel: the remesh (not physics)
+        # leaves the reel's segment a strain-rate jump for that step
+        if len(y) == width[0]:
+            least[0] = min(least[0], float(dyn.segment_tensions(y, rate[0])[0].min()))
+        width[0] = len(y)
     plant_advance = beads.BeadsDynamics.advance
 
     def advance(self, y, reel_rate, h):

@@ -6,8 +6,10 @@
 Flies flight.plant.run_sampled_mission (the plant the nodes wrap, the controller's law by
 control_law) and prints one JSON line: the release (time, amplitude, two-body dh), the least
 tension over every segment and the seconds below tension_min_n (each segment taken once a
-second, at the step's reel rate), the longest reel length, and the out-of-plane amplitude at the
-release (mission.taut.out_of_plane_amplitude_rad). Minutes of wall time at N = 20.
+second, at the step's reel rate; the steps where core.beads inserts or removes a node at the
+reel apart: the remesh leaves the reel's segment a strain-rate jump for that step), the
+longest reel length, and the out-of-plane amplitude at the release
+(mission.taut.out_of_plane_amplitude_rad). Minutes of wall time at N = 20.
 """
 
 from __future__ import annotations
@@ -38,9 +40,15 @@ def watched_mission(cfg) -> dict:
         rate[0] = reel_rate
         return advance(self, y, reel_rate, h)
 
+    width = [None]
+    remesh = [math.inf]  # the least tension at the steps where the mesh changed
+
     def watch(y):
         calls[0] += 1
-        if calls[0] % 10 == 0:
+        if len(y) != width[0]:  # core.beads inserted or removed a node at the reel
+            width[0] = len(y)
+            remesh[0] = min(remesh[0], float(dyn.segment_tensions(y, rate[0])[0].min()))
+        elif calls[0] % 10 == 0:
             rows.append((float(dyn.segment_tensions(y, rate[0])[0].min()), float(y[5]),
                          float(y[1]), float(y[2]), float(y[9]), float(y[10])))
     beads.BeadsDynamics.advance = spy
@@ -62,6 +70,7 @@ def watched_mission(cfg) -> dict:
             "dh_two_body_km": rel and rel["delta_h_two_body_m"] * 1e-3,
             "tension_min_any_segment_n": float(rows_a[:, 0].min()),
             "below_tension_min_s": float(np.sum(rows_a[:, 0] < cfg.tension_min_n)),
+            "tension_min_at_remesh_steps_n": remesh[0],
             "reel_length_max_m": float(rows_a[:, 1].max()),
             "out_of_plane_at_release_deg": math.degrees(float(oop))}
 
