@@ -121,10 +121,10 @@ def test_the_sequencer_flies_the_law_control_law_names():
 
 
 #: A short beads mission for the convergence test: the goal's mission (issue 26: 5 deg out of
-#: plane, the 30 km cap, 0.1 N floor) released after one libration instead of four orbits, at
-#: a 39.5 deg target (latched at once) with a 1 m/s final reel-in, at the first crossing the
-#: separation allows
-#: (alpha_dot > 0, about 2,900 s). The same law, guard and damping; a smaller swing.
+#: plane, the 30 km cap, 0.1 N floor) released after one libration instead of four orbits: a
+#: 39.5 deg target (latched at once), a 1 m/s final reel-in, the release at the first crossing
+#: the separation allows (alpha_dot > 0, at about 2,620 s). The same law, guard and damping on
+#: a smaller swing; about 150 s of wall time on a loaded machine (N = 40 most of it).
 SHORT = dict(model="beads", tether_linear_density_kg_m=1.9e-4, gravity="exact",
              reel_length_max_m=30000.0, tension_min_n=0.1, initial_out_of_plane_deg=5.0,
              control_law="taut_swing", target_amplitude_deg=39.5, taut_final_reel_in_mps=1.0,
