@@ -28,7 +28,7 @@ from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
 from ..mission.evidence import REFUSED, REPEATED, EvidenceGate, EvidenceLimits
 from ..mission.outcome import PerigeeRule
 from ..mission.phases import Command, MissionSequencer
-from ..mission.swing import SwingController
+from ..mission.taut import swing_law_for
 from .actions import DIAG_OK, DIAG_WARN, INFO, WARNING, Log, Status
 from .state import PlantState, periods_old
 
@@ -58,7 +58,8 @@ def command_for_state(sequencer: MissionSequencer, rule: PerigeeRule | None,
     return sequencer.command(
         time_s, state.reel_length_m, state.reel_rate_mps, state.alpha_rad,
         state.alpha_rate_rad_s, state.length_m, state.length_rate_mps,
-        state.true_anomaly_rate_rad_s, state.orbit_radius_m, state.amplitude_estimate_rad, hold)
+        state.true_anomaly_rate_rad_s, state.orbit_radius_m, state.amplitude_estimate_rad, hold,
+        state.tension_n)
 
 
 class ControllerCore:
@@ -68,8 +69,8 @@ class ControllerCore:
     def __init__(self, cfg, params, *, lockstep: bool):
         self.params = params
         self.lockstep = lockstep
-        self.law = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,
-                                   enabled=params["enabled"])
+        self.law = swing_law_for(cfg)  # cfg.control_law: mission.swing or mission.taut
+        self.law.enabled = params["enabled"]
         self.sequencer = MissionSequencer(cfg, swing=self.law)
         # state_source: the plant's states or the estimator's (jitter allowed on those);
         # release_rule perigee: the hold's condition (mission.outcome)
