@@ -508,6 +508,10 @@ def _refresh(m: _Set, mu: float) -> _Set:
 def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
     configs = list(configs)
     n = len(configs)
+    others = {c.control_law for c in configs} - {"swing"}
+    if others:  # its vectorized kernels are the swing law's (never another law's stand-in)
+        raise ValueError(f"control_law: the batch (sweep, montecarlo) flies the swing law only, "
+                         f"got {', '.join(sorted(others))}: fly it with `tether-deployer mission`")
     work, mu = _arrays(configs)
     params = work.take(slice(None))  # the parameters, kept whole as the working set shrinks
     out = {name: np.full(n, np.nan) for name in

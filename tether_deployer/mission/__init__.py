@@ -3,7 +3,13 @@
 Every integrator (flight.simulate in continuous time, flight.plant's sampled stepper, flight.batch's
 vectorized one) and every node takes its rules from here (docs/architecture.md):
 
+  rules.py       every rule of the mission state machine as an object: its condition (a kernel
+                 on a float or an array), direction, terminal flag and transition; the reel-rate
+                 laws by name (control_law); the end statuses
+  machine.py     MissionMachine: all the mission state (phase, hold, armed, released,
+                 librations, end status), and how an integrator drives the rules
   swing.py       the swing law dl0/dt = -lambda alpha_dot with its clamp, and the hold latch
+  taut.py        the taut-tether law (control_law: taut_swing), registered in rules' registry
   librations.py  turning points (sign changes of alpha_dot) and the libration count
   phases.py      the deployment phases and the hand-over into the swing law (MissionSequencer)
   evidence.py    which tether states count as evidence: valid, in sequence, physically possible
@@ -16,3 +22,5 @@ vectorized one) and every node takes its rules from here (docs/architecture.md):
 
 The amplitude estimate is the averaging theory's formula, core.averaging.amplitude_estimate_rad.
 """
+
+from . import taut as _taut  # noqa: E402, F401 - registers control_law taut_swing (mission.rules)

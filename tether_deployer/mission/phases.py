@@ -1,8 +1,9 @@
 """The mission's phases: deployment (static or dynamic), the hand-over, then the swing law.
 
 The laws of each phase are in core.deployment (static law, brake stage) and mission.swing (the
-swing law and its hold latch); this module decides which one commands, on sampled states.
-flight.simulate applies the same laws and thresholds in continuous time (its event functions).
+swing law and its hold latch); this module decides which one commands, on sampled states. The
+thresholds are mission.rules.DEPLOYED's; in continuous time mission.machine.MissionMachine
+applies the same laws and thresholds (flight.simulate locates DEPLOYED as an event).
 """
 
 from __future__ import annotations
@@ -13,11 +14,10 @@ from ..core.deployment import (
     brake_stage_force_n,
     handover_weight,
     static_law_rate_mps,
-    static_target_m,
 )
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, braking_rate_mps
-from .swing import SwingController
-from .taut import TautInputs, swing_law_for
+from . import rules as _rules
+from .swing import SwingController, controller_for
 
 
 class Command(NamedTuple):
@@ -55,7 +55,7 @@ class MissionSequencer:
         self.cfg = cfg
         self.omega = cfg.orbit.mean_motion_rad_s
         self.mu = cfg.orbit.mu_m3_s2
-        self.swing = swing or swing_law_for(cfg)  # cfg.control_law (mission.taut)
+        self.swing = swing or controller_for(cfg)  # the law cfg.control_law names
         self.phase = PHASE_SWING if cfg.deployment == "none" else PHASE_STATIC
         self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
         self.handover: tuple[float, float] | None = None  # time, reel rate at its start
@@ -90,29 +90,32 @@ class MissionSequencer:
                 theta_dot: float, orbit_radius_m: float, amplitude_rad: float,
                 hold_reached: bool | None = None, tension_n: float | None = None,
                 out_of_plane: tuple[float, float] | None = None) -> Command:
+        """The command for one sample. tension_n (the load cell) and out_of_plane ((angle,
+        rate) [rad, rad/s], None where nothing measures it) reach only a sampled law
+        (mission.rules.SampledInputs; the swing law reads neither)."""
         cfg = self.cfg
         if not self.swing.enabled:
             return Command(MODE_HOLD)  # disabled: hold the reel in every phase
         if self.phase == PHASE_STATIC:
-            if reel_length_m < static_target_m(cfg) - cfg.handover_length_m:
+            if not _rules.DEPLOYED.reached(cfg, "static", reel_length_m):
                 return Command(MODE_RATE, self._static_rate(reel_length_m))
             self._enter(PHASE_BRAKE if cfg.deployment == "dynamic" else PHASE_HANDOVER, time_s,
                         reel_length_m, reel_rate_mps)
         if self.phase == PHASE_BRAKE:
-            if reel_length_m < cfg.initial_length_m - cfg.handover_length_m:
+            if not _rules.DEPLOYED.reached(cfg, "brake", reel_length_m):
                 force = brake_stage_force_n(cfg, self.stage_start, reel_length_m,
                                             self.mu / orbit_radius_m**3, theta_dot, alpha,
                                             alpha_rate, length_m, length_rate_mps)
                 return Command(MODE_BRAKE, brake_force_n=force)
             self._enter(PHASE_HANDOVER, time_s, reel_length_m, reel_rate_mps)
-        if cfg.control_law == "swing":
-            hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached)
-        else:  # mission.taut: what the sensors give (tension_n: the load cell; out_of_plane:
-            # (angle, rate), None where nothing measures it)
+        if getattr(self.swing, "sampled", False):  # a law with a state (mission.taut)
             beta, beta_rate = out_of_plane or (None, None)
-            hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached, TautInputs(
+            hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached,
+                                           _rules.SampledInputs(
                 time_s, alpha, alpha_rate, reel_length_m, reel_rate_mps, theta_dot,
                 self.mu / orbit_radius_m**3, tension_n, beta, beta_rate))
+        else:
+            hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached)
         if hold:
             return Command(MODE_HOLD)
         if self.phase == PHASE_HANDOVER:

@@ -35,24 +35,27 @@ docs/derivation.md ("The taut-tether law"):
 6. A jerk limit (JERK_TIME_S): the reel's acceleration changes gradually, since a step of it
    rings the tether's longitudinal mode with a tension swing of (m_c + rho l) times the step.
 
-Inputs are what the sensors give (TautInputs): alpha and its rate (the exit angle, through the
+The law is registered in mission.rules' registry as "taut_swing" (TautSwingLaw: a sampled law,
+its controller TautSwingController), so that a config's control_law: taut_swing chooses it
+wherever mission.swing.controller_for makes the controller. Inputs are what the sensors give
+(mission.rules.SampledInputs): alpha and its rate (the exit angle, through the
 estimator with state_source: estimate), the reel's length and rate (encoder), the measured
 tension (load cell), the orbit's rate and radius; the out-of-plane angle and rate only where a
 plant provides them (no sensor or TetherState field carries them: without them the damping is
-off). No rclpy, no integrator: the controller node and flight.plant call it through
-mission.phases.MissionSequencer.
+off). No rclpy, no integrator: the controller node (onboard.controller) and flight.plant call
+it through mission.phases.MissionSequencer.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from ..core.models import radial_tidal_and_centripetal
-from .swing import SwingController, hold_reached, swing_law_rate_mps
+from . import rules as _rules
+from .swing import hold_reached, swing_law_rate_mps
 
 #: the MissionConfig keys the law reads beyond the swing law's (a controller declares them)
 TAUT_KEYS = ("control_law", "tension_min_n", "taut_tension_margin_n", "taut_out_of_plane_gain_mps",
@@ -77,20 +80,7 @@ CAP_APPROACH_S = 300.0
 OUT_OF_PLANE_FADE_RAD = math.radians(0.05)
 
 
-class TautInputs(NamedTuple):
-    """One sample of what the taut law reads (SI). beta, beta_rate: out-of-plane angle and rate
-    (None: not measured); tension_n: the load cell (None: not measured)."""
-
-    time_s: float
-    alpha: float
-    alpha_rate: float
-    reel_length_m: float
-    reel_rate_mps: float
-    theta_dot: float
-    n2: float
-    tension_n: float | None = None
-    beta: float | None = None
-    beta_rate: float | None = None
+TautInputs = _rules.SampledInputs  # one sample of what the law reads
 
 
 def predicted_tension_min_n(capsule_mass_kg: float, density_kg_m: float, n2: float,
@@ -185,6 +175,7 @@ class TautSwingController:
     length_min_m: float
     length_max_m: float
     control_period_s: float
+    sampled = True  # command takes SampledInputs (mission.rules: a sampled law)
     enabled: bool = True
     holding: bool = False
     guarding: bool = False  # the tension guard cut the last command
@@ -267,9 +258,17 @@ class TautSwingController:
         self._accel = 0.0
 
 
-def swing_law_for(cfg):
-    """The law cfg.control_law names: mission.swing.SwingController (swing) or
-    TautSwingController (taut_swing)."""
-    if cfg.control_law == "taut_swing":
+class TautSwingLaw:
+    """The registry's entry (mission.rules.register_control_law): a sampled law, flown by its
+    controller at the control period; no continuous-time form (flight.simulate and flight.batch
+    refuse it: mission.rules.refuse_sampled_law)."""
+
+    name = "taut_swing"
+    sampled = True
+
+    @staticmethod
+    def controller(cfg) -> TautSwingController:
         return TautSwingController.from_config(cfg)
-    return SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps)
+
+
+_rules.register_control_law(TautSwingLaw())

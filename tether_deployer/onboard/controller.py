@@ -28,7 +28,7 @@ from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
 from ..mission.evidence import REFUSED, REPEATED, EvidenceGate, EvidenceLimits
 from ..mission.outcome import PerigeeRule
 from ..mission.phases import Command, MissionSequencer
-from ..mission.taut import swing_law_for
+from ..mission.swing import controller_for
 from .actions import DIAG_OK, DIAG_WARN, INFO, WARNING, Log, Status
 from .state import PlantState, periods_old
 
@@ -69,7 +69,7 @@ class ControllerCore:
     def __init__(self, cfg, params, *, lockstep: bool):
         self.params = params
         self.lockstep = lockstep
-        self.law = swing_law_for(cfg)  # cfg.control_law: mission.swing or mission.taut
+        self.law = controller_for(cfg)  # the law cfg.control_law names (mission.rules)
         self.law.enabled = params["enabled"]
         self.sequencer = MissionSequencer(cfg, swing=self.law)
         # state_source: the plant's states or the estimator's (jitter allowed on those);
