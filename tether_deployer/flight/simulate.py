@@ -36,12 +36,14 @@ from ..core.config import MissionConfig
 from ..core.entry import entry_interface
 from ..core.fidelity import dynamics_for
 from ..core.perigee import release_outcome
+from ..core.reel import braking_rate_mps
 from ..mission.machine import MissionMachine
 from ..mission.rules import STATUS_OVER_THE_TOP as STATUS_OVER_THE_TOP
 from ..mission.rules import STATUS_REEL_LIMIT as STATUS_REEL_LIMIT
 from ..mission.rules import STATUS_RELEASED as STATUS_RELEASED
 from ..mission.rules import STATUS_RUNNING as STATUS_RUNNING
-from ..mission.rules import STATUS_TIME_LIMIT, TIME_LIMIT, refuse_sampled_law
+from ..mission.rules import STATUS_TIME_LIMIT, TIME_LIMIT, SampledInputs, refuse_sampled_law
+from ..mission.taut import out_of_plane_amplitude_rad, out_of_plane_frequency_sq
 
 RTOL = {"reduced": 3e-13, "full": 1e-9}  # reduced: energy to 1e-10 over 10 orbits
 ATOL = {"reduced": 1e-15, "full": 1e-10}
@@ -81,6 +83,9 @@ class MissionResult:
     # simulate's (tension min, max) along the trajectory between the samples (_TensionTrack)
     tension_extremes_n: tuple[float, float] | None = None
     slack: dict | None = None  # simulate's full model: the slack episodes (_TensionTrack)
+    # a sampled law on the beads tether (_SampledLaw): every segment's least tension, the time
+    # below tension_min_n, the slack episodes of any segment, the out-of-plane amplitude
+    segments: dict | None = None
 
     def summary(self) -> dict:
         """The summary printed by `simulate --json` (and, from the nodes, `mission --json`).
@@ -102,6 +107,8 @@ class MissionResult:
                 float(self.reel_length_m.max()), low, high, float(self.amplitude_rad.max())))
         if self.slack is not None:
             out["slack"] = self.slack
+        if self.segments is not None:
+            out["segments"] = self.segments
         return out
 
 
@@ -230,8 +237,9 @@ class _Stepper:
     """
 
     def __init__(self, rhs, t0, y0, t_end, method, rtol, atol, output_interval_s,
-                 on_internal=None, advance=None):
+                 on_internal=None, advance=None, fixed_step_s=FIXED_STEP_S):
         self.rhs, self.method, self.rtol, self.atol = rhs, method, rtol, atol
+        self.fixed_step_s = fixed_step_s
         self.advance = advance  # method "fixed": advance(t, y, h) -> the state at t + h
         self.t0, self.y0, self.t_end = t0, np.asarray(y0, float), t_end
         self.output_interval_s = output_interval_s
@@ -332,11 +340,11 @@ class _Stepper:
         return solout
 
     def _fixed_steps(self, t0, y0, t_end):
-        """Method "fixed": (t, y) after each step of FIXED_STEP_S from t0, the last one
-        shortened to end at t_end."""
-        k, y = 1, np.asarray(y0, float)
+        """Method "fixed": (t, y) after each step of fixed_step_s (FIXED_STEP_S; a sampled
+        law's: its control period) from t0, the last one shortened to end at t_end."""
+        k, y, step = 1, np.asarray(y0, float), self.fixed_step_s
         while True:
-            start, t = t0 + (k - 1) * FIXED_STEP_S, min(t0 + k * FIXED_STEP_S, t_end)
+            start, t = t0 + (k - 1) * step, min(t0 + k * step, t_end)
             y = self.advance(start, y, t - start)
             yield t, y
             if t >= t_end:
@@ -413,7 +421,6 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     one over its budget before it starts).
     """
     model = model or cfg.model
-    refuse_sampled_law(cfg, "simulate (continuous time)")
     orbit = cfg.orbit
     dyn = dynamics_for(cfg, model)
     t_end = TIME_LIMIT.limit_s(cfg)
@@ -432,9 +439,18 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         release_record_of=lambda t, y: release_record(dyn, t, y, reel_rate(t, y)))
     reel_rate = m.reel_rate_mps
     law = m.law
+    zoh = None  # a sampled law (mission.rules): flown as a zero-order hold (_SampledLaw)
+    if getattr(law, "sampled", False):
+        if not hasattr(dyn, "advance") or cfg.deployment != "none":
+            refuse_sampled_law(cfg, "simulate (continuous time) on this model or deployment "
+                                    "(its zero-order hold needs model beads, deployment none)")
+        zoh = _SampledLaw(cfg, dyn, m, law.controller(cfg))
+        reel_rate = zoh.rate
 
     def reel_accel(t, y, rate) -> float:
         """d(reel rate)/dt, which the reduced model's tension needs."""
+        if zoh is not None:  # model beads: its tension takes no reel acceleration
+            return 0.0
         if m.stage or (m.handover is not None and m.in_handover(t)):
             h = 1e-3  # along the trajectory, by a forward difference
             f = dyn.derivatives(y, rate)
@@ -479,7 +495,11 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         shown = [0.0]  # the bar only moves forward (an event's refinement steps again)
 
         def advance(t, y, h):
+            if zoh is not None:
+                zoh.sample(t, y)
             y = dyn.advance(y, reel_rate(t, y), h)
+            if zoh is not None:
+                zoh.watch(t + h, y)
             if to is not None and t + h > shown[0]:
                 shown[0] = t + h
                 to(t + h)
@@ -494,7 +514,8 @@ def simulate(cfg: MissionConfig, model: str | None = None,
 
     while True:
         stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
-                           output_interval_s, track.on_internal, advance)
+                           output_interval_s, track.on_internal, advance,
+                           FIXED_STEP_S if zoh is None else zoh.period_s)
         last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now)),
                 "g": [g(t_now, y_now) for _rule, g in events]}
         hit: dict = {}
@@ -518,7 +539,8 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                     continue
                 hit.update(t=tt, rule=rule, t0=last["t"], y0=last["y"], g=g)
                 return True
-            sample(t, y)
+            if zoh is None or zoh.keep_sample(t):
+                sample(t, y)
             if m.armed != armed:  # armed inside this step: the release's g from its end on
                 g_now = [g(t, y) for _rule, g in events]
             last.update(t=t, y=y, f=f, g=g_now)
@@ -538,7 +560,94 @@ def simulate(cfg: MissionConfig, model: str | None = None,
             break
 
     bar.close()
-    return _result(cfg, dyn, samples, m.turning_points, m.outcome(), m.amplitude_of, track)
+    result = _result(cfg, dyn, samples, m.turning_points, m.outcome(), m.amplitude_of, track)
+    if zoh is not None:
+        result.segments = zoh.summary(result.release is not None and y_now)
+    return result
+
+
+class _SampledLaw:
+    """A sampled law (mission.rules: sampled, e.g. mission.taut) flown by simulate as the plant
+    flies it: sampled at the start of every fixed step of one control period (1 /
+    control_rate_hz) on what the plant would measure (the reel's tension, the capsule's
+    out-of-plane angle and rate: flight.plant.PlantSimulator), its rate held over the step (a
+    zero-order hold). The mission's hold is the machine's (the HOLD event), passed to the law as
+    its latch; a hold the law asks for brakes the reel at reel_accel_max_mps2. After a terminal
+    event (hold, remesh) the steps start again from the event: the next sample is there.
+    It watches every segment's tension after each step (summary)."""
+
+    def __init__(self, cfg, dyn, machine, controller):
+        self.cfg, self.dyn, self.m, self.law = cfg, dyn, machine, controller
+        self.period_s = 1.0 / cfg.control_rate_hz
+        self.mu = cfg.orbit.mu_m3_s2
+        self.held = 0.0  # the reel rate of the step [m/s] (the start: at rest)
+        self.last_t = -math.inf
+        self.kept_t = -math.inf
+        self.floor = cfg.tension_min_n
+        self.least = math.inf  # the least tension of any segment [N]
+        self.least_t = 0.0
+        self.below_s = 0.0  # time with a segment below tension_min_n
+        self.slack: list[list[float]] = []  # [start, end] with a segment at zero tension
+        self._prev_t = None
+
+    def rate(self, _t, _y) -> float:
+        return self.held
+
+    def sample(self, t, y) -> None:
+        """The law's call at a step's start (once per step start: an event's refinement
+        integrates from the same start again, with the same rate)."""
+        if t <= self.last_t:
+            return
+        dt = t - self.last_t if math.isfinite(self.last_t) else self.period_s
+        self.last_t = t
+        dyn = self.dyn
+        r, _r_dot, theta_dot = dyn.mother_kinematics(y)
+        alpha, alpha_rate = float(y[1]), float(y[2])
+        beta, beta_rate = (float(y[9]), float(y[10])) if hasattr(dyn, "capsule") else (None,
+                                                                                        None)
+        inputs = SampledInputs(t, alpha, alpha_rate, float(y[dyn.REEL]), self.held, theta_dot,
+                               self.mu / r**3, dyn.tension_n(y, self.held, 0.0), beta,
+                               beta_rate)
+        hold, rate = self.law.command(alpha_rate, amplitude_estimate_rad(alpha, alpha_rate, r,
+                                                                         self.mu),
+                                      not self.m.pump, inputs)
+        self.held = (braking_rate_mps(self.held, self.cfg.reel_accel_max_mps2, dt) if hold
+                     else rate)
+
+    def keep_sample(self, t) -> bool:
+        """The result's samples every FIXED_STEP_S (the steps are one control period)."""
+        if t - self.kept_t < FIXED_STEP_S - 1e-9:
+            return False
+        self.kept_t = t
+        return True
+
+    def watch(self, t, y) -> None:
+        least = float(self.dyn.segment_tensions(y, self.held)[0].min())
+        if least < self.least:
+            self.least, self.least_t = least, t
+        if self._prev_t is not None:
+            h = t - self._prev_t
+            if least < self.floor:
+                self.below_s += h
+            if least <= 0.0:
+                if self.slack and self.slack[-1][1] >= self._prev_t - 1e-9:
+                    self.slack[-1][1] = t
+                else:
+                    self.slack.append([self._prev_t, t])
+        self._prev_t = t
+
+    def summary(self, y_release) -> dict:
+        out = {"segment_tension_min_n": self.least, "segment_tension_min_time_s": self.least_t,
+               "tension_floor_n": self.floor, "below_floor_s": self.below_s,
+               "slack_episodes": [{"start_s": a, "end_s": b} for a, b in self.slack],
+               "slack_s": sum(b - a for a, b in self.slack), "out_of_plane_release_deg": None}
+        if y_release is not False and hasattr(self.dyn, "capsule"):
+            y = y_release
+            r, _r_dot, theta_dot = self.dyn.mother_kinematics(y)
+            w2 = out_of_plane_frequency_sq(self.mu / r**3, theta_dot, y[1], y[2])
+            out["out_of_plane_release_deg"] = math.degrees(float(
+                out_of_plane_amplitude_rad(y[9], y[10], w2)))
+        return out
 
 
 def _refine_event(stepper, g, t0, y0, t_guess, iterations: int = 3):
