@@ -156,6 +156,22 @@ def test_node_insertion_and_removal_conserve_mass_and_momentum(reel_in):
 FIXED_HEAD = 11
 
 
+@pytest.mark.parametrize("reel_rate", [0.0, 2.0, -1.0])
+def test_an_inserted_node_moves_with_the_payout_so_the_tension_does_not_jump(reel_rate):
+    """The node inserted at the reel is the reel segment's material point: both new segments
+    keep the old reel segment's strain and strain rate, so its tension (the load cell's) does
+    not step at the insertion (before: about C reel_rate / (2 ls) lower, a one-step slack)."""
+    dyn = _beads(tether_segments=10)
+    ls = dyn.segment_length_m
+    y = _state(dyn, length=25e3)
+    y[5] = node_count(len(y)) * ls + 2.0 * ls
+    before = dyn.segment_tensions(y, reel_rate)[0][0]
+    after = dyn.remesh(y, reel_rate)
+    tensions = dyn.segment_tensions(after, reel_rate)[0]
+    assert tensions[0] == pytest.approx(before, rel=1e-9, abs=1e-9)
+    assert tensions[1] == pytest.approx(before, rel=1e-9, abs=1e-9)
+
+
 def test_substeps_keep_rk4_inside_its_stability_region():
     """rk4_substeps' step times the Jacobian's largest eigenvalue stays inside RK4's region
     (|h lambda| < 2.78 on the real axis), at the shortest reel segment too."""

@@ -341,7 +341,7 @@ class BeadsDynamics(MotherInField, ElasticStateAccessors):
         """flight.plant's RK4 step (same signature as plant._rk4): advance, then remesh."""
         y = self.advance(y, reel_rate, h)
         if self.g_remesh(y) >= 0.0:
-            y = self.remesh(y)
+            y = self.remesh(y, reel_rate)
         return list(y)
 
     # -- the interface of the other models ----------------------------------------------------
@@ -395,8 +395,14 @@ class BeadsDynamics(MotherInField, ElasticStateAccessors):
         m = np.concatenate([[0.5 * self.rho * self.rest_lengths(y)[0]], self.masses(y)])
         return m @ v_in
 
-    def remesh(self, y):
-        """The state with a node inserted at the reel (l1 at 2 ls) or removed (l1 at ls / 2)."""
+    def remesh(self, y, reel_rate: float = 0.0):
+        """The state with a node inserted at the reel (l1 at 2 ls) or removed (l1 at ls / 2),
+        the reel paying out at reel_rate [m/s]. An inserted node is the material point ls from
+        the first node: x = (1 - xi / l1) x1 for the material label xi = ls, so its velocity is
+        f v1 + (1 - f) reel_rate x1 / l1, f = 1 - ls / l1 (the payout's share: the material
+        between the reel and the first node moves out with the payout; without it the new reel
+        segment's strain rate steps by about -reel_rate / (2 ls), a tension step of C times
+        that, which zeroes the tension for a step)."""
         y = np.asarray(y, float)
         k = node_count(len(y))
         ls = self.segment_length_m
@@ -408,7 +414,7 @@ class BeadsDynamics(MotherInField, ElasticStateAccessors):
         if l1 >= 0.5 * (INSERT_AT + REMOVE_AT) * ls:
             f = 1.0 - ls / l1  # along the reel segment from the mother to the first node
             inner_p = np.vstack([f * pos[1], inner_p])
-            inner_v = np.vstack([f * vel[1], inner_v])
+            inner_v = np.vstack([f * vel[1] + (1.0 - f) * reel_rate * pos[1] / l1, inner_v])
             return np.concatenate([y[:FIXED], inner_p.ravel(), inner_v.ravel()])
         if k == 0:
             return y

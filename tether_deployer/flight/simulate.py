@@ -552,7 +552,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
             break
         t_now, y_now = _refine_event(stepper, hit["g"], hit["t0"], hit["y0"], hit["t"])
         if hit["rule"] is None:
-            y_now = np.asarray(dyn.remesh(y_now), float)
+            y_now = np.asarray(dyn.remesh(y_now, reel_rate(t_now, y_now)), float)
             continue
         hit["rule"].transition(m, t_now, y_now)
         sample(t_now, y_now)
