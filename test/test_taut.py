@@ -2,6 +2,7 @@
 model and the out-of-plane phase rule, the guard against the swing law, and a short beads
 mission converged in the number of segments with no segment ever below tension_min_n."""
 
+import functools
 import math
 
 import numpy as np
@@ -11,12 +12,17 @@ from tether_deployer.core import beads
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.fidelity import dynamics_for
 from tether_deployer.core.models import reduced_tension_n
+from tether_deployer.core.schema import BY_NAME
+from tether_deployer.flight import batch
 from tether_deployer.flight.plant import run_sampled_mission
+from tether_deployer.flight.simulate import simulate
+from tether_deployer.mission import rules
 from tether_deployer.mission.phases import MissionSequencer
 from tether_deployer.mission.swing import SwingController
 from tether_deployer.mission.taut import (
     TautInputs,
     TautSwingController,
+    TautSwingLaw,
     guard_accel_mps2,
     length_cap_rate_mps,
     out_of_plane_amplitude_rad,
@@ -124,27 +130,27 @@ def test_the_sequencer_flies_the_law_control_law_names():
 #: plane, the 30 km cap, 0.1 N floor) released after one libration instead of four orbits: a
 #: 39.5 deg target (latched at once), a 1 m/s final reel-in, the release at the first crossing
 #: the separation allows (alpha_dot > 0, at about 2,620 s). The same law, guard and damping on
-#: a smaller swing; about 150 s of wall time on a loaded machine (N = 40 most of it).
+#: a smaller swing. The tether's strain-rate damping is half the default's (5e3 N s): the RK4
+#: substeps follow the damping's eigenvalue C / (m ls), which sets the cost at N = 40 (25
+#: substeps a control period at 1e4 N s, 13 at 5e3), and a less damped tether rings more, so
+#: its tension is the harder test. About 60 s of wall time (N = 40 most of it).
 SHORT = dict(model="beads", tether_linear_density_kg_m=1.9e-4, gravity="exact",
              reel_length_max_m=30000.0, tension_min_n=0.1, initial_out_of_plane_deg=5.0,
              control_law="taut_swing", target_amplitude_deg=39.5, taut_final_reel_in_mps=1.0,
-             time_limit_orbits=0.65)
+             time_limit_orbits=0.65, tether_damping_n_s=5e3)
 
 
+@functools.cache
 def _short_mission(segments):
     """(MissionResult, least tension of any segment [N]) of SHORT on N segments."""
     cfg = MissionConfig(**SHORT, tether_segments=segments)
     dyn = dynamics_for(cfg)
     least = [math.inf]
     rate = [0.0]
-    width = [None]
 
-    def watch(y):  # every segment's tension, at the reel rate of the step; not at the step
-        # where core.beads inserts or removes a node at the reel: the remesh (not physics)
-        # leaves the reel's segment a strain-rate jump for that step
-        if len(y) == width[0]:
-            least[0] = min(least[0], float(dyn.segment_tensions(y, rate[0])[0].min()))
-        width[0] = len(y)
+    def watch(y):  # every segment's tension at the reel rate of the step (a node inserted at
+        # the reel moves with the payout: core.beads remesh; no step is left out)
+        least[0] = min(least[0], float(dyn.segment_tensions(y, rate[0])[0].min()))
     plant_advance = beads.BeadsDynamics.advance
 
     def advance(self, y, reel_rate, h):
@@ -172,3 +178,34 @@ def test_a_short_taut_beads_mission_is_converged_in_the_segments_and_never_slack
         assert abs(rel["time_s"] - ref["time_s"]) < 1.0
         assert abs(rel["amplitude_deg"] - ref["amplitude_deg"]) < 0.1
         assert abs(rel["delta_h_two_body_m"] - ref["delta_h_two_body_m"]) < 500.0
+
+
+def test_simulate_flies_the_taut_law_as_a_zero_order_hold_as_the_sampled_loop_does():
+    """flight.simulate samples the law at the control period and holds its rate (model beads):
+    the same release as the sampled loop, and its summary's segments (every segment's least
+    tension, slack, out-of-plane amplitude at release)."""
+    cfg = MissionConfig(**SHORT, tether_segments=10)
+    result = simulate(cfg)
+    loop, least = _short_mission(10)
+    got, ref = result.release, loop.release
+    assert got is not None and result.status == "released"
+    assert abs(got["time_s"] - ref["time_s"]) < 0.5
+    assert abs(got["amplitude_deg"] - ref["amplitude_deg"]) < 0.01
+    assert abs(got["delta_h_two_body_m"] - ref["delta_h_two_body_m"]) < 100.0
+    seg = result.summary()["segments"]
+    assert seg["segment_tension_min_n"] == pytest.approx(least, abs=0.02)
+    assert seg["slack_episodes"] == [] and seg["below_floor_s"] == 0.0
+    assert 0.0 < seg["out_of_plane_release_deg"] < 5.0  # damped from the 5 deg start
+
+
+def test_a_law_an_integrator_cannot_fly_is_refused_not_replaced_by_the_swing_law():
+    taut = MissionConfig(control_law="taut_swing")
+    with pytest.raises(ValueError, match="control_law: taut_swing is a sampled law"):
+        simulate(taut.replace(model="reduced"))
+    with pytest.raises(ValueError, match="control_law: the batch .* swing law only"):
+        batch.simulate_batch([MissionConfig(), taut])
+
+
+def test_the_tables_control_laws_are_the_registrys():
+    assert set(BY_NAME["control_law"].choices) == set(rules.CONTROL_LAWS)
+    assert type(rules.control_law_of(MissionConfig(control_law="taut_swing"))) is TautSwingLaw
