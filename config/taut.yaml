@@ -1,8 +1,9 @@
 # The default mission on the lumped-mass tether (issue 26): 20 beads of 0.5 mm Dyneema at
 # 1.9e-4 kg/m, exact gravity, a 5 deg out-of-plane start, the reel capped at 30 km, and a floor
 # of 0.1 N on the tension, flown by the taut-tether law (mission/taut.py, docs/derivation.md
-# "The taut-tether law").
-# `simulate` (flight/simulate.py) still flies the swing law whatever this file says.
+# "The taut-tether law"). `simulate` flies the law as a zero-order hold at the control period
+# (its --json summary's "segments": every segment's least tension, the slack episodes, the
+# out-of-plane amplitude at release); so do `mission`, `hil` and the sampled loop.
 /**:
   ros__parameters:
     model: beads

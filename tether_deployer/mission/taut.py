@@ -260,8 +260,9 @@ class TautSwingController:
 
 class TautSwingLaw:
     """The registry's entry (mission.rules.register_control_law): a sampled law, flown by its
-    controller at the control period; no continuous-time form (flight.simulate and flight.batch
-    refuse it: mission.rules.refuse_sampled_law)."""
+    controller at the control period (flight.simulate: a zero-order hold on model beads); no
+    continuous-time form (flight.simulate on the other models refuses it:
+    mission.rules.refuse_sampled_law; flight.batch flies only the swing law)."""
 
     name = "taut_swing"
     sampled = True
