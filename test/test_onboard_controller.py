@@ -191,3 +191,18 @@ def test_the_control_status_says_why_it_holds():
     [status] = c.diagnostics("controller", True, 3)
     assert (status.level, status.message) == (DIAG_OK, "pumping")
     assert status.values["last_step"] == 2
+
+
+def test_the_controller_flies_the_law_control_law_names_with_the_load_cells_tension():
+    """control_law: taut_swing (mission.taut, from the rules' registry): the controller's law is
+    the taut law, and the state's tension (the load cell) reaches its guard: a tension below the
+    floor makes it reel in where the swing law pays out."""
+    from tether_deployer.mission.taut import TautSwingController
+
+    cfg = MissionConfig(control_law="taut_swing", tension_min_n=0.1)
+    c = controller(cfg=cfg)
+    assert isinstance(c.law, TautSwingController)
+    s, sample = state(0, alpha_rate=-RATE)
+    [taut] = commands(c.on_state(s._replace(tension_n=0.01), sample, None, 0.0))
+    [swing] = commands(controller().on_state(s, sample, None, 0.0))
+    assert swing.reel_rate_mps > 0.0 > taut.reel_rate_mps
