@@ -201,9 +201,11 @@ def test_control_law_is_chosen_by_name(monkeypatch):
         def accel_mps2(alpha_accel, lambda_m):
             return 0.0 * alpha_accel
 
-    monkeypatch.setitem(rules.CONTROL_LAWS, "still", Still())
-    monkeypatch.setattr(rules, "DEFAULT_CONTROL_LAW", "still")
+    # a config names its law (control_law, "swing" by default; the table's choices): the law
+    # registered under that name is the one that flies
+    monkeypatch.setitem(rules.CONTROL_LAWS, "swing", Still())
     cfg = PUMPING.replace(time_limit_orbits=0.8)
+    assert cfg.control_law == "swing"
     for name, fly in INTEGRATORS:
         got = fly(cfg)
         assert got.hold is None and got.status == rules.STATUS_TIME_LIMIT, name

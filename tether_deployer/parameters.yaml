@@ -148,7 +148,7 @@ mission:
     default_value: 0.05
     read_only: false
     validation: {gt<>: [0.0], lt_eq<>: [1000.0]}
-    nodes: [plant, reel_driver]
+    nodes: [plant, controller, reel_driver]
     description: "reel acceleration and brake deceleration limit"
   reel_length_min_m:
     type: double
@@ -164,7 +164,7 @@ mission:
     default_value: 60000.0
     read_only: false
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+7]}
-    nodes: [plant, reel_driver]
+    nodes: [plant, controller, reel_driver]
     description: "longest deployed tether length the reel allows; > reel_length_min_m"
   control_rate_hz:
     type: double
@@ -795,7 +795,7 @@ mission:
     default_value: 0.00019
     read_only: true
     validation: {bounds<>: [0.0, 0.1]}
-    nodes: [plant]
+    nodes: [plant, controller]
     description: "beads: tether mass per unit length (0.5 mm Dyneema: 1.96e-7 m^2 x 970 kg/m^3)"
   beads_wall_budget_s:
     type: double
@@ -823,6 +823,66 @@ mission:
     validation: {bounds<>: [-0.5, 0.5]}
     nodes: [plant]
     description: "beads: initial out-of-plane angular rate of the tether"
+
+  # the reel-rate law (mission.rules' registry: control_law_of) and the taut-tether law's keys
+  # (mission.taut)
+  control_law:
+    type: string
+    default_value: "swing"
+    read_only: true
+    validation: {one_of<>: [[swing, taut_swing]]}
+    nodes: [controller]
+    description: >-
+      reel law of the final phase: swing (the paper's, mission.swing) or taut_swing (the swing law
+      with a tension guard, out-of-plane damping and a final reel-in, mission.taut)
+  tension_min_n:
+    type: double
+    unit: "N"
+    default_value: 0.0
+    read_only: true
+    validation: {bounds<>: [0.0, 10000.0]}
+    nodes: [controller]
+    description: "least tether tension a mission must keep in every segment (taut_swing's floor)"
+  taut_tension_margin_n:
+    type: double
+    unit: "N"
+    default_value: 0.05
+    read_only: true
+    validation: {bounds<>: [0.0, 10000.0]}
+    nodes: [controller]
+    description: >-
+      taut_swing: the reel stops paying out, or reels in, when the predicted or measured tension
+      falls to tension_min_n plus this
+  taut_out_of_plane_gain_mps:
+    type: double
+    unit: "m/s"
+    default_value: 1.0
+    read_only: true
+    validation: {bounds<>: [0.0, 1000.0]}
+    nodes: [controller]
+    description: >-
+      taut_swing: reel rate that damps the out-of-plane libration (paid out near its vertical,
+      reeled in near its turning points; 0: off)
+  taut_final_reel_in_mps:
+    type: double
+    unit: "m/s"
+    default_value: 3.0
+    read_only: true
+    validation: {bounds<>: [0.0, 1000.0]}
+    nodes: [controller]
+    description: >-
+      taut_swing: after the hold latch, reel in at this rate on the swing toward the vertical until
+      the release (clamped to reel_rate_max_mps; 0: hold)
+  taut_payout_bias_mps:
+    type: double
+    unit: "m/s"
+    default_value: 0.5
+    read_only: true
+    validation: {bounds<>: [-1000.0, 1000.0]}
+    nodes: [controller]
+    description: >-
+      taut_swing: constant reel rate added to the swing law while pumping, so that the tether grows
+      toward reel_length_max_m
 
 # The nodes' own keys (never MissionConfig's): parameter files, ros2 param, hil --plant/--driver.
 node:

@@ -108,6 +108,7 @@ from ..mission.rules import (
     TIME_LIMIT,
     TURN,
     control_law_of,
+    refuse_sampled_law,
 )
 
 #: Fixed step [s], about 1/26 of a libration. On the benchmark's missions the release true
@@ -671,6 +672,8 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
     configs = list(configs)
     n = len(configs)
     laws = [control_law_of(c) for c in configs]
+    for c in configs:  # its kernels are a law's rate on arrays: never a sampled law's stand-in
+        refuse_sampled_law(c, "the batch (sweep, montecarlo)")
     if len(set(laws)) > 1:  # one law a part: the right-hand side calls one law's kernel
         parts = [[j for j in range(n) if laws[j] is law] for law in dict.fromkeys(laws)]
         return BatchResult.concatenate([_run([configs[j] for j in part], step_s)

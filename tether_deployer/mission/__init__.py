@@ -9,6 +9,7 @@ vectorized one) and every node takes its rules from here (docs/architecture.md):
   machine.py     MissionMachine: all the mission state (phase, hold, armed, released,
                  librations, end status), and how an integrator drives the rules
   swing.py       the swing law dl0/dt = -lambda alpha_dot with its clamp, and the hold latch
+  taut.py        the taut-tether law (control_law: taut_swing), registered in rules' registry
   librations.py  turning points (sign changes of alpha_dot) and the libration count
   phases.py      the deployment phases and the hand-over into the swing law (MissionSequencer)
   evidence.py    which tether states count as evidence: valid, in sequence, physically possible
@@ -21,3 +22,5 @@ vectorized one) and every node takes its rules from here (docs/architecture.md):
 
 The amplitude estimate is the averaging theory's formula, core.averaging.amplitude_estimate_rad.
 """
+
+from . import taut as _taut  # noqa: E402, F401 - registers control_law taut_swing (mission.rules)

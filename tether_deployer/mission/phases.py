@@ -17,7 +17,7 @@ from ..core.deployment import (
 )
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, braking_rate_mps
 from . import rules as _rules
-from .swing import SwingController
+from .swing import SwingController, controller_for
 
 
 class Command(NamedTuple):
@@ -55,9 +55,7 @@ class MissionSequencer:
         self.cfg = cfg
         self.omega = cfg.orbit.mean_motion_rad_s
         self.mu = cfg.orbit.mu_m3_s2
-        self.swing = swing or SwingController(cfg.lambda_m, cfg.target_amplitude_rad,
-                                              cfg.reel_rate_max_mps,
-                                              law=_rules.control_law_of(cfg))
+        self.swing = swing or controller_for(cfg)  # the law cfg.control_law names
         self.phase = PHASE_SWING if cfg.deployment == "none" else PHASE_STATIC
         self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
         self.handover: tuple[float, float] | None = None  # time, reel rate at its start
@@ -90,7 +88,11 @@ class MissionSequencer:
     def command(self, time_s: float, reel_length_m: float, reel_rate_mps: float, alpha: float,
                 alpha_rate: float, length_m: float, length_rate_mps: float,
                 theta_dot: float, orbit_radius_m: float, amplitude_rad: float,
-                hold_reached: bool | None = None) -> Command:
+                hold_reached: bool | None = None, tension_n: float | None = None,
+                out_of_plane: tuple[float, float] | None = None) -> Command:
+        """The command for one sample. tension_n (the load cell) and out_of_plane ((angle,
+        rate) [rad, rad/s], None where nothing measures it) reach only a sampled law
+        (mission.rules.SampledInputs; the swing law reads neither)."""
         cfg = self.cfg
         if not self.swing.enabled:
             return Command(MODE_HOLD)  # disabled: hold the reel in every phase
@@ -106,7 +108,14 @@ class MissionSequencer:
                                             alpha_rate, length_m, length_rate_mps)
                 return Command(MODE_BRAKE, brake_force_n=force)
             self._enter(PHASE_HANDOVER, time_s, reel_length_m, reel_rate_mps)
-        hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached)
+        if getattr(self.swing, "sampled", False):  # a law with a state (mission.taut)
+            beta, beta_rate = out_of_plane or (None, None)
+            hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached,
+                                           _rules.SampledInputs(
+                time_s, alpha, alpha_rate, reel_length_m, reel_rate_mps, theta_dot,
+                self.mu / orbit_radius_m**3, tension_n, beta, beta_rate))
+        else:
+            hold, law = self.swing.command(alpha_rate, amplitude_rad, hold_reached)
         if hold:
             return Command(MODE_HOLD)
         if self.phase == PHASE_HANDOVER:

@@ -35,11 +35,19 @@ with rate_mps (the law and its clamp), clamped, accel_mps2 (its time derivative 
 not clamped) and clamp_margin (the condition of its clamp, for an integrator that locates it).
 "swing" is the paper's law (the default); another law is registered with register_control_law
 and chosen by a config's control_law value (default "swing"), without touching an integrator.
+A law that carries state between samples (sampled = True, e.g. mission.taut's taut_swing: its
+jerk limit, its tension guard on the load cell) is not a function of the state: it gives
+controller(cfg), a sampled controller with SwingController's interface whose command takes
+SampledInputs as well, called at the control period (the sampled loop, the controller node,
+flight.simulate's zero-order hold on model beads); an integrator that cannot sample it refuses it
+(refuse_sampled_law: flight.simulate on the other models; flight.batch flies only "swing").
+A law without the attribute is not sampled.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -136,6 +144,22 @@ class SwingLaw:
         return absolute(self.unclamped_mps(alpha_rate, lambda_m)) - rate_limit_mps
 
 
+class SampledInputs(NamedTuple):
+    """One sample of what a sampled law reads (SI). tension_n: the load cell; beta, beta_rate:
+    the out-of-plane angle and rate; None: not measured."""
+
+    time_s: float
+    alpha: float
+    alpha_rate: float
+    reel_length_m: float
+    reel_rate_mps: float
+    theta_dot: float
+    n2: float
+    tension_n: float | None = None
+    beta: float | None = None
+    beta_rate: float | None = None
+
+
 CONTROL_LAWS: dict[str, object] = {"swing": SwingLaw()}
 DEFAULT_CONTROL_LAW = "swing"
 
@@ -158,6 +182,16 @@ def control_law(name: str | None = None):
 def control_law_of(cfg):
     """The law a config chooses (its control_law value; "swing" where it has none)."""
     return control_law(getattr(cfg, "control_law", None))
+
+
+def refuse_sampled_law(cfg, integrator: str) -> None:
+    """ValueError (one line) if cfg's law is sampled (module docstring): integrator cannot fly it,
+    and must not fly another law in its place."""
+    law = control_law_of(cfg)
+    if getattr(law, "sampled", False):
+        raise ValueError(f"control_law: {law.name} is a sampled law (it carries state between "
+                         f"control periods); {integrator} cannot fly it: use `tether-deployer "
+                         f"mission`, `hil` or the sampled loop (flight.plant.run_sampled_mission)")
 
 
 # -- the events -------------------------------------------------------------------------------
@@ -351,6 +385,7 @@ __all__ = [
     "AMPLITUDE", "ARM_LIBRATIONS", "CONTROL_LAWS", "DEPLOYED", "HALF_PI", "HOLD",
     "OVER", "REEL", "RELEASE", "STATUS_INCOMPLETE", "STATUS_INVALID_STATE",
     "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT", "STATUS_RELEASED", "STATUS_RUNNING",
-    "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw", "absolute", "clip", "control_law",
-    "control_law_of", "maximum", "register_control_law", "select", "turning_point_record",
+    "STATUS_TIME_LIMIT", "SampledInputs", "TIME_LIMIT", "TURN", "SwingLaw", "absolute", "clip",
+    "control_law", "control_law_of", "maximum", "refuse_sampled_law", "register_control_law",
+    "select", "turning_point_record",
 ]

@@ -68,3 +68,14 @@ class SwingController:
 
     def reset(self) -> None:
         self.holding = False
+
+
+def controller_for(cfg):
+    """The sampled controller of the law cfg.control_law names (mission.rules' registry): the
+    law's own controller(cfg) if it is a sampled law (mission.taut), else a SwingController
+    over the law."""
+    law = _rules.control_law_of(cfg)
+    if getattr(law, "sampled", False):
+        return law.controller(cfg)
+    return SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,
+                           law=law)
