@@ -286,8 +286,7 @@ def test_the_batch_takes_the_control_law_by_name(monkeypatch):
         def rate_mps(self, alpha_rate, lambda_m, rate_limit_mps):
             return 0.0 * alpha_rate
 
-    monkeypatch.setitem(rules.CONTROL_LAWS, "still", Still())
-    monkeypatch.setattr(rules, "DEFAULT_CONTROL_LAW", "still")
+    monkeypatch.setitem(rules.CONTROL_LAWS, "swing", Still())  # the law the config names
     cfg = PUMPING.replace(time_limit_orbits=0.8)
     got = _batch(cfg)
     assert got.hold is None and got.status == rules.STATUS_TIME_LIMIT

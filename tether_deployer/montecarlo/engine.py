@@ -213,8 +213,12 @@ class Cluster:
         n = self.workers or os.cpu_count() or 1
         try:
             with dask.config.set(WORKER_ENVIRON):
+                # the scheduler's HTTP server (health, metrics) on a free port: without a
+                # dashboard it still takes 8787 by default, and a second run on this host got
+                # distributed's "Port 8787 is already in use" warning on stderr
                 self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                             dashboard_address=None, silence_logs=_SILENT,
+                                            scheduler_kwargs={"dashboard_address": ":0"},
                                             preload=[f"{__package__}.worker_setup"])
             self.client = Client(self.cluster)
         except BaseException:

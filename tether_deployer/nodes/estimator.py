@@ -134,7 +134,8 @@ class EstimatorNode(GuardedLifecycleNode):
         if not self.active:
             return
         if self.core.is_resend(msg.step):
-            self._pub.publish(self._out)  # the same answer again
+            self._pub.publish(self._out)  # the same answer again (counted: it is on the topic)
+            self.published["state_estimate"] += 1
             return
         state = state_in(msg)
         now = state.stamp_ns * 1e-9
