@@ -11,10 +11,15 @@ from scipy.special import ellipk
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.core.config import load as load_config
 from tether_deployer.core.perigee import free_libration_release
-from tether_deployer.core.prediction import next_crossing, predicted_release
+from tether_deployer.core.prediction import crossings_ahead, next_crossing, predicted_release
 from tether_deployer.flight.plant import run_sampled_mission
 from tether_deployer.flight.simulate import simulate
-from tether_deployer.mission.outcome import PerigeeRule, perigee_reached
+from tether_deployer.mission.outcome import (
+    PerigeeRule,
+    crossing_perigee_m,
+    nearest_index,
+    perigee_reached,
+)
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 TARGET_M = -72000.0
@@ -58,7 +63,8 @@ def test_eccentric_orbits_the_perigee_rule_enters_where_the_amplitude_rule_misse
                                     target_amplitude_deg=80.0)).summary()
     assert perigee["status"] == "released"
     release = perigee["release"]
-    assert release["perigee_altitude_m"] <= TARGET_M + 100.0  # the crossing's own, not a guess
+    # the nearest crossing within the horizon (issue 22), not the first past the target
+    assert abs(release["perigee_altitude_m"] - TARGET_M) <= 45e3
     assert release["entry"] is not None and release["entry"]["flight_path_angle_rad"] < 0.0
     if e == 0.01:
         assert amplitude["perigee_altitude_m"] > TARGET_M + 15e3
@@ -94,5 +100,25 @@ def test_eccentric_config_releases_by_the_perigee_rule_and_enters():
     cfg = load_config(CONFIG / "eccentric.yaml")
     assert (cfg.eccentricity, cfg.release_rule) == (0.02, "perigee")
     release = simulate(cfg).summary()["release"]
-    assert release["perigee_altitude_m"] <= cfg.target_perigee_altitude_m
+    assert abs(release["perigee_altitude_m"] - cfg.target_perigee_altitude_m) < 45e3
     assert release["entry"]["altitude_m"] == 120e3
+
+
+def test_eccentric_perigee_rule_releases_at_the_crossing_nearest_the_target():
+    """config/eccentric.yaml: the first crossing flown with a forced release (the amplitude
+    rule, holding and armed at the start) gives -130 km; the perigee rule releases at the
+    crossing whose predicted perigee (reel held, crossings within two orbits of the start) is
+    nearest the target, and its flown perigee is nearer the target than the first's."""
+    cfg = load_config(CONFIG / "eccentric.yaml")
+    first = simulate(cfg.replace(release_rule="amplitude", target_amplitude_deg=40.0)
+                     ).summary()["release"]
+    ahead = crossings_ahead(cfg.orbit, 0.0, cfg.initial_amplitude_rad, 0.0,
+                            cfg.initial_length_m, 2.0 * cfg.orbit.period_s)
+    perigees = [crossing_perigee_m(cfg.orbit, c, cfg.initial_length_m) for c in ahead]
+    k = nearest_index(perigees, cfg.target_perigee_altitude_m)
+    assert k > 0 and first["time_s"] == pytest.approx(ahead[0][0], abs=5.0)
+    got = simulate(cfg).summary()["release"]
+    assert got["time_s"] == pytest.approx(ahead[k][0], abs=10.0)
+    target = cfg.target_perigee_altitude_m
+    assert abs(got["perigee_altitude_m"] - target) < abs(first["perigee_altitude_m"] - target)
+    assert got["perigee_altitude_m"] == pytest.approx(perigees[k], abs=5e3)

@@ -374,12 +374,14 @@ mission:
     type: string
     default_value: "amplitude"
     read_only: true
-    validation: {one_of<>: [[amplitude, perigee]]}
+    validation: {one_of<>: [[amplitude, perigee, landing]]}
     nodes: [controller, release_logic]
     description: >-
       what arms the release (and holds the reel): amplitude (the estimate at target_amplitude_deg)
-      or perigee (a release at the next vertical crossing predicted to bring the capsule's perigee
-      to target_perigee_altitude_m or lower; the reel also holds at target_amplitude_deg)
+      or perigee (the reel holds once a crossing ahead is predicted to bring the capsule's perigee
+      to target_perigee_altitude_m or lower; the release arms at the crossing whose predicted
+      perigee is nearest it) or landing (aims at target_latitude_deg, target_longitude_deg:
+      mission.outcome.LandingRule); the reel also holds at target_amplitude_deg
   target_perigee_altitude_m:
     type: double
     unit: "m"
@@ -390,6 +392,32 @@ mission:
     description: >-
       release_rule perigee: the capsule's two-body perigee altitude to arm at (above the equatorial
       radius; the entry interface is 120 km)
+  target_latitude_deg:
+    type: double
+    unit: "deg"
+    default_value: 0.0
+    read_only: true
+    validation: {bounds<>: [-90.0, 90.0]}
+    nodes: [controller, release_logic]
+    description: "release_rule landing: the target's geodetic latitude"
+  target_longitude_deg:
+    type: double
+    unit: "deg"
+    default_value: 0.0
+    read_only: true
+    validation: {bounds<>: [-180.0, 180.0]}
+    nodes: [controller, release_logic]
+    description: "release_rule landing: the target's longitude (east positive)"
+  target_reach_m:
+    type: double
+    unit: "m"
+    default_value: 100000.0
+    read_only: true
+    validation: {gt<>: [0.0], lt_eq<>: [2.0e+7]}
+    nodes: [controller, release_logic]
+    description: >-
+      release_rule landing: the predicted miss within which the target counts as in reach (and
+      the pumping may stop for it)
   perigee_prediction_period_s:
     type: double
     unit: "s"
@@ -397,7 +425,7 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+5]}
     nodes: [controller, release_logic]
-    description: "release_rule perigee: how often the sampled loop predicts the release's perigee"
+    description: "release_rule perigee, landing: how often the sampled loop predicts the release"
   state_source:
     type: string
     default_value: "truth"

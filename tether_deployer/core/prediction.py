@@ -34,16 +34,18 @@ def _rk4(orbit, y, length, h):
                  for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True)), k1
 
 
-def next_crossing(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float,
-                  length: float, horizon_s: float) -> tuple[float, float, float] | None:
-    """(time from now [s], theta, alpha_dot) at the next release crossing, None within the
-    horizon (or over the top)."""
+def crossings_ahead(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float,
+                    length: float, horizon_s: float,
+                    count: int | None = None) -> list[tuple[float, float, float]]:
+    """Every release crossing within horizon_s (at most count): (time from now [s], theta,
+    alpha_dot) each, the reel held; the list ends early over the top."""
+    out: list[tuple[float, float, float]] = []
     y = (theta, alpha, alpha_rate)
     t = 0.0
-    while t < horizon_s:
+    while t < horizon_s and (count is None or len(out) < count):
         y1, f0 = _rk4(orbit, y, length, STEP_S)
         if abs(y1[1]) >= 0.5 * math.pi:
-            return None
+            return out
         if y[1] < 0.0 <= y1[1] and y1[2] > 0.0:
             f1 = _f(orbit, y1, length)
             s = y[1] / (y[1] - y1[1])  # linear guess, then Newton on the Hermite cubic
@@ -56,10 +58,26 @@ def next_crossing(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: fl
                       + (3 * s * s - 2 * s) * STEP_S * f1[1])
                 s = min(1.0, max(0.0, s - a / da)) if da != 0.0 else s
             rate = y[2] + s * (y1[2] - y[2]) + 0.5 * s * (s - 1.0) * STEP_S * (f1[2] - f0[2])
-            return t + s * STEP_S, y[0] + s * (y1[0] - y[0]), rate
+            if t + s * STEP_S < horizon_s:
+                out.append((t + s * STEP_S, y[0] + s * (y1[0] - y[0]), rate))
         y = y1
         t += STEP_S
-    return None
+    return out
+
+
+def next_crossing(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float,
+                  length: float, horizon_s: float) -> tuple[float, float, float] | None:
+    """(time from now [s], theta, alpha_dot) at the next release crossing, None within the
+    horizon (or over the top)."""
+    got = crossings_ahead(orbit, theta, alpha, alpha_rate, length, horizon_s, 1)
+    return got[0] if got else None
+
+
+def release_at_crossing(orbit: KeplerOrbit, crossing, length: float) -> ReleaseOutcome:
+    """The two-body release outcome at a crossing of crossings_ahead (reel held)."""
+    _dt, theta_c, rate = crossing
+    r, r_dot, theta_dot, _ = orbit.kinematics(theta_c)
+    return release_outcome(r, r_dot, theta_dot, 0.0, rate, length, 0.0, orbit.mu_m3_s2)
 
 
 def predicted_release(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float,
@@ -70,6 +88,4 @@ def predicted_release(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate
     crossing = next_crossing(orbit, theta, alpha, alpha_rate, length, horizon)
     if crossing is None:
         return None
-    _dt, theta_c, rate = crossing
-    r, r_dot, theta_dot, _ = orbit.kinematics(theta_c)
-    return release_outcome(r, r_dot, theta_dot, 0.0, rate, length, 0.0, orbit.mu_m3_s2)
+    return release_at_crossing(orbit, crossing, length)

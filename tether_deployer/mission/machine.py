@@ -132,7 +132,16 @@ class MissionMachine:
 
     @functools.cached_property
     def by_perigee(self):
-        return self.cfg.release_rule == "perigee"
+        """An aiming release rule (perigee or landing: mission.outcome) arms, not the hold."""
+        return self.cfg.release_rule in ("perigee", "landing")
+
+    @functools.cached_property
+    def aim(self):
+        """The aiming rule's object (mission.outcome.outcome_rule; period 0 in continuous time:
+        the perigee's prediction at each evaluation, the landing's cached by the rule)."""
+        from .outcome import outcome_rule
+
+        return outcome_rule(self.cfg)
 
     @functools.cached_property
     def stage_end_m(self):
@@ -239,9 +248,13 @@ class MissionMachine:
                 "amplitude_deg": math.degrees(self.amplitude_of(y))}
 
     def arm_by_perigee(self, t, y) -> None:
+        """The aiming rule's decision (m.aim.decision, of the event's state): hold if pumping,
+        arm if it says so."""
+        d = self.aim.decision
         if self.pump:
             self.enter_hold(t, y)
-        self.armed = True
+        if d is None or d.arm:
+            self.armed = True
 
     def turning_point(self, t, y, record: dict | None = None, arm: bool = True) -> None:
         """One more turning point; after release_after_librations of the final phase: armed

@@ -14,15 +14,28 @@ that gives it.
 The prediction is a propagation (about a millisecond), so the sampled loops evaluate it every
 perigee_prediction_period_s and keep the verdict in between; flight.simulate evaluates it as an
 event on its own steps (mission.rules.ARM_PERIGEE).
+
+release_rule "perigee" aims (issue 22): the reel holds once a crossing within one orbit of the
+prediction (reel held from now) reaches the target; the release then arms only at the crossing
+whose predicted perigee is NEAREST the target among those ahead (perigee_choice), not at the
+first past it. release_rule "landing" (LandingRule) predicts the landing of a release at each
+crossing ahead (the coast and the descent, core.descent.deliver: descend_batch on all of them
+at once) and steers with what the mission can change: while pumping it stops at the amplitude
+whose landing reaches the target's downrange (the signed along-track miss through zero, the
+target within target_reach_m), and once held it arms at the crossing whose landing is nearest.
+Both are one object (Aim: update/hold on samples, decide for flight.simulate's event
+mission.rules.ARM_PERIGEE), built by outcome_rule(cfg).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+
+import numpy as np
 
 from ..core.constants import EARTH_RADIUS_M, ENTRY_INTERFACE_ALTITUDE_M
-from ..core.prediction import predicted_release
+from ..core.prediction import crossings_ahead, predicted_release, release_at_crossing
 from .swing import hold_reached
 
 
@@ -43,17 +56,123 @@ def predicted_perigee_altitude_m(orbit, theta, alpha, alpha_rate, length) -> flo
     return outcome.perigee_altitude_m
 
 
+#: How far ahead the aiming rules look for the crossing to release at [orbits] (three to four
+#: crossings: on config/eccentric.yaml the held libration's perigee varies by 130 km from one
+#: crossing to the next with the orbit's forcing).
+AIM_HORIZON_ORBITS = 2.0
+
+
+def crossing_perigee_m(orbit, crossing, length) -> float:
+    """The perigee altitude of a release at one crossing (reel held); +inf below the interface."""
+    outcome = release_at_crossing(orbit, crossing, length)
+    if math.hypot(*outcome.position_m[:2]) <= EARTH_RADIUS_M + ENTRY_INTERFACE_ALTITUDE_M:
+        return math.inf
+    return outcome.perigee_altitude_m
+
+
+#: Predictions this close count as equal: the earlier crossing is taken [m].
+AIM_TIE_M = 100.0
+
+
+def nearest_index(values, target: float) -> int | None:
+    """Index of the finite value nearest target (the earliest within AIM_TIE_M of the
+    nearest), None if none is finite."""
+    gaps = [abs(v - target) if math.isfinite(v) else math.inf for v in values]
+    best = min(gaps, default=math.inf)
+    if not math.isfinite(best):
+        return None
+    return next(k for k, g in enumerate(gaps) if g <= best + AIM_TIE_M)
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What an aiming rule says at a state: hold (stop pumping now), arm (release at the next
+    crossing), the prediction of the chosen release (perigee altitude [m] or miss [m]) and
+    whether the target is in reach."""
+
+    hold: bool
+    arm: bool
+    predicted: float
+    in_reach: bool
+    crossings: int = 0  # crossings ahead in the prediction
+
+
+def perigee_choice(orbit, target_m, theta, alpha, alpha_rate, length,
+                   horizon_s: float | None = None) -> Decision:
+    """release_rule perigee at one state: the perigees of the crossings within AIM_HORIZON_ORBITS
+    (reel held); hold if one reaches the target, arm if the next one is the nearest to it."""
+    horizon = AIM_HORIZON_ORBITS * orbit.period_s if horizon_s is None else horizon_s
+    ahead = crossings_ahead(orbit, theta, alpha, alpha_rate, length, horizon)
+    perigees = [crossing_perigee_m(orbit, c, length) for c in ahead]
+    hold = any(perigee_reached(p, target_m) for p in perigees)
+    nearest = nearest_index(perigees, target_m)
+    predicted = perigees[nearest] if nearest is not None else math.inf
+    return Decision(hold, hold and nearest == 0, predicted, hold, len(perigees))
+
+
+@dataclass(kw_only=True)
+class Aim:
+    """An aiming release rule on samples and in continuous time: decide() at a state, update()
+    every period_s (the verdict kept in between), hold() the controller's hold. The state's
+    fields are keyword-only (each rule's own parameters come first)."""
+
+    last_time_s: float | None = None
+    decision: Decision | None = None
+    held: bool = False  # the rule has stopped the pumping (latched)
+    armed: bool = False
+    first: Decision | None = None  # the prediction before the mission (its first)
+    at_arm: Decision | None = None  # the prediction when it armed
+
+    def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
+        raise NotImplementedError
+
+    def evaluate(self, time_s, theta, alpha, alpha_rate, length, pumping=True) -> Decision:
+        d = self.decide(time_s, theta, alpha, alpha_rate, length, pumping)
+        if d.arm and alpha >= 0.0:
+            # arms on the half swing before the chosen crossing only: a verdict that changes as
+            # a crossing passes (the next one becomes the chosen) must not arm at that crossing
+            d = replace(d, arm=False)
+        self.decision = d
+        if self.first is None:
+            self.first = d
+        if d.arm and self.at_arm is None:
+            self.at_arm = d
+        return d
+
+    def update(self, time_s, theta, alpha, alpha_rate, length) -> bool:
+        """True while the release should be armed."""
+        if self.last_time_s is None or time_s - self.last_time_s >= self.period_s - 1e-9:
+            self.last_time_s = time_s
+            d = self.evaluate(time_s, theta, alpha, alpha_rate, length, not self.held)
+            self.held = self.held or d.hold or d.arm
+            self.armed = d.arm
+        return self.armed
+
+    def hold(self, amplitude_rad: float) -> bool:
+        """The controller's hold: held by the rule, or at the amplitude cap."""
+        if hold_reached(amplitude_rad, self.target_amplitude_rad):
+            self.held = True
+        return self.held or self.armed
+
+    def report(self) -> dict:
+        """The summary's guidance entry (km at the human edge)."""
+        def miss(d):
+            return None if d is None or not math.isfinite(d.predicted) else d.predicted / 1e3
+        return {"rule": self.name, "predicted_before_km": miss(self.first),
+                "predicted_at_arm_km": miss(self.at_arm),
+                "in_reach": bool(self.at_arm.in_reach if self.at_arm else
+                                 self.first.in_reach if self.first else False)}
+
+
 @dataclass
-class PerigeeRule:
-    """The perigee rule on samples: the prediction every period_s, the verdict in between."""
+class PerigeeRule(Aim):
+    """release_rule perigee: the crossing whose predicted perigee is nearest the target."""
 
     orbit: object
     target_perigee_altitude_m: float
     target_amplitude_rad: float
     period_s: float = 10.0
-    last_time_s: float | None = None
-    predicted_m: float = math.inf
-    armed: bool = False
+    name = "perigee"
 
     @classmethod
     def from_config(cls, cfg) -> PerigeeRule | None:
@@ -62,15 +181,112 @@ class PerigeeRule:
         return cls(cfg.orbit, cfg.target_perigee_altitude_m, cfg.target_amplitude_rad,
                    cfg.perigee_prediction_period_s)
 
-    def update(self, time_s, theta, alpha, alpha_rate, length) -> bool:
-        """True while the release should be armed (the prediction at the target)."""
-        if self.last_time_s is None or time_s - self.last_time_s >= self.period_s - 1e-9:
-            self.last_time_s = time_s
-            self.predicted_m = predicted_perigee_altitude_m(self.orbit, theta, alpha,
-                                                            alpha_rate, length)
-            self.armed = perigee_reached(self.predicted_m, self.target_perigee_altitude_m)
-        return self.armed
+    @property
+    def predicted_m(self) -> float:
+        return self.decision.predicted if self.decision else math.inf
 
-    def hold(self, amplitude_rad: float) -> bool:
-        """The controller's hold: armed, or at the amplitude cap."""
-        return self.armed or hold_reached(amplitude_rad, self.target_amplitude_rad)
+    def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
+        return perigee_choice(self.orbit, self.target_perigee_altitude_m, theta, alpha,
+                              alpha_rate, length)
+
+
+def target_unit_vector(latitude_deg: float, longitude_deg: float) -> np.ndarray:
+    """The Earth-fixed unit vector of a geodetic point (on the WGS-84 ellipsoid's surface)."""
+    from ..core.constants import EARTH_FLATTENING
+
+    e2 = EARTH_FLATTENING * (2.0 - EARTH_FLATTENING)
+    lat_c = math.atan((1.0 - e2) * math.tan(math.radians(latitude_deg)))
+    lon = math.radians(longitude_deg)
+    return np.array([math.cos(lat_c) * math.cos(lon), math.cos(lat_c) * math.sin(lon),
+                     math.sin(lat_c)])
+
+
+def great_circle_m(lat1_deg, lon1_deg, lat2_deg, lon2_deg):
+    """Distance on the sphere of EARTH_RADIUS_M between geodetic points (arrays or floats)."""
+    p1, l1, p2, l2 = (np.radians(v) for v in (lat1_deg, lon1_deg, lat2_deg, lon2_deg))
+    a = np.sin(0.5 * (p2 - p1)) ** 2 + np.cos(p1) * np.cos(p2) * np.sin(0.5 * (l2 - l1)) ** 2
+    return 2.0 * EARTH_RADIUS_M * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0)))
+
+
+@dataclass
+class LandingRule(Aim):
+    """release_rule landing: the landing of a release at each crossing ahead (within
+    AIM_HORIZON_ORBITS, reel held from now), by the coast and the descent
+    (core.descent.deliver: one descend_batch over the crossings); while pumping: hold when the
+    signed along-track miss of the next crossing reaches zero (more amplitude shortens the range) with its miss within
+    target_reach_m; held: arm at the crossing nearest the target."""
+
+    cfg: object
+    target_latitude_deg: float
+    target_longitude_deg: float
+    target_amplitude_rad: float
+    period_s: float = 10.0
+    reach_m: float = 100e3
+    name = "landing"
+    last_landings: dict = field(default_factory=dict, kw_only=True)
+    cache_key: tuple | None = field(default=None, kw_only=True)
+
+    @classmethod
+    def from_config(cls, cfg) -> LandingRule | None:
+        if cfg.release_rule != "landing":
+            return None
+        return cls(cfg, cfg.target_latitude_deg, cfg.target_longitude_deg,
+                   cfg.target_amplitude_rad, cfg.perigee_prediction_period_s, cfg.target_reach_m)
+
+    def landings(self, time_s, theta, alpha, alpha_rate, length) -> dict:
+        """The predicted landing of a release at each crossing ahead: arrays (lat, lon, miss_m,
+        along_m: the target's downrange minus the landing's, cross_m) over the crossings."""
+        from ..core.descent import Release, deliver, ranges_m, start_of
+
+        cfg = self.cfg
+        ahead = crossings_ahead(cfg.orbit, theta, alpha, alpha_rate, length,
+                                AIM_HORIZON_ORBITS * cfg.orbit.period_s)
+        releases = [Release.of(cfg, time_s + dt, th, 0.0, rate, length, 0.0)
+                    for dt, th, rate in ahead]
+        n = len(releases)
+        out = {"lat": np.full(n, np.nan), "lon": np.full(n, np.nan),
+               "miss_m": np.full(n, np.inf), "along_m": np.full(n, np.nan)}
+        if not n:
+            return out
+        got = deliver([cfg] * n, releases)
+        out["lat"], out["lon"] = got["landing_latitude_deg"], got["landing_longitude_deg"]
+        miss = great_circle_m(out["lat"], out["lon"], self.target_latitude_deg,
+                              self.target_longitude_deg)
+        out["miss_m"] = np.where(np.isfinite(miss), miss, np.inf)
+        target = target_unit_vector(self.target_latitude_deg, self.target_longitude_deg)
+        for k, rel in enumerate(releases):
+            start = start_of(rel, cfg.orbit.mu_m3_s2)
+            if start is None or not np.isfinite(got["downrange_m"][k]):
+                continue
+            down_t, _ = ranges_m(start.release_position_m[:, None],
+                                 start.release_velocity_mps[:, None], target[:, None])
+            out["along_m"][k] = float(down_t[0]) - float(got["downrange_m"][k])
+        return out
+
+    def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
+        # a descent per crossing costs milliseconds: in continuous time (flight.simulate calls
+        # this on every step) the verdict is kept for period_s forward in time, and taken
+        # afresh on any step back (the event's root search) or a change of phase
+        key = self.cache_key
+        if (key is not None and key[1] == pumping and key[0] <= time_s < key[0] + self.period_s
+                and self.decision is not None):
+            return self.decision
+        self.cache_key = (time_s, pumping)
+        got = self.landings(time_s, theta, alpha, alpha_rate, length)
+        self.last_landings = got
+        miss = [float(m) for m in got["miss_m"]]
+        if not miss:
+            return Decision(False, False, math.inf, False, 0)
+        nearest = nearest_index(miss, 0.0)
+        best = miss[nearest] if nearest is not None else math.inf
+        in_reach = best <= self.reach_m
+        if pumping:
+            along = float(got["along_m"][0])
+            hold = bool(math.isfinite(along) and along >= 0.0 and miss[0] <= self.reach_m)
+            return Decision(hold, hold, miss[0] if hold else best, in_reach, len(miss))
+        return Decision(False, nearest == 0, best, in_reach, len(miss))
+
+
+def outcome_rule(cfg) -> Aim | None:
+    """The aiming rule a config's release_rule chooses (None: the amplitude rule)."""
+    return PerigeeRule.from_config(cfg) or LandingRule.from_config(cfg)

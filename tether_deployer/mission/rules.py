@@ -252,19 +252,19 @@ class ArmAfterLibrations:
 
 
 class ArmByPerigee(Rule):
-    """release_rule perigee (mission.outcome): armed where the predicted perigee of a release at
-    the next crossing is at the target (a propagation per evaluation: only until armed, not
-    during a deployment). Its transition holds the reel if it is pumping, and arms."""
+    """release_rule perigee or landing (mission.outcome: the aiming rule, m.aim): the rule's
+    decision at a state (a prediction per evaluation: only until armed, not during a
+    deployment): while pumping it fires where the rule holds (and may arm), once held where the
+    next crossing is the chosen one. Its transition holds the reel if it is pumping, and arms
+    if the decision says so."""
 
     name = "arm"
 
     def condition(self, t, y, m):
-        from .outcome import perigee_reached, predicted_perigee_altitude_m
-
         if m.armed or m.deploying:
             return -1.0
-        predicted = predicted_perigee_altitude_m(m.orbit, y[0], y[1], y[2], m.length_of(y))
-        return 1.0 if perigee_reached(predicted, m.target_perigee_altitude_m) else -1.0
+        d = m.aim.evaluate(t, y[0], y[1], y[2], m.length_of(y), m.pump)
+        return 1.0 if d.arm or (m.pump and d.hold) else -1.0
 
     def transition(self, m, t, y) -> None:
         m.arm_by_perigee(t, y)
