@@ -213,8 +213,8 @@ class LandingRule(Aim):
     """release_rule landing: the landing of a release at each crossing ahead (within
     AIM_HORIZON_ORBITS, reel held from now), by the coast and the descent
     (core.descent.deliver: one descend_batch over the crossings); while pumping: hold when the
-    signed along-track miss of the next crossing reaches zero (more amplitude shortens the range) with its miss within
-    target_reach_m; held: arm at the crossing nearest the target."""
+    signed along-track miss of the next crossing reaches zero (more amplitude shortens the
+    range) with its miss within target_reach_m; held: arm at the crossing nearest the target."""
 
     cfg: object
     target_latitude_deg: float
