@@ -119,6 +119,14 @@ def _print_summary(summary: dict) -> None:
                 f"{landing['peak_heat_flux_w_m2'] / 1e4:.1f} W/cm^2, heat load "
                 f"{landing['heat_load_j_m2'] / 1e4:.0f} J/cm^2"
                 if landing["delivery"] == "landed" else ""))
+    guide = summary.get("guidance")
+    if guide:  # an aiming release rule (mission.outcome): reach and the predicted miss
+        def km(v):
+            return "-" if v is None else f"{v:.1f} km"
+        what = "miss" if guide["rule"] == "landing" else "perigee altitude"
+        print(f"  guidance ({guide['rule']}): predicted {what} before "
+              f"{km(guide['predicted_before_km'])}, at arming {km(guide['predicted_at_arm_km'])}, in reach: {guide['in_reach']}"
+              + (f", flown miss {km(guide['flown_miss_km'])}" if "flown_miss_km" in guide else ""))
     print(f"  length {summary['length_min_m']:.1f} .. {summary['length_max_m']:.1f} m, "
           f"tension {summary['tension_min_n']:.3f} .. {summary['tension_max_n']:.3f} N")
     for key in ("control_steps", "messages", "wall_time_s", "real_time_factor", "rmw", "bag"):
@@ -208,6 +216,11 @@ def cmd_simulate(args) -> int:
         from .core.descent import landing_summary
 
         summary["release"]["landing"] = landing_summary(cfg, summary["release"])
+        if cfg.release_rule == "landing" and summary.get("guidance"):
+            from .mission.outcome import flown_miss_km
+
+            landing = summary["release"]["landing"]
+            summary["guidance"]["flown_miss_km"] = flown_miss_km(cfg, landing)
     return _emit_summary(args, summary)
 
 

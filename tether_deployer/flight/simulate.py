@@ -81,6 +81,7 @@ class MissionResult:
     # simulate's (tension min, max) along the trajectory between the samples (_TensionTrack)
     tension_extremes_n: tuple[float, float] | None = None
     slack: dict | None = None  # simulate's full model: the slack episodes (_TensionTrack)
+    guidance: dict | None = None  # an aiming release rule's report (mission.outcome.Aim.report)
 
     def summary(self) -> dict:
         """The summary printed by `simulate --json` (and, from the nodes, `mission --json`).
@@ -102,6 +103,8 @@ class MissionResult:
                 float(self.reel_length_m.max()), low, high, float(self.amplitude_rad.max())))
         if self.slack is not None:
             out["slack"] = self.slack
+        if self.guidance is not None:
+            out["guidance"] = self.guidance
         return out
 
 
@@ -537,7 +540,10 @@ def simulate(cfg: MissionConfig, model: str | None = None,
             break
 
     bar.close()
-    return _result(cfg, dyn, samples, m.turning_points, m.outcome(), m.amplitude_of, track)
+    result = _result(cfg, dyn, samples, m.turning_points, m.outcome(), m.amplitude_of, track)
+    if m.by_perigee:
+        result.guidance = m.aim.report()
+    return result
 
 
 def _refine_event(stepper, g, t0, y0, t_guess, iterations: int = 3):

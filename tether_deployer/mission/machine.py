@@ -248,13 +248,16 @@ class MissionMachine:
                 "amplitude_deg": math.degrees(self.amplitude_of(y))}
 
     def arm_by_perigee(self, t, y) -> None:
-        """The aiming rule's decision (m.aim.decision, of the event's state): hold if pumping,
-        arm if it says so."""
-        d = self.aim.decision
+        """The aiming rule's decision at the event's state: hold if pumping, arm if it says so
+        (its verdict before the half-swing gate: that gate places the event, Aim.evaluate)."""
+        self.aim.evaluate(t, y[0], y[1], y[2], self.length_of(y), self.pump)
+        d = self.aim.raw
         if self.pump:
             self.enter_hold(t, y)
         if d is None or d.arm:
             self.armed = True
+            if self.aim.at_arm is None:
+                self.aim.at_arm = d
 
     def turning_point(self, t, y, record: dict | None = None, arm: bool = True) -> None:
         """One more turning point; after release_after_librations of the final phase: armed

@@ -70,6 +70,16 @@ def crossing_perigee_m(orbit, crossing, length) -> float:
     return outcome.perigee_altitude_m
 
 
+#: The landing rule's descent: descend_batch's steps x4 (0.06 km from x1 on the default mission
+#: at a tenth of the cost); the sensitivity's steps (a relative rate, a time [s]); the rate's
+#: relative change within which the sensitivity is used, and the crossings' time apart within
+#: which two predictions are of the same crossing [s].
+LANDING_STEP_SCALE = 4.0
+SENS_RATE = 1e-3
+SENS_TIME_S = 10.0
+SENS_VALID = 0.01
+SAME_CROSSING_S = 200.0
+
 #: Predictions this close count as equal: the earlier crossing is taken [m].
 AIM_TIE_M = 100.0
 
@@ -122,12 +132,13 @@ class Aim:
     armed: bool = False
     first: Decision | None = None  # the prediction before the mission (its first)
     at_arm: Decision | None = None  # the prediction when it armed
+    raw: Decision | None = None  # the last decision before the half-swing gate
 
     def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
         raise NotImplementedError
 
     def evaluate(self, time_s, theta, alpha, alpha_rate, length, pumping=True) -> Decision:
-        d = self.decide(time_s, theta, alpha, alpha_rate, length, pumping)
+        d = self.raw = self.decide(time_s, theta, alpha, alpha_rate, length, pumping)
         if d.arm and alpha >= 0.0:
             # arms on the half swing before the chosen crossing only: a verdict that changes as
             # a crossing passes (the next one becomes the chosen) must not arm at that crossing
@@ -225,6 +236,12 @@ class LandingRule(Aim):
     name = "landing"
     last_landings: dict = field(default_factory=dict, kw_only=True)
     cache_key: tuple | None = field(default=None, kw_only=True)
+    ref: dict | None = field(default=None, kw_only=True)  # the last full prediction
+    held_ref: bool = field(default=False, kw_only=True)
+    best_m: float = field(default=math.inf, kw_only=True)
+    at_arm_landing: tuple | None = field(default=None, kw_only=True)
+    memo: dict = field(default_factory=dict, kw_only=True)
+    at_arm_crossing_s: float | None = field(default=None, kw_only=True)
 
     @classmethod
     def from_config(cls, cfg) -> LandingRule | None:
@@ -233,22 +250,20 @@ class LandingRule(Aim):
         return cls(cfg, cfg.target_latitude_deg, cfg.target_longitude_deg,
                    cfg.target_amplitude_rad, cfg.perigee_prediction_period_s, cfg.target_reach_m)
 
-    def landings(self, time_s, theta, alpha, alpha_rate, length) -> dict:
-        """The predicted landing of a release at each crossing ahead: arrays (lat, lon, miss_m,
-        along_m: the target's downrange minus the landing's, cross_m) over the crossings."""
-        from ..core.descent import Release, deliver, ranges_m, start_of
+    def landings_of(self, releases) -> dict:
+        """The predicted landings of these releases (core.descent.Release): arrays lat, lon,
+        miss_m (to the target), along_m (the target's downrange minus the landing's, both from
+        the point below the release along its ground track), cross_m (the landing's cross-track
+        distance from the target's great circle: miss and along's remainder)."""
+        from ..core.descent import deliver, ranges_m, start_of
 
         cfg = self.cfg
-        ahead = crossings_ahead(cfg.orbit, theta, alpha, alpha_rate, length,
-                                AIM_HORIZON_ORBITS * cfg.orbit.period_s)
-        releases = [Release.of(cfg, time_s + dt, th, 0.0, rate, length, 0.0)
-                    for dt, th, rate in ahead]
         n = len(releases)
         out = {"lat": np.full(n, np.nan), "lon": np.full(n, np.nan),
                "miss_m": np.full(n, np.inf), "along_m": np.full(n, np.nan)}
         if not n:
             return out
-        got = deliver([cfg] * n, releases)
+        got = deliver([cfg] * n, releases, LANDING_STEP_SCALE)
         out["lat"], out["lon"] = got["landing_latitude_deg"], got["landing_longitude_deg"]
         miss = great_circle_m(out["lat"], out["lon"], self.target_latitude_deg,
                               self.target_longitude_deg)
@@ -263,30 +278,133 @@ class LandingRule(Aim):
             out["along_m"][k] = float(down_t[0]) - float(got["downrange_m"][k])
         return out
 
+    def refresh(self, time_s, theta, alpha, alpha_rate, length) -> dict:
+        """The full prediction: every crossing within AIM_HORIZON_ORBITS (reel held), and the
+        next one's sensitivity of the along-track miss to its rate and its time (two more
+        releases in the same batch)."""
+        from ..core.descent import Release
+
+        cfg = self.cfg
+        ahead = crossings_ahead(cfg.orbit, theta, alpha, alpha_rate, length,
+                                AIM_HORIZON_ORBITS * cfg.orbit.period_s)
+        releases = [Release.of(cfg, time_s + dt, th, 0.0, rate, length, 0.0)
+                    for dt, th, rate in ahead]
+        if ahead:
+            dt, th, rate = ahead[0]
+            releases.append(Release.of(cfg, time_s + dt, th, 0.0, rate * (1.0 + SENS_RATE),
+                                       length, 0.0))
+            releases.append(Release.of(cfg, time_s + dt + SENS_TIME_S, th, 0.0, rate, length,
+                                       0.0))
+        got = self.landings_of(releases)
+        n = len(ahead)
+        ref = {k: v[:n] for k, v in got.items()}
+        ref["crossings"] = [(time_s + dt, th, rate) for dt, th, rate in ahead]
+        if n:
+            a0, a_rate, a_time = got["along_m"][0], got["along_m"][n], got["along_m"][n + 1]
+            ref["d_along_d_rate"] = (a_rate - a0) / (ahead[0][2] * SENS_RATE)
+            ref["d_along_d_time"] = (a_time - a0) / SENS_TIME_S
+            ref["cross_m"] = math.sqrt(max(float(got["miss_m"][0]) ** 2 - float(a0) ** 2, 0.0)) \
+                if math.isfinite(a0) and math.isfinite(got["miss_m"][0]) else math.inf
+        return ref
+
+    def next_along(self, time_s, theta, alpha, alpha_rate, length):
+        """(along_m, miss_m) of the next crossing by the sensitivity about the last full
+        prediction (one crossing propagated: a few ms); None where a full one is needed (no
+        reference, another crossing, or the rate moved by more than SENS_VALID)."""
+        ref = self.ref
+        if ref is None or not ref["crossings"]:
+            return None
+        got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
+                              AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1)
+        if not got:
+            return None
+        t_c, _th, rate = time_s + got[0][0], got[0][1], got[0][2]
+        t_ref, _th_ref, rate_ref = ref["crossings"][0]
+        if abs(t_c - t_ref) > SAME_CROSSING_S or abs(rate / rate_ref - 1.0) > SENS_VALID:
+            return None
+        along = (float(ref["along_m"][0]) + ref["d_along_d_rate"] * (rate - rate_ref)
+                 + ref["d_along_d_time"] * (t_c - t_ref))
+        return along, math.hypot(along, ref["cross_m"])
+
     def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
-        # a descent per crossing costs milliseconds: in continuous time (flight.simulate calls
-        # this on every step) the verdict is kept for period_s forward in time, and taken
-        # afresh on any step back (the event's root search) or a change of phase
+        # in continuous time (flight.simulate calls this on every step) the verdict is kept for
+        # period_s forward in time, taken afresh on any step back (the event's root search) or
+        # a change of phase
         key = self.cache_key
+        if (time_s, pumping) in self.memo:  # a time seen: the same verdict (a root search's
+            return self.memo[(time_s, pumping)]  # bracket must keep its signs)
         if (key is not None and key[1] == pumping and key[0] <= time_s < key[0] + self.period_s
-                and self.decision is not None):
-            return self.decision
+                and self.raw is not None):
+            return self.raw
         self.cache_key = (time_s, pumping)
-        got = self.landings(time_s, theta, alpha, alpha_rate, length)
-        self.last_landings = got
-        miss = [float(m) for m in got["miss_m"]]
+        d = self._decide(time_s, theta, alpha, alpha_rate, length, pumping)
+        if len(self.memo) > 256:
+            self.memo.clear()
+        self.memo[(time_s, pumping)] = d
+        return d
+
+    def _decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
+        if pumping:
+            quick = self.next_along(time_s, theta, alpha, alpha_rate, length)
+            if quick is not None and not (quick[0] >= 0.0 and quick[1] <= self.reach_m):
+                best = min(quick[1], self.best_m)
+                return Decision(False, False, best, best <= self.reach_m, 1)
+        elif self.ref is not None and self.ref["crossings"]:
+            got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
+                                  AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1)
+            if got and abs(time_s + got[0][0] - self.ref["crossings"][0][0]) <= SAME_CROSSING_S \
+                    and self.raw is not None and self.held_ref:
+                return self.raw  # held: the same crossings ahead, the same verdict
+        self.ref = ref = self.refresh(time_s, theta, alpha, alpha_rate, length)
+        self.held_ref = not pumping
+        self.last_landings = ref
+        miss = [float(m) for m in ref["miss_m"]]
         if not miss:
             return Decision(False, False, math.inf, False, 0)
         nearest = nearest_index(miss, 0.0)
         best = miss[nearest] if nearest is not None else math.inf
+        self.best_m = best
         in_reach = best <= self.reach_m
         if pumping:
-            along = float(got["along_m"][0])
+            along = float(ref["along_m"][0])
             hold = bool(math.isfinite(along) and along >= 0.0 and miss[0] <= self.reach_m)
             return Decision(hold, hold, miss[0] if hold else best, in_reach, len(miss))
         return Decision(False, nearest == 0, best, in_reach, len(miss))
+
+    def evaluate(self, time_s, theta, alpha, alpha_rate, length, pumping=True) -> Decision:
+        d = super().evaluate(time_s, theta, alpha, alpha_rate, length, pumping)
+        if self.raw.arm and self.at_arm_landing is None:
+            self.note_arm(time_s, theta, alpha, alpha_rate, length)
+        return d
+
+    def note_arm(self, time_s, theta, alpha, alpha_rate, length) -> None:
+        """The landing predicted when the rule arms: a full prediction from that state (the
+        summary's predicted_landing_deg, against the flown one)."""
+        ref = self.refresh(time_s, theta, alpha, alpha_rate, length)
+        if ref["crossings"]:
+            self.at_arm_landing = (float(ref["lat"][0]), float(ref["lon"][0]))
+            self.at_arm_crossing_s = ref["crossings"][0][0]
+
+    def report(self) -> dict:
+        out = super().report()
+        out.update(target_latitude_deg=self.target_latitude_deg,
+                   target_longitude_deg=self.target_longitude_deg,
+                   reach_km=self.reach_m / 1e3)
+        if self.at_arm_landing is not None:
+            out["predicted_landing_deg"] = list(self.at_arm_landing)
+            out["predicted_release_time_s"] = self.at_arm_crossing_s
+        return out
 
 
 def outcome_rule(cfg) -> Aim | None:
     """The aiming rule a config's release_rule chooses (None: the amplitude rule)."""
     return PerigeeRule.from_config(cfg) or LandingRule.from_config(cfg)
+
+
+def flown_miss_km(cfg, landing: dict) -> float | None:
+    """The flown landing's distance from cfg's target [km] (None if it did not land)."""
+    lat, lon = landing.get("landing_latitude_deg"), landing.get("landing_longitude_deg")
+    if lat is None or not math.isfinite(lat):
+        return None
+    return float(great_circle_m(lat, lon, cfg.target_latitude_deg,
+                                cfg.target_longitude_deg)) / 1e3
