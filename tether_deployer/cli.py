@@ -125,7 +125,8 @@ def _print_summary(summary: dict) -> None:
             return "-" if v is None else f"{v:.1f} km"
         what = "miss" if guide["rule"] == "landing" else "perigee altitude"
         print(f"  guidance ({guide['rule']}): predicted {what} before "
-              f"{km(guide['predicted_before_km'])}, at arming {km(guide['predicted_at_arm_km'])}, in reach: {guide['in_reach']}"
+              f"{km(guide['predicted_before_km'])}, at arming "
+              f"{km(guide['predicted_at_arm_km'])}, in reach: {guide['in_reach']}"
               + (f", flown miss {km(guide['flown_miss_km'])}" if "flown_miss_km" in guide else ""))
     print(f"  length {summary['length_min_m']:.1f} .. {summary['length_max_m']:.1f} m, "
           f"tension {summary['tension_min_n']:.3f} .. {summary['tension_max_n']:.3f} N")
