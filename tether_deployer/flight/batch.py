@@ -781,6 +781,10 @@ def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
         if cfg.deployment != "none":
             raise ValueError(f"deployment: mission {i} has {cfg.deployment!r}; the batch "
                              "integrator runs the final phase only (use simulate)")
+        if cfg.release_rule != "amplitude":
+            raise ValueError(f"release_rule: mission {i} has {cfg.release_rule!r}; the batch "
+                             "integrator flies the amplitude rule only (use simulate, or "
+                             "montecarlo --model full)")
     if not (math.isfinite(step_s) and step_s > 0.0):
         raise ValueError(f"step_s: must be finite and > 0, got {step_s}")
     if workers is None:

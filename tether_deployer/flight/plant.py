@@ -53,7 +53,7 @@ from ..core.reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from ..mission.evidence import Sample
 from ..mission.librations import turning_point_between
 from ..mission.machine import MissionMachine
-from ..mission.outcome import PerigeeRule
+from ..mission.outcome import outcome_rule
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
 from ..mission.release import FIRE, ReleaseLogic
 from ..mission.rules import HALF_PI as HALF_PI
@@ -531,7 +531,7 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
     controller = MissionSequencer(cfg)
     # cfg.state_source / release_rule (core.observer, mission.outcome): None with the defaults
     observer = Observer(cfg) if cfg.state_source != "truth" else None
-    rule = PerigeeRule.from_config(cfg)
+    rule = outcome_rule(cfg)
     tolerances = observer.evidence_tolerances() if observer else (0.0, 0.0)
     release = ReleaseLogic.from_config(cfg, alpha_tolerance_rad=tolerances[0],
                                        rate_tolerance_rad_s=tolerances[1])

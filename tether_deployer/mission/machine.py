@@ -247,17 +247,29 @@ class MissionMachine:
                 "time_s": t, "theta_rad": float(y[0]),
                 "amplitude_deg": math.degrees(self.amplitude_of(y))}
 
+    def aim_length_of(self, t, y) -> float:
+        """The length the aiming rule predicts with: where the reel comes to rest if it holds
+        now (mission.outcome.rest_length_m; the landing rule only: the perigee rule's
+        prediction keeps the present length)."""
+        if self.cfg.release_rule != "landing":
+            return self.length_of(y)
+        from .outcome import rest_length_m
+
+        rate = self.reel_rate_of(t, y) if self.pump or self.holding else 0.0
+        return rest_length_m(self.length_of(y), rate, self.cfg.reel_accel_max_mps2)
+
     def arm_by_perigee(self, t, y) -> None:
         """The aiming rule's decision at the event's state: hold if pumping, arm if it says so
         (its verdict before the half-swing gate: that gate places the event, Aim.evaluate)."""
-        self.aim.evaluate(t, y[0], y[1], y[2], self.length_of(y), self.pump)
+        length = self.aim_length_of(t, y)
+        self.aim.evaluate(t, y[0], y[1], y[2], length, self.pump)
         d = self.aim.raw
+        landing_hold = self.pump and d is not None and d.margin is not None
         if self.pump:
             self.enter_hold(t, y)
-        if d is None or d.arm:
+        if d is None or d.arm or landing_hold:  # a landing hold is for the next crossing
             self.armed = True
-            if self.aim.at_arm is None:
-                self.aim.at_arm = d
+            self.aim.arms(t, y[0], y[1], y[2], length)
 
     def turning_point(self, t, y, record: dict | None = None, arm: bool = True) -> None:
         """One more turning point; after release_after_librations of the final phase: armed

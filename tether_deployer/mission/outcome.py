@@ -62,6 +62,12 @@ def predicted_perigee_altitude_m(orbit, theta, alpha, alpha_rate, length) -> flo
 AIM_HORIZON_ORBITS = 2.0
 
 
+def rest_length_m(length_m: float, reel_rate_mps: float, accel_max_mps2: float) -> float:
+    """The tether length where a reel braking now at its limit comes to rest (what a hold from
+    now predicts with: the reel does not stop at once)."""
+    return length_m + reel_rate_mps * abs(reel_rate_mps) / (2.0 * accel_max_mps2)
+
+
 def crossing_perigee_m(orbit, crossing, length) -> float:
     """The perigee altitude of a release at one crossing (reel held); +inf below the interface."""
     outcome = release_at_crossing(orbit, crossing, length)
@@ -79,6 +85,9 @@ SENS_RATE = 1e-3
 SENS_TIME_S = 10.0
 SENS_VALID = 0.01
 SAME_CROSSING_S = 200.0
+#: Within this along-track miss the landing rule predicts at every call (continuous time: the
+#: hold's event is located on it), beyond it keeps its verdict for period_s [m].
+NEAR_M = 500e3
 
 #: Predictions this close count as equal: the earlier crossing is taken [m].
 AIM_TIE_M = 100.0
@@ -105,6 +114,7 @@ class Decision:
     predicted: float
     in_reach: bool
     crossings: int = 0  # crossings ahead in the prediction
+    margin: float | None = None  # landing, pumping: continuous, rises through 0 where it holds
 
 
 def perigee_choice(orbit, target_m, theta, alpha, alpha_rate, length,
@@ -146,9 +156,17 @@ class Aim:
         self.decision = d
         if self.first is None:
             self.first = d
-        if d.arm and self.at_arm is None:
-            self.at_arm = d
         return d
+
+    def arms(self, time_s, theta, alpha, alpha_rate, length) -> None:
+        """The rule has armed at this state (the integrator's event, the sampled loop's first
+        armed sample): its prediction there is the one reported."""
+        if self.at_arm is None:
+            self.at_arm = self.raw
+            self.note_arm(time_s, theta, alpha, alpha_rate, length)
+
+    def note_arm(self, time_s, theta, alpha, alpha_rate, length) -> None:
+        """What a rule records of its prediction at the arming (the landing rule: the landing)."""
 
     def update(self, time_s, theta, alpha, alpha_rate, length) -> bool:
         """True while the release should be armed."""
@@ -157,6 +175,8 @@ class Aim:
             d = self.evaluate(time_s, theta, alpha, alpha_rate, length, not self.held)
             self.held = self.held or d.hold or d.arm
             self.armed = d.arm
+            if d.arm:
+                self.arms(time_s, theta, alpha, alpha_rate, length)
         return self.armed
 
     def hold(self, amplitude_rad: float) -> bool:
@@ -242,6 +262,8 @@ class LandingRule(Aim):
     at_arm_landing: tuple | None = field(default=None, kw_only=True)
     memo: dict = field(default_factory=dict, kw_only=True)
     at_arm_crossing_s: float | None = field(default=None, kw_only=True)
+    signs: list = field(default_factory=list, kw_only=True)  # (crossing time, first sign)
+    near: bool = field(default=False, kw_only=True)  # the last along-track miss within NEAR_M
 
     @classmethod
     def from_config(cls, cfg) -> LandingRule | None:
@@ -334,7 +356,7 @@ class LandingRule(Aim):
         if (time_s, pumping) in self.memo:  # a time seen: the same verdict (a root search's
             return self.memo[(time_s, pumping)]  # bracket must keep its signs)
         if (key is not None and key[1] == pumping and key[0] <= time_s < key[0] + self.period_s
-                and self.raw is not None):
+                and self.raw is not None and not self.near):
             return self.raw
         self.cache_key = (time_s, pumping)
         d = self._decide(time_s, theta, alpha, alpha_rate, length, pumping)
@@ -346,9 +368,8 @@ class LandingRule(Aim):
     def _decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
         if pumping:
             quick = self.next_along(time_s, theta, alpha, alpha_rate, length)
-            if quick is not None and not (quick[0] >= 0.0 and quick[1] <= self.reach_m):
-                best = min(quick[1], self.best_m)
-                return Decision(False, False, best, best <= self.reach_m, 1)
+            if quick is not None:
+                return self.pumping_decision(quick[0], quick[1], self.ref["crossings"][0][0], 1)
         elif self.ref is not None and self.ref["crossings"]:
             got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
                                   AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1)
@@ -360,22 +381,37 @@ class LandingRule(Aim):
         self.last_landings = ref
         miss = [float(m) for m in ref["miss_m"]]
         if not miss:
-            return Decision(False, False, math.inf, False, 0)
+            return Decision(False, False, math.inf, False, 0, -1.0 if pumping else None)
         nearest = nearest_index(miss, 0.0)
         best = miss[nearest] if nearest is not None else math.inf
         self.best_m = best
-        in_reach = best <= self.reach_m
         if pumping:
-            along = float(ref["along_m"][0])
-            hold = bool(math.isfinite(along) and along >= 0.0 and miss[0] <= self.reach_m)
-            return Decision(hold, hold, miss[0] if hold else best, in_reach, len(miss))
-        return Decision(False, nearest == 0, best, in_reach, len(miss))
+            return self.pumping_decision(float(ref["along_m"][0]), miss[0],
+                                         ref["crossings"][0][0], len(miss))
+        return Decision(False, nearest == 0, best, best <= self.reach_m, len(miss))
 
-    def evaluate(self, time_s, theta, alpha, alpha_rate, length, pumping=True) -> Decision:
-        d = super().evaluate(time_s, theta, alpha, alpha_rate, length, pumping)
-        if self.raw.arm and self.at_arm_landing is None:
-            self.note_arm(time_s, theta, alpha, alpha_rate, length)
-        return d
+    def pumping_decision(self, along, miss, crossing_s, n) -> Decision:
+        """While pumping: the next crossing's along-track miss through zero, either way (the
+        landing of a hold moves back and forth by about 1,500 km within a libration: the swing
+        law moves the crossing's time), with its miss then within reach. margin: the along-track
+        miss [km] signed so that it starts negative for this crossing (its sign at the first
+        prediction of it, kept); -1 where the crossing cannot be reached (the cross-track miss
+        beyond reach)."""
+        self.near = math.isfinite(along) and abs(along) < NEAR_M
+        best = min(miss, self.best_m)
+        if not math.isfinite(along):
+            return Decision(False, False, best, best <= self.reach_m, n, -1.0)
+        sign = None
+        for t_c, sg in self.signs:
+            if abs(t_c - crossing_s) <= SAME_CROSSING_S:
+                sign = sg
+        if sign is None:
+            sign = 1.0 if along >= 0.0 else -1.0
+            self.signs.append((crossing_s, sign))
+        cross = math.sqrt(max(miss * miss - along * along, 0.0))
+        margin = -sign * along / 1e3 if cross <= self.reach_m else -1.0
+        hold = margin >= 0.0
+        return Decision(hold, hold, miss if hold else best, best <= self.reach_m, n, margin)
 
     def note_arm(self, time_s, theta, alpha, alpha_rate, length) -> None:
         """The landing predicted when the rule arms: a full prediction from that state (the
@@ -383,6 +419,8 @@ class LandingRule(Aim):
         ref = self.refresh(time_s, theta, alpha, alpha_rate, length)
         if ref["crossings"]:
             self.at_arm_landing = (float(ref["lat"][0]), float(ref["lon"][0]))
+            miss = float(ref["miss_m"][0])
+            self.at_arm = Decision(True, True, miss, miss <= self.reach_m, len(ref["crossings"]))
             self.at_arm_crossing_s = ref["crossings"][0][0]
 
     def report(self) -> dict:

@@ -263,7 +263,9 @@ class ArmByPerigee(Rule):
     def condition(self, t, y, m):
         if m.armed or m.deploying:
             return -1.0
-        d = m.aim.evaluate(t, y[0], y[1], y[2], m.length_of(y), m.pump)
+        d = m.aim.evaluate(t, y[0], y[1], y[2], m.aim_length_of(t, y), m.pump)
+        if m.pump and d.margin is not None:
+            return d.margin  # the landing rule's hold: continuous, located by the integrator
         return 1.0 if d.arm or (m.pump and d.hold) else -1.0
 
     def transition(self, m, t, y) -> None:

@@ -149,6 +149,9 @@ def cmd_montecarlo(args) -> int:
     if args.model == "reduced" and cfg.deployment != "none":
         raise ValueError(f"deployment: {cfg.deployment!r} needs --model full (the batch "
                          "integrator runs the final phase only)")
+    if args.model == "reduced" and cfg.release_rule != "amplitude":
+        raise ValueError(f"release_rule: {cfg.release_rule!r} needs --model full (the batch "
+                         "integrator flies the amplitude rule only)")
     spec = disp.load(args.dispersions, cfg.as_dict())
     if args.model == "reduced":
         for d in spec:

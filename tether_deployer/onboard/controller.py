@@ -26,7 +26,7 @@ from typing import NamedTuple
 from ..core.observer import evidence_tolerances
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
 from ..mission.evidence import REFUSED, REPEATED, EvidenceGate, EvidenceLimits
-from ..mission.outcome import PerigeeRule
+from ..mission.outcome import Aim, outcome_rule
 from ..mission.phases import Command, MissionSequencer
 from ..mission.swing import SwingController
 from .actions import DIAG_OK, DIAG_WARN, INFO, WARNING, Log, Status
@@ -45,7 +45,7 @@ class CommandOut(NamedTuple):
     brake_force_n: float = 0.0
 
 
-def command_for_state(sequencer: MissionSequencer, rule: PerigeeRule | None,
+def command_for_state(sequencer: MissionSequencer, rule: Aim | None,
                       state: PlantState) -> Command:
     """The command for an accepted state of an attached capsule: the perigee rule (if any)
     updated on it and its hold, over the phases and the swing law."""
@@ -74,7 +74,7 @@ class ControllerCore:
         # state_source: the plant's states or the estimator's (jitter allowed on those);
         # release_rule perigee: the hold's condition (mission.outcome)
         self.gate = EvidenceGate(EvidenceLimits.from_config(cfg, 3, *evidence_tolerances(cfg)))
-        self.rule = PerigeeRule.from_config(cfg)
+        self.rule = outcome_rule(cfg)
         self.rejected = {"invalid": 0, "out_of_order": 0, "repeated": 0}
         self.stale_holds = 0  # ticks answered with a hold for stale / invalid data
         self.hold_reason = ""  # why the controller holds for safety now ("" = it does not)

@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 from ..core.observer import evidence_tolerances
 from ..core.perigee import release_outcome
-from ..mission.outcome import PerigeeRule
+from ..mission.outcome import outcome_rule
 from ..mission.release import FIRE, RELEASED, ReleaseLogic
 from .actions import DIAG_ERROR, DIAG_OK, DIAG_WARN, INFO, REPORT, WARNING, Log, Status
 from .state import PlantState, periods_old
@@ -80,7 +80,7 @@ class ReleaseCore:
         self.params = params
         self.orbit = cfg.orbit
         jitter = evidence_tolerances(cfg)  # none on the plant's own states
-        self.rule = PerigeeRule.from_config(cfg)
+        self.rule = outcome_rule(cfg)
         self.estimated = cfg.state_source != "truth"
         # With the estimate as input the Separation still names a state the plant published
         # (its interlock compares the fields): the plant's states of the last steps, by step.
