@@ -34,14 +34,50 @@ def _rk4(orbit, y, length, h):
                  for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True)), k1
 
 
+BRAKE_STEP_S = 2.0  # the braking reel's steps (its rate changes over tens of seconds)
+
+
+def braked(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float, length: float,
+           reel_rate_mps: float, accel_mps2: float):
+    """The libration while a reel at reel_rate_mps brakes to rest at accel_mps2 (RK4, the
+    length and its rate in closed form): (time to rest [s], (theta, alpha, alpha_dot) there,
+    the length at rest)."""
+    t_stop = abs(reel_rate_mps) / accel_mps2
+    decel = math.copysign(accel_mps2, reel_rate_mps)
+
+    def f(t, y):
+        lt = length + reel_rate_mps * t - 0.5 * decel * t * t
+        acc, theta_dot, _ = libration_acceleration(orbit, y[0], y[1], y[2], lt,
+                                                   reel_rate_mps - decel * t)
+        return theta_dot, y[2], acc
+
+    y, t = (theta, alpha, alpha_rate), 0.0
+    while t < t_stop - 1e-9:
+        h = min(BRAKE_STEP_S, t_stop - t)
+        k1 = f(t, y)
+        k2 = f(t + 0.5 * h, tuple(a + 0.5 * h * b for a, b in zip(y, k1, strict=True)))
+        k3 = f(t + 0.5 * h, tuple(a + 0.5 * h * b for a, b in zip(y, k2, strict=True)))
+        k4 = f(t + h, tuple(a + h * b for a, b in zip(y, k3, strict=True)))
+        y = tuple(a + h / 6.0 * (b + 2.0 * (c + d) + e)
+                  for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True))
+        t += h
+    return t_stop, y, length + reel_rate_mps * t_stop - 0.5 * decel * t_stop * t_stop
+
+
 def crossings_ahead(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float,
-                    length: float, horizon_s: float,
-                    count: int | None = None) -> list[tuple[float, float, float]]:
+                    length: float, horizon_s: float, count: int | None = None,
+                    brake: tuple[float, float] | None = None
+                    ) -> list[tuple[float, float, float]]:
     """Every release crossing within horizon_s (at most count): (time from now [s], theta,
-    alpha_dot) each, the reel held; the list ends early over the top."""
+    alpha_dot) each, the reel held; the list ends early over the top. brake: (reel rate [m/s],
+    deceleration [m/s^2]) of a reel that brakes to rest first (braked; a crossing within the
+    braking is not looked for: it lasts about a minute); the libration after it is the rest
+    length's (mission.outcome.rest_length_m)."""
     out: list[tuple[float, float, float]] = []
     y = (theta, alpha, alpha_rate)
     t = 0.0
+    if brake is not None and brake[0] != 0.0:
+        t, y, length = braked(orbit, theta, alpha, alpha_rate, length, brake[0], brake[1])
     while t < horizon_s and (count is None or len(out) < count):
         y1, f0 = _rk4(orbit, y, length, STEP_S)
         if abs(y1[1]) >= 0.5 * math.pi:

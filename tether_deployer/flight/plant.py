@@ -546,7 +546,8 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
         armed = hold = None
         if rule is not None and seen is not None:
             armed = rule.update(plant.t, plant.true_anomaly_rad, seen[0], seen[1],
-                                plant.reel_length_m)
+                                rule.length_for(plant.length_m, plant.reel_length_m,
+                                                plant.reel_rate_mps, cfg.reel_accel_max_mps2))
             hold = rule.hold(seen[2])
         if seen is None or (observer is not None and observer.diverged):
             plant.command_hold(record=False)  # nothing (trustworthy) to act on: hold, disarm

@@ -248,15 +248,13 @@ class MissionMachine:
                 "amplitude_deg": math.degrees(self.amplitude_of(y))}
 
     def aim_length_of(self, t, y) -> float:
-        """The length the aiming rule predicts with: where the reel comes to rest if it holds
-        now (mission.outcome.rest_length_m; the landing rule only: the perigee rule's
-        prediction keeps the present length)."""
-        if self.cfg.release_rule != "landing":
-            return self.length_of(y)
-        from .outcome import rest_length_m
-
-        rate = self.reel_rate_of(t, y) if self.pump or self.holding else 0.0
-        return rest_length_m(self.length_of(y), rate, self.cfg.reel_accel_max_mps2)
+        """The length the aiming rule predicts from; the landing rule also gets the reel's
+        rate (LandingRule.set_reel: a hold from now brakes the reel to rest first; the perigee
+        rule's prediction holds the reel at once, as before)."""
+        if self.cfg.release_rule == "landing":
+            rate = self.reel_rate_of(t, y) if self.pump or self.holding else 0.0
+            self.aim.set_reel(rate, self.cfg.reel_accel_max_mps2)
+        return self.length_of(y)
 
     def arm_by_perigee(self, t, y) -> None:
         """The aiming rule's decision at the event's state: hold if pumping, arm if it says so

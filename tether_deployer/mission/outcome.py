@@ -165,6 +165,10 @@ class Aim:
             self.at_arm = self.raw
             self.note_arm(time_s, theta, alpha, alpha_rate, length)
 
+    def length_for(self, length_m, reel_length_m, reel_rate_mps, accel_max_mps2) -> float:
+        """The length a sampled loop predicts with: the reel's (the perigee rule's)."""
+        return reel_length_m
+
     def note_arm(self, time_s, theta, alpha, alpha_rate, length) -> None:
         """What a rule records of its prediction at the arming (the landing rule: the landing)."""
 
@@ -263,6 +267,7 @@ class LandingRule(Aim):
     memo: dict = field(default_factory=dict, kw_only=True)
     at_arm_crossing_s: float | None = field(default=None, kw_only=True)
     signs: list = field(default_factory=list, kw_only=True)  # (crossing time, first sign)
+    brake: tuple | None = field(default=None, kw_only=True)  # (reel rate, decel): set_reel
     near: bool = field(default=False, kw_only=True)  # the last along-track miss within NEAR_M
 
     @classmethod
@@ -308,15 +313,17 @@ class LandingRule(Aim):
 
         cfg = self.cfg
         ahead = crossings_ahead(cfg.orbit, theta, alpha, alpha_rate, length,
-                                AIM_HORIZON_ORBITS * cfg.orbit.period_s)
+                                AIM_HORIZON_ORBITS * cfg.orbit.period_s, brake=self.brake)
+        length = self.rest_length(length)
         releases = [Release.of(cfg, time_s + dt, th, 0.0, rate, length, 0.0)
                     for dt, th, rate in ahead]
         if ahead:
             dt, th, rate = ahead[0]
             releases.append(Release.of(cfg, time_s + dt, th, 0.0, rate * (1.0 + SENS_RATE),
                                        length, 0.0))
-            releases.append(Release.of(cfg, time_s + dt + SENS_TIME_S, th, 0.0, rate, length,
-                                       0.0))
+            th_later = th + cfg.orbit.kinematics(th)[2] * SENS_TIME_S  # the mother moves on
+            releases.append(Release.of(cfg, time_s + dt + SENS_TIME_S, th_later, 0.0, rate,
+                                       length, 0.0))
         got = self.landings_of(releases)
         n = len(ahead)
         ref = {k: v[:n] for k, v in got.items()}
@@ -337,7 +344,7 @@ class LandingRule(Aim):
         if ref is None or not ref["crossings"]:
             return None
         got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
-                              AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1)
+                              AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1, self.brake)
         if not got:
             return None
         t_c, _th, rate = time_s + got[0][0], got[0][1], got[0][2]
@@ -412,6 +419,22 @@ class LandingRule(Aim):
         margin = -sign * along / 1e3 if cross <= self.reach_m else -1.0
         hold = margin >= 0.0
         return Decision(hold, hold, miss if hold else best, best <= self.reach_m, n, margin)
+
+    def length_for(self, length_m, reel_length_m, reel_rate_mps, accel_max_mps2) -> float:
+        """The landing rule predicts from the tether's length and the reel braking from its
+        present rate to rest (as flight.simulate's machine: MissionMachine.aim_length_of)."""
+        self.set_reel(reel_rate_mps, accel_max_mps2)
+        return length_m
+
+    def set_reel(self, reel_rate_mps: float, accel_max_mps2: float) -> None:
+        """The reel's rate now and its braking limit: a hold from now brakes it to rest
+        (core.prediction.braked) before the libration is propagated at the rest length."""
+        self.brake = (reel_rate_mps, accel_max_mps2) if reel_rate_mps != 0.0 else None
+
+    def rest_length(self, length_m: float) -> float:
+        if self.brake is None:
+            return length_m
+        return rest_length_m(length_m, *self.brake)
 
     def note_arm(self, time_s, theta, alpha, alpha_rate, length) -> None:
         """The landing predicted when the rule arms: a full prediction from that state (the
