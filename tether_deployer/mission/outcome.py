@@ -13,7 +13,7 @@ that gives it.
 
 The prediction is a propagation (about a millisecond), so the sampled loops evaluate it every
 perigee_prediction_period_s and keep the verdict in between; flight.simulate evaluates it as an
-event on its own steps (mission.rules.ARM_PERIGEE).
+event on its own steps (ARM_PERIGEE below: a rule object as mission.rules describes them).
 
 release_rule "perigee" aims (issue 22): the reel holds once a crossing within one orbit of the
 prediction (reel held from now) reaches the target; the release then arms only at the crossing
@@ -24,7 +24,7 @@ at once) and steers with what the mission can change: while pumping it stops at 
 whose landing reaches the target's downrange (the signed along-track miss through zero, the
 target within target_reach_m), and once held it arms at the crossing whose landing is nearest.
 Both are one object (Aim: update/hold on samples, decide for flight.simulate's event
-mission.rules.ARM_PERIGEE), built by outcome_rule(cfg).
+ARM_PERIGEE), built by outcome_rule(cfg).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ import numpy as np
 
 from ..core.constants import EARTH_RADIUS_M, ENTRY_INTERFACE_ALTITUDE_M
 from ..core.prediction import crossings_ahead, predicted_release, release_at_crossing
-from .swing import hold_reached
+from .rules import HOLD, Rule
 
 
 def perigee_reached(perigee_altitude_m: float, target_perigee_altitude_m: float) -> bool:
@@ -185,7 +185,7 @@ class Aim:
 
     def hold(self, amplitude_rad: float) -> bool:
         """The controller's hold: held by the rule, or at the amplitude cap."""
-        if hold_reached(amplitude_rad, self.target_amplitude_rad):
+        if HOLD.reached(amplitude_rad, self.target_amplitude_rad):
             self.held = True
         return self.held or self.armed
 
@@ -469,3 +469,27 @@ def flown_miss_km(cfg, landing: dict) -> float | None:
         return None
     return float(great_circle_m(lat, lon, cfg.target_latitude_deg,
                                 cfg.target_longitude_deg)) / 1e3
+
+
+class ArmByPerigee(Rule):
+    """release_rule perigee or landing (the aiming rule, m.aim: Aim): the rule's decision at a
+    state (a prediction per evaluation: only until armed, not during a deployment): while
+    pumping it fires where the rule holds (and may arm; the landing rule's margin is
+    continuous, located by the integrator), once held where the next crossing is the chosen
+    one. Its transition holds the reel if it is pumping, and arms if the decision says so."""
+
+    name = "arm"
+
+    def condition(self, t, y, m):
+        if m.armed or m.deploying:
+            return -1.0
+        d = m.aim.evaluate(t, y[0], y[1], y[2], m.aim_length_of(t, y), m.pump)
+        if m.pump and d.margin is not None:
+            return d.margin
+        return 1.0 if d.arm or (m.pump and d.hold) else -1.0
+
+    def transition(self, m, t, y) -> None:
+        m.arm_by_perigee(t, y)
+
+
+ARM_PERIGEE = ArmByPerigee()

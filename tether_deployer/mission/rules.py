@@ -20,8 +20,9 @@ The state vector y: y[0] the true anomaly [rad], y[1] alpha [rad], y[2] alpha_do
 y[m.reel] the reel length [m] (every model: core.models, core.inertial, core.beads). The rules'
 parameters are the machine's attributes (m.target_amplitude_rad, m.lambda_m, ...), so a machine
 of arrays (one value a mission) drives the same kernels (TURN, HOLD, RELEASE, OVER, REEL and
-the laws take arrays; DEPLOYED and ARM_PERIGEE are for one mission at a time: a vectorized
-integrator flies neither a deployment nor the perigee rule). How an integrator drives them:
+the laws take arrays; DEPLOYED and mission.outcome.ARM_PERIGEE, the perigee rule's arming, are
+for one mission at a time: a vectorized integrator flies neither a deployment nor the perigee
+rule). How an integrator drives them:
 mission.machine (its module docstring).
 
 The sampled forms (one sample at a time: the controller, the release logic, the plant, a bag)
@@ -251,27 +252,6 @@ class ArmAfterLibrations:
         return librations_complete(turning_points, librations)
 
 
-class ArmByPerigee(Rule):
-    """release_rule perigee or landing (mission.outcome: the aiming rule, m.aim): the rule's
-    decision at a state (a prediction per evaluation: only until armed, not during a
-    deployment): while pumping it fires where the rule holds (and may arm), once held where the
-    next crossing is the chosen one. Its transition holds the reel if it is pumping, and arms
-    if the decision says so."""
-
-    name = "arm"
-
-    def condition(self, t, y, m):
-        if m.armed or m.deploying:
-            return -1.0
-        d = m.aim.evaluate(t, y[0], y[1], y[2], m.aim_length_of(t, y), m.pump)
-        if m.pump and d.margin is not None:
-            return d.margin  # the landing rule's hold: continuous, located by the integrator
-        return 1.0 if d.arm or (m.pump and d.hold) else -1.0
-
-    def transition(self, m, t, y) -> None:
-        m.arm_by_perigee(t, y)
-
-
 HALF_PI = 0.5 * math.pi  # |alpha| from here: over the top
 
 
@@ -351,7 +331,6 @@ HOLD = HoldLatch()
 RELEASE = ReleaseCrossing()
 TURN = TurningPoint()
 ARM_LIBRATIONS = ArmAfterLibrations()
-ARM_PERIGEE = ArmByPerigee()
 OVER = OverTheTop()
 REEL = ReelLimit()
 DEPLOYED = DeploymentHandover()
@@ -367,7 +346,7 @@ STATUS_INVALID_STATE = "invalid_state"  # core.invariants: a state no reel or te
 STATUS_INCOMPLETE = "incomplete"  # a bag (bag.mission) that ends before any end of the mission
 
 __all__ = [
-    "AMPLITUDE", "ARM_LIBRATIONS", "ARM_PERIGEE", "CONTROL_LAWS", "DEPLOYED", "HALF_PI", "HOLD",
+    "AMPLITUDE", "ARM_LIBRATIONS", "CONTROL_LAWS", "DEPLOYED", "HALF_PI", "HOLD",
     "OVER", "REEL", "RELEASE", "STATUS_INCOMPLETE", "STATUS_INVALID_STATE",
     "STATUS_OVER_THE_TOP", "STATUS_REEL_LIMIT", "STATUS_RELEASED", "STATUS_RUNNING",
     "STATUS_TIME_LIMIT", "TIME_LIMIT", "TURN", "SwingLaw", "absolute", "clip", "control_law",
