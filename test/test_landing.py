@@ -81,3 +81,17 @@ def test_the_batch_refuses_an_aiming_rule(rule):
     """The batch integrator flies the amplitude rule only: it says so instead of flying it."""
     with pytest.raises(ValueError, match="release_rule: mission 0 has"):
         simulate_batch([MissionConfig(release_rule=rule)])
+
+
+def test_montecarlo_refuses_an_aiming_rule_on_the_batch_in_one_line(tmp_path, capsys):
+    """montecarlo --model reduced (the batch) with config/landing.yaml: one line, exit 2,
+    nothing made (the amplitude rule is never flown in its place)."""
+    from tether_deployer import cli
+
+    out = tmp_path / "o"
+    code = cli.main(["montecarlo", "--config", str(CONFIG / "landing.yaml"), "--dispersions",
+                     str(CONFIG / "dispersions.yaml"), "--samples", "4", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "release_rule: 'landing' needs --model full" in err
+    assert not out.exists()
