@@ -3,10 +3,12 @@
 # a = 6645 km, e = 0.02 (perigee 134 km, apogee 400 km up). The energy-based amplitude rule
 # ignores the orbit's forcing and where on the orbit the release falls: on this orbit it
 # released at 50.7 deg with the capsule already below the 120 km entry interface
-# (docs/studies/studies.md, study 3). release_rule perigee arms when a release at the next
-# vertical crossing (reel held) is predicted to bring the capsule's two-body perigee to
-# target_perigee_altitude_m or lower, from above the entry interface (mission/outcome.py);
-# the reel still holds at target_amplitude_deg (a cap that keeps the swing off the top).
+# (docs/studies/studies.md, study 3). release_rule perigee holds the reel once a crossing
+# within two orbits (reel held) is predicted to bring the capsule's two-body perigee to
+# target_perigee_altitude_m or lower, and releases at the crossing whose predicted perigee is
+# nearest it (mission/outcome.py; here the third: -27.9 km predicted, -30 km flown, where the
+# first crossing past the target gave -130.5 km); the reel still holds at target_amplitude_deg
+# (a cap that keeps the swing off the top).
 /**:
   ros__parameters:
     model: full

@@ -390,8 +390,8 @@ mission:
     validation: {bounds<>: [-6.4e+6, 1.0e+7]}
     nodes: [controller, release_logic]
     description: >-
-      release_rule perigee: the capsule's two-body perigee altitude to arm at (above the equatorial
-      radius; the entry interface is 120 km)
+      release_rule perigee: the capsule's two-body perigee altitude aimed at (the release at the
+      crossing nearest it; above the equatorial radius; the entry interface is 120 km)
   target_latitude_deg:
     type: double
     unit: "deg"
