@@ -86,7 +86,7 @@ mission:
     default_value: 6.0
     read_only: true
     validation: {gt<>: [0.001], lt<>: [1.0e+6]}
-    nodes: [plant, controller]
+    nodes: [plant, controller, release_logic]
     description: "capsule mass"
   # above EARTH_RADIUS_M (core.constants; test_schema checks the bound); 1e8 m: the libration is
   # driven by the Earth's tidal gradient; the Moon's is 5e-4 of it at 1e8 m but 6 % at 1e9 m,
@@ -297,7 +297,7 @@ mission:
     default_value: 0.92
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [10.0]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: >-
       capsule drag coefficient Cd on the reference area (a sphere in hypersonic continuum flow:
       0.92)
@@ -307,7 +307,7 @@ mission:
     default_value: 0.12566370614359174
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1000.0]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: "capsule reference (frontal) area A; ballistic coefficient = mass / (Cd A)"
   capsule_nose_radius_m:
     type: double
@@ -315,14 +315,14 @@ mission:
     default_value: 0.2
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [100.0]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: "capsule nose radius for the Sutton-Graves heat flux"
   atmosphere_model:
     type: string
     default_value: "us1976"
     read_only: true
     validation: {one_of<>: [[exponential, us1976]]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: >-
       air density: us1976 (US Standard Atmosphere 1976 to 81 km, ambiance) or exponential (Vallado's
       piecewise fit, 0..1000 km)
@@ -332,14 +332,14 @@ mission:
     default_value: 1.0
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [10.0]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: "factor on the atmosphere's density (solar activity, model error)"
   descent_gravity:
     type: string
     default_value: "j2"
     read_only: true
     validation: {one_of<>: [[point_mass, j2]]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: >-
       gravity below the entry interface: point_mass or j2 (the coast to the interface is Keplerian)
   orbit_inclination_deg:
@@ -348,7 +348,7 @@ mission:
     default_value: 62.9
     read_only: true
     validation: {bounds<>: [0.0, 180.0]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: "inclination of the mother satellite's orbit (Foton-M3: 62.9)"
   orbit_raan_deg:
     type: double
@@ -356,7 +356,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: >-
       longitude of the mother's ascending node at the mission's start (t = 0): its right ascension
       measured from the Greenwich meridian then
@@ -366,7 +366,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: "the mother's argument of latitude at the start (perigee argument + true anomaly)"
   # sensors, the estimator and the release rule (core.sensors, core.estimation, mission.outcome);
   # the sensor_* keys are named by core.schema.sensor_key (channel, field, unit)
