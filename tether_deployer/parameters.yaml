@@ -115,7 +115,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: "initial true anomaly of the mother satellite"
   tether_stiffness_n:
     type: double
