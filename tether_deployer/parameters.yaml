@@ -86,7 +86,7 @@ mission:
     default_value: 6.0
     read_only: true
     validation: {gt<>: [0.001], lt<>: [1.0e+6]}
-    nodes: [plant, controller]
+    nodes: [plant, controller, release_logic]
     description: "capsule mass"
   # above EARTH_RADIUS_M (core.constants; test_schema checks the bound); 1e8 m: the libration is
   # driven by the Earth's tidal gradient; the Moon's is 5e-4 of it at 1e8 m but 6 % at 1e9 m,
@@ -115,7 +115,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: "initial true anomaly of the mother satellite"
   tether_stiffness_n:
     type: double
@@ -297,7 +297,7 @@ mission:
     default_value: 0.92
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [10.0]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: >-
       capsule drag coefficient Cd on the reference area (a sphere in hypersonic continuum flow:
       0.92)
@@ -307,7 +307,7 @@ mission:
     default_value: 0.12566370614359174
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1000.0]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: "capsule reference (frontal) area A; ballistic coefficient = mass / (Cd A)"
   capsule_nose_radius_m:
     type: double
@@ -315,14 +315,14 @@ mission:
     default_value: 0.2
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [100.0]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: "capsule nose radius for the Sutton-Graves heat flux"
   atmosphere_model:
     type: string
     default_value: "us1976"
     read_only: true
     validation: {one_of<>: [[exponential, us1976]]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: >-
       air density: us1976 (US Standard Atmosphere 1976 to 81 km, ambiance) or exponential (Vallado's
       piecewise fit, 0..1000 km)
@@ -332,14 +332,14 @@ mission:
     default_value: 1.0
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [10.0]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: "factor on the atmosphere's density (solar activity, model error)"
   descent_gravity:
     type: string
     default_value: "j2"
     read_only: true
     validation: {one_of<>: [[point_mass, j2]]}
-    nodes: []
+    nodes: [controller, release_logic]
     description: >-
       gravity below the entry interface: point_mass or j2 (the coast to the interface is Keplerian)
   orbit_inclination_deg:
@@ -348,7 +348,7 @@ mission:
     default_value: 62.9
     read_only: true
     validation: {bounds<>: [0.0, 180.0]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: "inclination of the mother satellite's orbit (Foton-M3: 62.9)"
   orbit_raan_deg:
     type: double
@@ -356,7 +356,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: >-
       longitude of the mother's ascending node at the mission's start (t = 0): its right ascension
       measured from the Greenwich meridian then
@@ -366,7 +366,7 @@ mission:
     default_value: 0.0
     read_only: true
     validation: {bounds<>: [-360.0, 360.0]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: "the mother's argument of latitude at the start (perigee argument + true anomaly)"
   # sensors, the estimator and the release rule (core.sensors, core.estimation, mission.outcome);
   # the sensor_* keys are named by core.schema.sensor_key (channel, field, unit)
@@ -374,12 +374,14 @@ mission:
     type: string
     default_value: "amplitude"
     read_only: true
-    validation: {one_of<>: [[amplitude, perigee]]}
+    validation: {one_of<>: [[amplitude, perigee, landing]]}
     nodes: [controller, release_logic]
     description: >-
       what arms the release (and holds the reel): amplitude (the estimate at target_amplitude_deg)
-      or perigee (a release at the next vertical crossing predicted to bring the capsule's perigee
-      to target_perigee_altitude_m or lower; the reel also holds at target_amplitude_deg)
+      or perigee (the reel holds once a crossing ahead is predicted to bring the capsule's perigee
+      to target_perigee_altitude_m or lower; the release arms at the crossing whose predicted
+      perigee is nearest it) or landing (aims at target_latitude_deg, target_longitude_deg:
+      mission.outcome.LandingRule); the reel also holds at target_amplitude_deg
   target_perigee_altitude_m:
     type: double
     unit: "m"
@@ -388,8 +390,34 @@ mission:
     validation: {bounds<>: [-6.4e+6, 1.0e+7]}
     nodes: [controller, release_logic]
     description: >-
-      release_rule perigee: the capsule's two-body perigee altitude to arm at (above the equatorial
-      radius; the entry interface is 120 km)
+      release_rule perigee: the capsule's two-body perigee altitude aimed at (the release at the
+      crossing nearest it; above the equatorial radius; the entry interface is 120 km)
+  target_latitude_deg:
+    type: double
+    unit: "deg"
+    default_value: 0.0
+    read_only: true
+    validation: {bounds<>: [-90.0, 90.0]}
+    nodes: [controller, release_logic]
+    description: "release_rule landing: the target's geodetic latitude"
+  target_longitude_deg:
+    type: double
+    unit: "deg"
+    default_value: 0.0
+    read_only: true
+    validation: {bounds<>: [-180.0, 180.0]}
+    nodes: [controller, release_logic]
+    description: "release_rule landing: the target's longitude (east positive)"
+  target_reach_m:
+    type: double
+    unit: "m"
+    default_value: 100000.0
+    read_only: true
+    validation: {gt<>: [0.0], lt_eq<>: [2.0e+7]}
+    nodes: [controller, release_logic]
+    description: >-
+      release_rule landing: the predicted miss within which the target counts as in reach (and
+      the pumping may stop for it)
   perigee_prediction_period_s:
     type: double
     unit: "s"
@@ -397,7 +425,7 @@ mission:
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+5]}
     nodes: [controller, release_logic]
-    description: "release_rule perigee: how often the sampled loop predicts the release's perigee"
+    description: "release_rule perigee, landing: how often the sampled loop predicts the release"
   state_source:
     type: string
     default_value: "truth"

@@ -54,7 +54,7 @@ from ..core.rk4 import rk4_step, rk4_step_floats
 from ..mission.evidence import Sample
 from ..mission.librations import turning_point_between
 from ..mission.machine import MissionMachine
-from ..mission.outcome import PerigeeRule
+from ..mission.outcome import outcome_rule
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, Command, MissionSequencer
 from ..mission.release import FIRE, ReleaseLogic
 from ..mission.rules import HALF_PI as HALF_PI
@@ -527,7 +527,7 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
     controller = MissionSequencer(cfg)
     # cfg.state_source / release_rule (core.observer, mission.outcome): None with the defaults
     observer = Observer(cfg) if cfg.state_source != "truth" else None
-    rule = PerigeeRule.from_config(cfg)
+    rule = outcome_rule(cfg)
     tolerances = observer.evidence_tolerances() if observer else (0.0, 0.0)
     release = ReleaseLogic.from_config(cfg, alpha_tolerance_rad=tolerances[0],
                                        rate_tolerance_rad_s=tolerances[1])
@@ -542,7 +542,8 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
         armed = hold = None
         if rule is not None and seen is not None:
             armed = rule.update(plant.t, plant.true_anomaly_rad, seen[0], seen[1],
-                                plant.reel_length_m)
+                                rule.length_for(plant.length_m, plant.reel_length_m,
+                                                plant.reel_rate_mps, cfg.reel_accel_max_mps2))
             hold = rule.hold(seen[2])
         if seen is None or (observer is not None and observer.diverged):
             plant.command_hold(record=False)  # nothing (trustworthy) to act on: hold, disarm

@@ -86,6 +86,7 @@ class MissionResult:
     # a sampled law on the beads tether (_SampledLaw): every segment's least tension, the time
     # below tension_min_n, the slack episodes of any segment, the out-of-plane amplitude
     segments: dict | None = None
+    guidance: dict | None = None  # an aiming release rule's report (mission.outcome.Aim.report)
 
     def summary(self) -> dict:
         """The summary printed by `simulate --json` (and, from the nodes, `mission --json`).
@@ -109,6 +110,8 @@ class MissionResult:
             out["slack"] = self.slack
         if self.segments is not None:
             out["segments"] = self.segments
+        if self.guidance is not None:
+            out["guidance"] = self.guidance
         return out
 
 
@@ -563,6 +566,8 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     result = _result(cfg, dyn, samples, m.turning_points, m.outcome(), m.amplitude_of, track)
     if zoh is not None:
         result.segments = zoh.summary(result.release is not None and y_now)
+    if m.by_perigee:
+        result.guidance = m.aim.report()
     return result
 
 

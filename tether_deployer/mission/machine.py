@@ -133,7 +133,16 @@ class MissionMachine:
 
     @functools.cached_property
     def by_perigee(self):
-        return self.cfg.release_rule == "perigee"
+        """An aiming release rule (perigee or landing: mission.outcome) arms, not the hold."""
+        return self.cfg.release_rule in ("perigee", "landing")
+
+    @functools.cached_property
+    def aim(self):
+        """The aiming rule's object (mission.outcome.outcome_rule; period 0 in continuous time:
+        the perigee's prediction at each evaluation, the landing's cached by the rule)."""
+        from .outcome import outcome_rule
+
+        return outcome_rule(self.cfg)
 
     @functools.cached_property
     def stage_end_m(self):
@@ -239,10 +248,27 @@ class MissionMachine:
                 "time_s": t, "theta_rad": float(y[0]),
                 "amplitude_deg": math.degrees(self.amplitude_of(y))}
 
+    def aim_length_of(self, t, y) -> float:
+        """The length the aiming rule predicts from; the landing rule also gets the reel's
+        rate (LandingRule.set_reel: a hold from now brakes the reel to rest first; the perigee
+        rule's prediction holds the reel at once, as before)."""
+        if self.cfg.release_rule == "landing":
+            rate = self.reel_rate_of(t, y) if self.pump or self.holding else 0.0
+            self.aim.set_reel(rate, self.cfg.reel_accel_max_mps2)
+        return self.length_of(y)
+
     def arm_by_perigee(self, t, y) -> None:
+        """The aiming rule's decision at the event's state: hold if pumping, arm if it says so
+        (its verdict before the half-swing gate: that gate places the event, Aim.evaluate)."""
+        length = self.aim_length_of(t, y)
+        self.aim.evaluate(t, y[0], y[1], y[2], length, self.pump)
+        d = self.aim.raw
+        landing_hold = self.pump and d is not None and d.margin is not None
         if self.pump:
             self.enter_hold(t, y)
-        self.armed = True
+        if d is None or d.arm or landing_hold:  # a landing hold is for the next crossing
+            self.armed = True
+            self.aim.arms(t, y[0], y[1], y[2], length)
 
     def turning_point(self, t, y, record: dict | None = None, arm: bool = True) -> None:
         """One more turning point; after release_after_librations of the final phase: armed

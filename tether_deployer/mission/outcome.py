@@ -14,15 +14,28 @@ that gives it.
 The prediction is a propagation (about a millisecond), so the sampled loops evaluate it every
 perigee_prediction_period_s and keep the verdict in between; flight.simulate evaluates it as an
 event on its own steps (ARM_PERIGEE below: a rule object as mission.rules describes them).
+
+release_rule "perigee" aims (issue 22): the reel holds once a crossing within one orbit of the
+prediction (reel held from now) reaches the target; the release then arms only at the crossing
+whose predicted perigee is NEAREST the target among those ahead (perigee_choice), not at the
+first past it. release_rule "landing" (LandingRule) predicts the landing of a release at each
+crossing ahead (the coast and the descent, core.descent.deliver: descend_batch on all of them
+at once) and steers with what the mission can change: while pumping it stops at the amplitude
+whose landing reaches the target's downrange (the signed along-track miss through zero, the
+target within target_reach_m), and once held it arms at the crossing whose landing is nearest.
+Both are one object (Aim: update/hold on samples, decide for flight.simulate's event
+ARM_PERIGEE), built by outcome_rule(cfg).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+
+import numpy as np
 
 from ..core.constants import EARTH_RADIUS_M, ENTRY_INTERFACE_ALTITUDE_M
-from ..core.prediction import predicted_release
+from ..core.prediction import crossings_ahead, predicted_release, release_at_crossing
 from .rules import HOLD, Rule
 
 
@@ -43,17 +56,158 @@ def predicted_perigee_altitude_m(orbit, theta, alpha, alpha_rate, length) -> flo
     return outcome.perigee_altitude_m
 
 
+#: How far ahead the aiming rules look for the crossing to release at [orbits] (three to four
+#: crossings: on config/eccentric.yaml the held libration's perigee varies by 130 km from one
+#: crossing to the next with the orbit's forcing).
+AIM_HORIZON_ORBITS = 2.0
+
+
+def rest_length_m(length_m: float, reel_rate_mps: float, accel_max_mps2: float) -> float:
+    """The tether length where a reel braking now at its limit comes to rest (what a hold from
+    now predicts with: the reel does not stop at once)."""
+    return length_m + reel_rate_mps * abs(reel_rate_mps) / (2.0 * accel_max_mps2)
+
+
+def crossing_perigee_m(orbit, crossing, length) -> float:
+    """The perigee altitude of a release at one crossing (reel held); +inf below the interface."""
+    outcome = release_at_crossing(orbit, crossing, length)
+    if math.hypot(*outcome.position_m[:2]) <= EARTH_RADIUS_M + ENTRY_INTERFACE_ALTITUDE_M:
+        return math.inf
+    return outcome.perigee_altitude_m
+
+
+#: The landing rule's descent: descend_batch's steps x4 (0.06 km from x1 on the default mission
+#: at a tenth of the cost); the sensitivity's steps (a relative rate, a time [s]); the rate's
+#: relative change within which the sensitivity is used, and the crossings' time apart within
+#: which two predictions are of the same crossing [s].
+LANDING_STEP_SCALE = 4.0
+SENS_RATE = 1e-3
+SENS_TIME_S = 10.0
+SENS_VALID = 0.01
+SAME_CROSSING_S = 200.0
+#: Within this along-track miss the landing rule predicts at every call (continuous time: the
+#: hold's event is located on it), beyond it keeps its verdict for period_s [m].
+NEAR_M = 500e3
+
+#: Predictions this close count as equal: the earlier crossing is taken [m].
+AIM_TIE_M = 100.0
+
+
+def nearest_index(values, target: float) -> int | None:
+    """Index of the finite value nearest target (the earliest within AIM_TIE_M of the
+    nearest), None if none is finite."""
+    gaps = [abs(v - target) if math.isfinite(v) else math.inf for v in values]
+    best = min(gaps, default=math.inf)
+    if not math.isfinite(best):
+        return None
+    return next(k for k, g in enumerate(gaps) if g <= best + AIM_TIE_M)
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What an aiming rule says at a state: hold (stop pumping now), arm (release at the next
+    crossing), the prediction of the chosen release (perigee altitude [m] or miss [m]) and
+    whether the target is in reach."""
+
+    hold: bool
+    arm: bool
+    predicted: float
+    in_reach: bool
+    crossings: int = 0  # crossings ahead in the prediction
+    margin: float | None = None  # landing, pumping: continuous, rises through 0 where it holds
+
+
+def perigee_choice(orbit, target_m, theta, alpha, alpha_rate, length,
+                   horizon_s: float | None = None) -> Decision:
+    """release_rule perigee at one state: the perigees of the crossings within AIM_HORIZON_ORBITS
+    (reel held); hold if one reaches the target, arm if the next one is the nearest to it."""
+    horizon = AIM_HORIZON_ORBITS * orbit.period_s if horizon_s is None else horizon_s
+    ahead = crossings_ahead(orbit, theta, alpha, alpha_rate, length, horizon)
+    perigees = [crossing_perigee_m(orbit, c, length) for c in ahead]
+    hold = any(perigee_reached(p, target_m) for p in perigees)
+    nearest = nearest_index(perigees, target_m)
+    predicted = perigees[nearest] if nearest is not None else math.inf
+    return Decision(hold, hold and nearest == 0, predicted, hold, len(perigees))
+
+
+@dataclass(kw_only=True)
+class Aim:
+    """An aiming release rule on samples and in continuous time: decide() at a state, update()
+    every period_s (the verdict kept in between), hold() the controller's hold. The state's
+    fields are keyword-only (each rule's own parameters come first)."""
+
+    last_time_s: float | None = None
+    decision: Decision | None = None
+    held: bool = False  # the rule has stopped the pumping (latched)
+    armed: bool = False
+    first: Decision | None = None  # the prediction before the mission (its first)
+    at_arm: Decision | None = None  # the prediction when it armed
+    raw: Decision | None = None  # the last decision before the half-swing gate
+
+    def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
+        raise NotImplementedError
+
+    def evaluate(self, time_s, theta, alpha, alpha_rate, length, pumping=True) -> Decision:
+        d = self.raw = self.decide(time_s, theta, alpha, alpha_rate, length, pumping)
+        if d.arm and alpha >= 0.0:
+            # arms on the half swing before the chosen crossing only: a verdict that changes as
+            # a crossing passes (the next one becomes the chosen) must not arm at that crossing
+            d = replace(d, arm=False)
+        self.decision = d
+        if self.first is None:
+            self.first = d
+        return d
+
+    def arms(self, time_s, theta, alpha, alpha_rate, length) -> None:
+        """The rule has armed at this state (the integrator's event, the sampled loop's first
+        armed sample): its prediction there is the one reported."""
+        if self.at_arm is None:
+            self.at_arm = self.raw
+            self.note_arm(time_s, theta, alpha, alpha_rate, length)
+
+    def length_for(self, length_m, reel_length_m, reel_rate_mps, accel_max_mps2) -> float:
+        """The length a sampled loop predicts with: the reel's (the perigee rule's)."""
+        return reel_length_m
+
+    def note_arm(self, time_s, theta, alpha, alpha_rate, length) -> None:
+        """What a rule records of its prediction at the arming (the landing rule: the landing)."""
+
+    def update(self, time_s, theta, alpha, alpha_rate, length) -> bool:
+        """True while the release should be armed."""
+        if self.last_time_s is None or time_s - self.last_time_s >= self.period_s - 1e-9:
+            self.last_time_s = time_s
+            d = self.evaluate(time_s, theta, alpha, alpha_rate, length, not self.held)
+            self.held = self.held or d.hold or d.arm
+            self.armed = d.arm
+            if d.arm:
+                self.arms(time_s, theta, alpha, alpha_rate, length)
+        return self.armed
+
+    def hold(self, amplitude_rad: float) -> bool:
+        """The controller's hold: held by the rule, or at the amplitude cap."""
+        if HOLD.reached(amplitude_rad, self.target_amplitude_rad):
+            self.held = True
+        return self.held or self.armed
+
+    def report(self) -> dict:
+        """The summary's guidance entry (km at the human edge)."""
+        def miss(d):
+            return None if d is None or not math.isfinite(d.predicted) else d.predicted / 1e3
+        return {"rule": self.name, "predicted_before_km": miss(self.first),
+                "predicted_at_arm_km": miss(self.at_arm),
+                "in_reach": bool(self.at_arm.in_reach if self.at_arm else
+                                 self.first.in_reach if self.first else False)}
+
+
 @dataclass
-class PerigeeRule:
-    """The perigee rule on samples: the prediction every period_s, the verdict in between."""
+class PerigeeRule(Aim):
+    """release_rule perigee: the crossing whose predicted perigee is nearest the target."""
 
     orbit: object
     target_perigee_altitude_m: float
     target_amplitude_rad: float
     period_s: float = 10.0
-    last_time_s: float | None = None
-    predicted_m: float = math.inf
-    armed: bool = False
+    name = "perigee"
 
     @classmethod
     def from_config(cls, cfg) -> PerigeeRule | None:
@@ -62,32 +216,277 @@ class PerigeeRule:
         return cls(cfg.orbit, cfg.target_perigee_altitude_m, cfg.target_amplitude_rad,
                    cfg.perigee_prediction_period_s)
 
-    def update(self, time_s, theta, alpha, alpha_rate, length) -> bool:
-        """True while the release should be armed (the prediction at the target)."""
-        if self.last_time_s is None or time_s - self.last_time_s >= self.period_s - 1e-9:
-            self.last_time_s = time_s
-            self.predicted_m = predicted_perigee_altitude_m(self.orbit, theta, alpha,
-                                                            alpha_rate, length)
-            self.armed = perigee_reached(self.predicted_m, self.target_perigee_altitude_m)
-        return self.armed
+    @property
+    def predicted_m(self) -> float:
+        return self.decision.predicted if self.decision else math.inf
 
-    def hold(self, amplitude_rad: float) -> bool:
-        """The controller's hold: armed, or at the amplitude cap."""
-        return self.armed or HOLD.reached(amplitude_rad, self.target_amplitude_rad)
+    def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
+        return perigee_choice(self.orbit, self.target_perigee_altitude_m, theta, alpha,
+                              alpha_rate, length)
+
+
+def target_unit_vector(latitude_deg: float, longitude_deg: float) -> np.ndarray:
+    """The Earth-fixed unit vector of a geodetic point (on the WGS-84 ellipsoid's surface)."""
+    from ..core.constants import EARTH_FLATTENING
+
+    e2 = EARTH_FLATTENING * (2.0 - EARTH_FLATTENING)
+    lat_c = math.atan((1.0 - e2) * math.tan(math.radians(latitude_deg)))
+    lon = math.radians(longitude_deg)
+    return np.array([math.cos(lat_c) * math.cos(lon), math.cos(lat_c) * math.sin(lon),
+                     math.sin(lat_c)])
+
+
+def great_circle_m(lat1_deg, lon1_deg, lat2_deg, lon2_deg):
+    """Distance on the sphere of EARTH_RADIUS_M between geodetic points (arrays or floats)."""
+    p1, l1, p2, l2 = (np.radians(v) for v in (lat1_deg, lon1_deg, lat2_deg, lon2_deg))
+    a = np.sin(0.5 * (p2 - p1)) ** 2 + np.cos(p1) * np.cos(p2) * np.sin(0.5 * (l2 - l1)) ** 2
+    return 2.0 * EARTH_RADIUS_M * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0)))
+
+
+@dataclass
+class LandingRule(Aim):
+    """release_rule landing: the landing of a release at each crossing ahead (within
+    AIM_HORIZON_ORBITS, reel held from now), by the coast and the descent
+    (core.descent.deliver: one descend_batch over the crossings); while pumping: hold when the
+    signed along-track miss of the next crossing reaches zero (more amplitude shortens the
+    range) with its miss within target_reach_m; held: arm at the crossing nearest the target."""
+
+    cfg: object
+    target_latitude_deg: float
+    target_longitude_deg: float
+    target_amplitude_rad: float
+    period_s: float = 10.0
+    reach_m: float = 100e3
+    name = "landing"
+    last_landings: dict = field(default_factory=dict, kw_only=True)
+    cache_key: tuple | None = field(default=None, kw_only=True)
+    ref: dict | None = field(default=None, kw_only=True)  # the last full prediction
+    held_ref: bool = field(default=False, kw_only=True)
+    best_m: float = field(default=math.inf, kw_only=True)
+    at_arm_landing: tuple | None = field(default=None, kw_only=True)
+    memo: dict = field(default_factory=dict, kw_only=True)
+    at_arm_crossing_s: float | None = field(default=None, kw_only=True)
+    signs: list = field(default_factory=list, kw_only=True)  # (crossing time, first sign)
+    brake: tuple | None = field(default=None, kw_only=True)  # (reel rate, decel): set_reel
+    near: bool = field(default=False, kw_only=True)  # the last along-track miss within NEAR_M
+
+    @classmethod
+    def from_config(cls, cfg) -> LandingRule | None:
+        if cfg.release_rule != "landing":
+            return None
+        return cls(cfg, cfg.target_latitude_deg, cfg.target_longitude_deg,
+                   cfg.target_amplitude_rad, cfg.perigee_prediction_period_s, cfg.target_reach_m)
+
+    def landings_of(self, releases) -> dict:
+        """The predicted landings of these releases (core.descent.Release): arrays lat, lon,
+        miss_m (to the target), along_m (the target's downrange minus the landing's, both from
+        the point below the release along its ground track), cross_m (the landing's cross-track
+        distance from the target's great circle: miss and along's remainder)."""
+        from ..core.descent import deliver, ranges_m, start_of
+
+        cfg = self.cfg
+        n = len(releases)
+        out = {"lat": np.full(n, np.nan), "lon": np.full(n, np.nan),
+               "miss_m": np.full(n, np.inf), "along_m": np.full(n, np.nan)}
+        if not n:
+            return out
+        got = deliver([cfg] * n, releases, LANDING_STEP_SCALE)
+        out["lat"], out["lon"] = got["landing_latitude_deg"], got["landing_longitude_deg"]
+        miss = great_circle_m(out["lat"], out["lon"], self.target_latitude_deg,
+                              self.target_longitude_deg)
+        out["miss_m"] = np.where(np.isfinite(miss), miss, np.inf)
+        target = target_unit_vector(self.target_latitude_deg, self.target_longitude_deg)
+        for k, rel in enumerate(releases):
+            start = start_of(rel, cfg.orbit.mu_m3_s2)
+            if start is None or not np.isfinite(got["downrange_m"][k]):
+                continue
+            down_t, _ = ranges_m(start.release_position_m[:, None],
+                                 start.release_velocity_mps[:, None], target[:, None])
+            out["along_m"][k] = float(down_t[0]) - float(got["downrange_m"][k])
+        return out
+
+    def refresh(self, time_s, theta, alpha, alpha_rate, length) -> dict:
+        """The full prediction: every crossing within AIM_HORIZON_ORBITS (reel held), and the
+        next one's sensitivity of the along-track miss to its rate and its time (two more
+        releases in the same batch)."""
+        from ..core.descent import Release
+
+        cfg = self.cfg
+        ahead = crossings_ahead(cfg.orbit, theta, alpha, alpha_rate, length,
+                                AIM_HORIZON_ORBITS * cfg.orbit.period_s, brake=self.brake)
+        length = self.rest_length(length)
+        releases = [Release.of(cfg, time_s + dt, th, 0.0, rate, length, 0.0)
+                    for dt, th, rate in ahead]
+        if ahead:
+            dt, th, rate = ahead[0]
+            releases.append(Release.of(cfg, time_s + dt, th, 0.0, rate * (1.0 + SENS_RATE),
+                                       length, 0.0))
+            th_later = th + cfg.orbit.kinematics(th)[2] * SENS_TIME_S  # the mother moves on
+            releases.append(Release.of(cfg, time_s + dt + SENS_TIME_S, th_later, 0.0, rate,
+                                       length, 0.0))
+        got = self.landings_of(releases)
+        n = len(ahead)
+        ref = {k: v[:n] for k, v in got.items()}
+        ref["crossings"] = [(time_s + dt, th, rate) for dt, th, rate in ahead]
+        if n:
+            a0, a_rate, a_time = got["along_m"][0], got["along_m"][n], got["along_m"][n + 1]
+            ref["d_along_d_rate"] = (a_rate - a0) / (ahead[0][2] * SENS_RATE)
+            ref["d_along_d_time"] = (a_time - a0) / SENS_TIME_S
+            ref["cross_m"] = math.sqrt(max(float(got["miss_m"][0]) ** 2 - float(a0) ** 2, 0.0)) \
+                if math.isfinite(a0) and math.isfinite(got["miss_m"][0]) else math.inf
+        return ref
+
+    def next_along(self, time_s, theta, alpha, alpha_rate, length):
+        """(along_m, miss_m) of the next crossing by the sensitivity about the last full
+        prediction (one crossing propagated: a few ms); None where a full one is needed (no
+        reference, another crossing, or the rate moved by more than SENS_VALID)."""
+        ref = self.ref
+        if ref is None or not ref["crossings"]:
+            return None
+        got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
+                              AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1, self.brake)
+        if not got:
+            return None
+        t_c, _th, rate = time_s + got[0][0], got[0][1], got[0][2]
+        t_ref, _th_ref, rate_ref = ref["crossings"][0]
+        if abs(t_c - t_ref) > SAME_CROSSING_S or abs(rate / rate_ref - 1.0) > SENS_VALID:
+            return None
+        along = (float(ref["along_m"][0]) + ref["d_along_d_rate"] * (rate - rate_ref)
+                 + ref["d_along_d_time"] * (t_c - t_ref))
+        return along, math.hypot(along, ref["cross_m"])
+
+    def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
+        # in continuous time (flight.simulate calls this on every step) the verdict is kept for
+        # period_s forward in time, taken afresh on any step back (the event's root search) or
+        # a change of phase
+        key = self.cache_key
+        if (time_s, pumping) in self.memo:  # a time seen: the same verdict (a root search's
+            return self.memo[(time_s, pumping)]  # bracket must keep its signs)
+        if (key is not None and key[1] == pumping and key[0] <= time_s < key[0] + self.period_s
+                and self.raw is not None and not self.near):
+            return self.raw
+        self.cache_key = (time_s, pumping)
+        d = self._decide(time_s, theta, alpha, alpha_rate, length, pumping)
+        if len(self.memo) > 256:
+            self.memo.clear()
+        self.memo[(time_s, pumping)] = d
+        return d
+
+    def _decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
+        if pumping:
+            quick = self.next_along(time_s, theta, alpha, alpha_rate, length)
+            if quick is not None:
+                return self.pumping_decision(quick[0], quick[1], self.ref["crossings"][0][0], 1)
+        elif self.ref is not None and self.ref["crossings"]:
+            got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
+                                  AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1)
+            if got and abs(time_s + got[0][0] - self.ref["crossings"][0][0]) <= SAME_CROSSING_S \
+                    and self.raw is not None and self.held_ref:
+                return self.raw  # held: the same crossings ahead, the same verdict
+        self.ref = ref = self.refresh(time_s, theta, alpha, alpha_rate, length)
+        self.held_ref = not pumping
+        self.last_landings = ref
+        miss = [float(m) for m in ref["miss_m"]]
+        if not miss:
+            return Decision(False, False, math.inf, False, 0, -1.0 if pumping else None)
+        nearest = nearest_index(miss, 0.0)
+        best = miss[nearest] if nearest is not None else math.inf
+        self.best_m = best
+        if pumping:
+            return self.pumping_decision(float(ref["along_m"][0]), miss[0],
+                                         ref["crossings"][0][0], len(miss))
+        return Decision(False, nearest == 0, best, best <= self.reach_m, len(miss))
+
+    def pumping_decision(self, along, miss, crossing_s, n) -> Decision:
+        """While pumping: the next crossing's along-track miss through zero, either way (the
+        landing of a hold moves back and forth by about 1,500 km within a libration: the swing
+        law moves the crossing's time), with its miss then within reach. margin: the along-track
+        miss [km] signed so that it starts negative for this crossing (its sign at the first
+        prediction of it, kept); -1 where the crossing cannot be reached (the cross-track miss
+        beyond reach)."""
+        self.near = math.isfinite(along) and abs(along) < NEAR_M
+        best = min(miss, self.best_m)
+        if not math.isfinite(along):
+            return Decision(False, False, best, best <= self.reach_m, n, -1.0)
+        sign = None
+        for t_c, sg in self.signs:
+            if abs(t_c - crossing_s) <= SAME_CROSSING_S:
+                sign = sg
+        if sign is None:
+            sign = 1.0 if along >= 0.0 else -1.0
+            self.signs.append((crossing_s, sign))
+        cross = math.sqrt(max(miss * miss - along * along, 0.0))
+        margin = -sign * along / 1e3 if cross <= self.reach_m else -1.0
+        hold = margin >= 0.0
+        return Decision(hold, hold, miss if hold else best, best <= self.reach_m, n, margin)
+
+    def length_for(self, length_m, reel_length_m, reel_rate_mps, accel_max_mps2) -> float:
+        """The landing rule predicts from the tether's length and the reel braking from its
+        present rate to rest (as flight.simulate's machine: MissionMachine.aim_length_of)."""
+        self.set_reel(reel_rate_mps, accel_max_mps2)
+        return length_m
+
+    def set_reel(self, reel_rate_mps: float, accel_max_mps2: float) -> None:
+        """The reel's rate now and its braking limit: a hold from now brakes it to rest
+        (core.prediction.braked) before the libration is propagated at the rest length."""
+        self.brake = (reel_rate_mps, accel_max_mps2) if reel_rate_mps != 0.0 else None
+
+    def rest_length(self, length_m: float) -> float:
+        if self.brake is None:
+            return length_m
+        return rest_length_m(length_m, *self.brake)
+
+    def note_arm(self, time_s, theta, alpha, alpha_rate, length) -> None:
+        """The landing predicted when the rule arms: a full prediction from that state (the
+        summary's predicted_landing_deg, against the flown one)."""
+        ref = self.refresh(time_s, theta, alpha, alpha_rate, length)
+        if ref["crossings"]:
+            self.at_arm_landing = (float(ref["lat"][0]), float(ref["lon"][0]))
+            miss = float(ref["miss_m"][0])
+            self.at_arm = Decision(True, True, miss, miss <= self.reach_m, len(ref["crossings"]))
+            self.at_arm_crossing_s = ref["crossings"][0][0]
+
+    def report(self) -> dict:
+        out = super().report()
+        out.update(target_latitude_deg=self.target_latitude_deg,
+                   target_longitude_deg=self.target_longitude_deg,
+                   reach_km=self.reach_m / 1e3)
+        if self.at_arm_landing is not None:
+            out["predicted_landing_deg"] = list(self.at_arm_landing)
+            out["predicted_release_time_s"] = self.at_arm_crossing_s
+        return out
+
+
+def outcome_rule(cfg) -> Aim | None:
+    """The aiming rule a config's release_rule chooses (None: the amplitude rule)."""
+    return PerigeeRule.from_config(cfg) or LandingRule.from_config(cfg)
+
+
+def flown_miss_km(cfg, landing: dict) -> float | None:
+    """The flown landing's distance from cfg's target [km] (None if it did not land)."""
+    lat, lon = landing.get("landing_latitude_deg"), landing.get("landing_longitude_deg")
+    if lat is None or not math.isfinite(lat):
+        return None
+    return float(great_circle_m(lat, lon, cfg.target_latitude_deg,
+                                cfg.target_longitude_deg)) / 1e3
 
 
 class ArmByPerigee(Rule):
-    """release_rule perigee (mission.outcome): armed where the predicted perigee of a release at
-    the next crossing is at the target (a propagation per evaluation: only until armed, not
-    during a deployment). Its transition holds the reel if it is pumping, and arms."""
+    """release_rule perigee or landing (the aiming rule, m.aim: Aim): the rule's decision at a
+    state (a prediction per evaluation: only until armed, not during a deployment): while
+    pumping it fires where the rule holds (and may arm; the landing rule's margin is
+    continuous, located by the integrator), once held where the next crossing is the chosen
+    one. Its transition holds the reel if it is pumping, and arms if the decision says so."""
 
     name = "arm"
 
     def condition(self, t, y, m):
         if m.armed or m.deploying:
             return -1.0
-        predicted = predicted_perigee_altitude_m(m.orbit, y[0], y[1], y[2], m.length_of(y))
-        return 1.0 if perigee_reached(predicted, m.target_perigee_altitude_m) else -1.0
+        d = m.aim.evaluate(t, y[0], y[1], y[2], m.aim_length_of(t, y), m.pump)
+        if m.pump and d.margin is not None:
+            return d.margin
+        return 1.0 if d.arm or (m.pump and d.hold) else -1.0
 
     def transition(self, m, t, y) -> None:
         m.arm_by_perigee(t, y)
