@@ -146,7 +146,7 @@ def replay(cfg: MissionConfig, time_mode: str, states: dict, separation, command
         m = states[release_step]
         # the mother's R and theta_dot as the plant published them (exact gravity: its own, not
         # the linearised orbit's); its R_dot is not in TetherState: the orbit's, as the
-        # release logic's Separation takes it (nodes.release_logic.separation_from_state)
+        # release logic's Separation takes it (onboard.release_logic.separation_for)
         r_dot = cfg.orbit.kinematics(m.true_anomaly_rad)[1]
         if not getattr(dyn, "radial_rate_is_conic", True):  # issue 22: an inclined J2 mother
             near = [k for k in steps if abs(k - release_step) <= 2][:5]
