@@ -173,6 +173,21 @@ class Release:
         return Release(release_time_s, r, r_dot, theta_dot, alpha, alpha_rate, length,
                        length_rate, u, math.radians(cfg.orbit_inclination_deg), node)
 
+    def capsule_state(self):
+        """The capsule's (position, velocity) just after the cut, in the orbit's plane
+        (core.perigee.capsule_inertial_state)."""
+        return capsule_inertial_state(self.orbit_radius_m, self.radial_rate_mps,
+                                      self.true_anomaly_rate_rad_s, self.alpha_rad,
+                                      self.alpha_rate_rad_s, self.length_m,
+                                      self.length_rate_mps)
+
+    def capsule_state_inertial(self):
+        """capsule_state placed in the Earth-centred inertial frame by the mother's plane
+        (core.coast.place_in_plane): where a coast in the mother's field starts."""
+        pos, vel = self.capsule_state()
+        return place_in_plane(pos, vel, self.raan_rad, self.argument_of_latitude_rad,
+                              self.inclination_rad)
+
 
 @dataclass(frozen=True)
 class Start:
@@ -191,10 +206,7 @@ class Start:
 def start_of(release: Release, mu: float = MU_EARTH_M3_S2) -> Start | None:
     """The capsule's conic from release to the interface (core.entry), placed in the Earth-fixed
     frame; None when it does not reach the interface (perigee above it)."""
-    pos, vel = capsule_inertial_state(release.orbit_radius_m, release.radial_rate_mps,
-                                      release.true_anomaly_rate_rad_s, release.alpha_rad,
-                                      release.alpha_rate_rad_s, release.length_m,
-                                      release.length_rate_mps)
+    pos, vel = release.capsule_state()
     entry = entry_interface(pos, vel, mu)
     if entry is None:
         return None
@@ -220,12 +232,7 @@ def start_in_field(release: Release, field: GravityField) -> Start | None:
     """start_of with the coast integrated in field (core.coast.coast_to_interface: the mother's
     own gravity, exact or exact_j2) instead of the conic; None when it does not reach the
     interface."""
-    pos, vel = capsule_inertial_state(release.orbit_radius_m, release.radial_rate_mps,
-                                      release.true_anomaly_rate_rad_s, release.alpha_rad,
-                                      release.alpha_rate_rad_s, release.length_m,
-                                      release.length_rate_mps)
-    r_in, v_in = place_in_plane(pos, vel, release.raan_rad, release.argument_of_latitude_rad,
-                                release.inclination_rad)
+    r_in, v_in = release.capsule_state_inertial()
     coast = coast_to_interface(r_in, v_in, field)
     if coast is None or not coast.reaches:
         return None

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.coast import coast_to_interface, place_in_plane
+from ..core.coast import coast_to_interface
 from ..core.descent import (
     Release,
     Vehicle,
@@ -32,7 +32,6 @@ from ..core.descent import (
     start_of,
 )
 from ..core.gravity import GravityField
-from ..core.perigee import capsule_inertial_state
 from ..core.tables import markdown_table
 from ..flight.simulate import simulate
 
@@ -60,12 +59,7 @@ def _flown(start, vehicle: Vehicle) -> dict:
 
 
 def _perigee_km(release: Release, field: GravityField) -> float:
-    pos, vel = capsule_inertial_state(release.orbit_radius_m, release.radial_rate_mps,
-                                      release.true_anomaly_rate_rad_s, release.alpha_rad,
-                                      release.alpha_rate_rad_s, release.length_m,
-                                      release.length_rate_mps)
-    r_in, v_in = place_in_plane(pos, vel, release.raan_rad, release.argument_of_latitude_rad,
-                                release.inclination_rad)
+    r_in, v_in = release.capsule_state_inertial()
     return (coast_to_interface(r_in, v_in, field).perigee_radius_m
             - release.orbit_radius_m) * KM
 
