@@ -51,7 +51,7 @@ from ..core.deployment import (
 )
 from ..core.reel import braking_rate_mps
 from . import rules as R
-from .outcome import ARM_PERIGEE
+from .outcome import ARM_PERIGEE, aims
 from .phases import PHASE_BRAKE, PHASE_HANDOVER, PHASE_STATIC, PHASE_SWING
 from .swing import lasting_hold
 
@@ -134,7 +134,7 @@ class MissionMachine:
     @functools.cached_property
     def by_perigee(self):
         """An aiming release rule (perigee or landing: mission.outcome) arms, not the hold."""
-        return self.cfg.release_rule in ("perigee", "landing")
+        return aims(self.cfg.release_rule)
 
     @functools.cached_property
     def aim(self):

@@ -211,7 +211,7 @@ class PerigeeRule(Aim):
 
     @classmethod
     def from_config(cls, cfg) -> PerigeeRule | None:
-        if cfg.release_rule != "perigee":
+        if cfg.release_rule != cls.name:
             return None
         return cls(cfg.orbit, cfg.target_perigee_altitude_m, cfg.target_amplitude_rad,
                    cfg.perigee_prediction_period_s)
@@ -272,7 +272,7 @@ class LandingRule(Aim):
 
     @classmethod
     def from_config(cls, cfg) -> LandingRule | None:
-        if cfg.release_rule != "landing":
+        if cfg.release_rule != cls.name:
             return None
         return cls(cfg, cfg.target_latitude_deg, cfg.target_longitude_deg,
                    cfg.target_amplitude_rad, cfg.perigee_prediction_period_s, cfg.target_reach_m)
@@ -457,9 +457,17 @@ class LandingRule(Aim):
         return out
 
 
+AIMING_RULES = (PerigeeRule, LandingRule)
+
+
+def aims(release_rule: str) -> bool:
+    """release_rule names an aiming rule (it arms, not the hold), without building it."""
+    return any(release_rule == rule.name for rule in AIMING_RULES)
+
+
 def outcome_rule(cfg) -> Aim | None:
     """The aiming rule a config's release_rule chooses (None: the amplitude rule)."""
-    return PerigeeRule.from_config(cfg) or LandingRule.from_config(cfg)
+    return next((r for r in (rule.from_config(cfg) for rule in AIMING_RULES) if r), None)
 
 
 def flown_miss_km(cfg, landing: dict) -> float | None:
