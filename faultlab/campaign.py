@@ -773,8 +773,10 @@ class ProcessMission:
         p.send_signal(signal.SIGKILL)
         p.wait(timeout=10)
 
-    def log(self, name: str) -> str:
-        return "\n".join(p.read_text() for p in self.logs[name])
+    def log(self, name: str, newest: bool = False) -> str:
+        """The text of every process of that node started so far, or of the newest only (a
+        restarted node's own lines: the one before it may have logged the same words)."""
+        return "\n".join(p.read_text() for p in self.logs[name][-1 if newest else 0:])
 
     def stop(self) -> dict[str, int | None]:
         """SIGINT to every process still running; their exit codes (None: had to be killed)."""
@@ -938,9 +940,12 @@ def kill_release_logic(workdir: Path | None = None) -> Row:
         w.spin_until(lambda: False, 1.0)
         m.kill("release_logic")
         m.start("release_logic")
-        w.spin_until(lambda: "will not fire" in m.log("release_logic"), 30)
+        # The newest process's own log: the node that fired also logs "will not fire" once the
+        # plant confirms the release, and waiting on that sent SIGINT to the restart while it
+        # was still importing (exit -2, seen once in CI).
+        recovered = w.spin_until(lambda: "will not fire" in m.log("release_logic", newest=True),
+                                 30)
         w.spin_until(lambda: False, 2.0)
-    recovered = "will not fire" in run.logs["release_logic"]
     row.check("restarted node recovered the release", recovered)
     row.outcome = (_exit_codes_text(run.codes) + _process_release_text(w) + "; after restart: "
                    + ("recovered, did not fire" if recovered else "NOT recovered"))
