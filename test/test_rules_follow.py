@@ -91,8 +91,8 @@ def _bag_report(cfg):
 def _nodes_mission(cfg):
     """The nodes' `mission`: plant, controller and release logic in one process, lockstep,
     on real rclpy (what `tether-deployer mission` runs). `hil` runs the same node classes in
-    four processes, which a monkeypatch here does not reach: its agreement with `mission` is
-    test_hil.py's."""
+    four processes, which a monkeypatch here does not reach: its column is
+    test_rules_follow_hil.py, which makes the same changes in every process."""
     from tether_deployer.nodes.runner import run_mission
 
     s = run_mission(cfg)
