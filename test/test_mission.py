@@ -29,6 +29,7 @@ from tether_deployer.mission.librations import (
     librations_complete,
     turning_point_between,
 )
+from tether_deployer.mission.machine import MissionMachine
 from tether_deployer.mission.phases import (
     PHASE_BRAKE,
     PHASE_HANDOVER,
@@ -69,7 +70,7 @@ def test_swing_law_pays_out_against_the_rate_and_clamps():
 
 
 def test_hold_latch_holds_from_the_target_on_until_reset_and_when_disabled():
-    law = SwingController(750.0, TARGET, 3.0)
+    law = SwingController(750.0, TARGET, 3.0, machine=MissionMachine(CFG))
     assert law.command(1e-3, TARGET - 0.1) == (False, -0.75)
     assert law.command(1e-3, TARGET) == (True, 0.0)
     assert law.command(1e-3, TARGET - 0.1) == (True, 0.0)  # latched
@@ -163,10 +164,10 @@ def feed(trigger, samples, allow=True):
 
 
 def test_trigger_arms_at_the_target_from_the_next_sample_and_fires_once():
-    trigger = ReleaseTrigger(TARGET)
+    trigger = ReleaseTrigger(TARGET, machine=MissionMachine(CFG))
     assert feed(trigger, crossing_at(0, amplitude=TARGET - 0.01)) == []  # not armed
     assert not trigger.armed
-    trigger = ReleaseTrigger(TARGET)
+    trigger = ReleaseTrigger(TARGET, machine=MissionMachine(CFG))
     s = crossing_at(0)
     assert feed(trigger, s) == [2] and trigger.fired
     assert feed(trigger, crossing_at(10)) == []  # fired: never again until rearm()
@@ -175,7 +176,7 @@ def test_trigger_arms_at_the_target_from_the_next_sample_and_fires_once():
 
 
 def test_trigger_does_not_fire_on_the_sample_that_arms_it():
-    trigger = ReleaseTrigger(TARGET)
+    trigger = ReleaseTrigger(TARGET, machine=MissionMachine(CFG))
     s = crossing_at(0)
     s[2] = s[2]._replace(amplitude_rad=TARGET)
     s[1] = s[1]._replace(amplitude_rad=TARGET - 0.01)
@@ -184,7 +185,7 @@ def test_trigger_does_not_fire_on_the_sample_that_arms_it():
 
 
 def test_trigger_arm_confirm_samples_needs_consecutive_samples_at_the_target():
-    trigger = ReleaseTrigger(TARGET, arm_confirm_samples=3)
+    trigger = ReleaseTrigger(TARGET, arm_confirm_samples=3, machine=MissionMachine(CFG))
     s = ramp(0, -0.2, n=6)
     s[2] = s[2]._replace(amplitude_rad=TARGET - 0.01)  # a dip resets the count
     feed(trigger, s[:3])
@@ -197,7 +198,7 @@ def test_trigger_arm_confirm_samples_needs_consecutive_samples_at_the_target():
 
 
 def test_trigger_release_after_librations_and_interlocks():
-    trigger = ReleaseTrigger(TARGET + 1.0, arm_after_librations=1)
+    trigger = ReleaseTrigger(TARGET + 1.0, arm_after_librations=1, machine=MissionMachine(CFG))
     up = ramp(0, 0.1, rate=1e-4, n=2, amplitude=0.1)
     down = ramp(2, 0.1, rate=-1e-4, n=2, amplitude=0.1)
     feed(trigger, up + down + ramp(4, 0.1, rate=1e-4, n=2, amplitude=0.1))
@@ -209,7 +210,7 @@ def test_trigger_release_after_librations_and_interlocks():
 
 
 def test_trigger_wrong_sign_is_no_release_crossing():
-    trigger = ReleaseTrigger(TARGET)
+    trigger = ReleaseTrigger(TARGET, machine=MissionMachine(CFG))
     down = ramp(0, 1.5 * RATE * DT, rate=-RATE, n=4)
     assert feed(trigger, down) == []
 
@@ -383,7 +384,9 @@ def test_phases_static_deployment_hands_over_without_a_jump_then_swings_and_hold
     assert seq.phase == PHASE_SWING and done.reel_rate_mps == law
     assert command(seq, 2000.0, end + 20.0, amplitude=TARGET).mode == MODE_HOLD  # the latch
     assert command(seq, 2001.0, end + 20.0, amplitude=0.3).mode == MODE_HOLD
-    assert [t["phase"] for t in seq.transitions] == [PHASE_HANDOVER, PHASE_SWING]
+    assert [seq.record(p) and seq.record(p)["phase"] for p in (PHASE_BRAKE, PHASE_HANDOVER,
+                                                               PHASE_SWING)] == [
+        None, PHASE_HANDOVER, PHASE_SWING]
 
 
 def test_phases_dynamic_deployment_brakes_then_hands_over_from_the_brakes_profile():
@@ -411,8 +414,30 @@ def test_phases_disabled_holds_in_every_phase():
         seq = MissionSequencer(CFG.replace(deployment=deployment))
         seq.swing.enabled = False
         assert command(seq, 0.0, 1000.0).mode == MODE_HOLD
-        assert seq.transitions == []
+        assert [seq.record(p) for p in (PHASE_BRAKE, PHASE_HANDOVER, PHASE_SWING)] == [None] * 3
 
+
+
+def test_the_sampled_actors_read_and_write_one_machine():
+    """The sequencer, its swing law and the release trigger keep no mission state of their
+    own: what they decide is the machine's, and what the machine says they follow."""
+    cfg = CFG.replace(deployment="static")
+    m = MissionMachine(cfg)
+    seq, trigger = MissionSequencer(cfg, machine=m), ReleaseTrigger(TARGET, machine=m)
+    assert seq.swing.machine is m and m.phase == seq.phase == PHASE_STATIC
+    end = cfg.initial_length_m - cfg.handover_length_m
+    command(seq, 100.0, end + 1.0)
+    assert m.phase == PHASE_HANDOVER and m.deployed == seq.record(PHASE_HANDOVER)
+    assert command(seq, 200.0, end + 2.0, amplitude=TARGET).mode == MODE_HOLD and m.holding
+    m.unlatch_hold()  # the machine's latch is the law's
+    assert command(seq, 201.0, end + 2.0).mode == MODE_RATE
+    low = crossing_at(0, amplitude=TARGET - 0.01)
+    assert feed(trigger, low) == [] and not m.armed
+    m.arm()  # armed by the machine: the trigger fires at the next crossing
+    assert feed(trigger, crossing_at(10, amplitude=TARGET - 0.01)) == [12] and m.fired
+    m.rearm()
+    m.disarm()
+    assert feed(trigger, crossing_at(20, amplitude=TARGET - 0.01)) == [] and m.above_target == 0
 
 # -- the lockstep protocol -------------------------------------------------------------------------
 def test_lockstep_waits_resends_then_steps_unanswered():

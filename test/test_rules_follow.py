@@ -292,3 +292,33 @@ def test_the_batch_takes_the_control_law_by_name(monkeypatch):
     assert got.hold is None and got.status == rules.STATUS_TIME_LIMIT
     for name, fly in THROUGH_THE_BATCH:
         assert fly(cfg)["status"] == rules.STATUS_TIME_LIMIT, name
+
+
+# ---------------------------------------------------------------------------------------------
+# The sampled actors (mission.swing.SwingController, mission.release.ReleaseTrigger,
+# mission.phases.MissionSequencer) keep their mission state in the one MissionMachine: change a
+# sampled transition there and the sampled loop and the nodes follow (a latch, an arming or a
+# phase kept in the actor itself would not).
+SAMPLED = [("sampled loop", run_sampled_mission), ("nodes mission", _nodes_mission)]
+UNARMED = PUMPING.replace(time_limit_orbits=0.75)  # released at 0.58 orbits if it arms
+TRANSITIONS = [
+    # (name, the machine's method made a no-op, config, what must become None)
+    ("arming", "arm", UNARMED, "release"),
+    ("hold latch", "latch_hold", PUMPING, "hold"),
+    ("deployment stage", "stage_ends", DEPLOYING, "deployed"),
+]
+
+
+@pytest.mark.parametrize("integrator, fly", SAMPLED, ids=[n for n, _f in SAMPLED])
+@pytest.mark.parametrize("name, method, cfg, record", TRANSITIONS,
+                         ids=[t[0] for t in TRANSITIONS])
+def test_the_sampled_actors_keep_their_state_in_the_machine(name, method, cfg, record,
+                                                            integrator, fly, monkeypatch):
+    from tether_deployer.mission.machine import MissionMachine
+
+    base = _baseline(integrator, fly, cfg, lambda r: getattr(r, record))
+    assert base is not None
+    monkeypatch.setattr(MissionMachine, method, lambda self, *args, **kwargs: None)
+    got = getattr(fly(cfg), record)
+    assert got is None, f"{integrator} keeps its own {name}: {got}"
+

@@ -17,6 +17,7 @@ from tether_deployer.flight import batch
 from tether_deployer.flight.plant import run_sampled_mission
 from tether_deployer.flight.simulate import simulate
 from tether_deployer.mission import rules
+from tether_deployer.mission.machine import MissionMachine
 from tether_deployer.mission.phases import MissionSequencer
 from tether_deployer.mission.swing import SwingController
 from tether_deployer.mission.taut import (
@@ -69,12 +70,13 @@ def test_the_guard_caps_the_reel_acceleration_where_the_tension_nears_the_floor(
 def _law(**changes):
     cfg = MissionConfig(model="beads", control_law="taut_swing", tension_min_n=0.1,
                         taut_out_of_plane_gain_mps=0.0, taut_payout_bias_mps=0.0, **changes)
-    return TautSwingController.from_config(cfg), cfg
+    return TautSwingController.from_config(cfg, MissionMachine(cfg)), cfg
 
 
 def test_the_taut_law_stops_accelerating_the_payout_where_the_swing_law_would_slacken():
     law, cfg = _law()
-    swing = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps)
+    swing = SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,
+                            machine=MissionMachine(cfg))
     alpha, rate = math.radians(60.0), -0.5 * W
     reel_rate = 0.3  # paying out, as the swing law does here
     rates = []

@@ -29,7 +29,9 @@ The mission's record (the hold that lasts over the reel commands, the turning po
 release, the end status) is a mission.machine.MissionMachine, changed by its transitions only;
 the conditions are mission.rules' (OVER, REEL via the reel's limits, TIME_LIMIT), and
 run_sampled_mission's controller and release logic (mission.phases, mission.release) take
-theirs from the same rule objects.
+theirs from the same rule objects and keep their state (phase, hold latch, armed, the turning
+points they saw) in one onboard MissionMachine: what the flight software knows, beside the
+plant's record of what happened.
 
 Invariants (core.invariants): after every step the state is checked (everything finite, the
 tether's length positive, the reel within its length limits and a margin); the first violation
@@ -530,7 +532,8 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
     rule = outcome_rule(cfg)
     tolerances = observer.evidence_tolerances() if observer else (0.0, 0.0)
     release = ReleaseLogic.from_config(cfg, alpha_tolerance_rad=tolerances[0],
-                                       rate_tolerance_rad_s=tolerances[1])
+                                       rate_tolerance_rad_s=tolerances[1],
+                                       machine=controller.machine)  # one onboard state
     pending: deque = deque()
     t_end = plant.time_limit_s
     while True:

@@ -447,7 +447,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
         if not hasattr(dyn, "advance") or cfg.deployment != "none":
             refuse_sampled_law(cfg, "simulate (continuous time) on this model or deployment "
                                     "(its zero-order hold needs model beads, deployment none)")
-        zoh = _SampledLaw(cfg, dyn, m, law.controller(cfg))
+        zoh = _SampledLaw(cfg, dyn, m, law.controller(cfg, m))
         reel_rate = zoh.rate
 
     def reel_accel(t, y, rate) -> float:

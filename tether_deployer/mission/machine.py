@@ -52,8 +52,13 @@ from ..core.deployment import (
 from ..core.reel import braking_rate_mps
 from . import rules as R
 from .outcome import ARM_PERIGEE, aims
-from .phases import PHASE_BRAKE, PHASE_HANDOVER, PHASE_STATIC, PHASE_SWING
 from .swing import lasting_hold
+
+# The mission's phases (mission.phases decides them on samples; their names here, with the state)
+PHASE_STATIC = "deploy_static"  # the static law (all of a static deployment, stage 1 of dynamic)
+PHASE_BRAKE = "deploy_brake"  # dynamic stage 2: payout against the brake
+PHASE_HANDOVER = "handover"  # blend from the deployment into the swing law
+PHASE_SWING = "swing"  # the paper's law (and its hold latch)
 
 
 class MissionMachine:
@@ -78,12 +83,15 @@ class MissionMachine:
         self.stage: str | None = "static" if self.deploying_config else None
         self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
         self.handover: tuple[float, float] | None = None  # time, reel rate at its start
+        self.handed_over: dict | None = None  # sampled: the first sample past the hand-over
         self.pump = not self.deploying_config  # the reel-rate law commands (not held)
         self.holding = False
         self.hold: dict | None = None
         self.hold_t = 0.0
         self.hold_rate = 0.0
         self.armed = False
+        self.above_target = 0  # sampled: consecutive accepted samples at the arming condition
+        self.fired = False  # sampled: a release requested, not yet confirmed or refused
         self.released = False
         self.release: dict | None = None
         self.turning_points: list[dict] = []
@@ -160,14 +168,23 @@ class MissionMachine:
 
     @property
     def phase(self) -> str:
-        """The phase's name (mission.phases): a deployment stage, the hand-over, the swing."""
+        """The phase's name: a deployment stage, the hand-over (from the deployment's end until
+        a sampled controller's first sample past its window: end_handover; in continuous time
+        the reel rate blends over the window, in_handover), the swing."""
         if self.stage == "static":
             return PHASE_STATIC
         if self.stage == "brake":
             return PHASE_BRAKE
-        if self.handover is not None and self.pump and self.handover_weight(math.inf) < 1.0:
+        if self.handover is not None and self.handed_over is None:
             return PHASE_HANDOVER
         return PHASE_SWING
+
+    @property
+    def next_phase(self) -> str:
+        """The phase the deployment's present stage hands over to (stage_ends)."""
+        if self.stage == "static" and self.cfg.deployment == "dynamic":
+            return PHASE_BRAKE
+        return PHASE_HANDOVER
 
     def events(self) -> list:
         """The rules an integrator locates, in the order ties are taken: turning points, the
@@ -286,10 +303,16 @@ class MissionMachine:
         record = {"time_s": t, "theta_rad": float(y[0]), "alpha_deg": math.degrees(y[1]),
                   "amplitude_deg": math.degrees(self.amplitude_of(y)),
                   "reel_length_m": float(y[self.reel]), "reel_rate_mps": rate}
-        if self.stage == "static" and self.cfg.deployment == "dynamic":
+        self.stage_ends(t, float(y[self.reel]), rate, record)
+
+    def stage_ends(self, t, reel_length_m: float, rate: float, record: dict) -> None:
+        """The deployment's stage ends at reel_length_m, the reel at rate (stage_done; a
+        sampled controller's first sample past the threshold, mission.phases): into
+        next_phase, with record as its record (stage1 or deployed)."""
+        if self.next_phase == PHASE_BRAKE:
             self.stage = "brake"
             self.stage_end_m = R.DEPLOYED.threshold_m(self.cfg, "brake")
-            self.stage_start = (float(y[self.reel]), max(0.0, rate))
+            self.stage_start = (reel_length_m, max(0.0, rate))
             self.stage1 = record
         else:
             self.stage = None
@@ -298,6 +321,43 @@ class MissionMachine:
             self.handover = (t, rate)
             self.tp_offset = len(self.turning_points)
             self.deployed = record
+
+    def end_handover(self, record: dict) -> None:
+        """Sampled: the first sample past the hand-over's window (the swing law alone from
+        here); record: its record."""
+        self.handed_over = record
+
+    def latch_hold(self) -> None:
+        """Sampled: the controller's hold latch (the hold's condition on a sample: the reel
+        held from here until unlatch_hold)."""
+        self.holding = True
+
+    def unlatch_hold(self) -> None:
+        self.holding = False
+
+    def arm(self) -> None:
+        """Sampled: the release trigger's arming (mission.release.ReleaseTrigger)."""
+        self.armed = True
+
+    def count_at_target(self, reached: bool, continues: bool) -> int:
+        """Sampled: one more accepted sample; reached: at the arming condition; continues: it
+        continues the last (a new start counts from one). The consecutive count."""
+        self.above_target = (self.above_target + 1 if continues else 1) if reached else 0
+        return self.above_target
+
+    def disarm(self) -> None:
+        """Nothing trustworthy to arm on (a lost or diverged estimate): disarmed, the count at
+        the target starts again."""
+        self.armed = False
+        self.above_target = 0
+
+    def fire(self) -> None:
+        """Sampled: the trigger fired (a release requested; release_at once it is done)."""
+        self.fired = True
+
+    def rearm(self) -> None:
+        """The release that fired was not carried out: fire again at the next crossing."""
+        self.fired = False
 
     def release_at(self, t, y, record: dict | None = None) -> None:
         self.released = True

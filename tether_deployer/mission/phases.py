@@ -3,7 +3,9 @@
 The laws of each phase are in core.deployment (static law, brake stage) and mission.swing (the
 swing law and its hold latch); this module decides which one commands, on sampled states. The
 thresholds are mission.rules.DEPLOYED's; in continuous time mission.machine.MissionMachine
-applies the same laws and thresholds (flight.simulate locates DEPLOYED as an event).
+applies the same laws and thresholds (flight.simulate locates DEPLOYED as an event). The phase,
+the stage's start, the hand-over and their records are the MissionMachine's (its transitions
+stage_ends and end_handover): the sequencer keeps none of its own.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from ..core.deployment import (
 )
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE, braking_rate_mps
 from . import rules as _rules
+from .machine import PHASE_BRAKE, PHASE_HANDOVER, PHASE_STATIC, PHASE_SWING, MissionMachine
 from .swing import SwingController, controller_for
 
 
@@ -33,10 +36,8 @@ class Command(NamedTuple):
         return self.mode == MODE_HOLD
 
 
-PHASE_STATIC = "deploy_static"  # the static law (all of a static deployment, stage 1 of dynamic)
-PHASE_BRAKE = "deploy_brake"  # dynamic stage 2: payout against the brake
-PHASE_HANDOVER = "handover"  # blend from the deployment into the swing law
-PHASE_SWING = "swing"  # the paper's law (and its hold latch)
+__all__ = ["PHASE_BRAKE", "PHASE_HANDOVER", "PHASE_STATIC", "PHASE_SWING", "Command",
+           "MissionSequencer"]
 
 
 class MissionSequencer:
@@ -51,29 +52,49 @@ class MissionSequencer:
     initial_length_m - handover_length_m.
     """
 
-    def __init__(self, cfg, swing: SwingController | None = None):
+    def __init__(self, cfg, swing: SwingController | None = None,
+                 machine: MissionMachine | None = None):
+        """machine: the mission's state (a new MissionMachine(cfg) if None; swing's own if a
+        swing controller is given: the two share it)."""
         self.cfg = cfg
         self.omega = cfg.orbit.mean_motion_rad_s
         self.mu = cfg.orbit.mu_m3_s2
-        self.swing = swing or controller_for(cfg)  # the law cfg.control_law names
-        self.phase = PHASE_SWING if cfg.deployment == "none" else PHASE_STATIC
-        self.stage_start: tuple[float, float] | None = None  # brake stage: length, speed
-        self.handover: tuple[float, float] | None = None  # time, reel rate at its start
-        self.transitions: list[dict] = []  # each phase change: phase, time, reel length, rate
+        if swing is not None:
+            if machine is not None and machine is not swing.machine:
+                raise ValueError("MissionSequencer: the swing controller keeps its latch in "
+                                 "another MissionMachine")
+            machine = swing.machine
+        self.machine = machine if machine is not None else MissionMachine(cfg)
+        self.swing = swing or controller_for(cfg, self.machine)  # the law cfg.control_law names
+
+    @property
+    def phase(self) -> str:
+        return self.machine.phase
+
+    @property
+    def stage_start(self) -> tuple[float, float] | None:
+        """The brake stage's start: reel length, speed (the machine's)."""
+        return self.machine.stage_start
+
+    @property
+    def handover(self) -> tuple[float, float] | None:
+        """The hand-over's start: time, reel rate (the machine's)."""
+        return self.machine.handover
 
     def _enter(self, phase: str, time_s: float, reel_length_m: float,
                reel_rate_mps: float) -> None:
-        self.phase = phase
-        self.transitions.append({"phase": phase, "time_s": time_s,
-                                 "reel_length_m": reel_length_m, "reel_rate_mps": reel_rate_mps})
-        if phase == PHASE_BRAKE:
-            self.stage_start = (reel_length_m, max(0.0, reel_rate_mps))
-        elif phase == PHASE_HANDOVER:
-            self.handover = (time_s, reel_rate_mps)
+        record = {"phase": phase, "time_s": time_s, "reel_length_m": reel_length_m,
+                  "reel_rate_mps": reel_rate_mps}
+        if phase == PHASE_SWING:
+            self.machine.end_handover(record)
+        else:
+            self.machine.stage_ends(time_s, reel_length_m, reel_rate_mps, record)
 
     def record(self, phase: str) -> dict | None:
-        """The transition into phase (the first), or None."""
-        return next((t for t in self.transitions if t["phase"] == phase), None)
+        """The transition into phase (the machine's record of it), or None."""
+        m = self.machine
+        return {PHASE_BRAKE: m.stage1, PHASE_HANDOVER: m.deployed,
+                PHASE_SWING: m.handed_over}.get(phase)
 
     def _static_rate(self, reel_length_m: float) -> float:
         return static_law_rate_mps(self.cfg, self.omega, reel_length_m)
@@ -99,8 +120,7 @@ class MissionSequencer:
         if self.phase == PHASE_STATIC:
             if not _rules.DEPLOYED.reached(cfg, "static", reel_length_m):
                 return Command(MODE_RATE, self._static_rate(reel_length_m))
-            self._enter(PHASE_BRAKE if cfg.deployment == "dynamic" else PHASE_HANDOVER, time_s,
-                        reel_length_m, reel_rate_mps)
+            self._enter(self.machine.next_phase, time_s, reel_length_m, reel_rate_mps)
         if self.phase == PHASE_BRAKE:
             if not _rules.DEPLOYED.reached(cfg, "brake", reel_length_m):
                 force = brake_stage_force_n(cfg, self.stage_start, reel_length_m,

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 from . import rules as _rules
 from .evidence import ACCEPTED, REFUSED, REPEATED, EvidenceGate, EvidenceLimits, Sample
+from .machine import MissionMachine
+from .swing import machine_required
 
 
 def is_release_crossing(alpha_before: float, alpha_after: float, alpha_rate: float) -> bool:
@@ -33,16 +35,36 @@ class ReleaseTrigger:
     complete librations, and fires once at the next release crossing.
 
     update() takes one accepted attached sample and the sample it continues (None at a new
-    start: no turning point and no crossing across it).
+    start: no turning point and no crossing across it). Armed, fired, the turning points and
+    the count at the target are the machine's (mission.machine.MissionMachine: arm, fire,
+    rearm, turning_point, count_at_target, disarm): the trigger keeps only its parameters.
     """
 
     target_amplitude_rad: float
     arm_after_librations: int = 0  # 0: arm on the amplitude only
     arm_confirm_samples: int = 1
-    armed: bool = False
-    fired: bool = False
-    turning_points: int = 0
-    above_target: int = field(default=0, repr=False)  # consecutive samples at the target
+    machine: MissionMachine = field(default=None, kw_only=True, repr=False)
+
+    def __post_init__(self):
+        machine_required("ReleaseTrigger", self.machine)
+
+    @property
+    def armed(self) -> bool:
+        return self.machine.armed
+
+    @property
+    def fired(self) -> bool:
+        return self.machine.fired
+
+    @property
+    def turning_points(self) -> int:
+        """How many turning points the accepted samples showed (the machine's records)."""
+        return len(self.machine.turning_points)
+
+    @property
+    def above_target(self) -> int:
+        """Consecutive accepted samples at the arming condition (the machine's)."""
+        return self.machine.above_target
 
     def update(self, previous: Sample | None, s: Sample, allow_fire: bool = True,
                reached: bool | None = None) -> bool:
@@ -50,30 +72,31 @@ class ReleaseTrigger:
         counts (turning points, arming) but a crossing on it does not fire (an interlock).
         reached: the arming condition from another rule (mission.outcome.PerigeeRule);
         None: the amplitude at the target (hold_reached)."""
-        if self.fired:
+        m = self.machine
+        if m.fired:
             return False
         fire = False
         if previous is not None:
             if _rules.TURN.between(previous.alpha_rate_rad_s, s.alpha_rate_rad_s):
-                self.turning_points += 1
-            fire = (allow_fire and self.armed
+                m.turning_point(s.time_s, None, {"time_s": s.time_s, "step": s.step},
+                                arm=False)
+            fire = (allow_fire and m.armed
                     and is_release_crossing(previous.alpha_rad, s.alpha_rad, s.alpha_rate_rad_s))
         # Arming takes effect from the next sample, so a crossing in this very sample never fires
         # on the strength of an amplitude it only just reached.
         if reached is None:
             reached = _rules.HOLD.reached(s.amplitude_rad, self.target_amplitude_rad)
-        self.above_target = (self.above_target + 1 if previous is not None else 1) if reached \
-            else 0
-        if (self.above_target >= self.arm_confirm_samples
-                or _rules.ARM_LIBRATIONS.reached(self.turning_points,
+        if (m.count_at_target(reached, previous is not None) >= self.arm_confirm_samples
+                or _rules.ARM_LIBRATIONS.reached(len(m.turning_points),
                                                  self.arm_after_librations)):
-            self.armed = True
-        self.fired = fire
+            m.arm()
+        if fire:
+            m.fire()
         return fire
 
     def rearm(self) -> None:
         """The release that fired was not carried out: fire again at the next crossing."""
-        self.fired = False
+        self.machine.rearm()
 
     def crossing_refused(self, previous: Sample | None, s: Sample) -> bool:
         """An armed release crossing on this sample that an interlock kept from firing."""
@@ -99,7 +122,6 @@ class ReleaseLogic:
     confirm_window_steps: int = 20
     detach_confirm_samples: int = 2
     aborted: bool = False
-    released: bool = False
     request_step: int | None = None  # the state a separation was sent for, awaiting the plant
     refused_requests: int = 0
     interlocked_crossings: int = 0
@@ -110,18 +132,29 @@ class ReleaseLogic:
     @classmethod
     def from_config(cls, cfg, *, arm_confirm_samples: int = 1, max_gap_steps: int = 3,
                     alpha_tolerance_rad: float = 0.0, rate_tolerance_rad_s: float = 0.0,
-                    **kwargs) -> ReleaseLogic:
+                    machine: MissionMachine | None = None, **kwargs) -> ReleaseLogic:
+        """machine: the mission's state (a new MissionMachine(cfg) if None)."""
+        machine = machine if machine is not None else MissionMachine(cfg)
         trigger = ReleaseTrigger(cfg.target_amplitude_rad, cfg.release_after_librations,
-                                 arm_confirm_samples)
+                                 arm_confirm_samples, machine=machine)
         limits = EvidenceLimits.from_config(cfg, max_gap_steps, alpha_tolerance_rad,
                                             rate_tolerance_rad_s)
         return cls(trigger, EvidenceGate(limits), **kwargs)
+
+    @property
+    def machine(self) -> MissionMachine:
+        return self.trigger.machine
+
+    @property
+    def released(self) -> bool:
+        """The plant's states confirmed the release (the machine's)."""
+        return self.trigger.machine.released
 
     def lost_estimate(self) -> None:
         """Nothing trustworthy to act on (no state seen, a diverged estimator): the evidence
         starts again and the release is disarmed."""
         self.gate.reset()
-        self.trigger.armed = False
+        self.machine.disarm()
 
     @property
     def fired(self) -> bool:
@@ -150,7 +183,7 @@ class ReleaseLogic:
         if not s.attached:
             self.detached_run = self.detached_run + 1 if verdict.kind == ACCEPTED else 1
             if self.detached_run >= self.detach_confirm_samples:
-                self.released = True
+                self.machine.release_at(s.time_s, None, {"step": s.step, "time_s": s.time_s})
                 self.request_step = None
                 return RELEASED
             return None

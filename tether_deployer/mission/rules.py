@@ -37,11 +37,11 @@ not clamped) and clamp_margin (the condition of its clamp, for an integrator tha
 and chosen by a config's control_law value (default "swing"), without touching an integrator.
 A law that carries state between samples (sampled = True, e.g. mission.taut's taut_swing: its
 jerk limit, its tension guard on the load cell) is not a function of the state: it gives
-controller(cfg), a sampled controller with SwingController's interface whose command takes
-SampledInputs as well, called at the control period (the sampled loop, the controller node,
-flight.simulate's zero-order hold on model beads); an integrator that cannot sample it refuses it
-(refuse_sampled_law: flight.simulate on the other models; flight.batch flies only "swing").
-A law without the attribute is not sampled.
+controller(cfg, machine), a sampled controller with SwingController's interface (its latch in
+the MissionMachine machine) whose command takes SampledInputs as well, called at the control
+period (the sampled loop, the controller node, flight.simulate's zero-order hold on model
+beads); an integrator that cannot sample it refuses it (refuse_sampled_law: flight.simulate
+on the other models; flight.batch flies only "swing"). A law without the attribute is not sampled.
 """
 
 from __future__ import annotations

@@ -36,24 +36,39 @@ def lasting_hold(record, holds: bool, at):
     return record if record is not None else at
 
 
+def machine_required(owner: str, machine) -> None:
+    """A sampled actor keeps its mission state in a MissionMachine (mission.machine): refuse
+    one made without it."""
+    if machine is None:
+        raise TypeError(f"{owner}: machine= is required (the MissionMachine that holds the "
+                        "mission's state)")
+
+
 @dataclass
 class SwingController:
     """Discrete-time swing law with the hold latch (the controller's final phase).
 
     Once the amplitude estimate reaches target_amplitude_rad the latch holds the reel until
-    reset(); while disabled the reel is held too.
+    reset(); while disabled the reel is held too. The latch is the machine's
+    (MissionMachine.holding, latch_hold / unlatch_hold): the controller keeps only its gains.
     """
 
     lambda_m: float
     target_amplitude_rad: float
     rate_limit_mps: float
     enabled: bool = True
-    holding: bool = False
     law: object = field(default=None, repr=False)  # mission.rules: None the default law
+    machine: object = field(default=None, kw_only=True, repr=False)  # a MissionMachine
 
     def __post_init__(self):
+        machine_required("SwingController", self.machine)
         if self.law is None:
             self.law = _rules.control_law()
+
+    @property
+    def holding(self) -> bool:
+        """The hold latch (the machine's)."""
+        return self.machine.holding
 
     def command(self, alpha_rate: float, amplitude_rad: float,
                 reached: bool | None = None) -> tuple[bool, float]:
@@ -61,21 +76,21 @@ class SwingController:
         from another rule (mission.outcome.PerigeeRule.hold); None: hold_reached."""
         if (hold_reached(amplitude_rad, self.target_amplitude_rad) if reached is None
                 else reached):
-            self.holding = True
-        if self.holding or not self.enabled:
+            self.machine.latch_hold()
+        if self.machine.holding or not self.enabled:
             return True, 0.0
         return False, self.law.rate_mps(alpha_rate, self.lambda_m, self.rate_limit_mps)
 
     def reset(self) -> None:
-        self.holding = False
+        self.machine.unlatch_hold()
 
 
-def controller_for(cfg):
-    """The sampled controller of the law cfg.control_law names (mission.rules' registry): the
-    law's own controller(cfg) if it is a sampled law (mission.taut), else a SwingController
-    over the law."""
+def controller_for(cfg, machine):
+    """The sampled controller of the law cfg.control_law names (mission.rules' registry), its
+    latch in machine (a MissionMachine): the law's own controller(cfg, machine) if it is a
+    sampled law (mission.taut), else a SwingController over the law."""
     law = _rules.control_law_of(cfg)
     if getattr(law, "sampled", False):
-        return law.controller(cfg)
+        return law.controller(cfg, machine)
     return SwingController(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,
-                           law=law)
+                           law=law, machine=machine)

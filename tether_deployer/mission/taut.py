@@ -49,13 +49,13 @@ it through mission.phases.MissionSequencer.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..core.models import radial_tidal_and_centripetal
 from . import rules as _rules
-from .swing import hold_reached, swing_law_rate_mps
+from .swing import hold_reached, machine_required, swing_law_rate_mps
 
 #: the MissionConfig keys the law reads beyond the swing law's (a controller declares them)
 TAUT_KEYS = ("control_law", "tension_min_n", "taut_tension_margin_n", "taut_out_of_plane_gain_mps",
@@ -177,19 +177,27 @@ class TautSwingController:
     control_period_s: float
     sampled = True  # command takes SampledInputs (mission.rules: a sampled law)
     enabled: bool = True
-    holding: bool = False
     guarding: bool = False  # the tension guard cut the last command
     _last: tuple[float, float] | None = None  # (time, reel rate) of the last sample
     _accel: float = 0.0  # the reel acceleration of the last command [m/s^2]
+    machine: object = field(default=None, kw_only=True, repr=False)  # the hold latch's
+
+    def __post_init__(self):
+        machine_required("TautSwingController", self.machine)
+
+    @property
+    def holding(self) -> bool:
+        """The hold latch (the machine's: MissionMachine.holding)."""
+        return self.machine.holding
 
     @classmethod
-    def from_config(cls, cfg) -> TautSwingController:
+    def from_config(cls, cfg, machine) -> TautSwingController:
         return cls(cfg.lambda_m, cfg.target_amplitude_rad, cfg.reel_rate_max_mps,
                    cfg.reel_accel_max_mps2, cfg.capsule_mass_kg,
                    cfg.tether_linear_density_kg_m if cfg.model == "beads" else 0.0,
                    cfg.tension_min_n + cfg.taut_tension_margin_n, cfg.taut_out_of_plane_gain_mps,
                    cfg.taut_final_reel_in_mps, cfg.taut_payout_bias_mps, cfg.reel_length_min_m,
-                   cfg.reel_length_max_m,                   1.0 / cfg.control_rate_hz)
+                   cfg.reel_length_max_m, 1.0 / cfg.control_rate_hz, machine=machine)
 
     def command(self, alpha_rate: float, amplitude_rad: float, reached: bool | None = None,
                 inputs: TautInputs | None = None) -> tuple[bool, float]:
@@ -197,7 +205,7 @@ class TautSwingController:
         latch (mission.swing.SwingController's answer)."""
         if (hold_reached(amplitude_rad, self.target_amplitude_rad) if reached is None
                 else reached):
-            self.holding = True
+            self.machine.latch_hold()
         if not self.enabled:
             return True, 0.0
         if inputs is None:
@@ -252,7 +260,7 @@ class TautSwingController:
         return x.reel_rate_mps + accel * dt
 
     def reset(self) -> None:
-        self.holding = False
+        self.machine.unlatch_hold()
         self.guarding = False
         self._last = None
         self._accel = 0.0
@@ -268,8 +276,8 @@ class TautSwingLaw:
     sampled = True
 
     @staticmethod
-    def controller(cfg) -> TautSwingController:
-        return TautSwingController.from_config(cfg)
+    def controller(cfg, machine) -> TautSwingController:
+        return TautSwingController.from_config(cfg, machine)
 
 
 _rules.register_control_law(TautSwingLaw())

@@ -1,7 +1,8 @@
 """The controller node's behaviour without ROS: ControllerCore (nodes.controller is its ROS side).
 
 The deployment phases, the hand-over and the swing law with its hold latch
-(mission.phases.MissionSequencer over mission.swing.SwingController), with release_rule
+(mission.phases.MissionSequencer over mission.swing.SwingController, their state in one
+mission.machine.MissionMachine), with release_rule
 'perigee' the rule's hold (mission.outcome.PerigeeRule): command_for_state is that composition,
 written once here.
 
@@ -26,6 +27,7 @@ from typing import NamedTuple
 from ..core.observer import evidence_tolerances
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
 from ..mission.evidence import REFUSED, REPEATED, EvidenceGate, EvidenceLimits
+from ..mission.machine import MissionMachine
 from ..mission.outcome import Aim, outcome_rule
 from ..mission.phases import Command, MissionSequencer
 from ..mission.swing import controller_for
@@ -69,7 +71,9 @@ class ControllerCore:
     def __init__(self, cfg, params, *, lockstep: bool):
         self.params = params
         self.lockstep = lockstep
-        self.law = controller_for(cfg)  # the law cfg.control_law names (mission.rules)
+        # the mission's state (phase, hold latch): one MissionMachine, the law's and the phases'
+        self.machine = MissionMachine(cfg)
+        self.law = controller_for(cfg, self.machine)  # the law cfg.control_law names
         self.law.enabled = params["enabled"]
         self.sequencer = MissionSequencer(cfg, swing=self.law)
         # state_source: the plant's states or the estimator's (jitter allowed on those);

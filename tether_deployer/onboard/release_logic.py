@@ -173,8 +173,7 @@ class ReleaseCore:
         if logic.released:
             return out
         if invalid is not None and self.estimated and trigger.armed:
-            trigger.armed = False  # no estimate (diverged): disarm until it rearms
-            trigger.above_target = 0
+            logic.machine.disarm()  # no estimate (diverged): disarm until it rearms
             out.append(Log(WARNING, f"step {sample.step}: no estimate: disarmed", "disarmed"))
         reached = None
         if self.rule is not None and invalid is None:
