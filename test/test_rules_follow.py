@@ -322,3 +322,15 @@ def test_the_sampled_actors_keep_their_state_in_the_machine(name, method, cfg, r
     got = getattr(fly(cfg), record)
     assert got is None, f"{integrator} keeps its own {name}: {got}"
 
+
+@pytest.mark.parametrize("integrator, fly", SAMPLED, ids=[n for n, _f in SAMPLED])
+def test_the_aiming_composition_is_written_once(integrator, fly, monkeypatch):
+    """mission.outcome.aim_on_sample is how the sampled loop and the controller compose the
+    aiming rule with the phases (armed, hold): changed there (here: hold from the first state,
+    never armed by it), both follow."""
+    from tether_deployer.mission import outcome
+
+    monkeypatch.setattr(outcome, "aim_on_sample", lambda rule, *args: (False, True))
+    got = fly(UNARMED)
+    assert got.hold is not None and got.hold["time_s"] == 0.0, integrator
+    assert got.release is None and got.status == rules.STATUS_TIME_LIMIT, integrator

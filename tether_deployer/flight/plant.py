@@ -53,6 +53,7 @@ from ..core.invariants import LENGTH_MARGIN_M, LengthEnvelope, state_violation
 from ..core.observer import Observer
 from ..core.reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from ..core.rk4 import rk4_step, rk4_step_floats
+from ..mission import outcome
 from ..mission.evidence import Sample
 from ..mission.librations import turning_point_between
 from ..mission.machine import MissionMachine
@@ -543,11 +544,12 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
         if observer is not None:
             seen = observer.observe(plant)
         armed = hold = None
-        if rule is not None and seen is not None:
-            armed = rule.update(plant.t, plant.true_anomaly_rad, seen[0], seen[1],
-                                rule.length_for(plant.length_m, plant.reel_length_m,
-                                                plant.reel_rate_mps, cfg.reel_accel_max_mps2))
-            hold = rule.hold(seen[2])
+        if seen is not None:  # the aiming rule's composition (the controller's too)
+            armed, hold = outcome.aim_on_sample(
+                rule, plant.t, plant.true_anomaly_rad, seen[0], seen[1],
+                None if rule is None else rule.length_for(
+                    plant.length_m, plant.reel_length_m, plant.reel_rate_mps,
+                    cfg.reel_accel_max_mps2), seen[2])
         if seen is None or (observer is not None and observer.diverged):
             plant.command_hold(record=False)  # nothing (trustworthy) to act on: hold, disarm
             release.lost_estimate()

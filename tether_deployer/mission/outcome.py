@@ -470,6 +470,19 @@ def outcome_rule(cfg) -> Aim | None:
     return next((r for r in (rule.from_config(cfg) for rule in AIMING_RULES) if r), None)
 
 
+def aim_on_sample(rule: Aim | None, time_s, theta, alpha, alpha_rate, length,
+                  amplitude_rad) -> tuple[bool | None, bool | None]:
+    """The aiming rule on one sampled state, as every sampled flier composes it (the
+    controller: onboard.controller.command_for_state; the sampled loop:
+    flight.plant.run_sampled_mission): the rule updated on the state, then (armed: the release
+    trigger's arming condition, hold: the swing law's hold condition, held by the rule or at
+    the amplitude cap). (None, None) without an aiming rule: the amplitude's own conditions."""
+    if rule is None:
+        return None, None
+    armed = rule.update(time_s, theta, alpha, alpha_rate, length)
+    return armed, rule.hold(amplitude_rad)
+
+
 def flown_miss_km(cfg, landing: dict) -> float | None:
     """The flown landing's distance from cfg's target [km] (None if it did not land)."""
     lat, lon = landing.get("landing_latitude_deg"), landing.get("landing_longitude_deg")

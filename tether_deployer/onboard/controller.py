@@ -2,9 +2,8 @@
 
 The deployment phases, the hand-over and the swing law with its hold latch
 (mission.phases.MissionSequencer over mission.swing.SwingController, their state in one
-mission.machine.MissionMachine), with release_rule
-'perigee' the rule's hold (mission.outcome.PerigeeRule): command_for_state is that composition,
-written once here.
+mission.machine.MissionMachine), with an aiming release_rule the rule's hold
+(mission.outcome.aim_on_sample, the composition the sampled loop calls too): command_for_state.
 
 Every state comes with its verdict (nodes.validation.state_evidence: finite, physically
 possible, in the plant's frame, self-consistent) and passes the evidence gate
@@ -26,6 +25,7 @@ from typing import NamedTuple
 
 from ..core.observer import evidence_tolerances
 from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
+from ..mission import outcome
 from ..mission.evidence import REFUSED, REPEATED, EvidenceGate, EvidenceLimits
 from ..mission.machine import MissionMachine
 from ..mission.outcome import Aim, outcome_rule
@@ -49,14 +49,12 @@ class CommandOut(NamedTuple):
 
 def command_for_state(sequencer: MissionSequencer, rule: Aim | None,
                       state: PlantState) -> Command:
-    """The command for an accepted state of an attached capsule: the perigee rule (if any)
-    updated on it and its hold, over the phases and the swing law."""
+    """The command for an accepted state of an attached capsule: the aiming rule (if any) on
+    it (mission.outcome.aim_on_sample: its hold), over the phases and the swing law."""
     time_s = state.stamp_ns * 1e-9
-    hold = None
-    if rule is not None:
-        rule.update(time_s, state.true_anomaly_rad, state.alpha_rad, state.alpha_rate_rad_s,
-                    state.reel_length_m)
-        hold = rule.hold(state.amplitude_estimate_rad)
+    _armed, hold = outcome.aim_on_sample(rule, time_s, state.true_anomaly_rad, state.alpha_rad,
+                                         state.alpha_rate_rad_s, state.reel_length_m,
+                                         state.amplitude_estimate_rad)
     return sequencer.command(
         time_s, state.reel_length_m, state.reel_rate_mps, state.alpha_rad,
         state.alpha_rate_rad_s, state.length_m, state.length_rate_mps,
