@@ -255,6 +255,23 @@ def test_a_second_publisher_on_joint_states_is_logged_and_reported_once():
     assert plant.count_joint_publishers(2) == [] and plant.joint_publishers_max == 2
 
 
+def test_parameter_changes_reach_the_reel_the_protocol_and_the_watchdog(tmp_path):
+    plant = core(lockstep=False)
+    plant.params.update(lockstep_resends=5, command_timeout_periods=7.0,
+                        command_stale_periods=4.0)
+    wider = MissionConfig(reel_rate_max_mps=9.0)
+    assert plant.set_params({"reel_rate_max_mps", "lockstep_resends", "command_stale_periods",
+                             "speedup"}, lambda: wider)  # realtime: a new timer for speedup
+    assert plant.sim.reel.limits.rate_max_mps == plant.feedback.limits.rate_max_mps == 9.0
+    assert plant.protocol.resends_allowed == 5 and plant.watchdog.timeout_periods == 7.0
+    assert plant.command_gate.stale_periods == 4.0
+    assert not core().set_params({"speedup"}, MissionConfig)  # lockstep: no timer to change
+    plant = PlantCore(MissionConfig(), PARAMS, lockstep=True, wall_s=0.0, record="summary")
+    path = tmp_path / "summary.json"
+    assert plant.write_summary(str(path), {"tether/state": 1}) is None
+    assert '"control_steps": 0' in path.read_text()
+    assert plant.write_summary(str(tmp_path), {}).startswith(f"summary_file {tmp_path}: ")
+
 def test_the_onboard_package_imports_no_ros():
     code = ("import sys, tether_deployer.onboard.plant, tether_deployer.onboard.controller, "
             "tether_deployer.onboard.release_logic, tether_deployer.onboard.estimator, "

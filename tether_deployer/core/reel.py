@@ -55,9 +55,14 @@ class ReelLimits:
 
     @classmethod
     def from_config(cls, cfg) -> ReelLimits:
-        """The limits of a MissionConfig."""
+        """The limits of a MissionConfig (its keys: LIMIT_KEYS)."""
         return cls(cfg.reel_rate_max_mps, cfg.reel_accel_max_mps2, cfg.reel_length_min_m,
                    cfg.reel_length_max_m)
+
+
+# The MissionConfig keys ReelLimits.from_config reads (a change of one makes new limits)
+LIMIT_KEYS = frozenset(("reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m",
+                        "reel_length_max_m"))
 
 
 class ReelStep(NamedTuple):

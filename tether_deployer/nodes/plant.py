@@ -18,7 +18,6 @@ the first state published without the capsule (as the one-process runner does).
 
 from __future__ import annotations
 
-import json
 import time
 
 from rclpy.node import Node
@@ -26,8 +25,6 @@ from sensor_msgs.msg import JointState
 
 from tether_deployer_msgs.msg import ReelCommand, Separation
 
-from ..core.reel import ReelLimits
-from ..jsonable import to_json
 from ..mission.separation import SeparationRequest
 from ..onboard.actions import CLOCK, PUBLISH, REPORT, RESEND, Event
 from ..onboard.plant import LOCKSTEP_POLL_S, PlantCore
@@ -54,11 +51,6 @@ from .topics import (
 from .validation import check_finite
 
 PLANT_KEYS = mission_keys("plant")  # what the plant takes of a MissionConfig (parameters.yaml)
-
-
-REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m", "reel_length_max_m"}
-REEL_MODEL, REEL_JOINT_STATES = "model", "joint_states"
-REEL_SOURCES = (REEL_MODEL, REEL_JOINT_STATES)
 
 
 class PlantNode(Node):
@@ -172,29 +164,16 @@ class PlantNode(Node):
         return self.core.mission_record(self.published)
 
     def destroy_node(self):
-        if self.summary_file:
-            try:
-                with open(self.summary_file, "w") as f:
-                    json.dump(to_json(self.mission_record()), f, indent=1)
-            except OSError as exc:
-                self.get_logger().error(f"summary_file {self.summary_file}: {exc}")
+        error = self.summary_file and self.core.write_summary(self.summary_file, self.published)
+        if error:
+            self.get_logger().error(error)
         return super().destroy_node()
 
     # -- parameters ------------------------------------------------------------------------------
     def _on_params(self, changed: set[str]) -> None:
-        core = self.core
         if "diagnostics_period_s" in changed:
             self.diagnostics_pub.set_period(self.params["diagnostics_period_s"])
-        if changed & REEL_KEYS:
-            core.sim.reel.limits = ReelLimits.from_config(self.params.mission_config())
-            core.feedback.limits = core.sim.reel.limits  # the samples' checks follow them
-        core.protocol.resends_allowed = self.params["lockstep_resends"]
-        core.protocol.resend_s = self.params["lockstep_resend_s"]
-        core.watchdog.timeout_periods = self.params["command_timeout_periods"]
-        core.watchdog.timeout_s = self.params["command_timeout_s"]
-        if "command_stale_periods" in changed:
-            core.command_gate.stale_periods = self.params["command_stale_periods"]
-        if "speedup" in changed and not self.lockstep:
+        if self.core.set_params(changed, self.params.mission_config):
             self._timer.cancel()
             self.destroy_timer(self._timer)
             self._timer = self.create_timer(self.sim.dt / self.params["speedup"],

@@ -32,7 +32,7 @@ from std_msgs.msg import Float64MultiArray
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 from ..core.percentiles import percentile
-from ..core.reel import ReelLimits
+from ..core.reel import LIMIT_KEYS, ReelLimits
 from ..core.reel_motor import MotorParams, ReelMotor
 from ..onboard.actions import PUBLISH, REPORT
 from ..onboard.reel_driver import ReelDriverCore
@@ -57,8 +57,6 @@ from .topics import (
 
 DRIVER_KEYS = mission_keys("reel_driver")  # what it takes of a MissionConfig (parameters.yaml)
 
-REEL_KEYS = {"reel_rate_max_mps", "reel_accel_max_mps2", "reel_length_min_m",
-             "reel_length_max_m"}
 COMMANDERS_REFRESH_S = 0.05
 
 
@@ -139,7 +137,7 @@ class ReelDriverNode(Node):
 
     def _on_params(self, changed: set[str]) -> None:
         p, core = self.params, self.core
-        if changed & REEL_KEYS:
+        if changed & LIMIT_KEYS:
             core.motor.limits = ReelLimits.from_config(p.mission_config())
         core.watchdog.timeout_periods = p["command_timeout_periods"]
         core.watchdog.timeout_s = p["command_timeout_s"]

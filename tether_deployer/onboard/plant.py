@@ -51,8 +51,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from ..core.reel import MODE_BRAKE, MODE_HOLD, MODE_RATE
+from ..core.reel import LIMIT_KEYS, MODE_BRAKE, MODE_HOLD, MODE_RATE, ReelLimits
 from ..flight.plant import STATUS_OVER_THE_TOP, PlantSimulator
+from ..jsonable import to_json
 from ..mission.commands import CommandGate, ReelWatchdog
 from ..mission.lockstep import RESEND as PROTOCOL_RESEND
 from ..mission.lockstep import STEP_UNANSWERED, LockstepProtocol
@@ -512,6 +513,35 @@ class PlantCore:
             "gap_max_s": max((g["wall_s"] for g in gaps), default=0.0),
             "gap_episodes": list(gaps), "waits": self.feedback_waits,
             "resends_waiting": self.feedback_resends, "last_refusal": f.last_reason}
+
+    def set_params(self, changed: set[str], mission_config) -> bool:
+        """The node's parameters changed (changed: their names; the values are params'):
+        the reel's limits (mission_config() the node's MissionConfig) and the samples'
+        checks, the lockstep protocol's resends, the watchdog, the command gate. True if the
+        realtime timer must be made again (speedup)."""
+        params = self.params
+        if changed & LIMIT_KEYS:
+            self.sim.reel.limits = ReelLimits.from_config(mission_config())
+            self.feedback.limits = self.sim.reel.limits  # the samples' checks follow them
+        self.protocol.resends_allowed = params["lockstep_resends"]
+        self.protocol.resend_s = params["lockstep_resend_s"]
+        self.watchdog.timeout_periods = params["command_timeout_periods"]
+        self.watchdog.timeout_s = params["command_timeout_s"]
+        if "command_stale_periods" in changed:
+            self.command_gate.stale_periods = params["command_stale_periods"]
+        return "speedup" in changed and not self.lockstep
+
+    def write_summary(self, path: str, messages_by_topic: dict) -> str | None:
+        """summary_file: the mission record (mission_record) as JSON at path; the error's
+        one line if it cannot be written, else None."""
+        import json
+
+        try:
+            with open(path, "w") as f:
+                json.dump(to_json(self.mission_record(messages_by_topic)), f, indent=1)
+        except OSError as exc:
+            return f"summary_file {path}: {exc}"
+        return None
 
     def mission_record(self, messages_by_topic: dict) -> dict:
         """The mission summary (PlantSimulator.summary) and this plant's counters
