@@ -1,10 +1,11 @@
 """How the nodes run: executors, spinning, a node's main(), lifecycle autostart, stamps.
 
-run_node is every node's main() (init, spin until SIGINT / SIGTERM, clean up in the right
-order, an exit code); make_executor and spin_until are shared with the one-process runner,
-the tests and the benchmarks, because rclpy 7.1's EventsExecutor must always be spun with a
-finite timeout (spin_until says why). autostart brings a lifecycle node up by itself;
-stamp_to_ns reads a builtin_interfaces/Time as the integer nanoseconds the mission rules use.
+run_node is every node's main() (init, refuse a parameter the node does not declare,
+spin until SIGINT / SIGTERM, clean up in the right order, an exit code); make_executor and
+spin_until are shared with the one-process runner, the tests and the benchmarks, because rclpy
+7.1's EventsExecutor must always be spun with a finite timeout (spin_until says why).
+autostart brings a lifecycle node up by itself; stamp_to_ns reads a builtin_interfaces/Time
+as the integer nanoseconds the mission rules use.
 """
 
 from __future__ import annotations
@@ -61,6 +62,19 @@ def spin_until(spinner, future, context, timeout_s: float | None = None) -> bool
     return future.done()
 
 
+def refuse_undeclared_overrides(node, argv) -> None:
+    """ValueError naming the first parameter argv's --ros-args give the node that it does not
+    declare (onboard.overrides: rclpy would drop it silently); a section for every node may
+    also name any key of the table (core.schema: another node's)."""
+    from ..core.schema import KEYS, NODE_BY_NAME
+    from ..onboard.overrides import parameter_overrides, undeclared_message, undeclared_override
+
+    bad = undeclared_override(parameter_overrides(argv), node.get_fully_qualified_name(),
+                              node.has_parameter, {*KEYS, *NODE_BY_NAME})
+    if bad is not None:
+        raise ValueError(undeclared_message(bad, node.get_name()))
+
+
 def run_node(node_class, args=None, executor: str = "events") -> int:
     """main() of a node: init, spin until Ctrl-C (SIGINT) / SIGTERM or shutdown, clean up.
     Returns the exit code.
@@ -87,6 +101,7 @@ def run_node(node_class, args=None, executor: str = "events") -> int:
     node = spinner = None
     try:
         node = node_class()
+        refuse_undeclared_overrides(node, sys.argv if args is None else args)
         # Everything built so far (rclpy, numpy, the node) lives as long as the process: a full
         # collection of it takes about 10 ms here, a pause in the answer path of a real-time
         # node. Frozen, the collector looks only at what the callbacks allocate.
