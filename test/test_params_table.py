@@ -86,8 +86,8 @@ def test_the_names_the_code_uses_are_the_tables_choices():
     from tether_deployer.core.atmosphere import ATMOSPHERE_MODELS
     from tether_deployer.core.constants import EARTH_RADIUS_M
     from tether_deployer.nodes.joint_states import JOINT_TYPES
-    from tether_deployer.nodes.plant import REEL_SOURCES
     from tether_deployer.nodes.topics import TIME_MODES
+    from tether_deployer.onboard.plant import REEL_SOURCES
 
     assert schema.NODE_BY_NAME["time_mode"].choices == tuple(TIME_MODES)
     assert schema.NODE_BY_NAME["storage"].choices == tuple(STORAGES)

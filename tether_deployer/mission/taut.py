@@ -160,7 +160,7 @@ def length_cap_rate_mps(reel_length_m, rate_mps, length_min_m, length_max_m, acc
 class TautSwingController:
     """The taut-tether law with the swing law's hold latch: the interface of
     mission.swing.SwingController (command, reset, holding, enabled) plus the inputs it reads
-    (TautInputs). from_config(cfg) takes every gain and limit from a MissionConfig."""
+    (TautInputs). from_config(cfg, machine) takes every gain and limit from a MissionConfig."""
 
     lambda_m: float
     target_amplitude_rad: float

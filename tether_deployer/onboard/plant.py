@@ -79,6 +79,10 @@ LOCKSTEP_POLL_S = 0.02  # wall period of the node's lockstep tick (start, resend
 SEQUENCE_UNSUPPORTED = 2**64 - 1  # rmw: RMW_MESSAGE_INFO_SEQUENCE_NUMBER_UNSUPPORTED
 
 
+REEL_MODEL, REEL_JOINT_STATES = "model", "joint_states"  # reel_source: the reel's length from
+REEL_SOURCES = (REEL_MODEL, REEL_JOINT_STATES)  # the model, or measured (/joint_states)
+
+
 class CommandIn(NamedTuple):
     """A ReelCommand as plain data."""
 
@@ -119,7 +123,7 @@ class PlantCore:
         self.watchdog = ReelWatchdog(params["command_timeout_periods"],
                                      params["command_timeout_s"], wall_s)
         self.realtime_started = not params["realtime_wait_for_command"]
-        self.feedback_mode = params["reel_source"] == "joint_states"
+        self.feedback_mode = params["reel_source"] == REEL_JOINT_STATES
         # reel feedback (reel_source 'joint_states'): the checks and the bookkeeping
         tolerance = params["reel_feedback_position_tolerance_m"]
         self.feedback = ReelFeedback(self.sim.reel.limits, tolerance, dt)
