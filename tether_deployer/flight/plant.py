@@ -29,7 +29,9 @@ The mission's record (the hold that lasts over the reel commands, the turning po
 release, the end status) is a mission.machine.MissionMachine, changed by its transitions only;
 the conditions are mission.rules' (OVER, REEL via the reel's limits, TIME_LIMIT), and
 run_sampled_mission's controller and release logic (mission.phases, mission.release) take
-theirs from the same rule objects.
+theirs from the same rule objects and keep their state (phase, hold latch, armed, the turning
+points they saw) in one onboard MissionMachine: what the flight software knows, beside the
+plant's record of what happened.
 
 Invariants (core.invariants): after every step the state is checked (everything finite, the
 tether's length positive, the reel within its length limits and a margin); the first violation
@@ -51,6 +53,7 @@ from ..core.invariants import LENGTH_MARGIN_M, LengthEnvelope, state_violation
 from ..core.observer import Observer
 from ..core.reel import MODE_BRAKE, MODE_HOLD, Reel, ReelLimits
 from ..core.rk4 import rk4_step, rk4_step_floats
+from ..mission import outcome
 from ..mission.evidence import Sample
 from ..mission.librations import turning_point_between
 from ..mission.machine import MissionMachine
@@ -530,7 +533,8 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
     rule = outcome_rule(cfg)
     tolerances = observer.evidence_tolerances() if observer else (0.0, 0.0)
     release = ReleaseLogic.from_config(cfg, alpha_tolerance_rad=tolerances[0],
-                                       rate_tolerance_rad_s=tolerances[1])
+                                       rate_tolerance_rad_s=tolerances[1],
+                                       machine=controller.machine)  # one onboard state
     pending: deque = deque()
     t_end = plant.time_limit_s
     while True:
@@ -540,11 +544,12 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
         if observer is not None:
             seen = observer.observe(plant)
         armed = hold = None
-        if rule is not None and seen is not None:
-            armed = rule.update(plant.t, plant.true_anomaly_rad, seen[0], seen[1],
-                                rule.length_for(plant.length_m, plant.reel_length_m,
-                                                plant.reel_rate_mps, cfg.reel_accel_max_mps2))
-            hold = rule.hold(seen[2])
+        if seen is not None:  # the aiming rule's composition (the controller's too)
+            armed, hold = outcome.aim_on_sample(
+                rule, plant.t, plant.true_anomaly_rad, seen[0], seen[1],
+                None if rule is None else rule.length_for(
+                    plant.length_m, plant.reel_length_m, plant.reel_rate_mps,
+                    cfg.reel_accel_max_mps2), seen[2])
         if seen is None or (observer is not None and observer.diverged):
             plant.command_hold(record=False)  # nothing (trustworthy) to act on: hold, disarm
             release.lost_estimate()
