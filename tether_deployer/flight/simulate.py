@@ -240,8 +240,11 @@ class _Stepper:
     """
 
     def __init__(self, rhs, t0, y0, t_end, method, rtol, atol, output_interval_s,
-                 on_internal=None, advance=None, fixed_step_s=FIXED_STEP_S):
+                 on_internal=None, advance=None, fixed_step_s=FIXED_STEP_S, end_of=None):
         self.rhs, self.method, self.rtol, self.atol = rhs, method, rtol, atol
+        # end_of(t, y): what on_step (and on_internal) need at a step's end, computed once a
+        # step; its first item is dy/dt there (an array: the Hermite interpolant's end slope)
+        self.end_of = end_of or (lambda t, y: (np.asarray(self.rhs(t, y)),))
         self.fixed_step_s = fixed_step_s
         self.advance = advance  # method "fixed": advance(t, y, h) -> the state at t + h
         self.t0, self.y0, self.t_end = t0, np.asarray(y0, float), t_end
@@ -262,10 +265,12 @@ class _Stepper:
         return y.copy()
 
     def run(self, on_step):
-        """Call on_step(t, y) after every step (or grid point) until it returns True or t_end."""
+        """Call on_step(t, y, end) after every step (or grid point) until it returns True or
+        t_end; end = end_of(t, y), computed once a step (on_internal gets the same)."""
+        end_of = self.end_of
         if self.method == "fixed":  # core.beads: steps of FIXED_STEP_S, as dop853's
             solout = (self._dop853_solout(on_step) if self.on_internal is not None
-                      else lambda t, y: -1 if on_step(t, y.copy()) else 0)
+                      else lambda t, y: -1 if on_step(t, y.copy(), end_of(t, y)) else 0)
             for t, y in self._fixed_steps(self.t0, self.y0, self.t_end):
                 if solout(t, y) == -1:
                     return
@@ -273,7 +278,7 @@ class _Stepper:
         solver = self._solver(self.t0, self.y0)
         if self.method == "dop853":
             if self.on_internal is None:
-                solver.set_solout(lambda t, y: -1 if on_step(t, y.copy()) else 0)
+                solver.set_solout(lambda t, y: -1 if on_step(t, y.copy(), end_of(t, y)) else 0)
             else:
                 solver.set_solout(self._dop853_solout(on_step))
             solver.integrate(self.t_end)
@@ -296,11 +301,12 @@ class _Stepper:
             solver.integrate(t)
             if not solver.successful():
                 raise RuntimeError(f"integrator failed at t = {solver.t:.3f} s")
+            y = solver.y.copy()
+            end = end_of(t, y)
             if watch is not None:
-                y = solver.y.copy()
-                spacing = watch(t_s, t, y, self._interpolator(t_s, y_s))
+                spacing = watch(t_s, t, y, self._interpolator(t_s, y_s), end)
                 t_s, y_s = t, y
-            if on_step(t, solver.y.copy()) or t >= self.t_end:
+            if on_step(t, y, end) or t >= self.t_end:
                 return
             k += 1
 
@@ -320,25 +326,26 @@ class _Stepper:
         return interpolate
 
     def _dop853_solout(self, on_step):
-        """solout calling on_internal with the step's Hermite interpolant (its end slopes
-        computed on the first call: most steps are not interpolated)."""
-        last = {"t": self.t0, "y": self.y0, "f": None}
+        """solout calling on_internal with the step's Hermite interpolant (the end slopes: the
+        ends' end_of, computed once a step for on_step as well)."""
+        last = [self.t0, self.y0, None]  # t, y, dy/dt (None: not yet computed)
+        end_of, on_internal, rhs = self.end_of, self.on_internal, self.rhs
 
         def solout(t, y):
             y = y.copy()
-            if t > last["t"]:
-                t0, y0, f0 = last["t"], last["y"], last["f"]
-                ends = {}
+            end = end_of(t, y)
+            t0 = last[0]
+            if t > t0:
+                y0, f0, f1 = last[1], last[2], end[0]
+                if f0 is None:
+                    f0 = last[2] = np.asarray(rhs(t0, y0))
 
                 def interpolate(tt):
-                    if not ends:
-                        ends["f0"] = np.asarray(self.rhs(t0, y0)) if f0 is None else f0
-                        ends["f1"] = np.asarray(self.rhs(t, y))
-                    return _hermite(t0, y0, ends["f0"], t, y, ends["f1"], tt)
+                    return _hermite(t0, y0, f0, t, y, f1, tt)
 
-                self.on_internal(t0, t, y, interpolate)
-                last.update(t=t, y=y, f=ends.get("f1"))
-            return -1 if on_step(t, y.copy()) else 0
+                on_internal(t0, t, y, interpolate, end)
+                last[:] = t, y, f1
+            return -1 if on_step(t, y, end) else 0
 
         return solout
 
@@ -449,38 +456,75 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                                     "(its zero-order hold needs model beads, deployment none)")
         zoh = _SampledLaw(cfg, dyn, m, law.controller(cfg))
         reel_rate = zoh.rate
+    # the reel rate of the phase of this run (m.reel_rate_function: bound again after every
+    # terminal event); every right-hand side evaluates it
+    rate_now = reel_rate
+    # the models whose states are short vectors of floats: their right-hand sides and the
+    # rules' conditions take the state as a list of floats (y.tolist(): the same numbers, at a
+    # float's speed; numpy's scalars are 2-3x slower in this arithmetic); core.beads: arrays
+    plain = not hasattr(dyn, "advance")
 
-    def reel_accel(t, y, rate) -> float:
-        """d(reel rate)/dt, which the reduced model's tension needs."""
+    def reel_accel(t, y, rate, f=None) -> float:
+        """d(reel rate)/dt, which the reduced model's tension needs; f: dy/dt at (t, y) if
+        known (dyn.derivatives(y, rate))."""
         if zoh is not None:  # model beads: its tension takes no reel acceleration
             return 0.0
         if m.stage or (m.handover is not None and m.in_handover(t)):
             h = 1e-3  # along the trajectory, by a forward difference
-            f = dyn.derivatives(y, rate)
+            if f is None:
+                f = dyn.derivatives(y, rate)
             ahead = [yi + h * fi for yi, fi in zip(y, f, strict=True)]
             return (reel_rate(t + h, ahead) - rate) / h
         if m.pump:
-            return 0.0 if law.clamped(rate, m.rate_limit_mps) else law.accel_mps2(
-                dyn.derivatives(y, rate)[2], m.lambda_m)
+            if law.clamped(rate, m.rate_limit_mps):
+                return 0.0
+            return law.accel_mps2((dyn.derivatives(y, rate) if f is None else f)[2], m.lambda_m)
         return -math.copysign(cfg.reel_accel_max_mps2, rate) if rate != 0.0 else 0.0
 
-    def rhs(t, y):
-        return dyn.derivatives(y, reel_rate(t, y))
+    if plain:
+        def rhs(t, y):
+            y = y.tolist()
+            return dyn.derivatives(y, rate_now(t, y))
+    else:
+        def rhs(t, y):
+            return dyn.derivatives(y, rate_now(t, y))
 
     def sample(t, y):
         rate = reel_rate(t, y)
         samples.append((t, y, rate, reel_accel(t, y, rate)))
 
-    # Event functions g(t, y) from the rules: an event is a sign change of g from - to + inside
-    # a step (a rule of direction -1 is located on -condition, one of direction 0 on both).
-    events = []
+    with_tension_accel = model == "reduced"
+
+    def end_of(t, y):
+        """What a step's end needs, once a step: (dy/dt as an array, y as floats (plain) or
+        y, the reel rate, its rate of change, the tension)."""
+        yl = y.tolist() if plain else y
+        rate = rate_now(t, yl)
+        f = dyn.derivatives(yl, rate)
+        accel = reel_accel(t, yl, rate, f)
+        return (np.asarray(f), yl, rate, accel,
+                dyn.tension_n(yl, rate, accel if with_tension_accel else 0.0))
+
+    # The events from the rules: an event is a sign change from - to + inside a step of
+    # sign x rule.condition(t, y, m) (a rule of direction -1 is located on -condition, one of
+    # direction 0 on both); the conditions bound once.
+    located = []  # (rule, sign, condition)
     for rule in m.events():
         if rule.direction >= 0:
-            events.append((rule, lambda t, y, c=rule.condition: c(t, y, m)))
+            located.append((rule, 1.0, rule.condition))
         if rule.direction <= 0:
-            events.append((rule, lambda t, y, c=rule.condition: -c(t, y, m)))
+            located.append((rule, -1.0, rule.condition))
     if hasattr(dyn, "remesh"):  # core.beads: a node inserted or removed at the reel
-        events.append((None, lambda _t, y: dyn.g_remesh(y)))
+        located.append((None, 1.0, lambda _t, y, _m: dyn.g_remesh(y)))
+    signed = [(sign, condition) for _rule, sign, condition in located]
+
+    def g_all(t, y) -> list:
+        return [sign * condition(t, y, m) for sign, condition in signed]
+
+    def g_of(k):
+        """The k-th event's function g(t, y) (for the searches of a step that has it)."""
+        _rule, sign, condition = located[k]
+        return lambda t, y: sign * condition(t, y, m)
 
     y0 = _start_state(cfg, dyn)
     t_now, y_now = 0.0, np.asarray(y0, float)
@@ -514,38 +558,47 @@ def simulate(cfg: MissionConfig, model: str | None = None,
 
     track = _TensionTrack(tension_at, None if model == "reduced" else
                           lambda y: float(dyn.reel_length(y) - dyn.length(y)), method == "lsoda")
+    watch = track.on_internal
+    if watch is not None:
+        def watch(t_prev, t, y, interpolate, end=None, on_internal=watch):
+            return on_internal(t_prev, t, y, interpolate, None if end is None else end[4])
 
     while True:
+        if zoh is None:
+            rate_now = m.reel_rate_function()
         stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
-                           output_interval_s, track.on_internal, advance,
-                           FIXED_STEP_S if zoh is None else zoh.period_s)
-        last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now)),
-                "g": [g(t_now, y_now) for _rule, g in events]}
+                           output_interval_s, watch, advance,
+                           FIXED_STEP_S if zoh is None else zoh.period_s, end_of)
+        start = end_of(t_now, y_now)
+        last = {"t": t_now, "y": y_now, "f": start[0], "g": g_all(t_now, start[1])}
         hit: dict = {}
 
-        def on_step(t, y, last=last, hit=hit, stepper=stepper):
-            f = np.asarray(rhs(t, y))
+        def on_step(t, y, end, last=last, hit=hit, stepper=stepper):
+            f, yl = end[0], end[1]
             found = []
-            g_now = [g(t, y) for _rule, g in events]
+            g_now = g_all(t, yl)
             armed = m.armed
-            for (rule, g), g0, g1 in zip(events, last["g"], g_now, strict=True):
+            for k, (g0, g1) in enumerate(zip(last["g"], g_now, strict=True)):
                 if g0 < 0.0 <= g1:
+                    g = g_of(k)
+
                     def g_of_t(tt, g=g):
                         return g(tt, _hermite(last["t"], last["y"], last["f"], t, y, f, tt))
                     tt = brentq(g_of_t, last["t"], t, xtol=1e-9, rtol=1e-14) if g0 != g1 else t
-                    found.append((tt, rule, g))
-            found.sort(key=lambda item: item[0])
-            for tt, rule, g in found:
-                if rule is not None and not rule.terminal:  # a turning point: go on
-                    rule.transition(m, tt, _hermite(last["t"], last["y"], last["f"], t, y, f,
-                                                    tt))
-                    continue
-                hit.update(t=tt, rule=rule, t0=last["t"], y0=last["y"], g=g)
-                return True
+                    found.append((tt, located[k][0], g))
+            if found:
+                found.sort(key=lambda item: item[0])
+                for tt, rule, g in found:
+                    if rule is not None and not rule.terminal:  # a turning point: go on
+                        rule.transition(m, tt, _hermite(last["t"], last["y"], last["f"], t, y,
+                                                        f, tt))
+                        continue
+                    hit.update(t=tt, rule=rule, t0=last["t"], y0=last["y"], g=g)
+                    return True
             if zoh is None or zoh.keep_sample(t):
-                sample(t, y)
+                samples.append((t, y, end[2], end[3]))
             if m.armed != armed:  # armed inside this step: the release's g from its end on
-                g_now = [g(t, y) for _rule, g in events]
+                g_now = g_all(t, yl)
             last.update(t=t, y=y, f=f, g=g_now)
             return False
 
@@ -734,15 +787,16 @@ class _TensionTrack:
         # interpolate from the sample before it)
         self._recent: list[tuple] = []
 
-    def on_internal(self, t_prev, t, y, interpolate):
+    def on_internal(self, t_prev, t, y, interpolate, tension_n=None):
         """A step (t_prev, t] ending in state y, or sampled: a sample at t (a run starts where
-        t == t_prev); returns the longest spacing wanted before the next sample."""
+        t == t_prev); returns the longest spacing wanted before the next sample. tension_n:
+        the tension at (t, y) if the integrator has it (else self.tension(t, y))."""
         if self.sampled:
-            return self._sample(t_prev, t, y, interpolate)
+            return self._sample(t_prev, t, y, interpolate, tension_n)
         if self._last is None or t_prev < self._last[0]:
             self._restart(t_prev, interpolate(t_prev))
         t_a, f_a = self._last
-        f_b = self.tension(t, y)
+        f_b = self.tension(t, y) if tension_n is None else tension_n
         high, low = self._high, self._low
         margin = self.REFINE * abs(high)
         if f_b >= high - margin or f_a >= high - margin or (
@@ -759,14 +813,14 @@ class _TensionTrack:
         self._add(t, f_b)
         self._last = (t, f_b)
 
-    def _sample(self, t_prev, t, y, interpolate) -> float:
+    def _sample(self, t_prev, t, y, interpolate, tension_n=None) -> float:
         if t == t_prev:  # a run starts here
             self._restart(t, y)
             f = self._last[1]
             g = self.gap(y) if self.gap is not None and f == 0.0 else None
             self._recent = [(t, f, g, None)]
             return self.SPACING_START_S
-        f = self.tension(t, y)
+        f = self.tension(t, y) if tension_n is None else tension_n
         t_b, f_b, g_b, interpolate_b = self._recent[-1]
         g = None
         if self.gap is not None:

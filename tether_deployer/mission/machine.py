@@ -203,6 +203,17 @@ class MissionMachine:
             return self.brake_payout_of(y, self.brake_force_n(y))
         return braking_rate_mps(self.hold_rate, self.cfg.reel_accel_max_mps2, t - self.hold_t)
 
+    def reel_rate_function(self):
+        """reel_rate_mps as a function of (t, y) for the phase as it is now, valid until the
+        next transition (a transition that changes the phase is terminal: the integrator starts
+        again there and asks again). Swinging (no hand-over): the law's rate_mps on y[2] with
+        its parameters bound once, for an integrator that evaluates it in every right-hand
+        side; otherwise reel_rate_mps itself."""
+        if self.pump and self.handover is None:
+            rate, lambda_m, limit = self._law_rate, self.lambda_m, self.rate_limit_mps
+            return lambda _t, y: rate(y[2], lambda_m, limit)
+        return self.reel_rate_mps
+
     def in_handover(self, t) -> bool:
         """Inside the hand-over window (the reel rate blends two laws)."""
         return (self.pump and self.handover is not None
