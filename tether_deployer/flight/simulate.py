@@ -209,11 +209,16 @@ def release_record(dyn, time_s: float, y, reel_rate: float, kinematics=None) -> 
 
 
 def _hermite(t0, y0, f0, t1, y1, f1, t):
+    """The cubic Hermite interpolant of two step ends at t: arrays, or lists of floats (the same
+    numbers, term by term in the same order, at a float's speed: a list for a list)."""
     h = t1 - t0
     s = (t - t0) / h
     s2, s3 = s * s, s * s * s
-    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * f0
-            + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * f1)
+    a0, a1, a2, a3 = 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * h, -2 * s3 + 3 * s2, (s3 - s2) * h
+    if isinstance(y0, list):
+        return [a0 * p + a1 * q + a2 * u + a3 * v
+                for p, q, u, v in zip(y0, f0, y1, f1, strict=True)]
+    return a0 * y0 + a1 * f0 + a2 * y1 + a3 * f1
 
 
 class _Stepper:
@@ -243,8 +248,9 @@ class _Stepper:
                  on_internal=None, advance=None, fixed_step_s=FIXED_STEP_S, end_of=None):
         self.rhs, self.method, self.rtol, self.atol = rhs, method, rtol, atol
         # end_of(t, y): what on_step (and on_internal) need at a step's end, computed once a
-        # step; its first item is dy/dt there (an array: the Hermite interpolant's end slope)
-        self.end_of = end_of or (lambda t, y: (np.asarray(self.rhs(t, y)),))
+        # step; its first two items are dy/dt and y there, both arrays or both lists of floats
+        # (the Hermite interpolant's ends)
+        self.end_of = end_of or (lambda t, y: (np.asarray(self.rhs(t, y)), y))
         self.fixed_step_s = fixed_step_s
         self.advance = advance  # method "fixed": advance(t, y, h) -> the state at t + h
         self.t0, self.y0, self.t_end = t0, np.asarray(y0, float), t_end
@@ -328,23 +334,23 @@ class _Stepper:
     def _dop853_solout(self, on_step):
         """solout calling on_internal with the step's Hermite interpolant (the end slopes: the
         ends' end_of, computed once a step for on_step as well)."""
-        last = [self.t0, self.y0, None]  # t, y, dy/dt (None: not yet computed)
-        end_of, on_internal, rhs = self.end_of, self.on_internal, self.rhs
+        last = [self.t0, None, None]  # t, and end_of's (dy/dt, y) there (None: not yet)
+        end_of, on_internal = self.end_of, self.on_internal
 
         def solout(t, y):
             y = y.copy()
             end = end_of(t, y)
             t0 = last[0]
             if t > t0:
-                y0, f0, f1 = last[1], last[2], end[0]
-                if f0 is None:
-                    f0 = last[2] = np.asarray(rhs(t0, y0))
+                if last[1] is None:
+                    last[1:] = end_of(t0, self.y0)[:2]
+                f0, y0, f1, y1 = last[1], last[2], end[0], end[1]
 
                 def interpolate(tt):
-                    return _hermite(t0, y0, f0, t, y, f1, tt)
+                    return _hermite(t0, y0, f0, t, y1, f1, tt)
 
                 on_internal(t0, t, y, interpolate, end)
-                last[:] = t, y, f1
+                last[:] = t, f1, y1
             return -1 if on_step(t, y, end) else 0
 
         return solout
@@ -496,13 +502,13 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     with_tension_accel = model == "reduced"
 
     def end_of(t, y):
-        """What a step's end needs, once a step: (dy/dt as an array, y as floats (plain) or
-        y, the reel rate, its rate of change, the tension)."""
+        """What a step's end needs, once a step: (dy/dt, y: both lists of floats (plain) or
+        arrays, the reel rate, its rate of change, the tension)."""
         yl = y.tolist() if plain else y
         rate = rate_now(t, yl)
         f = dyn.derivatives(yl, rate)
         accel = reel_accel(t, yl, rate, f)
-        return (np.asarray(f), yl, rate, accel,
+        return (f if plain else np.asarray(f), yl, rate, accel,
                 dyn.tension_n(yl, rate, accel if with_tension_accel else 0.0))
 
     # The events from the rules: an event is a sign change from - to + inside a step of
@@ -570,27 +576,29 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                            output_interval_s, watch, advance,
                            FIXED_STEP_S if zoh is None else zoh.period_s, end_of)
         start = end_of(t_now, y_now)
-        last = {"t": t_now, "y": y_now, "f": start[0], "g": g_all(t_now, start[1])}
+        # the last step's end: t, y (array), and end_of's dy/dt and y (lists for plain models)
+        last = {"t": t_now, "y": y_now, "f": start[0], "yl": start[1],
+                "g": g_all(t_now, start[1])}
         hit: dict = {}
 
         def on_step(t, y, end, last=last, hit=hit, stepper=stepper):
             f, yl = end[0], end[1]
-            found = []
             g_now = g_all(t, yl)
             armed = m.armed
+            found = []
             for k, (g0, g1) in enumerate(zip(last["g"], g_now, strict=True)):
                 if g0 < 0.0 <= g1:
                     g = g_of(k)
 
                     def g_of_t(tt, g=g):
-                        return g(tt, _hermite(last["t"], last["y"], last["f"], t, y, f, tt))
+                        return g(tt, _hermite(last["t"], last["yl"], last["f"], t, yl, f, tt))
                     tt = brentq(g_of_t, last["t"], t, xtol=1e-9, rtol=1e-14) if g0 != g1 else t
                     found.append((tt, located[k][0], g))
             if found:
                 found.sort(key=lambda item: item[0])
                 for tt, rule, g in found:
                     if rule is not None and not rule.terminal:  # a turning point: go on
-                        rule.transition(m, tt, _hermite(last["t"], last["y"], last["f"], t, y,
+                        rule.transition(m, tt, _hermite(last["t"], last["yl"], last["f"], t, yl,
                                                         f, tt))
                         continue
                     hit.update(t=tt, rule=rule, t0=last["t"], y0=last["y"], g=g)
@@ -599,7 +607,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                 samples.append((t, y, end[2], end[3]))
             if m.armed != armed:  # armed inside this step: the release's g from its end on
                 g_now = g_all(t, yl)
-            last.update(t=t, y=y, f=f, g=g_now)
+            last.update(t=t, y=y, f=f, yl=yl, g=g_now)
             return False
 
         stepper.run(on_step)
