@@ -558,9 +558,9 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                 to(t + h)
             return y
 
-    def tension_at(t, y) -> float:
-        rate = reel_rate(t, y)
-        return dyn.tension_n(y, rate, reel_accel(t, y, rate) if model == "reduced" else 0.0)
+    def tension_at(t, y) -> float:  # inside a run: its phase's rate
+        rate = rate_now(t, y)
+        return dyn.tension_n(y, rate, reel_accel(t, y, rate) if with_tension_accel else 0.0)
 
     track = _TensionTrack(tension_at, None if model == "reduced" else
                           lambda y: float(dyn.reel_length(y) - dyn.length(y)), method == "lsoda")

@@ -63,6 +63,8 @@ _SCALARS = (float, int, bool, np.bool_)
 
 def select(cond, a, b):
     """np.where(cond, a, b); for a scalar cond, a if cond else b."""
+    if cond is True or cond is False:  # a machine's flag: first (simulate, every step)
+        return a if cond else b
     if isinstance(cond, _SCALARS):
         return a if cond else b
     return np.where(cond, a, b)
