@@ -774,7 +774,11 @@ class _TensionTrack:
     VERTEX = 0.002  # and a parabola's vertex this close is searched
     XTOL = 1e-3  # of the step, for a search
     EDGE_S = 1e-3  # for an edge
-    SPACING_S = 2.0  # sampled: the longest spacing of the samples
+    SPACING_S = 2.0  # sampled: the longest spacing of the samples, except where quiet:
+    # sampled: the longest where the tension is quiet (_longest); under half the period of the
+    # longitudinal mode at 25 km (17 s): a swing of the mode cannot pass for a straight line
+    SPACING_QUIET_S = 8.0
+    QUIET = 1e-4  # sampled: of the largest tension, off the straight line of the last two
     SPACING_MIN_S = 1e-3  # sampled: the shortest, near an edge
     SPACING_START_S = 0.1  # sampled: the first of a run
     FINE = 64  # sampled: a candidate extreme's two spacings are sampled this many times finer
@@ -829,6 +833,7 @@ class _TensionTrack:
             self._recent = [(t, f, g, None)]
             return self.SPACING_START_S
         f = self.tension(t, y) if tension_n is None else tension_n
+        before = self._recent[0] if len(self._recent) == 2 else None
         t_b, f_b, g_b, interpolate_b = self._recent[-1]
         g = None
         if self.gap is not None:
@@ -848,12 +853,28 @@ class _TensionTrack:
         self._add(t, f)
         self._last = (t, f)
         self._recent = [self._recent[-1], (t, f, g, interpolate)]
-        spacing = min(self.SPACING_S, 2.0 * (t - t_b))
+        spacing = min(self._longest(before, (t_b, f_b), (t, f)), 2.0 * (t - t_b))
         if f > 0.0 and f_b > f:  # taut and the tension falling towards zero
             spacing = min(spacing, 0.5 * f * (t - t_b) / (f_b - f))
         elif g is not None and g_b is not None and g_b > g:  # slack and the slack closing
             spacing = min(spacing, 0.5 * g * (t - t_b) / (g_b - g))
         return float(max(spacing, self.SPACING_MIN_S))
+
+    def _longest(self, a, b, c) -> float:
+        """The longest spacing after samples a, b, c (t, tension; a None at a run's start):
+        SPACING_QUIET_S where the tension is quiet (taut at all three, c within QUIET of the
+        largest tension from the straight line through a and b: no extreme between them, no
+        snap), else SPACING_S."""
+        if a is None:
+            return self.SPACING_S
+        (t_a, f_a), (t_b, f_b), (t_c, f_c) = a[:2], b, c
+        if not (f_a > 0.0 and f_b > 0.0 and f_c > 0.0):
+            return self.SPACING_S
+        high = abs(self._high)
+        line = f_b + (f_b - f_a) * (t_c - t_b) / (t_b - t_a)
+        if abs(f_c - line) <= self.QUIET * high:
+            return self.SPACING_QUIET_S
+        return self.SPACING_S
 
     def _candidate(self, interpolate, a, b, c):
         """Samples a, b, c (t, tension): b a largest (or smallest) of the three near the extreme
