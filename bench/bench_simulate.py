@@ -35,7 +35,8 @@ MISSIONS = {"default mission": MissionConfig(), "lambda 350 m": MissionConfig(la
 GOAL_RATIO = {"reduced": 1.0, "full": 0.5}
 
 
-def _rhs(cfg, dyn):
+def same_rhs(cfg, dyn):
+    """simulate's right-hand side without the rules: the state as floats, the law, dy/dt."""
     law, lam, limit = control_law_of(cfg), cfg.lambda_m, cfg.reel_rate_max_mps
 
     def rhs(_t, y):
@@ -53,7 +54,7 @@ def cases(cfg, model: str):
     dyn = dynamics_for(cfg, model)
     y0 = dyn.initial_state(cfg.initial_true_anomaly_rad, cfg.initial_amplitude_rad, 0.0,
                            cfg.initial_length_m)
-    rhs = _rhs(cfg, dyn)
+    rhs = same_rhs(cfg, dyn)
     out = [("simulate", lambda: simulate(cfg, model)),
            ("solve_ivp RK45 rtol 1e-8",
             lambda: solve_ivp(rhs, (0.0, t_end), y0, method="RK45", rtol=1e-8, atol=1e-9))]

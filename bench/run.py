@@ -17,11 +17,12 @@ from scipy.integrate import solve_ivp
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import bench_simulate  # noqa: E402
+
 from tether_deployer.core.config import MissionConfig  # noqa: E402
 from tether_deployer.core.models import make_dynamics  # noqa: E402
 from tether_deployer.core.tables import markdown_table  # noqa: E402
 from tether_deployer.flight.simulate import simulate  # noqa: E402
-from tether_deployer.mission.swing import swing_law_rate_mps  # noqa: E402
 
 GOALS_MS = {"reduced": 20.0, "full": 300.0}
 
@@ -38,10 +39,7 @@ def median_ms(fn, repeat: int) -> float:
 def baseline(cfg: MissionConfig, model: str, t_end: float):
     dyn = make_dynamics(model, cfg.orbit, cfg.tether, cfg.capsule_mass_kg)
     y0 = dyn.initial_state(0.0, cfg.initial_amplitude_rad, 0.0, cfg.initial_length_m)
-
-    def rhs(_t, y):
-        return dyn.derivatives(y, swing_law_rate_mps(y[2], cfg.lambda_m, cfg.reel_rate_max_mps))
-
+    rhs = bench_simulate.same_rhs(cfg, dyn)  # simulate's: the state as floats, law, derivatives
     return lambda: solve_ivp(rhs, (0.0, t_end), y0, method="RK45", rtol=1e-8, atol=1e-9)
 
 
@@ -78,7 +76,9 @@ def main() -> int:
     import bench_hil
     import bench_ros
 
-    sections = [("Library (physics core, no ROS)", library_rows())]
+    sections = [("Library (physics core, no ROS)", library_rows()),
+                ("simulate against bare integrations of the same rhs, alternated (issue 25)",
+                 bench_simulate.rows())]
     try:
         import bench_sweep
     except ImportError:

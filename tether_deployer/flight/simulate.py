@@ -430,7 +430,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     peak of a slack tether snapping taut (a ~17 s longitudinal mode): use 1 to 2 s to plot it.
     The summary's tension range and slack episodes hardly depend on it: they come from the
     trajectory between the samples (_TensionTrack: DOP853's every step; LSODA sampled at most
-    2 s apart, finer where it matters).
+    2 s apart, 8 s where the tension is quiet, finer where it matters).
 
     progress(total_s): a context manager yielding to(t) or None (cli.progress_bar), entered for
     a beads run estimated longer than PROGRESS_AFTER_S (beads_wall_estimate_s, which refuses
@@ -751,8 +751,10 @@ class _TensionTrack:
     where it stops rising.
 
     Sampled (sampled=True; LSODA, the full model, whose steps scipy does not offer): the
-    tension at samples at most SPACING_S apart (8 a period of the longitudinal mode), closer
-    where a taut tether's tension or a slack one's slack length falls towards zero (half the
+    tension at samples at most SPACING_S apart (8 a period of the longitudinal mode; where the
+    tension is quiet, SPACING_QUIET_S: taut, and the last sample within QUIET of the largest
+    tension from the straight line through the two before it, _longest), closer where a taut
+    tether's tension or a slack one's slack length falls towards zero (half the
     time a straight line through the last two samples gives to reach it, down to
     SPACING_MIN_S; the spacing at most doubling from one sample to the next), so that slack
     episodes are not stepped over. Where three samples have a largest (or, while the tension
