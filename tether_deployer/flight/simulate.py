@@ -1055,13 +1055,19 @@ def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of, track=None
     width = getattr(dyn, "record_width", None)  # core.beads: the node count varies
     y = np.array([s[1][:width] for s in samples] if width else [s[1] for s in samples])
     rates = np.array([s[2] for s in samples])
-    tension = np.array([dyn.tension_n(s[1], s[2], s[3]) for s in samples])
-    lengths = np.array([dyn.length(row) for row in y])
+    # the plain models' samples as floats (the same numbers as the arrays', faster); core.beads:
+    # its whole states (its tension reads the nodes)
+    rows = y.tolist() if width is None else None
+    states = rows if rows is not None else [s[1] for s in samples]
+    tension = np.array([dyn.tension_n(state, s[2], s[3])
+                        for state, s in zip(states, samples, strict=True)])
+    rows = rows if rows is not None else y
+    lengths = np.array([dyn.length(row) for row in rows])
     return MissionResult(
         config=cfg, model=dyn.name, status=outcome["status"], time_s=t, states=y,
         theta_rad=y[:, 0], alpha_rad=y[:, 1], alpha_rate_rad_s=y[:, 2], length_m=lengths,
         reel_length_m=y[:, dyn.REEL], reel_rate_mps=rates, tension_n=tension,
-        amplitude_rad=np.array([amplitude_of(row) for row in y]),
+        amplitude_rad=np.array([amplitude_of(row) for row in rows]),
         turning_points=turning_points, hold=outcome["hold"], release=outcome["release"],
         deployed=outcome["deployed"], stage1=outcome["stage1"], tension_extremes_n=extremes,
         slack=slack)
