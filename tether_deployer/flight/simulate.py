@@ -209,11 +209,16 @@ def release_record(dyn, time_s: float, y, reel_rate: float, kinematics=None) -> 
 
 
 def _hermite(t0, y0, f0, t1, y1, f1, t):
+    """The cubic Hermite interpolant of two step ends at t: arrays, or lists of floats (the same
+    numbers, term by term in the same order, at a float's speed: a list for a list)."""
     h = t1 - t0
     s = (t - t0) / h
     s2, s3 = s * s, s * s * s
-    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * f0
-            + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * f1)
+    a0, a1, a2, a3 = 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * h, -2 * s3 + 3 * s2, (s3 - s2) * h
+    if isinstance(y0, list):
+        return [a0 * p + a1 * q + a2 * u + a3 * v
+                for p, q, u, v in zip(y0, f0, y1, f1, strict=True)]
+    return a0 * y0 + a1 * f0 + a2 * y1 + a3 * f1
 
 
 class _Stepper:
@@ -240,8 +245,12 @@ class _Stepper:
     """
 
     def __init__(self, rhs, t0, y0, t_end, method, rtol, atol, output_interval_s,
-                 on_internal=None, advance=None, fixed_step_s=FIXED_STEP_S):
+                 on_internal=None, advance=None, fixed_step_s=FIXED_STEP_S, end_of=None):
         self.rhs, self.method, self.rtol, self.atol = rhs, method, rtol, atol
+        # end_of(t, y): what on_step (and on_internal) need at a step's end, computed once a
+        # step; its first two items are dy/dt and y there, both arrays or both lists of floats
+        # (the Hermite interpolant's ends)
+        self.end_of = end_of or (lambda t, y: (np.asarray(self.rhs(t, y)), y))
         self.fixed_step_s = fixed_step_s
         self.advance = advance  # method "fixed": advance(t, y, h) -> the state at t + h
         self.t0, self.y0, self.t_end = t0, np.asarray(y0, float), t_end
@@ -262,10 +271,12 @@ class _Stepper:
         return y.copy()
 
     def run(self, on_step):
-        """Call on_step(t, y) after every step (or grid point) until it returns True or t_end."""
+        """Call on_step(t, y, end) after every step (or grid point) until it returns True or
+        t_end; end = end_of(t, y), computed once a step (on_internal gets the same)."""
+        end_of = self.end_of
         if self.method == "fixed":  # core.beads: steps of FIXED_STEP_S, as dop853's
             solout = (self._dop853_solout(on_step) if self.on_internal is not None
-                      else lambda t, y: -1 if on_step(t, y.copy()) else 0)
+                      else lambda t, y: -1 if on_step(t, y.copy(), end_of(t, y)) else 0)
             for t, y in self._fixed_steps(self.t0, self.y0, self.t_end):
                 if solout(t, y) == -1:
                     return
@@ -273,7 +284,7 @@ class _Stepper:
         solver = self._solver(self.t0, self.y0)
         if self.method == "dop853":
             if self.on_internal is None:
-                solver.set_solout(lambda t, y: -1 if on_step(t, y.copy()) else 0)
+                solver.set_solout(lambda t, y: -1 if on_step(t, y.copy(), end_of(t, y)) else 0)
             else:
                 solver.set_solout(self._dop853_solout(on_step))
             solver.integrate(self.t_end)
@@ -296,11 +307,12 @@ class _Stepper:
             solver.integrate(t)
             if not solver.successful():
                 raise RuntimeError(f"integrator failed at t = {solver.t:.3f} s")
+            y = solver.y.copy()
+            end = end_of(t, y)
             if watch is not None:
-                y = solver.y.copy()
-                spacing = watch(t_s, t, y, self._interpolator(t_s, y_s))
+                spacing = watch(t_s, t, y, self._interpolator(t_s, y_s), end)
                 t_s, y_s = t, y
-            if on_step(t, solver.y.copy()) or t >= self.t_end:
+            if on_step(t, y, end) or t >= self.t_end:
                 return
             k += 1
 
@@ -320,25 +332,26 @@ class _Stepper:
         return interpolate
 
     def _dop853_solout(self, on_step):
-        """solout calling on_internal with the step's Hermite interpolant (its end slopes
-        computed on the first call: most steps are not interpolated)."""
-        last = {"t": self.t0, "y": self.y0, "f": None}
+        """solout calling on_internal with the step's Hermite interpolant (the end slopes: the
+        ends' end_of, computed once a step for on_step as well)."""
+        last = [self.t0, None, None]  # t, and end_of's (dy/dt, y) there (None: not yet)
+        end_of, on_internal = self.end_of, self.on_internal
 
         def solout(t, y):
             y = y.copy()
-            if t > last["t"]:
-                t0, y0, f0 = last["t"], last["y"], last["f"]
-                ends = {}
+            end = end_of(t, y)
+            t0 = last[0]
+            if t > t0:
+                if last[1] is None:
+                    last[1:] = end_of(t0, self.y0)[:2]
+                f0, y0, f1, y1 = last[1], last[2], end[0], end[1]
 
                 def interpolate(tt):
-                    if not ends:
-                        ends["f0"] = np.asarray(self.rhs(t0, y0)) if f0 is None else f0
-                        ends["f1"] = np.asarray(self.rhs(t, y))
-                    return _hermite(t0, y0, ends["f0"], t, y, ends["f1"], tt)
+                    return _hermite(t0, y0, f0, t, y1, f1, tt)
 
-                self.on_internal(t0, t, y, interpolate)
-                last.update(t=t, y=y, f=ends.get("f1"))
-            return -1 if on_step(t, y.copy()) else 0
+                on_internal(t0, t, y, interpolate, end)
+                last[:] = t, f1, y1
+            return -1 if on_step(t, y, end) else 0
 
         return solout
 
@@ -417,7 +430,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     peak of a slack tether snapping taut (a ~17 s longitudinal mode): use 1 to 2 s to plot it.
     The summary's tension range and slack episodes hardly depend on it: they come from the
     trajectory between the samples (_TensionTrack: DOP853's every step; LSODA sampled at most
-    2 s apart, finer where it matters).
+    2 s apart, 8 s where the tension is quiet, finer where it matters).
 
     progress(total_s): a context manager yielding to(t) or None (cli.progress_bar), entered for
     a beads run estimated longer than PROGRESS_AFTER_S (beads_wall_estimate_s, which refuses
@@ -449,38 +462,75 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                                     "(its zero-order hold needs model beads, deployment none)")
         zoh = _SampledLaw(cfg, dyn, m, law.controller(cfg, m))
         reel_rate = zoh.rate
+    # the reel rate of the phase of this run (m.reel_rate_function: bound again after every
+    # terminal event); every right-hand side evaluates it
+    rate_now = reel_rate
+    # the models whose states are short vectors of floats: their right-hand sides and the
+    # rules' conditions take the state as a list of floats (y.tolist(): the same numbers, at a
+    # float's speed; numpy's scalars are 2-3x slower in this arithmetic); core.beads: arrays
+    plain = not hasattr(dyn, "advance")
 
-    def reel_accel(t, y, rate) -> float:
-        """d(reel rate)/dt, which the reduced model's tension needs."""
+    def reel_accel(t, y, rate, f=None) -> float:
+        """d(reel rate)/dt, which the reduced model's tension needs; f: dy/dt at (t, y) if
+        known (dyn.derivatives(y, rate))."""
         if zoh is not None:  # model beads: its tension takes no reel acceleration
             return 0.0
         if m.stage or (m.handover is not None and m.in_handover(t)):
             h = 1e-3  # along the trajectory, by a forward difference
-            f = dyn.derivatives(y, rate)
+            if f is None:
+                f = dyn.derivatives(y, rate)
             ahead = [yi + h * fi for yi, fi in zip(y, f, strict=True)]
             return (reel_rate(t + h, ahead) - rate) / h
         if m.pump:
-            return 0.0 if law.clamped(rate, m.rate_limit_mps) else law.accel_mps2(
-                dyn.derivatives(y, rate)[2], m.lambda_m)
+            if law.clamped(rate, m.rate_limit_mps):
+                return 0.0
+            return law.accel_mps2((dyn.derivatives(y, rate) if f is None else f)[2], m.lambda_m)
         return -math.copysign(cfg.reel_accel_max_mps2, rate) if rate != 0.0 else 0.0
 
-    def rhs(t, y):
-        return dyn.derivatives(y, reel_rate(t, y))
+    if plain:
+        def rhs(t, y):
+            y = y.tolist()
+            return dyn.derivatives(y, rate_now(t, y))
+    else:
+        def rhs(t, y):
+            return dyn.derivatives(y, rate_now(t, y))
 
     def sample(t, y):
         rate = reel_rate(t, y)
         samples.append((t, y, rate, reel_accel(t, y, rate)))
 
-    # Event functions g(t, y) from the rules: an event is a sign change of g from - to + inside
-    # a step (a rule of direction -1 is located on -condition, one of direction 0 on both).
-    events = []
+    with_tension_accel = model == "reduced"
+
+    def end_of(t, y):
+        """What a step's end needs, once a step: (dy/dt, y: both lists of floats (plain) or
+        arrays, the reel rate, its rate of change, the tension)."""
+        yl = y.tolist() if plain else y
+        rate = rate_now(t, yl)
+        f = dyn.derivatives(yl, rate)
+        accel = reel_accel(t, yl, rate, f)
+        return (f if plain else np.asarray(f), yl, rate, accel,
+                dyn.tension_n(yl, rate, accel if with_tension_accel else 0.0))
+
+    # The events from the rules: an event is a sign change from - to + inside a step of
+    # sign x rule.condition(t, y, m) (a rule of direction -1 is located on -condition, one of
+    # direction 0 on both); the conditions bound once.
+    located = []  # (rule, sign, condition)
     for rule in m.events():
         if rule.direction >= 0:
-            events.append((rule, lambda t, y, c=rule.condition: c(t, y, m)))
+            located.append((rule, 1.0, rule.condition))
         if rule.direction <= 0:
-            events.append((rule, lambda t, y, c=rule.condition: -c(t, y, m)))
+            located.append((rule, -1.0, rule.condition))
     if hasattr(dyn, "remesh"):  # core.beads: a node inserted or removed at the reel
-        events.append((None, lambda _t, y: dyn.g_remesh(y)))
+        located.append((None, 1.0, lambda _t, y, _m: dyn.g_remesh(y)))
+    signed = [(sign, condition) for _rule, sign, condition in located]
+
+    def g_all(t, y) -> list:
+        return [sign * condition(t, y, m) for sign, condition in signed]
+
+    def g_of(k):
+        """The k-th event's function g(t, y) (for the searches of a step that has it)."""
+        _rule, sign, condition = located[k]
+        return lambda t, y: sign * condition(t, y, m)
 
     y0 = _start_state(cfg, dyn)
     t_now, y_now = 0.0, np.asarray(y0, float)
@@ -508,45 +558,56 @@ def simulate(cfg: MissionConfig, model: str | None = None,
                 to(t + h)
             return y
 
-    def tension_at(t, y) -> float:
-        rate = reel_rate(t, y)
-        return dyn.tension_n(y, rate, reel_accel(t, y, rate) if model == "reduced" else 0.0)
+    def tension_at(t, y) -> float:  # inside a run: its phase's rate
+        rate = rate_now(t, y)
+        return dyn.tension_n(y, rate, reel_accel(t, y, rate) if with_tension_accel else 0.0)
 
     track = _TensionTrack(tension_at, None if model == "reduced" else
                           lambda y: float(dyn.reel_length(y) - dyn.length(y)), method == "lsoda")
+    watch = track.on_internal
+    if watch is not None:
+        def watch(t_prev, t, y, interpolate, end=None, on_internal=watch):
+            return on_internal(t_prev, t, y, interpolate, None if end is None else end[4])
 
     while True:
+        if zoh is None:
+            rate_now = m.reel_rate_function()
         stepper = _Stepper(rhs, t_now, y_now, t_end, method, RTOL[model], ATOL[model],
-                           output_interval_s, track.on_internal, advance,
-                           FIXED_STEP_S if zoh is None else zoh.period_s)
-        last = {"t": t_now, "y": y_now, "f": np.asarray(rhs(t_now, y_now)),
-                "g": [g(t_now, y_now) for _rule, g in events]}
+                           output_interval_s, watch, advance,
+                           FIXED_STEP_S if zoh is None else zoh.period_s, end_of)
+        start = end_of(t_now, y_now)
+        # the last step's end: t, y (array), and end_of's dy/dt and y (lists for plain models)
+        last = {"t": t_now, "y": y_now, "f": start[0], "yl": start[1],
+                "g": g_all(t_now, start[1])}
         hit: dict = {}
 
-        def on_step(t, y, last=last, hit=hit, stepper=stepper):
-            f = np.asarray(rhs(t, y))
-            found = []
-            g_now = [g(t, y) for _rule, g in events]
+        def on_step(t, y, end, last=last, hit=hit, stepper=stepper):
+            f, yl = end[0], end[1]
+            g_now = g_all(t, yl)
             armed = m.armed
-            for (rule, g), g0, g1 in zip(events, last["g"], g_now, strict=True):
+            found = []
+            for k, (g0, g1) in enumerate(zip(last["g"], g_now, strict=True)):
                 if g0 < 0.0 <= g1:
+                    g = g_of(k)
+
                     def g_of_t(tt, g=g):
-                        return g(tt, _hermite(last["t"], last["y"], last["f"], t, y, f, tt))
+                        return g(tt, _hermite(last["t"], last["yl"], last["f"], t, yl, f, tt))
                     tt = brentq(g_of_t, last["t"], t, xtol=1e-9, rtol=1e-14) if g0 != g1 else t
-                    found.append((tt, rule, g))
-            found.sort(key=lambda item: item[0])
-            for tt, rule, g in found:
-                if rule is not None and not rule.terminal:  # a turning point: go on
-                    rule.transition(m, tt, _hermite(last["t"], last["y"], last["f"], t, y, f,
-                                                    tt))
-                    continue
-                hit.update(t=tt, rule=rule, t0=last["t"], y0=last["y"], g=g)
-                return True
+                    found.append((tt, located[k][0], g))
+            if found:
+                found.sort(key=lambda item: item[0])
+                for tt, rule, g in found:
+                    if rule is not None and not rule.terminal:  # a turning point: go on
+                        rule.transition(m, tt, _hermite(last["t"], last["yl"], last["f"], t, yl,
+                                                        f, tt))
+                        continue
+                    hit.update(t=tt, rule=rule, t0=last["t"], y0=last["y"], g=g)
+                    return True
             if zoh is None or zoh.keep_sample(t):
-                sample(t, y)
+                samples.append((t, y, end[2], end[3]))
             if m.armed != armed:  # armed inside this step: the release's g from its end on
-                g_now = [g(t, y) for _rule, g in events]
-            last.update(t=t, y=y, f=f, g=g_now)
+                g_now = g_all(t, yl)
+            last.update(t=t, y=y, f=f, yl=yl, g=g_now)
             return False
 
         stepper.run(on_step)
@@ -690,8 +751,10 @@ class _TensionTrack:
     where it stops rising.
 
     Sampled (sampled=True; LSODA, the full model, whose steps scipy does not offer): the
-    tension at samples at most SPACING_S apart (8 a period of the longitudinal mode), closer
-    where a taut tether's tension or a slack one's slack length falls towards zero (half the
+    tension at samples at most SPACING_S apart (8 a period of the longitudinal mode; where the
+    tension is quiet, SPACING_QUIET_S: taut, and the last sample within QUIET of the largest
+    tension from the straight line through the two before it, _longest), closer where a taut
+    tether's tension or a slack one's slack length falls towards zero (half the
     time a straight line through the last two samples gives to reach it, down to
     SPACING_MIN_S; the spacing at most doubling from one sample to the next), so that slack
     episodes are not stepped over. Where three samples have a largest (or, while the tension
@@ -713,7 +776,11 @@ class _TensionTrack:
     VERTEX = 0.002  # and a parabola's vertex this close is searched
     XTOL = 1e-3  # of the step, for a search
     EDGE_S = 1e-3  # for an edge
-    SPACING_S = 2.0  # sampled: the longest spacing of the samples
+    SPACING_S = 2.0  # sampled: the longest spacing of the samples, except where quiet:
+    # sampled: the longest where the tension is quiet (_longest); under half the period of the
+    # longitudinal mode at 25 km (17 s): a swing of the mode cannot pass for a straight line
+    SPACING_QUIET_S = 8.0
+    QUIET = 1e-4  # sampled: of the largest tension, off the straight line of the last two
     SPACING_MIN_S = 1e-3  # sampled: the shortest, near an edge
     SPACING_START_S = 0.1  # sampled: the first of a run
     FINE = 64  # sampled: a candidate extreme's two spacings are sampled this many times finer
@@ -734,15 +801,16 @@ class _TensionTrack:
         # interpolate from the sample before it)
         self._recent: list[tuple] = []
 
-    def on_internal(self, t_prev, t, y, interpolate):
+    def on_internal(self, t_prev, t, y, interpolate, tension_n=None):
         """A step (t_prev, t] ending in state y, or sampled: a sample at t (a run starts where
-        t == t_prev); returns the longest spacing wanted before the next sample."""
+        t == t_prev); returns the longest spacing wanted before the next sample. tension_n:
+        the tension at (t, y) if the integrator has it (else self.tension(t, y))."""
         if self.sampled:
-            return self._sample(t_prev, t, y, interpolate)
+            return self._sample(t_prev, t, y, interpolate, tension_n)
         if self._last is None or t_prev < self._last[0]:
             self._restart(t_prev, interpolate(t_prev))
         t_a, f_a = self._last
-        f_b = self.tension(t, y)
+        f_b = self.tension(t, y) if tension_n is None else tension_n
         high, low = self._high, self._low
         margin = self.REFINE * abs(high)
         if f_b >= high - margin or f_a >= high - margin or (
@@ -759,14 +827,15 @@ class _TensionTrack:
         self._add(t, f_b)
         self._last = (t, f_b)
 
-    def _sample(self, t_prev, t, y, interpolate) -> float:
+    def _sample(self, t_prev, t, y, interpolate, tension_n=None) -> float:
         if t == t_prev:  # a run starts here
             self._restart(t, y)
             f = self._last[1]
             g = self.gap(y) if self.gap is not None and f == 0.0 else None
             self._recent = [(t, f, g, None)]
             return self.SPACING_START_S
-        f = self.tension(t, y)
+        f = self.tension(t, y) if tension_n is None else tension_n
+        before = self._recent[0] if len(self._recent) == 2 else None
         t_b, f_b, g_b, interpolate_b = self._recent[-1]
         g = None
         if self.gap is not None:
@@ -786,12 +855,28 @@ class _TensionTrack:
         self._add(t, f)
         self._last = (t, f)
         self._recent = [self._recent[-1], (t, f, g, interpolate)]
-        spacing = min(self.SPACING_S, 2.0 * (t - t_b))
+        spacing = min(self._longest(before, (t_b, f_b), (t, f)), 2.0 * (t - t_b))
         if f > 0.0 and f_b > f:  # taut and the tension falling towards zero
             spacing = min(spacing, 0.5 * f * (t - t_b) / (f_b - f))
         elif g is not None and g_b is not None and g_b > g:  # slack and the slack closing
             spacing = min(spacing, 0.5 * g * (t - t_b) / (g_b - g))
         return float(max(spacing, self.SPACING_MIN_S))
+
+    def _longest(self, a, b, c) -> float:
+        """The longest spacing after samples a, b, c (t, tension; a None at a run's start):
+        SPACING_QUIET_S where the tension is quiet (taut at all three, c within QUIET of the
+        largest tension from the straight line through a and b: no extreme between them, no
+        snap), else SPACING_S."""
+        if a is None:
+            return self.SPACING_S
+        (t_a, f_a), (t_b, f_b), (t_c, f_c) = a[:2], b, c
+        if not (f_a > 0.0 and f_b > 0.0 and f_c > 0.0):
+            return self.SPACING_S
+        high = abs(self._high)
+        line = f_b + (f_b - f_a) * (t_c - t_b) / (t_b - t_a)
+        if abs(f_c - line) <= self.QUIET * high:
+            return self.SPACING_QUIET_S
+        return self.SPACING_S
 
     def _candidate(self, interpolate, a, b, c):
         """Samples a, b, c (t, tension): b a largest (or smallest) of the three near the extreme
@@ -970,13 +1055,19 @@ def _result(cfg, dyn, samples, turning_points, outcome, amplitude_of, track=None
     width = getattr(dyn, "record_width", None)  # core.beads: the node count varies
     y = np.array([s[1][:width] for s in samples] if width else [s[1] for s in samples])
     rates = np.array([s[2] for s in samples])
-    tension = np.array([dyn.tension_n(s[1], s[2], s[3]) for s in samples])
-    lengths = np.array([dyn.length(row) for row in y])
+    # the plain models' samples as floats (the same numbers as the arrays', faster); core.beads:
+    # its whole states (its tension reads the nodes)
+    rows = y.tolist() if width is None else None
+    states = rows if rows is not None else [s[1] for s in samples]
+    tension = np.array([dyn.tension_n(state, s[2], s[3])
+                        for state, s in zip(states, samples, strict=True)])
+    rows = rows if rows is not None else y
+    lengths = np.array([dyn.length(row) for row in rows])
     return MissionResult(
         config=cfg, model=dyn.name, status=outcome["status"], time_s=t, states=y,
         theta_rad=y[:, 0], alpha_rad=y[:, 1], alpha_rate_rad_s=y[:, 2], length_m=lengths,
         reel_length_m=y[:, dyn.REEL], reel_rate_mps=rates, tension_n=tension,
-        amplitude_rad=np.array([amplitude_of(row) for row in y]),
+        amplitude_rad=np.array([amplitude_of(row) for row in rows]),
         turning_points=turning_points, hold=outcome["hold"], release=outcome["release"],
         deployed=outcome["deployed"], stage1=outcome["stage1"], tension_extremes_n=extremes,
         slack=slack)
