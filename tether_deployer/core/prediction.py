@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .models import libration_acceleration
 from .orbit import KeplerOrbit
 from .perigee import ReleaseOutcome, release_outcome
@@ -39,8 +41,10 @@ def braked(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float, le
            reel_rate_mps: float, accel_mps2: float):
     """The libration while a reel at reel_rate_mps brakes to rest at accel_mps2 (RK4, the
     length and its rate in closed form): (time to rest [s], (theta, alpha, alpha_dot) there,
-    the length at rest)."""
+    the length at rest, whether the libration crossed the vertical rising meanwhile: a release
+    crossing before the reel is at rest)."""
     t_stop = abs(reel_rate_mps) / accel_mps2
+    crossed = False
     decel = math.copysign(accel_mps2, reel_rate_mps)
 
     def f(t, y):
@@ -56,10 +60,13 @@ def braked(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float, le
         k2 = f(t + 0.5 * h, tuple(a + 0.5 * h * b for a, b in zip(y, k1, strict=True)))
         k3 = f(t + 0.5 * h, tuple(a + 0.5 * h * b for a, b in zip(y, k2, strict=True)))
         k4 = f(t + h, tuple(a + h * b for a, b in zip(y, k3, strict=True)))
+        y0 = y
         y = tuple(a + h / 6.0 * (b + 2.0 * (c + d) + e)
                   for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True))
+        crossed = crossed or (y0[1] < 0.0 <= y[1] and y[2] > 0.0)
         t += h
-    return t_stop, y, length + reel_rate_mps * t_stop - 0.5 * decel * t_stop * t_stop
+    return (t_stop, y, length + reel_rate_mps * t_stop - 0.5 * decel * t_stop * t_stop,
+            crossed)
 
 
 def crossings_ahead(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float,
@@ -69,13 +76,17 @@ def crossings_ahead(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: 
     """Every release crossing within horizon_s (at most count): (time from now [s], theta,
     alpha_dot) each, the reel held; the list ends early over the top. brake: (reel rate [m/s],
     deceleration [m/s^2]) of a reel that brakes to rest first (braked; a crossing within the
-    braking is not looked for: it lasts about a minute); the libration after it is the rest
-    length's (mission.outcome.rest_length_m)."""
+    braking is not looked for: it lasts about a minute, and none is listed then, the release
+    coming before the reel is at rest); the libration after it is the rest length's
+    (mission.outcome.rest_length_m)."""
     out: list[tuple[float, float, float]] = []
     y = (theta, alpha, alpha_rate)
     t = 0.0
     if brake is not None and brake[0] != 0.0:
-        t, y, length = braked(orbit, theta, alpha, alpha_rate, length, brake[0], brake[1])
+        t, y, length, crossed = braked(orbit, theta, alpha, alpha_rate, length, brake[0],
+                                       brake[1])
+        if crossed:
+            return out
     while t < horizon_s and (count is None or len(out) < count):
         y1, f0 = _rk4(orbit, y, length, STEP_S)
         if abs(y1[1]) >= 0.5 * math.pi:
@@ -123,3 +134,93 @@ def predicted_release(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate
     if crossing is None:
         return None
     return release_at_crossing(orbit, crossing, length)
+
+
+def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, decel,
+                    horizon_s, count: int = 1):
+    """crossings_ahead for many states at once (numpy arrays, one entry per state; orbit
+    columns e, p [m], h [m^2/s] as KeplerOrbit's, mu scalar): the same steps (the reel braking
+    from reel_rate at decel to rest in BRAKE_STEP_S steps, then held, RK4 in STEP_S steps, the
+    crossing on the step's cubic Hermite), bound to it by test/test_landing_batch.py. Returns
+    (dt, theta, alpha_dot, length at rest): dt, theta, alpha_dot of shape (count, n), NaN
+    where there is no k-th crossing within horizon_s (or over the top before it, or a crossing
+    while the reel brakes)."""
+    theta, alpha, alpha_rate, length, reel_rate, decel = (
+        np.array(v, dtype=float, copy=True) for v in (theta, alpha, alpha_rate, length,
+                                                       reel_rate, decel))
+    n = theta.shape[0]
+
+    e, p, h = (np.broadcast_to(np.asarray(v, dtype=float), theta.shape) for v in (e, p, h))
+
+    def f(y, lt, lr, i=slice(None)):
+        r = p[i] / (1.0 + e[i] * np.cos(y[0]))
+        theta_dot = h[i] / (r * r)
+        r_dot = h[i] / p[i] * e[i] * np.sin(y[0])
+        theta_ddot, n2 = -2.0 * theta_dot * r_dot / r, mu / r**3
+        acc = (-theta_ddot - 2.0 * lr / lt * (y[2] + theta_dot)
+               - 3.0 * n2 * np.sin(y[1]) * np.cos(y[1]))
+        return np.array([theta_dot, y[2], acc])
+
+    def rk4(y, hh, lt0, lr0, lt_mid, lr_mid, lt1, lr1):
+        k1 = f(y, lt0, lr0)
+        k2 = f(y + 0.5 * hh * k1, lt_mid, lr_mid)
+        k3 = f(y + 0.5 * hh * k2, lt_mid, lr_mid)
+        k4 = f(y + hh * k3, lt1, lr1)
+        return y + hh / 6.0 * (k1 + 2.0 * (k2 + k3) + k4), k1
+
+    y = np.array([theta, alpha, alpha_rate])
+    moving = reel_rate != 0.0
+    t_stop = np.where(moving, np.abs(reel_rate) / np.where(moving, decel, 1.0), 0.0)
+    dec = np.copysign(decel, reel_rate)
+    t = np.zeros(n)
+    crossed = np.zeros(n, bool)
+    while np.any(t < t_stop - 1e-9):  # braked(): BRAKE_STEP_S steps, the last one short
+        hh = np.where(t < t_stop - 1e-9, np.minimum(BRAKE_STEP_S, t_stop - t), 0.0)
+
+        def lt(tt):
+            return length + reel_rate * tt - 0.5 * dec * tt * tt
+
+        def lr(tt):
+            return reel_rate - dec * tt
+        y0 = y
+        y, _ = rk4(y, hh, lt(t), lr(t), lt(t + 0.5 * hh), lr(t + 0.5 * hh), lt(t + hh),
+                   lr(t + hh))
+        crossed |= (hh > 0.0) & (y0[1] < 0.0) & (y[1] >= 0.0) & (y[2] > 0.0)
+        t = t + hh
+    length = length + reel_rate * t_stop - 0.5 * dec * t_stop * t_stop
+    zero = np.zeros(n)
+    out = np.full((3, count, n), np.nan)
+    found = np.zeros(n, np.int64)
+    alive = ~crossed  # a crossing while braking: none listed (crossings_ahead)
+    while True:
+        alive &= (t < horizon_s) & (found < count)
+        if not alive.any():
+            break
+        y1, f0 = rk4(y, STEP_S, length, zero, length, zero, length, zero)
+        alive &= np.abs(y1[1]) < 0.5 * math.pi  # the list ends over the top
+        hit = alive & (y[1] < 0.0) & (y1[1] >= 0.0) & (y1[2] > 0.0)
+        if hit.any():
+            i = np.flatnonzero(hit)
+            ya, yb, fa = y[:, i], y1[:, i], f0[:, i]
+            fb = f(yb, length[i], zero[i], i)
+            s = ya[1] / (ya[1] - yb[1])
+            for _ in range(4):
+                h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+                h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+                a = h00 * ya[1] + h10 * STEP_S * fa[1] + h01 * yb[1] + h11 * STEP_S * fb[1]
+                da = ((6 * s * s - 6 * s) * (ya[1] - yb[1])
+                      + (3 * s * s - 4 * s + 1) * STEP_S * fa[1]
+                      + (3 * s * s - 2 * s) * STEP_S * fb[1])
+                safe = np.where(da != 0.0, da, 1.0)
+                s = np.where(da != 0.0, np.clip(s - a / safe, 0.0, 1.0), s)
+            rate = ya[2] + s * (yb[2] - ya[2]) + 0.5 * s * (s - 1.0) * STEP_S * (fb[2] - fa[2])
+            dt = t[i] + s * STEP_S
+            ok = dt < horizon_s[i] if np.ndim(horizon_s) else dt < horizon_s
+            j, k = i[ok], found[i[ok]]
+            out[0, k, j] = dt[ok]
+            out[1, k, j] = (ya[0] + s * (yb[0] - ya[0]))[ok]
+            out[2, k, j] = rate[ok]
+            found[j] += 1
+        y = np.where(alive, y1, y)
+        t = np.where(alive, t + STEP_S, t)
+    return out[0], out[1], out[2], length

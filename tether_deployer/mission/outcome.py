@@ -243,6 +243,112 @@ def great_circle_m(lat1_deg, lon1_deg, lat2_deg, lon2_deg):
     return 2.0 * EARTH_RADIUS_M * np.arcsin(np.sqrt(np.clip(a, 0.0, 1.0)))
 
 
+def predict_landings(configs, releases, target_latitude_deg, target_longitude_deg) -> dict:
+    """The predicted landings of releases (core.descent.Release, one config each) for the
+    landing rule, all at once (core.descent.deliver: start_batch and descend_batch at
+    LANDING_STEP_SCALE): arrays lat, lon, miss_m (to the target; inf where it does not land),
+    along_m (the target's downrange minus the landing's, both from the point below the release
+    along its ground track: core.descent.ranges_m), track_m (their crossranges apart: how far
+    off the target's track line the landing is)."""
+    from ..core.descent import deliver, ranges_m, start_batch
+
+    n = len(releases)
+    out = {"lat": np.full(n, np.nan), "lon": np.full(n, np.nan),
+           "miss_m": np.full(n, np.inf), "along_m": np.full(n, np.nan),
+           "track_m": np.full(n, np.inf)}
+    if not n:
+        return out
+    got = deliver(configs, releases, LANDING_STEP_SCALE)
+    out["lat"], out["lon"] = got["landing_latitude_deg"], got["landing_longitude_deg"]
+    miss = great_circle_m(out["lat"], out["lon"], target_latitude_deg, target_longitude_deg)
+    out["miss_m"] = np.where(np.isfinite(miss), miss, np.inf)
+    start = start_batch(releases, configs[0].orbit.mu_m3_s2)
+    target = target_unit_vector(target_latitude_deg, target_longitude_deg)
+    down_t, cross_t = ranges_m(start["release_position_m"], start["release_velocity_mps"],
+                               np.repeat(target[:, None], n, axis=1))
+    with np.errstate(invalid="ignore"):
+        out["along_m"] = np.where(np.isfinite(got["downrange_m"]), down_t - got["downrange_m"],
+                                   np.nan)
+        track = np.abs(cross_t - got["crossrange_m"])
+    out["track_m"] = np.where(np.isfinite(track), track, np.inf)
+    return out
+
+
+#: The landing rule's second way to stop pumping (issue 22's late librations): the next
+#: crossing passes within target_reach_m of the target across the track, but its along-track
+#: miss never reaches zero (a low initial amplitude: the pumping goes on to the cap and the
+#: window passes): the rule holds when that crossing's predicted miss has risen TURN_M above
+#: the least it has predicted for it, that least beyond reach (the zero was not met) and
+#: within TURN_WITHIN_M (a window that comes near the target, not one a libration early) [m].
+TURN_M = 50e3
+TURN_WITHIN_M = 2000e3
+
+
+def landing_margin(along_m, miss_m, sign, least_miss_m, reach_m, track_m):
+    """The landing rule's margin while pumping [km] (floats or arrays: LandingRule and
+    flight.batch): rises through zero where the rule holds for the next crossing. Either the
+    signed along-track miss through zero (sign: its sign at the crossing's first prediction;
+    more amplitude shortens the range, but the swing law moves the crossing back and forth, so
+    either way) with the miss's cross-track remainder within reach_m; or, where the landing
+    lies within reach_m of the target's track line (track_m: their crossranges apart) and the
+    least miss predicted for this crossing (least_miss_m) is beyond reach_m but within
+    TURN_WITHIN_M, the predicted miss risen TURN_M above that least (the along-track miss is
+    past its nearest to zero: more pumping moves it away, then the window passes). -1
+    where the crossing cannot be reached (no landing, or off the target in both ways)."""
+    with np.errstate(invalid="ignore"):
+        remainder = np.sqrt(np.maximum(np.square(miss_m) - np.square(along_m), 0.0))
+        finite = np.isfinite(along_m)
+        zero = np.where(finite & (remainder <= reach_m), -sign * along_m / 1e3, -1.0)
+        turned = np.where(finite & (track_m <= reach_m) & (least_miss_m > reach_m)
+                          & (least_miss_m <= TURN_WITHIN_M),
+                          (miss_m - least_miss_m - TURN_M) / 1e3, -1.0)
+        margin = np.maximum(zero, turned)
+    return float(margin) if np.ndim(margin) == 0 else margin
+
+
+def landing_ahead_batch(configs, time_s, theta, alpha, alpha_rate, length, reel_rate_mps,
+                        count: int = 1) -> dict:
+    """The landing rule's prediction for many states at once (flight.batch): the next count
+    crossings of each (core.prediction.crossings_batch: the reel braking from reel_rate_mps to
+    rest at its configs' reel_accel_max_mps2, then held, within AIM_HORIZON_ORBITS) and their
+    landings (predict_landings, each config's target): arrays crossing_s (mission time), and
+    predict_landings' columns, each of shape (count, n)."""
+    from ..core.descent import Release
+    from ..core.prediction import crossings_batch
+
+    n = len(configs)
+    orbits = [c.orbit for c in configs]
+    col = np.array
+    e = col([o.eccentricity for o in orbits])
+    p = col([o.semi_latus_rectum_m for o in orbits])
+    h = col([o.angular_momentum_m2_s for o in orbits])
+    horizon = AIM_HORIZON_ORBITS * col([o.period_s for o in orbits])
+    decel = col([c.reel_accel_max_mps2 for c in configs])
+    dt, th_c, rate_c, rest = crossings_batch(e, p, h, orbits[0].mu_m3_s2, theta, alpha,
+                                             alpha_rate, length, reel_rate_mps, decel, horizon,
+                                             count)
+    out = {"crossing_s": np.asarray(time_s) + dt}
+    keys = ("lat", "lon", "miss_m", "along_m", "track_m")
+    for key in keys:
+        out[key] = np.full((count, n), np.inf if key in ("miss_m", "track_m") else np.nan)
+    k_i, j_i = np.nonzero(np.isfinite(dt))
+    if not k_i.size:
+        return out
+    t_rel = out["crossing_s"]
+    releases = [Release.of(configs[j], float(t_rel[k, j]), float(th_c[k, j]), 0.0,
+                           float(rate_c[k, j]), float(rest[j]), 0.0)
+                for k, j in zip(k_i.tolist(), j_i.tolist(), strict=True)]
+    cfgs = [configs[j] for j in j_i.tolist()]
+    targets = {(c.target_latitude_deg, c.target_longitude_deg) for c in cfgs}
+    for lat, lon in targets:
+        sel = [q for q, c in enumerate(cfgs) if (c.target_latitude_deg,
+                                                 c.target_longitude_deg) == (lat, lon)]
+        got = predict_landings([cfgs[q] for q in sel], [releases[q] for q in sel], lat, lon)
+        for key in keys:
+            out[key][k_i[sel], j_i[sel]] = got[key]
+    return out
+
+
 @dataclass
 class LandingRule(Aim):
     """release_rule landing: the landing of a release at each crossing ahead (within
@@ -266,7 +372,7 @@ class LandingRule(Aim):
     at_arm_landing: tuple | None = field(default=None, kw_only=True)
     memo: dict = field(default_factory=dict, kw_only=True)
     at_arm_crossing_s: float | None = field(default=None, kw_only=True)
-    signs: list = field(default_factory=list, kw_only=True)  # (crossing time, first sign)
+    signs: list = field(default_factory=list, kw_only=True)  # (crossing time, sign, least miss)
     brake: tuple | None = field(default=None, kw_only=True)  # (reel rate, decel): set_reel
     near: bool = field(default=False, kw_only=True)  # the last along-track miss within NEAR_M
 
@@ -278,32 +384,10 @@ class LandingRule(Aim):
                    cfg.target_amplitude_rad, cfg.perigee_prediction_period_s, cfg.target_reach_m)
 
     def landings_of(self, releases) -> dict:
-        """The predicted landings of these releases (core.descent.Release): arrays lat, lon,
-        miss_m (to the target), along_m (the target's downrange minus the landing's, both from
-        the point below the release along its ground track), cross_m (the landing's cross-track
-        distance from the target's great circle: miss and along's remainder)."""
-        from ..core.descent import deliver, ranges_m, start_of
-
-        cfg = self.cfg
-        n = len(releases)
-        out = {"lat": np.full(n, np.nan), "lon": np.full(n, np.nan),
-               "miss_m": np.full(n, np.inf), "along_m": np.full(n, np.nan)}
-        if not n:
-            return out
-        got = deliver([cfg] * n, releases, LANDING_STEP_SCALE)
-        out["lat"], out["lon"] = got["landing_latitude_deg"], got["landing_longitude_deg"]
-        miss = great_circle_m(out["lat"], out["lon"], self.target_latitude_deg,
-                              self.target_longitude_deg)
-        out["miss_m"] = np.where(np.isfinite(miss), miss, np.inf)
-        target = target_unit_vector(self.target_latitude_deg, self.target_longitude_deg)
-        for k, rel in enumerate(releases):
-            start = start_of(rel, cfg.orbit.mu_m3_s2)
-            if start is None or not np.isfinite(got["downrange_m"][k]):
-                continue
-            down_t, _ = ranges_m(start.release_position_m[:, None],
-                                 start.release_velocity_mps[:, None], target[:, None])
-            out["along_m"][k] = float(down_t[0]) - float(got["downrange_m"][k])
-        return out
+        """The predicted landings of these releases (core.descent.Release): predict_landings
+        with this rule's config and target."""
+        return predict_landings([self.cfg] * len(releases), releases, self.target_latitude_deg,
+                                self.target_longitude_deg)
 
     def refresh(self, time_s, theta, alpha, alpha_rate, length) -> dict:
         """The full prediction: every crossing within AIM_HORIZON_ORBITS (reel held), and the
@@ -332,6 +416,7 @@ class LandingRule(Aim):
             a0, a_rate, a_time = got["along_m"][0], got["along_m"][n], got["along_m"][n + 1]
             ref["d_along_d_rate"] = (a_rate - a0) / (ahead[0][2] * SENS_RATE)
             ref["d_along_d_time"] = (a_time - a0) / SENS_TIME_S
+            ref["track0_m"] = float(got["track_m"][0])
             ref["cross_m"] = math.sqrt(max(float(got["miss_m"][0]) ** 2 - float(a0) ** 2, 0.0)) \
                 if math.isfinite(a0) and math.isfinite(got["miss_m"][0]) else math.inf
         return ref
@@ -376,7 +461,8 @@ class LandingRule(Aim):
         if pumping:
             quick = self.next_along(time_s, theta, alpha, alpha_rate, length)
             if quick is not None:
-                return self.pumping_decision(quick[0], quick[1], self.ref["crossings"][0][0], 1)
+                return self.pumping_decision(quick[0], quick[1], self.ref["crossings"][0][0], 1,
+                                             self.ref["track0_m"])
         elif self.ref is not None and self.ref["crossings"]:
             got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
                                   AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1)
@@ -394,29 +480,29 @@ class LandingRule(Aim):
         self.best_m = best
         if pumping:
             return self.pumping_decision(float(ref["along_m"][0]), miss[0],
-                                         ref["crossings"][0][0], len(miss))
+                                         ref["crossings"][0][0], len(miss),
+                                         float(ref["track_m"][0]))
         return Decision(False, nearest == 0, best, best <= self.reach_m, len(miss))
 
-    def pumping_decision(self, along, miss, crossing_s, n) -> Decision:
+    def pumping_decision(self, along, miss, crossing_s, n, track=math.inf) -> Decision:
         """While pumping: the next crossing's along-track miss through zero, either way (the
         landing of a hold moves back and forth by about 1,500 km within a libration: the swing
-        law moves the crossing's time), with its miss then within reach. margin: the along-track
-        miss [km] signed so that it starts negative for this crossing (its sign at the first
-        prediction of it, kept); -1 where the crossing cannot be reached (the cross-track miss
-        beyond reach)."""
+        law moves the crossing's time), with its miss then within reach, or the miss past its
+        least where the along-track miss does not reach zero: landing_margin (the sign at the
+        crossing's first prediction and the least miss predicted for it kept in signs)."""
         self.near = math.isfinite(along) and abs(along) < NEAR_M
         best = min(miss, self.best_m)
         if not math.isfinite(along):
             return Decision(False, False, best, best <= self.reach_m, n, -1.0)
-        sign = None
-        for t_c, sg in self.signs:
-            if abs(t_c - crossing_s) <= SAME_CROSSING_S:
-                sign = sg
-        if sign is None:
-            sign = 1.0 if along >= 0.0 else -1.0
-            self.signs.append((crossing_s, sign))
-        cross = math.sqrt(max(miss * miss - along * along, 0.0))
-        margin = -sign * along / 1e3 if cross <= self.reach_m else -1.0
+        entry = next((k for k, (t_c, _sg, _least) in enumerate(self.signs)
+                      if abs(t_c - crossing_s) <= SAME_CROSSING_S), None)
+        if entry is None:
+            self.signs.append((crossing_s, 1.0 if along >= 0.0 else -1.0, miss))
+            entry = len(self.signs) - 1
+        t_c, sign, least = self.signs[entry]
+        least = min(least, miss)
+        self.signs[entry] = (t_c, sign, least)
+        margin = landing_margin(along, miss, sign, least, self.reach_m, track)
         hold = margin >= 0.0
         return Decision(hold, hold, miss if hold else best, best <= self.reach_m, n, margin)
 
