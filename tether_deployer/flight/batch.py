@@ -95,6 +95,13 @@ from ..core.config import MissionConfig, coerce
 from ..core.constants import EARTH_RADIUS_M
 from ..core.perigee import paper_delta_h_m, paper_release_speed_mps
 from ..mission.machine import MissionMachine
+from ..mission.outcome import (
+    AIM_TIE_M,
+    ARM_PERIGEE,
+    SAME_CROSSING_S,
+    landing_ahead_batch,
+    landing_margin,
+)
 from ..mission.rules import (
     AMPLITUDE,
     ARM_LIBRATIONS,
@@ -124,6 +131,9 @@ PARALLEL_MIN_MISSIONS = 2000
 #: the other or over the processes): beyond this OpenBLAS threads the stage sums (matrix-vector
 #: products of 12 x 4n), which on a 2-core machine shared with other work made steps ~3x slower.
 CHUNK_MISSIONS = 2000
+#: The crossings ahead the landing rule chooses among at the amplitude cap's hold (its
+#: AIM_HORIZON_ORBITS hold three or four).
+AIM_CHOICES = 5
 
 # 8th-order explicit Runge-Kutta: the 12 stages of Dormand and Prince's DOP853, from scipy's
 # public solver class (its tableau attributes).
@@ -138,8 +148,10 @@ _A_ROWS = [_A[i, :i] for i in range(_STAGES)]
 # flies none); then the two switches of the law's clamp (kinks of the right-hand side, not
 # rules: a step must not straddle them). Rows of the arrays of g values, in this order.
 LOCATED = (HOLD, RELEASE, OVER, REEL)
-HOLD_ROW, RELEASE_ROW, OVER_ROW, REEL_ROW, CLAMP_ON, CLAMP_OFF = range(6)
-EVENT_NAMES = tuple(rule.name for rule in LOCATED) + ("clamp_on", "clamp_off")
+# Last, the landing rule's margin (release_rule landing, while pumping: mission.outcome.
+# landing_margin on the batch's predictions, _g_aim), ARM_PERIGEE's place in simulate's events.
+HOLD_ROW, RELEASE_ROW, OVER_ROW, REEL_ROW, CLAMP_ON, CLAMP_OFF, AIM_ROW = range(7)
+EVENT_NAMES = tuple(rule.name for rule in LOCATED) + ("clamp_on", "clamp_off", ARM_PERIGEE.name)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -329,8 +341,52 @@ def _g_clamp_off(m: _Set, t, y):
 
 for _rule in LOCATED:  # located on g = condition: a rule of another direction needs its own g
     assert _rule.direction == 1 and _rule.terminal, _rule.name
+def _aim_prediction(m: _Set, t, y, sel, count=1, rate=None):
+    """The landing rule's prediction (mission.outcome.landing_ahead_batch) for the missions sel
+    of m at times t and states y (their columns): the reel braking from its rate now (the law's
+    while pumping; rate if given) to rest, then held."""
+    if rate is None:
+        rate = m.law.rate_mps(y[2], m["lambda_m"][sel], m["rate_limit_mps"][sel])
+    return landing_ahead_batch(list(m["cfg"][sel]), t, y[0], y[1], y[2], y[3], rate, count)
+
+
+def _g_aim(m: _Set, t, y):
+    """The landing rule's margin (mission.outcome.landing_margin) where a landing mission
+    pumps, -1 elsewhere: its next crossing's landing predicted on arrays, the sign and the least
+    miss of the crossing as the set keeps them (aim_ct, aim_sign, aim_least, updated on each
+    accepted state by _aim_note). What was predicted is kept for _aim_note (m.aim_seen)."""
+    g = np.full(y.shape[1], -1.0)
+    sel = np.flatnonzero(m["aim"] & m["pump"])
+    m.aim_seen = None
+    if not sel.size:
+        return g
+    got = _aim_prediction(m, t[sel], y[:, sel], sel)
+    ct, along, miss, track = (got[k][0] for k in ("crossing_s", "along_m", "miss_m", "track_m"))
+    same = np.abs(ct - m["aim_ct"][sel]) <= SAME_CROSSING_S
+    sign = np.where(same, m["aim_sign"][sel], np.where(along >= 0.0, 1.0, -1.0))
+    least = np.where(same, np.minimum(m["aim_least"][sel], miss), miss)
+    g[sel] = landing_margin(along, miss, sign, least, m["reach_m"][sel], track)
+    m.aim_seen = (sel, ct, sign, least)
+    return g
+
+
+def _aim_note(m: _Set, target: _Set | None = None, cols=None, keep=None) -> None:
+    """Keep the crossing, its sign and least miss of the states _g_aim last saw on m (into
+    target's missions cols, default m's own), where keep (a mask over m) says they are taken."""
+    seen = m.__dict__.get("aim_seen")
+    if seen is None:
+        return
+    sel, ct, sign, least = seen
+    if keep is not None:
+        k = keep[sel]
+        sel, ct, sign, least = sel[k], ct[k], sign[k], least[k]
+    target = m if target is None else target
+    dest = sel if cols is None else cols[sel]
+    target["aim_ct"][dest], target["aim_sign"][dest], target["aim_least"][dest] = ct, sign, least
+
+
 _G = tuple((lambda m, t, y, r=rule: r.condition(t, y, m)) for rule in LOCATED) + (
-    _g_clamp_on, _g_clamp_off)  # EVENT_NAMES order
+    _g_clamp_on, _g_clamp_off, _g_aim)  # EVENT_NAMES order
 
 
 def _events(m: _Set, t, y):
@@ -346,6 +402,7 @@ def _events(m: _Set, t, y):
     else:
         g[CLAMP_ON] = np.where(m.pump, margin, -1.0)
         g[CLAMP_OFF] = np.where(m.pump, -margin, -1.0)
+    g[AIM_ROW] = _g_aim(m, t, y) if m["aim"].any() else -1.0
     return g
 
 
@@ -540,7 +597,15 @@ def _arrays(configs: Sequence[MissionConfig], laws=None) -> tuple[_Set, float]:
              reel_length_max_m=col("reel_length_max_m"),
              hold_x=np.array([HOLD.threshold_x(a) for a in target.tolist()]),
              target_amplitude_rad=target, nlib=col("release_after_librations"),
-             theta0=np.radians(col("initial_true_anomaly_deg")))
+             theta0=np.radians(col("initial_true_anomaly_deg")),
+             # release_rule landing (mission.outcome.LandingRule): the configs, the reach, and
+             # the rule's memory of the next crossing (its time, sign, least miss) and the time
+             # to arm at for a crossing chosen at the amplitude cap's hold
+             aim=np.array([c.release_rule == "landing" for c in configs]),
+             reach_m=col("target_reach_m"), aim_ct=np.full(n, np.nan), aim_sign=np.zeros(n),
+             aim_least=np.full(n, np.inf), aim_arm_t=np.full(n, np.inf))
+    m["cfg"] = np.empty(n, dtype=object)
+    m["cfg"][:] = configs
     laws = set(laws if laws is not None else map(control_law_of, configs))
     if len(laws) != 1:
         raise ValueError("control_law: one reel-rate law a part (simulate_batch splits them)")
@@ -700,6 +765,7 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
         _enter_hold(work, np.flatnonzero(start_held), out, mu)
         _refresh(work, mu)
     work["g"] = _events(work, work["t"], work["y"])
+    _aim_note(work)
 
     def finish(m: _Set, sel):
         """Record the missions sel of set m as ended (their status is the machine's)."""
@@ -742,6 +808,10 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
                 limit = limit.copy()
                 i = work.braking
                 limit[i] = np.minimum(limit[i], work["t_stop"][i])
+        if work["aim"].any():  # a crossing chosen at the cap's hold: armed at aim_arm_t
+            later = work["aim_arm_t"] > t
+            if later.any():
+                limit = np.where(later, np.minimum(limit, work["aim_arm_t"]), limit)
         t_next = np.where(inactive, t, np.minimum(t + step_s, limit))
         h = t_next - t
         y1 = _rk_step(work, t, y, h)
@@ -765,6 +835,14 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
             work["y"] = y1
             work["g"] = g1
             _count_turns(work, t, y, t_next, y1, work["turns"], work["armed"])
+        if work["aim"].any():
+            _aim_note(work, keep=~hit_any)
+            due = (work["t"] >= work["aim_arm_t"]) & ~work["armed"]
+            if due.any():  # ARM_PERIGEE's transition once held: arm (MissionMachine.armed)
+                work["armed"][due] = True
+                work["aim_arm_t"][due] = np.inf
+                work["g"][RELEASE_ROW, due] = RELEASE.condition(
+                    work["t"][due], work["y"][:, due], work.take(due))
         ended = (work["t"] >= work["tend"]) & ~work["parked"] & ~work["done"]
         if ended.any():
             sel = np.flatnonzero(ended)
@@ -785,6 +863,28 @@ def _enter_hold(m: _Set, sel, out, mu):
     out["hold_time_s"][idx] = t
     out["hold_theta_rad"][idx] = y[0]
     out["hold_amplitude_deg"][idx] = _amplitudes_deg(m["orbit"][sel], y, mu)
+
+
+def _aim_choose(m: _Set, sel) -> None:
+    """The landing rule held at the amplitude cap (its margin never rose): it arms at the
+    crossing ahead whose predicted landing is nearest the target (LandingRule's held verdict:
+    mission.outcome.nearest_index's tie, AIM_TIE_M), the reel braking from its hold rate. The
+    missions sel of m are armed now for the next crossing, or at aim_arm_t, half way between
+    the crossing before the chosen one and it; never where no crossing lands."""
+    t, y = m["t"][sel], m["y"][:, sel]
+    got = _aim_prediction(m, t, y, sel, AIM_CHOICES, m["hold_rate"][sel])
+    if not np.isfinite(got["crossing_s"][0]).all():  # a crossing while braking: held at once
+        got = _aim_prediction(m, t, y, sel, AIM_CHOICES, np.zeros(sel.size))
+    miss = got["miss_m"]
+    best = miss.min(axis=0)
+    k = np.argmax(miss <= best + AIM_TIE_M, axis=0)
+    ct = got["crossing_s"]
+    cols = np.arange(sel.size)
+    before = np.where(k > 0, ct[np.maximum(k - 1, 0), cols], t)
+    at = np.where(np.isfinite(best), np.where(k > 0, 0.5 * (before + ct[k, cols]), -np.inf),
+                  np.inf)
+    m["armed"][sel] = at == -np.inf
+    m["aim_arm_t"][sel] = np.where(at == -np.inf, np.inf, at)
 
 
 def _process_events(m: _Set, out, mu, release_state, release_rate) -> None:
@@ -862,8 +962,15 @@ def _process_events(m: _Set, out, mu, release_state, release_rate) -> None:
     held = sel[which == HOLD_ROW]
     if held.size:
         _enter_hold(m, held, out, mu)
+        capped = held[m["aim"][held]]
+        if capped.size:
+            _aim_choose(m, capped)
+    aimed = sel[which == AIM_ROW]
+    if aimed.size:  # the landing rule holds: the hold's transition, armed for the next crossing
+        _enter_hold(m, aimed, out, mu)
     q = _refresh(m.take(sel), mu)
     g = _events(q, t_e, y_e)
+    _aim_note(q, m, sel)
     switch = (which == CLAMP_ON) | (which == CLAMP_OFF)
     # a switch is left with g >= 0 so that the same root is not found again at the step start
     g[which[switch], cols[switch]] = np.maximum(g[which[switch], cols[switch]], 0.0)
@@ -949,10 +1056,10 @@ def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
         if cfg.deployment != "none":
             raise ValueError(f"deployment: mission {i} has {cfg.deployment!r}; the batch "
                              "integrator runs the final phase only (use simulate)")
-        if cfg.release_rule != "amplitude":
+        if cfg.release_rule not in ("amplitude", "landing"):
             raise ValueError(f"release_rule: mission {i} has {cfg.release_rule!r}; the batch "
-                             "integrator flies the amplitude rule only (use simulate, or "
-                             "montecarlo --model full)")
+                             "integrator flies the amplitude and landing rules only (use "
+                             "simulate, or montecarlo --model full)")
     if not (math.isfinite(step_s) and step_s > 0.0):
         raise ValueError(f"step_s: must be finite and > 0, got {step_s}")
     if workers is None:
