@@ -152,14 +152,24 @@ def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, de
 
     e, p, h = (np.broadcast_to(np.asarray(v, dtype=float), theta.shape) for v in (e, p, h))
 
+    circular = not np.any(e)
+
     def f(y, lt, lr, i=slice(None)):
-        r = p[i] / (1.0 + e[i] * np.cos(y[0]))
-        theta_dot = h[i] / (r * r)
-        r_dot = h[i] / p[i] * e[i] * np.sin(y[0])
-        theta_ddot, n2 = -2.0 * theta_dot * r_dot / r, mu / r**3
-        acc = (-theta_ddot - 2.0 * lr / lt * (y[2] + theta_dot)
-               - 3.0 * n2 * np.sin(y[1]) * np.cos(y[1]))
-        return np.array([theta_dot, y[2], acc])
+        if circular:  # r = p, no r_dot: the same numbers without the cosines
+            r = p[i]
+            theta_dot = h[i] / (r * r)
+            acc = -3.0 * (mu / r**3) * np.sin(y[1]) * np.cos(y[1])
+        else:
+            r = p[i] / (1.0 + e[i] * np.cos(y[0]))
+            theta_dot = h[i] / (r * r)
+            r_dot = h[i] / p[i] * e[i] * np.sin(y[0])
+            theta_ddot, n2 = -2.0 * theta_dot * r_dot / r, mu / r**3
+            acc = -theta_ddot - 3.0 * n2 * np.sin(y[1]) * np.cos(y[1])
+        if lr is not None:
+            acc = acc - 2.0 * lr / lt * (y[2] + theta_dot)
+        out = np.empty((3,) + np.shape(y[1]))
+        out[0], out[1], out[2] = theta_dot, y[2], acc
+        return out
 
     def rk4(y, hh, lt0, lr0, lt_mid, lr_mid, lt1, lr1):
         k1 = f(y, lt0, lr0)
@@ -188,7 +198,6 @@ def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, de
         crossed |= (hh > 0.0) & (y0[1] < 0.0) & (y[1] >= 0.0) & (y[2] > 0.0)
         t = t + hh
     length = length + reel_rate * t_stop - 0.5 * dec * t_stop * t_stop
-    zero = np.zeros(n)
     out = np.full((3, count, n), np.nan)
     found = np.zeros(n, np.int64)
     alive = ~crossed  # a crossing while braking: none listed (crossings_ahead)
@@ -196,13 +205,13 @@ def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, de
         alive &= (t < horizon_s) & (found < count)
         if not alive.any():
             break
-        y1, f0 = rk4(y, STEP_S, length, zero, length, zero, length, zero)
+        y1, f0 = rk4(y, STEP_S, length, None, length, None, length, None)
         alive &= np.abs(y1[1]) < 0.5 * math.pi  # the list ends over the top
         hit = alive & (y[1] < 0.0) & (y1[1] >= 0.0) & (y1[2] > 0.0)
         if hit.any():
             i = np.flatnonzero(hit)
             ya, yb, fa = y[:, i], y1[:, i], f0[:, i]
-            fb = f(yb, length[i], zero[i], i)
+            fb = f(yb, length[i], None, i)
             s = ya[1] / (ya[1] - yb[1])
             for _ in range(4):
                 h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s

@@ -134,6 +134,9 @@ CHUNK_MISSIONS = 2000
 #: The crossings ahead the landing rule chooses among at the amplitude cap's hold (its
 #: AIM_HORIZON_ORBITS hold three or four).
 AIM_CHOICES = 5
+#: A next crossing whose ground track passes far from the target is predicted again this long
+#: before its time (the pumping moves a crossing by some tens of seconds) [s].
+FAR_RECHECK_S = 300.0
 
 # 8th-order explicit Runge-Kutta: the 12 stages of Dormand and Prince's DOP853, from scipy's
 # public solver class (its tableau attributes).
@@ -341,13 +344,14 @@ def _g_clamp_off(m: _Set, t, y):
 
 for _rule in LOCATED:  # located on g = condition: a rule of another direction needs its own g
     assert _rule.direction == 1 and _rule.terminal, _rule.name
-def _aim_prediction(m: _Set, t, y, sel, count=1, rate=None):
+def _aim_prediction(m: _Set, t, y, sel, count=1, rate=None, near_only=False):
     """The landing rule's prediction (mission.outcome.landing_ahead_batch) for the missions sel
     of m at times t and states y (their columns): the reel braking from its rate now (the law's
     while pumping; rate if given) to rest, then held."""
     if rate is None:
         rate = m.law.rate_mps(y[2], m["lambda_m"][sel], m["rate_limit_mps"][sel])
-    return landing_ahead_batch(list(m["cfg"][sel]), t, y[0], y[1], y[2], y[3], rate, count)
+    return landing_ahead_batch(list(m["cfg"][sel]), t, y[0], y[1], y[2], y[3], rate, count,
+                               near_only)
 
 
 def _g_aim(m: _Set, t, y):
@@ -356,17 +360,22 @@ def _g_aim(m: _Set, t, y):
     miss of the crossing as the set keeps them (aim_ct, aim_sign, aim_least, updated on each
     accepted state by _aim_note). What was predicted is kept for _aim_note (m.aim_seen)."""
     g = np.full(y.shape[1], -1.0)
-    sel = np.flatnonzero(m["aim"] & m["pump"])
+    # a next crossing known to pass far from the target (landing_ahead_batch's near_only) is
+    # not predicted again until shortly before it: its margin is -1 (below zero either way)
+    sel = np.flatnonzero(m["aim"] & m["pump"] & ~(t < m["aim_far_t"]))
     m.aim_seen = None
     if not sel.size:
         return g
-    got = _aim_prediction(m, t[sel], y[:, sel], sel)
+    got = _aim_prediction(m, t[sel], y[:, sel], sel, near_only=True)
     ct, along, miss, track = (got[k][0] for k in ("crossing_s", "along_m", "miss_m", "track_m"))
     same = np.abs(ct - m["aim_ct"][sel]) <= SAME_CROSSING_S
     sign = np.where(same, m["aim_sign"][sel], np.where(along >= 0.0, 1.0, -1.0))
     least = np.where(same, np.minimum(m["aim_least"][sel], miss), miss)
     g[sel] = landing_margin(along, miss, sign, least, m["reach_m"][sel], track)
-    m.aim_seen = (sel, ct, sign, least)
+    landed = np.isfinite(along)  # a crossing's memory starts at its first landing predicted
+    far = np.isfinite(ct) & ~landed
+    m.aim_seen = (sel[landed], ct[landed], sign[landed], least[landed], sel[far],
+                  ct[far] - FAR_RECHECK_S)
     return g
 
 
@@ -376,13 +385,16 @@ def _aim_note(m: _Set, target: _Set | None = None, cols=None, keep=None) -> None
     seen = m.__dict__.get("aim_seen")
     if seen is None:
         return
-    sel, ct, sign, least = seen
+    sel, ct, sign, least, far, far_t = seen
     if keep is not None:
         k = keep[sel]
         sel, ct, sign, least = sel[k], ct[k], sign[k], least[k]
+        k = keep[far]
+        far, far_t = far[k], far_t[k]
     target = m if target is None else target
     dest = sel if cols is None else cols[sel]
     target["aim_ct"][dest], target["aim_sign"][dest], target["aim_least"][dest] = ct, sign, least
+    target["aim_far_t"][far if cols is None else cols[far]] = far_t
 
 
 _G = tuple((lambda m, t, y, r=rule: r.condition(t, y, m)) for rule in LOCATED) + (
@@ -603,7 +615,8 @@ def _arrays(configs: Sequence[MissionConfig], laws=None) -> tuple[_Set, float]:
              # to arm at for a crossing chosen at the amplitude cap's hold
              aim=np.array([c.release_rule == "landing" for c in configs]),
              reach_m=col("target_reach_m"), aim_ct=np.full(n, np.nan), aim_sign=np.zeros(n),
-             aim_least=np.full(n, np.inf), aim_arm_t=np.full(n, np.inf))
+             aim_least=np.full(n, np.inf), aim_arm_t=np.full(n, np.inf),
+             aim_far_t=np.full(n, -np.inf))
     m["cfg"] = np.empty(n, dtype=object)
     m["cfg"][:] = configs
     laws = set(laws if laws is not None else map(control_law_of, configs))

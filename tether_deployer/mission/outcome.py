@@ -282,6 +282,14 @@ def predict_landings(configs, releases, target_latitude_deg, target_longitude_de
 #: within TURN_WITHIN_M (a window that comes near the target, not one a libration early) [m].
 TURN_M = 50e3
 TURN_WITHIN_M = 2000e3
+#: The along-track miss counts within a quarter of the Earth's circumference only: further, the
+#: target's downrange passes the antipode, where ranges_m's arctan2 turns by a whole circle
+#: and the signed miss would jump through zero without the landing passing the target [m].
+ALONG_WITHIN_M = 0.5 * math.pi * EARTH_RADIUS_M
+#: landing_ahead_batch flies no descent for a release whose ground track passes the target
+#: further than this (the landing lies within some 1,000 km of the track line: landing_margin
+#: is below zero there either way) [m].
+TRACK_FILTER_M = 3000e3
 
 
 def landing_margin(along_m, miss_m, sign, least_miss_m, reach_m, track_m):
@@ -289,7 +297,8 @@ def landing_margin(along_m, miss_m, sign, least_miss_m, reach_m, track_m):
     flight.batch): rises through zero where the rule holds for the next crossing. Either the
     signed along-track miss through zero (sign: its sign at the crossing's first prediction;
     more amplitude shortens the range, but the swing law moves the crossing back and forth, so
-    either way) with the miss's cross-track remainder within reach_m; or, where the landing
+    either way) with the miss's cross-track remainder within reach_m (and the along-track miss
+    within ALONG_WITHIN_M); or, where the landing
     lies within reach_m of the target's track line (track_m: their crossranges apart) and the
     least miss predicted for this crossing (least_miss_m) is beyond reach_m but within
     TURN_WITHIN_M, the predicted miss risen TURN_M above that least (the along-track miss is
@@ -298,7 +307,8 @@ def landing_margin(along_m, miss_m, sign, least_miss_m, reach_m, track_m):
     with np.errstate(invalid="ignore"):
         remainder = np.sqrt(np.maximum(np.square(miss_m) - np.square(along_m), 0.0))
         finite = np.isfinite(along_m)
-        zero = np.where(finite & (remainder <= reach_m), -sign * along_m / 1e3, -1.0)
+        zero = np.where(finite & (remainder <= reach_m) & (np.abs(along_m) <= ALONG_WITHIN_M),
+                        -sign * along_m / 1e3, -1.0)
         turned = np.where(finite & (track_m <= reach_m) & (least_miss_m > reach_m)
                           & (least_miss_m <= TURN_WITHIN_M),
                           (miss_m - least_miss_m - TURN_M) / 1e3, -1.0)
@@ -307,12 +317,14 @@ def landing_margin(along_m, miss_m, sign, least_miss_m, reach_m, track_m):
 
 
 def landing_ahead_batch(configs, time_s, theta, alpha, alpha_rate, length, reel_rate_mps,
-                        count: int = 1) -> dict:
+                        count: int = 1, near_only: bool = False) -> dict:
     """The landing rule's prediction for many states at once (flight.batch): the next count
     crossings of each (core.prediction.crossings_batch: the reel braking from reel_rate_mps to
     rest at its configs' reel_accel_max_mps2, then held, within AIM_HORIZON_ORBITS) and their
     landings (predict_landings, each config's target): arrays crossing_s (mission time), and
-    predict_landings' columns, each of shape (count, n)."""
+    predict_landings' columns, each of shape (count, n). near_only: no descent (no landing:
+    along_m NaN) for a release whose ground track passes the target further than
+    TRACK_FILTER_M (the conic's release state alone, core.descent.start_batch)."""
     from ..core.descent import Release
     from ..core.prediction import crossings_batch
 
@@ -339,6 +351,22 @@ def landing_ahead_batch(configs, time_s, theta, alpha, alpha_rate, length, reel_
                            float(rate_c[k, j]), float(rest[j]), 0.0)
                 for k, j in zip(k_i.tolist(), j_i.tolist(), strict=True)]
     cfgs = [configs[j] for j in j_i.tolist()]
+    if near_only:
+        from ..core.descent import ranges_m, start_batch
+
+        start = start_batch(releases, orbits[0].mu_m3_s2)
+        near = np.zeros(len(releases), bool)
+        for q, c in enumerate(cfgs):
+            if start["reaches"][q]:
+                target = target_unit_vector(c.target_latitude_deg, c.target_longitude_deg)
+                _down, cross = ranges_m(start["release_position_m"][:, q:q + 1],
+                                        start["release_velocity_mps"][:, q:q + 1],
+                                        target[:, None])
+                near[q] = abs(float(cross[0])) <= TRACK_FILTER_M
+        keep = np.flatnonzero(near)
+        k_i, j_i = k_i[keep], j_i[keep]
+        releases = [releases[q] for q in keep.tolist()]
+        cfgs = [cfgs[q] for q in keep.tolist()]
     targets = {(c.target_latitude_deg, c.target_longitude_deg) for c in cfgs}
     for lat, lon in targets:
         sel = [q for q, c in enumerate(cfgs) if (c.target_latitude_deg,
