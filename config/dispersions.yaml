@@ -3,8 +3,9 @@
 # distributions: normal (sigma), uniform (low, high), truncated_normal (sigma, low, high).
 # Each `source` says where the spread comes from; "assumed" means no published figure was found
 # and the value is a designer's placeholder to be replaced.
-# Not dispersed, for want of a key: a release delay (the release logic fires at the vertical
-# crossing; a delay would be a new mission rule) and sensor noise (no sensor model yet).
+# A release delay and the sensor errors at the release: config/dispersions_release.yaml (this
+# file and those keys, montecarlo.dispersions.CUT_KEYS); the descent's alone (the floor):
+# config/dispersions_descent.yaml.
 parameters:
   capsule_mass_kg:
     distribution: truncated_normal

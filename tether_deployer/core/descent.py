@@ -33,7 +33,7 @@ deliver runs start_batch and descend_batch for many missions (simulate and monte
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -172,6 +172,23 @@ class Release:
         node, u = OrbitPlane.of(cfg).at(theta)
         return Release(release_time_s, r, r_dot, theta_dot, alpha, alpha_rate, length,
                        length_rate, u, math.radians(cfg.orbit_inclination_deg), node)
+
+    def delayed(self, delay_s: float, mu: float = MU_EARTH_M3_S2) -> Release:
+        """The release delay_s later (a cut after the trigger; negative: before it): the
+        libration and the mother moved on by a Taylor step of order 2 (the angular equation's
+        gradient and Coriolis terms, core.models.libration_acceleration less the orbit's
+        forcing), for delays well below a libration (seconds against ~3,000 s)."""
+        if delay_s == 0.0:
+            return self
+        r, td, a, ad = (self.orbit_radius_m, self.true_anomaly_rate_rad_s, self.alpha_rad,
+                        self.alpha_rate_rad_s)
+        acc = (-3.0 * mu / r**3 * math.sin(a) * math.cos(a)
+               - 2.0 * self.length_rate_mps / self.length_m * (ad + td))
+        d = delay_s
+        return replace(self, time_s=self.time_s + d, orbit_radius_m=r + self.radial_rate_mps * d,
+                       alpha_rad=a + ad * d + 0.5 * acc * d * d, alpha_rate_rad_s=ad + acc * d,
+                       length_m=self.length_m + self.length_rate_mps * d,
+                       argument_of_latitude_rad=self.argument_of_latitude_rad + td * d)
 
     def capsule_state(self):
         """The capsule's (position, velocity) just after the cut, in the orbit's plane

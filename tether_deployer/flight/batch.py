@@ -350,8 +350,9 @@ def _aim_prediction(m: _Set, t, y, sel, count=1, rate=None, near_only=False):
     while pumping; rate if given) to rest, then held."""
     if rate is None:
         rate = m.law.rate_mps(y[2], m["lambda_m"][sel], m["rate_limit_mps"][sel])
-    return landing_ahead_batch(list(m["cfg"][sel]), t, y[0], y[1], y[2], y[3], rate, count,
-                               near_only)
+    error = m["aim_error"][:, sel]  # the angle and rate errors the prediction sees
+    return landing_ahead_batch(list(m["cfg"][sel]), t, y[0], y[1] + error[0], y[2] + error[1],
+                               y[3], rate, count, near_only)
 
 
 def _g_aim(m: _Set, t, y):
@@ -746,17 +747,21 @@ def _end_at_time_limit(machine: MissionMachine, t, y) -> None:
 # ---------------------------------------------------------------------------------------------
 # The integrator
 
-def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
+def _run(configs: Sequence[MissionConfig], step_s: float, seen_error=None) -> BatchResult:
     configs = list(configs)
     n = len(configs)
+    if seen_error is None:
+        seen_error = np.zeros((2, n))
     laws = [control_law_of(c) for c in configs]
     for c in configs:  # its kernels are a law's rate on arrays: never a sampled law's stand-in
         refuse_sampled_law(c, "the batch (sweep, montecarlo)")
     if len(set(laws)) > 1:  # one law a part: the right-hand side calls one law's kernel
         parts = [[j for j in range(n) if laws[j] is law] for law in dict.fromkeys(laws)]
-        return BatchResult.concatenate([_run([configs[j] for j in part], step_s)
+        return BatchResult.concatenate([_run([configs[j] for j in part], step_s,
+                                             seen_error[:, part])
                                         for part in parts], np.concatenate(parts))
     work, mu = _arrays(configs, laws[:1])
+    work["aim_error"] = np.asarray(seen_error, dtype=float).reshape(2, n)
     params = work.take(slice(None))  # the parameters, kept whole as the working set shrinks
     out = {name: np.full(n, np.nan) for name in
            ("end_time_s", "end_theta_rad", "hold_time_s", "hold_theta_rad", "hold_amplitude_deg",
@@ -1043,14 +1048,19 @@ def _outputs(configs, m0: _Set, mu, out, status, turns, release_state, release_r
 
 
 def _run_part(args):
-    configs, step_s = args
-    return _run(configs, step_s)
+    configs, step_s, seen_error = args
+    return _run(configs, step_s, seen_error)
 
 
 def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
                    columns: Mapping[str, Sequence] | None = None, *,
-                   step_s: float = DEFAULT_STEP_S, workers: int | None = None) -> BatchResult:
+                   step_s: float = DEFAULT_STEP_S, workers: int | None = None,
+                   seen_error=None) -> BatchResult:
     """Run many reduced-model missions; one result entry per mission, in order.
+
+    seen_error: (angle [rad], rate [rad/s]) arrays, one entry a mission: the errors of the
+    state the landing rule's prediction sees (montecarlo's sensor_angle_error_rad,
+    sensor_rate_error_rad_s); none by default.
 
     configs: a list of MissionConfig, or one MissionConfig as the base of `columns`
     (key -> values, see `missions`). The config's `model` key is ignored: this is the reduced
@@ -1075,16 +1085,19 @@ def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
                              "simulate, or montecarlo --model full)")
     if not (math.isfinite(step_s) and step_s > 0.0):
         raise ValueError(f"step_s: must be finite and > 0, got {step_s}")
+    seen_error = (np.zeros((2, len(configs))) if seen_error is None else
+                  np.asarray(seen_error, dtype=float).reshape(2, len(configs)))
     if workers is None:
         workers = 2 if len(configs) >= PARALLEL_MIN_MISSIONS and (os.cpu_count() or 1) >= 2 else 1
     n = len(configs)
     workers = max(1, min(int(workers), n))
     n_parts = max(workers, -(-n // CHUNK_MISSIONS))
     if n_parts == 1:
-        return _run(configs, step_s)
+        return _run(configs, step_s, seen_error)
     # interleaved parts: a grid's slow corner is shared out instead of landing in one part
     order = np.concatenate([np.arange(n)[k::n_parts] for k in range(n_parts)])
-    parts_in = [(configs[k::n_parts], step_s) for k in range(n_parts)]
+    parts_in = [(configs[k::n_parts], step_s, seen_error[:, k::n_parts])
+                for k in range(n_parts)]
     if workers == 1:
         parts = [_run_part(part) for part in parts_in]
     else:

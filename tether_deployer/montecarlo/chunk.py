@@ -18,7 +18,7 @@ from ..core import schema
 from ..core.config import MissionConfig
 from ..core.descent import DELIVERY_COLUMNS, Release, deliver, release_of_record
 from ..flight.batch import simulate_batch
-from .dispersions import Dispersion, draw_chunk
+from .dispersions import CUT_KEYS, Dispersion, draw_chunk
 
 MISSION_COLUMNS = ("status", "librations", "release_time_s", "release_amplitude_deg",
                    "release_length_m", "delta_h_m", "perigee_altitude_m")
@@ -58,9 +58,13 @@ def run_chunk(base: dict, dispersions: tuple[Dispersion, ...], seed: int, start:
     drawn = draw_chunk(dispersions, seed, start, stop)
     for d in dispersions:
         cols[d.key] = drawn[d.key].astype(float)
-    ints = {d.key for d in dispersions if schema.BY_NAME[d.key].kind == "int"}
-    inputs = [{k: int(v[j]) if k in ints else v[j].item() for k, v in drawn.items()}
-              for j in range(n)]
+    ints = {d.key for d in dispersions if d.key in schema.BY_NAME
+            and schema.BY_NAME[d.key].kind == "int"}
+    inputs = [{k: int(v[j]) if k in ints else v[j].item() for k, v in drawn.items()
+               if k not in CUT_KEYS} for j in range(n)]
+    # the release's own errors (dispersions.CUT_KEYS): 0 unless dispersed
+    delay, angle_error, rate_error = (np.asarray(drawn.get(k, np.zeros(n)), dtype=float)
+                                      for k in CUT_KEYS)
     failure = np.full(n, "", dtype=object)
     detail = np.full(n, "", dtype=object)
     configs: list = [None] * n
@@ -69,12 +73,22 @@ def run_chunk(base: dict, dispersions: tuple[Dispersion, ...], seed: int, start:
             configs[j] = base_cfg.replace(**row)
         except ValueError as exc:
             failure[j], detail[j] = "invalid_sample", str(exc)
+    for key in CUT_KEYS:  # a drawn error outside its range: refused as a config's value is
+        if key in drawn:
+            for j in np.flatnonzero(~((drawn[key] >= CUT_KEYS[key].low)
+                                      & (drawn[key] <= CUT_KEYS[key].high))).tolist():
+                if configs[j] is not None:
+                    configs[j] = None
+                    failure[j] = "invalid_sample"
+                    detail[j] = (f"{key}: must be in [{CUT_KEYS[key].low:g}, "
+                                 f"{CUT_KEYS[key].high:g}], got {drawn[key][j]:g}")
     ok = [j for j in range(n) if configs[j] is not None]
     mission = {k: np.full(n, math.nan) for k in MISSION_COLUMNS[1:]}
     status = np.full(n, "", dtype=object)
     releases: list = [None] * n
     if model == "reduced" and ok:
-        got = simulate_batch([configs[j] for j in ok], workers=1)
+        got = simulate_batch([configs[j] for j in ok], workers=1,
+                             seen_error=np.vstack([angle_error[ok], rate_error[ok]]))
         idx = np.array(ok)
         status[idx] = got.status
         for key in MISSION_COLUMNS[2:]:
@@ -96,6 +110,12 @@ def run_chunk(base: dict, dispersions: tuple[Dispersion, ...], seed: int, start:
             status[j] = row.pop("status")
             for key, value in row.items():
                 mission[key][j] = value
+    for j, rel in enumerate(releases):
+        if rel is not None and (delay[j] != 0.0 or angle_error[j] != 0.0):
+            # the trigger fires where the angle seen (alpha + error) crosses zero, alpha =
+            # -error there: the cut that much earlier, and delay later
+            releases[j] = rel.delayed(delay[j] - angle_error[j] / rel.alpha_rate_rad_s,
+                                      configs[j].orbit.mu_m3_s2)
     flown = [j for j in ok if failure[j] == ""]
     delivered = {k: np.full(n, math.nan) for k in DELIVERY_COLUMNS[1:]}
     delivery = np.full(n, "", dtype=object)

@@ -149,9 +149,9 @@ def cmd_montecarlo(args) -> int:
     if args.model == "reduced" and cfg.deployment != "none":
         raise ValueError(f"deployment: {cfg.deployment!r} needs --model full (the batch "
                          "integrator runs the final phase only)")
-    if args.model == "reduced" and cfg.release_rule != "amplitude":
+    if args.model == "reduced" and cfg.release_rule not in ("amplitude", "landing"):
         raise ValueError(f"release_rule: {cfg.release_rule!r} needs --model full (the batch "
-                         "integrator flies the amplitude rule only)")
+                         "integrator flies the amplitude and landing rules only)")
     spec = disp.load(args.dispersions, cfg.as_dict())
     if args.model == "reduced":
         for d in spec:
@@ -171,12 +171,17 @@ def cmd_montecarlo(args) -> int:
             # issue 22: the model's own uncertainty (1 sigma, docs/delivery.md) beside the spread
             "model_uncertainty": uncertainty_keys(cfg)}
 
+    # the miss about a target (issue 22): the landing rule's, or any config that names one
+    target = ((cfg.target_latitude_deg, cfg.target_longitude_deg, cfg.target_reach_m / 1e3)
+              if cfg.release_rule == "landing" or cfg.target_latitude_deg != 0.0
+              or cfg.target_longitude_deg != 0.0 else None)
+
     def partial(why: str) -> Path:
         """summary.json of the rows written so far, complete: false."""
         result = dict(state.completeness(args.samples), ended=why, samples_requested=args.samples)
         if state.written:
             result.update(summary.summarize(state.samples_dir, [d.key for d in spec],
-                                            args.samples))
+                                            args.samples, target))
             result.update(state.completeness(args.samples))
         result.update(head, run=dict(run_info, workers=len(state.workers_ran),
                                      workers_at_start=state.workers_at_start,
@@ -196,7 +201,8 @@ def cmd_montecarlo(args) -> int:
                 run = engine.run(cfg.as_dict(), spec, args.samples, out, seed=args.seed,
                                  chunk=args.chunk, model=args.model, cluster=cluster,
                                  state=state)
-            result = summary.summarize(run["samples_dir"], [d.key for d in spec], args.samples)
+            result = summary.summarize(run["samples_dir"], [d.key for d in spec], args.samples,
+                                       target)
             result.update(state.completeness(args.samples), ended="complete", **head,
                           run=dict(run_info, **{k: run[k] for k in (
                               "workers", "workers_at_start", "wall_time_s", "chunks",

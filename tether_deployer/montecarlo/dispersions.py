@@ -5,7 +5,11 @@
       initial_amplitude_deg: {distribution: truncated_normal, sigma: 1.0, low: 37, high: 43}
       lambda_m: {distribution: uniform, low: 700.0, high: 800.0}
 
-Every key is a numeric MissionConfig key (core.schema). normal and truncated_normal take
+Every key is a numeric MissionConfig key (core.schema), or one of CUT_KEYS: what no config
+holds, a sample's own error at the release (mean 0 by default): release_delay_s (the cut that
+long after the trigger), sensor_angle_error_rad and sensor_rate_error_rad_s (the errors of the
+libration angle and rate the trigger and the landing rule's prediction see; chunk.run_chunk
+applies them). normal and truncated_normal take
 `sigma` (> 0) and an optional `mean` (default: the config's value); truncated_normal and uniform
 take `low` < `high` within the key's range, and truncated_normal's bounds must hold the mean.
 `source` (text) says where a value comes from. Anything else is refused by name, the whole file
@@ -32,6 +36,37 @@ DISTRIBUTIONS = {
     "uniform": ({"low", "high"}, {"source"}),
     "truncated_normal": ({"sigma", "low", "high"}, {"mean", "source"}),
 }
+class CutKey:
+    """A dispersion key no MissionConfig holds (a sample's error at the release): its range,
+    checked as a schema parameter's (Param.check's one line)."""
+
+    kind = "float"
+    numeric = True
+
+    def __init__(self, name: str, low: float, high: float, description: str):
+        self.name, self.low, self.high, self.description = name, low, high, description
+
+    def check(self, value: float) -> None:
+        if not self.low <= value <= self.high:
+            raise ValueError(f"{self.name}: must be in [{self.low:g}, {self.high:g}], got "
+                             f"{value:g}")
+
+
+#: The release's errors a dispersion may draw (their ranges: a delay up to a tenth of a minute,
+#: errors up to some degrees and some percent of the crossing's rate, ~1e-3 rad/s).
+CUT_KEYS = {k.name: k for k in (
+    CutKey("release_delay_s", 0.0, 10.0, "the cut after the trigger [s]"),
+    CutKey("sensor_angle_error_rad", -0.1, 0.1,
+           "the libration angle's error the trigger and the prediction see [rad]"),
+    CutKey("sensor_rate_error_rad_s", -1e-4, 1e-4,
+           "the libration rate's error the prediction sees [rad/s]"))}
+
+
+def param_of(key: str):
+    """The schema parameter of a dispersed key, or its CutKey; None if neither."""
+    return CUT_KEYS.get(key) or schema.BY_NAME.get(key)
+
+
 #: The most samples one run takes (100x the issue's benchmark; Parquet and the summary scale).
 MAX_SAMPLES = 10_000_000
 
@@ -84,10 +119,11 @@ def parse(data, base_values: dict, name: str = "dispersions") -> tuple[Dispersio
     out = []
     for key, spec in params.items():
         where = f"{name}: parameters.{key}"
-        param = schema.BY_NAME.get(key)
+        param = param_of(key)
         if param is None:
             raise ValueError(f"{where}: unknown parameter (a MissionConfig key: "
-                             "tether-deployer's docs/interfaces.md)")
+                             "tether-deployer's docs/interfaces.md, or one of "
+                             f"{', '.join(CUT_KEYS)})")
         if not param.numeric:
             raise ValueError(f"{where}: not a number ({param.kind}); only numeric keys disperse")
         if not isinstance(spec, dict) or "distribution" not in spec:
@@ -110,7 +146,8 @@ def parse(data, base_values: dict, name: str = "dispersions") -> tuple[Dispersio
         if not isinstance(source, str):
             raise ValueError(f"{where}: source: expected text, got {source!r}")
         values = {f: _number(f"{where}: {f}", spec[f]) for f in fields - {"source"}}
-        mean = values.get("mean", float(base_values[key]))
+        mean = values.get("mean", float(base_values.get(key, 0.0)) if key not in CUT_KEYS
+                          else 0.0)
         if "mean" in values:
             try:
                 param.check(mean)
@@ -164,11 +201,11 @@ def draw_chunk(dispersions: tuple[Dispersion, ...], seed: int, start: int, stop:
     out = {}
     for k, d in enumerate(dispersions):
         x = d.value(u[:, k])
-        out[d.key] = np.rint(x) if schema.BY_NAME[d.key].kind == "int" else x
+        out[d.key] = np.rint(x) if param_of(d.key).kind == "int" else x
     return out
 
 
 def draw(dispersions: tuple[Dispersion, ...], seed: int, index: int) -> dict:
     """Sample index's values, {key: value}: draw_chunk of that sample alone."""
-    return {key: v[0].item() if schema.BY_NAME[key].kind == "float" else int(v[0])
+    return {key: v[0].item() if param_of(key).kind == "float" else int(v[0])
             for key, v in draw_chunk(dispersions, seed, index, index + 1).items()}

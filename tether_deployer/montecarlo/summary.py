@@ -61,18 +61,24 @@ def percentiles(values) -> dict:
     return out
 
 
-def ellipse(a, b, probability: float = ELLIPSE_PROBABILITY) -> dict | None:
+def ellipse(a, b, probability: float = ELLIPSE_PROBABILITY, about=None) -> dict | None:
     """The ellipse about the mean of points (a, b) that holds `probability` of a normal
     distribution with their covariance: semi-axes sqrt(-2 ln(1 - p) lambda_k) (chi-square with
     2 degrees of freedom), the major axis at angle_deg from the a axis; and the fraction of the
-    points it actually holds."""
+    points it actually holds. about: (a, b) of a point to centre it on instead of the mean (the
+    second moments about it: a bias widens the ellipse)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     ok = np.isfinite(a) & np.isfinite(b)
     a, b = a[ok], b[ok]
     if a.size < 3:
         return None
-    center = np.array([a.mean(), b.mean()])
-    cov = np.cov(np.vstack((a, b)))
+    if about is None:
+        center = np.array([a.mean(), b.mean()])
+        cov = np.cov(np.vstack((a, b)))
+    else:
+        center = np.array(about, dtype=float)
+        d = np.vstack((a, b)) - center[:, None]
+        cov = d @ d.T / a.size
     lam, vec = np.linalg.eigh(cov)
     k2 = -2.0 * math.log(1.0 - probability)
     major, minor = math.sqrt(k2 * max(lam[1], 0.0)), math.sqrt(k2 * max(lam[0], 0.0))
@@ -116,8 +122,45 @@ def local_km(lat_deg, lon_deg, lat0, lon0):
     return east, north
 
 
-def summarize(folder, dispersion_keys, samples: int) -> dict:
-    """summary.json's content from the rows in folder."""
+#: The miss percentiles reported about a target (issue 22).
+MISS_PERCENTILES = (50.0, 90.0, 99.0)
+
+
+def about_target(lat, lon, target_latitude_deg, target_longitude_deg, radius_km,
+                 samples: int) -> dict:
+    """The landings about a target (release_rule landing's, or a config's target keys): the
+    miss distances' percentiles (MISS_PERCENTILES, on the sphere: mission.outcome.
+    great_circle_m), the ELLIPSE_PROBABILITY ellipse about the target in east/north (km), and
+    the fraction of the samples (every sample written: one that did not land counts outside)
+    beyond radius_km."""
+    from ..mission.outcome import great_circle_m
+
+    miss = np.asarray(great_circle_m(lat, lon, target_latitude_deg, target_longitude_deg),
+                      float) / 1e3
+    miss = miss[np.isfinite(miss)]
+    out = {"target_latitude_deg": target_latitude_deg,
+           "target_longitude_deg": target_longitude_deg, "radius_km": radius_km,
+           "landed": int(miss.size)}
+    if miss.size:
+        for p, v in zip(MISS_PERCENTILES, percentile(miss, MISS_PERCENTILES).tolist(),
+                        strict=True):
+            out[f"miss_p{p:g}_km"] = v
+        out["miss_mean_km"], out["miss_max_km"] = float(miss.mean()), float(miss.max())
+    out["fraction_outside_radius"] = (float(np.count_nonzero(miss > radius_km)
+                                            + samples - miss.size) / samples
+                                      if samples else math.nan)
+    if miss.size >= 3:
+        east, north = local_km(lat, lon, target_latitude_deg, target_longitude_deg)
+        geo = ellipse(east, north, about=(0.0, 0.0))
+        if geo:
+            geo["axes"] = "east, north [km] from the target"
+        out["footprint_ellipse_about_target"] = geo
+    return out
+
+
+def summarize(folder, dispersion_keys, samples: int, target: tuple | None = None) -> dict:
+    """summary.json's content from the rows in folder; target: (latitude [deg], longitude
+    [deg], radius [km]) adds miss_about_target (about_target)."""
     table = read(folder, ["sample", "failure", "librations", *REPORTED, *dispersion_keys])
     cols = numpy_columns(table)
     failure = cols["failure"]
@@ -155,7 +198,11 @@ def summarize(folder, dispersion_keys, samples: int) -> dict:
             "footprint_ellipse": ellipse(cols["downrange_m"][landed][sel] / 1e3,
                                          cols["crossrange_m"][landed][sel] / 1e3),
             "footprint_ellipse_geographic": ellipse(east, north)}
+    extra = {}
+    if target is not None:
+        extra["miss_about_target"] = about_target(lat, lon, *target, n)
     return {
+        **extra,
         "footprints_by_release_libration": clusters,
         "samples_requested": samples, "samples_written": n, "landed": int(landed.sum()),
         "failures": {str(r): {"count": int(c), "fraction": c / n if n else math.nan}
