@@ -76,22 +76,23 @@ def test_the_sampled_loop_flies_the_landing_rule():
     assert flown_miss_km(cfg, landing_summary(cfg, sampled["release"])) < 100.0
 
 
-@pytest.mark.parametrize("rule", ["landing", "perigee"])
-def test_the_batch_refuses_an_aiming_rule(rule):
-    """The batch integrator flies the amplitude rule only: it says so instead of flying it."""
-    with pytest.raises(ValueError, match="release_rule: mission 0 has"):
-        simulate_batch([MissionConfig(release_rule=rule)])
+def test_the_batch_refuses_the_perigee_rule():
+    """The batch integrator flies the amplitude and landing rules: the perigee rule it refuses
+    (one line) instead of flying another in its place."""
+    with pytest.raises(ValueError, match="release_rule: mission 0 has 'perigee'"):
+        simulate_batch([MissionConfig(release_rule="perigee")])
 
 
-def test_montecarlo_refuses_an_aiming_rule_on_the_batch_in_one_line(tmp_path, capsys):
-    """montecarlo --model reduced (the batch) with config/landing.yaml: one line, exit 2,
+def test_montecarlo_refuses_the_perigee_rule_on_the_batch_in_one_line(tmp_path, capsys):
+    """montecarlo --model reduced (the batch) with release_rule perigee: one line, exit 2,
     nothing made (the amplitude rule is never flown in its place)."""
     from tether_deployer import cli
 
     out = tmp_path / "o"
     code = cli.main(["montecarlo", "--config", str(CONFIG / "landing.yaml"), "--dispersions",
-                     str(CONFIG / "dispersions.yaml"), "--samples", "4", "--out", str(out)])
+                     str(CONFIG / "dispersions.yaml"), "--samples", "4", "--out", str(out),
+                     "--set", "release_rule=perigee"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
-    assert "release_rule: 'landing' needs --model full" in err
+    assert "release_rule: 'perigee' needs --model full" in err
     assert not out.exists()
