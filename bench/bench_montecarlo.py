@@ -12,10 +12,17 @@ goal met). Each case runs once (a 100,000-sample run takes tens of seconds):
   1,000 full-model missions with entry (2 workers): wall time, and the cost per mission
       (wall x workers / missions) against one `simulate` of the default mission's full model
       (median of 3, the same run);
-  the batch descent's landing point and peak deceleration against the DOP853 reference.
+  the batch descent's landing point and peak deceleration against the DOP853 reference;
+  issue 25's million deliveries with the landing rule (issue 22): N missions of
+      config/landing.yaml on the batch (--model reduced, 2 workers) with
+      config/dispersions_release.yaml, the per-sample cost (wall x 2 / N) against the same
+      run with the amplitude rule (the default mission's 74.5 deg hold), the extrapolation to
+      1,000,000 missions on 2 workers (per-sample cost x 1e6 / 2) against the goal of 300 s,
+      and the driver's peak memory.
 
 The machine is shared: the load average before and after each case is printed with it.
-Run alone: `python bench/bench_montecarlo.py [--samples N] [--full N]`.
+Run alone: `python bench/bench_montecarlo.py [--samples N] [--full N] [--landing N]
+[--only landing]`.
 """
 
 from __future__ import annotations
@@ -38,6 +45,10 @@ WALL_GOAL_S = 120.0
 MEMORY_GOAL_MB = 1024.0
 CONFIG = ROOT / "config" / "aslanov2015.yaml"
 DISPERSIONS = ROOT / "config" / "dispersions.yaml"
+LANDING_CONFIG = ROOT / "config" / "landing.yaml"
+LANDING_DISPERSIONS = ROOT / "config" / "dispersions_release.yaml"
+#: issue 25: a million deliveries with the landing rule on 2 workers within this [s]
+MILLION_GOAL_S = 300.0
 
 _DRIVER = """
 import resource, sys
@@ -56,12 +67,13 @@ def load() -> str:
     return f"load {os.getloadavg()[0]:.1f}"
 
 
-def run_cli(samples: int, workers: int, model: str = "reduced") -> dict:
+def run_cli(samples: int, workers: int, model: str = "reduced", config=CONFIG,
+            dispersions=DISPERSIONS, extra=()) -> dict:
     """The montecarlo command in a child process: wall time, the driver's peak RSS, summary."""
     with tempfile.TemporaryDirectory() as out:
-        args = ["--config", str(CONFIG), "--dispersions", str(DISPERSIONS), "--samples",
+        args = ["--config", str(config), "--dispersions", str(dispersions), "--samples",
                 str(samples), "--workers", str(workers), "--model", model, "--out", out,
-                "--json"]
+                "--json", *extra]
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         before = load()
         start = time.perf_counter()
@@ -132,7 +144,7 @@ def descent_accuracy() -> tuple[float, float]:
             abs(many["peak_deceleration_g"][0] / one.peak_deceleration_g - 1.0))
 
 
-def rows(samples: int = 100_000, full: int = 1000) -> list[list[str]]:
+def rows(samples: int = 100_000, full: int = 1000, landing: int = 4000) -> list[list[str]]:
     out = []
     two = run_cli(samples, 2)
     plain = run_plain(samples)
@@ -171,7 +183,39 @@ def rows(samples: int = 100_000, full: int = 1000) -> list[list[str]]:
     out.append(["descent_batch vs descend (DOP853 rtol 1e-10), default mission: landing "
                 "point [m], peak deceleration (relative)", f"{dist:.2f}", "10", f"{peak:.1e}",
                 "-", "yes" if dist <= 10.0 else "NO"])
+    out.extend(landing_rows(landing))
     return out
+
+
+def landing_rows(samples: int = 4000) -> list[list[str]]:
+    """Issue 25's row: the landing rule's deliveries on the batch, 2 workers, against the
+    amplitude rule's in the same run; the extrapolation to a million."""
+    guided = run_cli(samples, 2, config=LANDING_CONFIG, dispersions=LANDING_DISPERSIONS,
+                     extra=("--chunk", str(max(1, samples // 4)), "--no-figures"))
+    amplitude = run_cli(samples, 2, config=LANDING_CONFIG, dispersions=LANDING_DISPERSIONS,
+                        extra=("--chunk", str(max(1, samples // 4)), "--no-figures", "--set",
+                               "release_rule=amplitude", "--set", "target_amplitude_deg=74.5"))
+    per_g = guided["summary"]["run"]["wall_time_s"] * 2 / samples
+    per_a = amplitude["summary"]["run"]["wall_time_s"] * 2 / samples
+    million = per_g * 1e6 / 2
+    miss = guided["summary"].get("miss_about_target", {})
+    return [
+        [f"montecarlo [ms/sample], {samples:,} missions of config/landing.yaml with the "
+         f"landing rule and the descent ({guided['summary']['landed']:,} landed, miss p50 "
+         f"{miss.get('miss_p50_km', math.nan):.0f} km), 2 workers, the run's wall x 2 / "
+         f"samples ({guided['load']}); baseline: the same with the amplitude rule "
+         f"({amplitude['load']})", f"{per_g * 1e3:.1f}", "-", f"{per_a * 1e3:.2f}",
+         _ratio(per_a, per_g), "-"],
+        ["montecarlo [s], 1,000,000 missions with the landing rule and the descent, 2 "
+         "workers: extrapolated from the row above (per-sample cost x 1e6 / 2); baseline: "
+         "the amplitude rule's, extrapolated the same way",
+         f"{million:.0f}", f"{MILLION_GOAL_S:.0f}", f"{per_a * 1e6 / 2:.0f}",
+         _ratio(per_a, per_g), "yes" if million <= MILLION_GOAL_S else "NO"],
+        [f"driver peak memory [MB], {samples:,} samples with the landing rule (ru_maxrss of "
+         "the driver; its rows are written as chunks arrive, flat in the samples)",
+         f"{guided['rss_mb']:.0f}", f"{MEMORY_GOAL_MB:.0f}", "-", "-",
+         "yes" if guided["rss_mb"] <= MEMORY_GOAL_MB else "NO"],
+    ]
 
 
 def _ratio(base: float, ours: float, what: str = "baseline") -> str:
@@ -185,10 +229,16 @@ def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--samples", type=int, default=100_000)
     parser.add_argument("--full", type=int, default=1000)
+    parser.add_argument("--landing", type=int, default=4000)
+    parser.add_argument("--only", choices=("landing",), default=None,
+                        help="landing: issue 25's landing-rule rows alone")
     args = parser.parse_args()
     from run import markdown
 
-    print(markdown(rows(args.samples, args.full)))
+    if args.only == "landing":
+        print(markdown(landing_rows(args.landing)))
+    else:
+        print(markdown(rows(args.samples, args.full, args.landing)))
     return 0
 
 
