@@ -69,9 +69,20 @@ release amplitudes (`rules.AMPLITUDE.rad`), the orbit's p, h, period and the rel
 kinematics (`KeplerOrbit`), the hold threshold (`HOLD.threshold_x`). release_outcome stays
 vectorised: its scalar form costs ~45 us a mission.
 
-The batch flies release_rule amplitude only (with release_rule perigee the arming is a
-propagation per evaluation, `rules.ARM_PERIGEE`: use simulate), no deployment, and one reel-rate
-law per part (missions of several laws run as one part per law).
+The batch flies release_rule amplitude and landing (not perigee: use simulate), no deployment,
+and one reel-rate law per part (missions of several laws run as one part per law). The landing
+rule (mission.outcome.LandingRule) is its margin on arrays: while pumping, each state's next
+crossing (the reel braking to rest, then held) and its landing are predicted for all the
+missions at once (mission.outcome.landing_ahead_batch: core.prediction.crossings_batch, then
+core.descent.deliver's start_batch and descend_batch), and mission.outcome.landing_margin, the
+rule's own, is an event row (AIM_ROW, located as the others); its hold is the hold's transition,
+armed for the next crossing. The rule's memory of a crossing (the sign of its first along-track
+miss, the least miss) is kept per mission on the accepted states (_aim_note); a crossing whose
+track passes far from the target is not predicted again until shortly before it (its margin is
+below zero either way). At the amplitude cap the crossing ahead whose landing is nearest the
+target is chosen once (_aim_choose) and armed half way before it. Against simulate: the same
+crossing, the landing within 30 km on the along-track zero, 250 km on the late window's
+fallback (test_landing_batch.py). seen_error: the angle and rate errors the prediction sees.
 
 Large batches run in parts of at most CHUNK_MISSIONS; `simulate_batch(..., workers=2)` spreads
 interleaved parts over a process pool (the default from PARALLEL_MIN_MISSIONS missions).
