@@ -758,21 +758,24 @@ def _end_at_time_limit(machine: MissionMachine, t, y) -> None:
 # ---------------------------------------------------------------------------------------------
 # The integrator
 
-def _run(configs: Sequence[MissionConfig], step_s: float, seen_error=None) -> BatchResult:
+def _run(configs: Sequence[MissionConfig], step_s: float, seen_error=None,
+         believed=None) -> BatchResult:
     configs = list(configs)
     n = len(configs)
     if seen_error is None:
         seen_error = np.zeros((2, n))
+    believed = configs if believed is None else list(believed)
     laws = [control_law_of(c) for c in configs]
     for c in configs:  # its kernels are a law's rate on arrays: never a sampled law's stand-in
         refuse_sampled_law(c, "the batch (sweep, montecarlo)")
     if len(set(laws)) > 1:  # one law a part: the right-hand side calls one law's kernel
         parts = [[j for j in range(n) if laws[j] is law] for law in dict.fromkeys(laws)]
         return BatchResult.concatenate([_run([configs[j] for j in part], step_s,
-                                             seen_error[:, part])
+                                             seen_error[:, part], [believed[j] for j in part])
                                         for part in parts], np.concatenate(parts))
     work, mu = _arrays(configs, laws[:1])
     work["aim_error"] = np.asarray(seen_error, dtype=float).reshape(2, n)
+    work["cfg"][:] = believed  # what the landing rule predicts with
     params = work.take(slice(None))  # the parameters, kept whole as the working set shrinks
     out = {name: np.full(n, np.nan) for name in
            ("end_time_s", "end_theta_rad", "hold_time_s", "hold_theta_rad", "hold_amplitude_deg",
@@ -1059,19 +1062,21 @@ def _outputs(configs, m0: _Set, mu, out, status, turns, release_state, release_r
 
 
 def _run_part(args):
-    configs, step_s, seen_error = args
-    return _run(configs, step_s, seen_error)
+    configs, step_s, seen_error, believed = args
+    return _run(configs, step_s, seen_error, believed)
 
 
 def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
                    columns: Mapping[str, Sequence] | None = None, *,
                    step_s: float = DEFAULT_STEP_S, workers: int | None = None,
-                   seen_error=None) -> BatchResult:
+                   seen_error=None, believed=None) -> BatchResult:
     """Run many reduced-model missions; one result entry per mission, in order.
 
     seen_error: (angle [rad], rate [rad/s]) arrays, one entry a mission: the errors of the
     state the landing rule's prediction sees (montecarlo's sensor_angle_error_rad,
-    sensor_rate_error_rad_s); none by default.
+    sensor_rate_error_rad_s); none by default. believed: the configs the landing rule predicts
+    the descent with, one a mission (montecarlo: the base config's capsule and atmosphere, not
+    the sample's drawn ones, which the mission cannot know); by default each mission's own.
 
     configs: a list of MissionConfig, or one MissionConfig as the base of `columns`
     (key -> values, see `missions`). The config's `model` key is ignored: this is the reduced
@@ -1098,17 +1103,20 @@ def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
         raise ValueError(f"step_s: must be finite and > 0, got {step_s}")
     seen_error = (np.zeros((2, len(configs))) if seen_error is None else
                   np.asarray(seen_error, dtype=float).reshape(2, len(configs)))
+    believed = configs if believed is None else list(believed)
+    if len(believed) != len(configs):
+        raise ValueError(f"believed: {len(believed)} configs for {len(configs)} missions")
     if workers is None:
         workers = 2 if len(configs) >= PARALLEL_MIN_MISSIONS and (os.cpu_count() or 1) >= 2 else 1
     n = len(configs)
     workers = max(1, min(int(workers), n))
     n_parts = max(workers, -(-n // CHUNK_MISSIONS))
     if n_parts == 1:
-        return _run(configs, step_s, seen_error)
+        return _run(configs, step_s, seen_error, believed)
     # interleaved parts: a grid's slow corner is shared out instead of landing in one part
     order = np.concatenate([np.arange(n)[k::n_parts] for k in range(n_parts)])
-    parts_in = [(configs[k::n_parts], step_s, seen_error[:, k::n_parts])
-                for k in range(n_parts)]
+    parts_in = [(configs[k::n_parts], step_s, seen_error[:, k::n_parts],
+                 believed[k::n_parts]) for k in range(n_parts)]
     if workers == 1:
         parts = [_run_part(part) for part in parts_in]
     else:

@@ -20,6 +20,13 @@ from ..core.descent import DELIVERY_COLUMNS, Release, deliver, release_of_record
 from ..flight.batch import simulate_batch
 from .dispersions import CUT_KEYS, Dispersion, draw_chunk
 
+#: What acts after the cut only (the capsule, the air): the landing rule predicts its descent
+#: with the base config's values of these, not the sample's draws (the mission cannot know
+#: them; a descent-only run is then the same release for every sample: the floor).
+AFTER_CUT_KEYS = ("capsule_mass_kg", "capsule_drag_coefficient", "capsule_reference_area_m2",
+                  "capsule_nose_radius_m", "atmosphere_density_scale", "atmosphere_model",
+                  "descent_gravity")
+
 MISSION_COLUMNS = ("status", "librations", "release_time_s", "release_amplitude_deg",
                    "release_length_m", "delta_h_m", "perigee_altitude_m")
 FAILURES = ("invalid_sample", "integrator_failed", "no_release", "no_reentry", "skip_out",
@@ -87,8 +94,11 @@ def run_chunk(base: dict, dispersions: tuple[Dispersion, ...], seed: int, start:
     status = np.full(n, "", dtype=object)
     releases: list = [None] * n
     if model == "reduced" and ok:
+        nominal = {k: getattr(base_cfg, k) for k in AFTER_CUT_KEYS}
         got = simulate_batch([configs[j] for j in ok], workers=1,
-                             seen_error=np.vstack([angle_error[ok], rate_error[ok]]))
+                             seen_error=np.vstack([angle_error[ok], rate_error[ok]]),
+                             believed=[configs[j].replace(**nominal) for j in ok]
+                             if base_cfg.release_rule == "landing" else None)
         idx = np.array(ok)
         status[idx] = got.status
         for key in MISSION_COLUMNS[2:]:
