@@ -69,9 +69,20 @@ release amplitudes (`rules.AMPLITUDE.rad`), the orbit's p, h, period and the rel
 kinematics (`KeplerOrbit`), the hold threshold (`HOLD.threshold_x`). release_outcome stays
 vectorised: its scalar form costs ~45 us a mission.
 
-The batch flies release_rule amplitude only (with release_rule perigee the arming is a
-propagation per evaluation, `rules.ARM_PERIGEE`: use simulate), no deployment, and one reel-rate
-law per part (missions of several laws run as one part per law).
+The batch flies release_rule amplitude and landing (not perigee: use simulate), no deployment,
+and one reel-rate law per part (missions of several laws run as one part per law). The landing
+rule (mission.outcome.LandingRule) is its margin on arrays: while pumping, each state's next
+crossing (the reel braking to rest, then held) and its landing are predicted for all the
+missions at once (mission.outcome.landing_ahead_batch: core.prediction.crossings_batch, then
+core.descent.deliver's start_batch and descend_batch), and mission.outcome.landing_margin, the
+rule's own, is an event row (AIM_ROW, located as the others); its hold is the hold's transition,
+armed for the next crossing. The rule's memory of a crossing (the sign of its first along-track
+miss, the least miss) is kept per mission on the accepted states (_aim_note); a crossing whose
+track passes far from the target is not predicted again until shortly before it (its margin is
+below zero either way). At the amplitude cap the crossing ahead whose landing is nearest the
+target is chosen once (_aim_choose) and armed half way before it. Against simulate: the same
+crossing, the landing within 30 km on the along-track zero, 250 km on the late window's
+fallback (test_landing_batch.py). seen_error: the angle and rate errors the prediction sees.
 
 Large batches run in parts of at most CHUNK_MISSIONS; `simulate_batch(..., workers=2)` spreads
 interleaved parts over a process pool (the default from PARALLEL_MIN_MISSIONS missions).
@@ -95,6 +106,13 @@ from ..core.config import MissionConfig, coerce
 from ..core.constants import EARTH_RADIUS_M
 from ..core.perigee import paper_delta_h_m, paper_release_speed_mps
 from ..mission.machine import MissionMachine
+from ..mission.outcome import (
+    AIM_TIE_M,
+    ARM_PERIGEE,
+    SAME_CROSSING_S,
+    landing_ahead_batch,
+    landing_margin,
+)
 from ..mission.rules import (
     AMPLITUDE,
     ARM_LIBRATIONS,
@@ -124,6 +142,12 @@ PARALLEL_MIN_MISSIONS = 2000
 #: the other or over the processes): beyond this OpenBLAS threads the stage sums (matrix-vector
 #: products of 12 x 4n), which on a 2-core machine shared with other work made steps ~3x slower.
 CHUNK_MISSIONS = 2000
+#: The crossings ahead the landing rule chooses among at the amplitude cap's hold (its
+#: AIM_HORIZON_ORBITS hold three or four).
+AIM_CHOICES = 5
+#: A next crossing whose ground track passes far from the target is predicted again this long
+#: before its time (the pumping moves a crossing by some tens of seconds) [s].
+FAR_RECHECK_S = 300.0
 
 # 8th-order explicit Runge-Kutta: the 12 stages of Dormand and Prince's DOP853, from scipy's
 # public solver class (its tableau attributes).
@@ -138,8 +162,10 @@ _A_ROWS = [_A[i, :i] for i in range(_STAGES)]
 # flies none); then the two switches of the law's clamp (kinks of the right-hand side, not
 # rules: a step must not straddle them). Rows of the arrays of g values, in this order.
 LOCATED = (HOLD, RELEASE, OVER, REEL)
-HOLD_ROW, RELEASE_ROW, OVER_ROW, REEL_ROW, CLAMP_ON, CLAMP_OFF = range(6)
-EVENT_NAMES = tuple(rule.name for rule in LOCATED) + ("clamp_on", "clamp_off")
+# Last, the landing rule's margin (release_rule landing, while pumping: mission.outcome.
+# landing_margin on the batch's predictions, _g_aim), ARM_PERIGEE's place in simulate's events.
+HOLD_ROW, RELEASE_ROW, OVER_ROW, REEL_ROW, CLAMP_ON, CLAMP_OFF, AIM_ROW = range(7)
+EVENT_NAMES = tuple(rule.name for rule in LOCATED) + ("clamp_on", "clamp_off", ARM_PERIGEE.name)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -329,8 +355,62 @@ def _g_clamp_off(m: _Set, t, y):
 
 for _rule in LOCATED:  # located on g = condition: a rule of another direction needs its own g
     assert _rule.direction == 1 and _rule.terminal, _rule.name
+def _aim_prediction(m: _Set, t, y, sel, count=1, rate=None, near_only=False):
+    """The landing rule's prediction (mission.outcome.landing_ahead_batch) for the missions sel
+    of m at times t and states y (their columns): the reel braking from its rate now (the law's
+    while pumping; rate if given) to rest, then held."""
+    if rate is None:
+        rate = m.law.rate_mps(y[2], m["lambda_m"][sel], m["rate_limit_mps"][sel])
+    error = m["aim_error"][:, sel]  # the angle and rate errors the prediction sees
+    return landing_ahead_batch(list(m["cfg"][sel]), t, y[0], y[1] + error[0], y[2] + error[1],
+                               y[3], rate, count, near_only)
+
+
+def _g_aim(m: _Set, t, y):
+    """The landing rule's margin (mission.outcome.landing_margin) where a landing mission
+    pumps, -1 elsewhere: its next crossing's landing predicted on arrays, the sign and the least
+    miss of the crossing as the set keeps them (aim_ct, aim_sign, aim_least, updated on each
+    accepted state by _aim_note). What was predicted is kept for _aim_note (m.aim_seen)."""
+    g = np.full(y.shape[1], -1.0)
+    # a next crossing known to pass far from the target (landing_ahead_batch's near_only) is
+    # not predicted again until shortly before it: its margin is -1 (below zero either way)
+    sel = np.flatnonzero(m["aim"] & m["pump"] & ~(t < m["aim_far_t"]))
+    m.aim_seen = None
+    if not sel.size:
+        return g
+    got = _aim_prediction(m, t[sel], y[:, sel], sel, near_only=True)
+    ct, along, miss, track = (got[k][0] for k in ("crossing_s", "along_m", "miss_m", "track_m"))
+    same = np.abs(ct - m["aim_ct"][sel]) <= SAME_CROSSING_S
+    sign = np.where(same, m["aim_sign"][sel], np.where(along >= 0.0, 1.0, -1.0))
+    least = np.where(same, np.minimum(m["aim_least"][sel], miss), miss)
+    g[sel] = landing_margin(along, miss, sign, least, m["reach_m"][sel], track)
+    landed = np.isfinite(along)  # a crossing's memory starts at its first landing predicted
+    far = np.isfinite(ct) & ~landed
+    m.aim_seen = (sel[landed], ct[landed], sign[landed], least[landed], sel[far],
+                  ct[far] - FAR_RECHECK_S)
+    return g
+
+
+def _aim_note(m: _Set, target: _Set | None = None, cols=None, keep=None) -> None:
+    """Keep the crossing, its sign and least miss of the states _g_aim last saw on m (into
+    target's missions cols, default m's own), where keep (a mask over m) says they are taken."""
+    seen = m.__dict__.get("aim_seen")
+    if seen is None:
+        return
+    sel, ct, sign, least, far, far_t = seen
+    if keep is not None:
+        k = keep[sel]
+        sel, ct, sign, least = sel[k], ct[k], sign[k], least[k]
+        k = keep[far]
+        far, far_t = far[k], far_t[k]
+    target = m if target is None else target
+    dest = sel if cols is None else cols[sel]
+    target["aim_ct"][dest], target["aim_sign"][dest], target["aim_least"][dest] = ct, sign, least
+    target["aim_far_t"][far if cols is None else cols[far]] = far_t
+
+
 _G = tuple((lambda m, t, y, r=rule: r.condition(t, y, m)) for rule in LOCATED) + (
-    _g_clamp_on, _g_clamp_off)  # EVENT_NAMES order
+    _g_clamp_on, _g_clamp_off, _g_aim)  # EVENT_NAMES order
 
 
 def _events(m: _Set, t, y):
@@ -346,6 +426,7 @@ def _events(m: _Set, t, y):
     else:
         g[CLAMP_ON] = np.where(m.pump, margin, -1.0)
         g[CLAMP_OFF] = np.where(m.pump, -margin, -1.0)
+    g[AIM_ROW] = _g_aim(m, t, y) if m["aim"].any() else -1.0
     return g
 
 
@@ -540,7 +621,16 @@ def _arrays(configs: Sequence[MissionConfig], laws=None) -> tuple[_Set, float]:
              reel_length_max_m=col("reel_length_max_m"),
              hold_x=np.array([HOLD.threshold_x(a) for a in target.tolist()]),
              target_amplitude_rad=target, nlib=col("release_after_librations"),
-             theta0=np.radians(col("initial_true_anomaly_deg")))
+             theta0=np.radians(col("initial_true_anomaly_deg")),
+             # release_rule landing (mission.outcome.LandingRule): the configs, the reach, and
+             # the rule's memory of the next crossing (its time, sign, least miss) and the time
+             # to arm at for a crossing chosen at the amplitude cap's hold
+             aim=np.array([c.release_rule == "landing" for c in configs]),
+             reach_m=col("target_reach_m"), aim_ct=np.full(n, np.nan), aim_sign=np.zeros(n),
+             aim_least=np.full(n, np.inf), aim_arm_t=np.full(n, np.inf),
+             aim_far_t=np.full(n, -np.inf))
+    m["cfg"] = np.empty(n, dtype=object)
+    m["cfg"][:] = configs
     laws = set(laws if laws is not None else map(control_law_of, configs))
     if len(laws) != 1:
         raise ValueError("control_law: one reel-rate law a part (simulate_batch splits them)")
@@ -668,17 +758,24 @@ def _end_at_time_limit(machine: MissionMachine, t, y) -> None:
 # ---------------------------------------------------------------------------------------------
 # The integrator
 
-def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
+def _run(configs: Sequence[MissionConfig], step_s: float, seen_error=None,
+         believed=None) -> BatchResult:
     configs = list(configs)
     n = len(configs)
+    if seen_error is None:
+        seen_error = np.zeros((2, n))
+    believed = configs if believed is None else list(believed)
     laws = [control_law_of(c) for c in configs]
     for c in configs:  # its kernels are a law's rate on arrays: never a sampled law's stand-in
         refuse_sampled_law(c, "the batch (sweep, montecarlo)")
     if len(set(laws)) > 1:  # one law a part: the right-hand side calls one law's kernel
         parts = [[j for j in range(n) if laws[j] is law] for law in dict.fromkeys(laws)]
-        return BatchResult.concatenate([_run([configs[j] for j in part], step_s)
+        return BatchResult.concatenate([_run([configs[j] for j in part], step_s,
+                                             seen_error[:, part], [believed[j] for j in part])
                                         for part in parts], np.concatenate(parts))
     work, mu = _arrays(configs, laws[:1])
+    work["aim_error"] = np.asarray(seen_error, dtype=float).reshape(2, n)
+    work["cfg"][:] = believed  # what the landing rule predicts with
     params = work.take(slice(None))  # the parameters, kept whole as the working set shrinks
     out = {name: np.full(n, np.nan) for name in
            ("end_time_s", "end_theta_rad", "hold_time_s", "hold_theta_rad", "hold_amplitude_deg",
@@ -700,6 +797,7 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
         _enter_hold(work, np.flatnonzero(start_held), out, mu)
         _refresh(work, mu)
     work["g"] = _events(work, work["t"], work["y"])
+    _aim_note(work)
 
     def finish(m: _Set, sel):
         """Record the missions sel of set m as ended (their status is the machine's)."""
@@ -742,6 +840,10 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
                 limit = limit.copy()
                 i = work.braking
                 limit[i] = np.minimum(limit[i], work["t_stop"][i])
+        if work["aim"].any():  # a crossing chosen at the cap's hold: armed at aim_arm_t
+            later = work["aim_arm_t"] > t
+            if later.any():
+                limit = np.where(later, np.minimum(limit, work["aim_arm_t"]), limit)
         t_next = np.where(inactive, t, np.minimum(t + step_s, limit))
         h = t_next - t
         y1 = _rk_step(work, t, y, h)
@@ -765,6 +867,14 @@ def _run(configs: Sequence[MissionConfig], step_s: float) -> BatchResult:
             work["y"] = y1
             work["g"] = g1
             _count_turns(work, t, y, t_next, y1, work["turns"], work["armed"])
+        if work["aim"].any():
+            _aim_note(work, keep=~hit_any)
+            due = (work["t"] >= work["aim_arm_t"]) & ~work["armed"]
+            if due.any():  # ARM_PERIGEE's transition once held: arm (MissionMachine.armed)
+                work["armed"][due] = True
+                work["aim_arm_t"][due] = np.inf
+                work["g"][RELEASE_ROW, due] = RELEASE.condition(
+                    work["t"][due], work["y"][:, due], work.take(due))
         ended = (work["t"] >= work["tend"]) & ~work["parked"] & ~work["done"]
         if ended.any():
             sel = np.flatnonzero(ended)
@@ -785,6 +895,28 @@ def _enter_hold(m: _Set, sel, out, mu):
     out["hold_time_s"][idx] = t
     out["hold_theta_rad"][idx] = y[0]
     out["hold_amplitude_deg"][idx] = _amplitudes_deg(m["orbit"][sel], y, mu)
+
+
+def _aim_choose(m: _Set, sel) -> None:
+    """The landing rule held at the amplitude cap (its margin never rose): it arms at the
+    crossing ahead whose predicted landing is nearest the target (LandingRule's held verdict:
+    mission.outcome.nearest_index's tie, AIM_TIE_M), the reel braking from its hold rate. The
+    missions sel of m are armed now for the next crossing, or at aim_arm_t, half way between
+    the crossing before the chosen one and it; never where no crossing lands."""
+    t, y = m["t"][sel], m["y"][:, sel]
+    got = _aim_prediction(m, t, y, sel, AIM_CHOICES, m["hold_rate"][sel])
+    if not np.isfinite(got["crossing_s"][0]).all():  # a crossing while braking: held at once
+        got = _aim_prediction(m, t, y, sel, AIM_CHOICES, np.zeros(sel.size))
+    miss = got["miss_m"]
+    best = miss.min(axis=0)
+    k = np.argmax(miss <= best + AIM_TIE_M, axis=0)
+    ct = got["crossing_s"]
+    cols = np.arange(sel.size)
+    before = np.where(k > 0, ct[np.maximum(k - 1, 0), cols], t)
+    at = np.where(np.isfinite(best), np.where(k > 0, 0.5 * (before + ct[k, cols]), -np.inf),
+                  np.inf)
+    m["armed"][sel] = at == -np.inf
+    m["aim_arm_t"][sel] = np.where(at == -np.inf, np.inf, at)
 
 
 def _process_events(m: _Set, out, mu, release_state, release_rate) -> None:
@@ -862,8 +994,15 @@ def _process_events(m: _Set, out, mu, release_state, release_rate) -> None:
     held = sel[which == HOLD_ROW]
     if held.size:
         _enter_hold(m, held, out, mu)
+        capped = held[m["aim"][held]]
+        if capped.size:
+            _aim_choose(m, capped)
+    aimed = sel[which == AIM_ROW]
+    if aimed.size:  # the landing rule holds: the hold's transition, armed for the next crossing
+        _enter_hold(m, aimed, out, mu)
     q = _refresh(m.take(sel), mu)
     g = _events(q, t_e, y_e)
+    _aim_note(q, m, sel)
     switch = (which == CLAMP_ON) | (which == CLAMP_OFF)
     # a switch is left with g >= 0 so that the same root is not found again at the step start
     g[which[switch], cols[switch]] = np.maximum(g[which[switch], cols[switch]], 0.0)
@@ -923,14 +1062,21 @@ def _outputs(configs, m0: _Set, mu, out, status, turns, release_state, release_r
 
 
 def _run_part(args):
-    configs, step_s = args
-    return _run(configs, step_s)
+    configs, step_s, seen_error, believed = args
+    return _run(configs, step_s, seen_error, believed)
 
 
 def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
                    columns: Mapping[str, Sequence] | None = None, *,
-                   step_s: float = DEFAULT_STEP_S, workers: int | None = None) -> BatchResult:
+                   step_s: float = DEFAULT_STEP_S, workers: int | None = None,
+                   seen_error=None, believed=None) -> BatchResult:
     """Run many reduced-model missions; one result entry per mission, in order.
+
+    seen_error: (angle [rad], rate [rad/s]) arrays, one entry a mission: the errors of the
+    state the landing rule's prediction sees (montecarlo's sensor_angle_error_rad,
+    sensor_rate_error_rad_s); none by default. believed: the configs the landing rule predicts
+    the descent with, one a mission (montecarlo: the base config's capsule and atmosphere, not
+    the sample's drawn ones, which the mission cannot know); by default each mission's own.
 
     configs: a list of MissionConfig, or one MissionConfig as the base of `columns`
     (key -> values, see `missions`). The config's `model` key is ignored: this is the reduced
@@ -949,22 +1095,28 @@ def simulate_batch(configs: Sequence[MissionConfig] | MissionConfig,
         if cfg.deployment != "none":
             raise ValueError(f"deployment: mission {i} has {cfg.deployment!r}; the batch "
                              "integrator runs the final phase only (use simulate)")
-        if cfg.release_rule != "amplitude":
+        if cfg.release_rule not in ("amplitude", "landing"):
             raise ValueError(f"release_rule: mission {i} has {cfg.release_rule!r}; the batch "
-                             "integrator flies the amplitude rule only (use simulate, or "
-                             "montecarlo --model full)")
+                             "integrator flies the amplitude and landing rules only (use "
+                             "simulate, or montecarlo --model full)")
     if not (math.isfinite(step_s) and step_s > 0.0):
         raise ValueError(f"step_s: must be finite and > 0, got {step_s}")
+    seen_error = (np.zeros((2, len(configs))) if seen_error is None else
+                  np.asarray(seen_error, dtype=float).reshape(2, len(configs)))
+    believed = configs if believed is None else list(believed)
+    if len(believed) != len(configs):
+        raise ValueError(f"believed: {len(believed)} configs for {len(configs)} missions")
     if workers is None:
         workers = 2 if len(configs) >= PARALLEL_MIN_MISSIONS and (os.cpu_count() or 1) >= 2 else 1
     n = len(configs)
     workers = max(1, min(int(workers), n))
     n_parts = max(workers, -(-n // CHUNK_MISSIONS))
     if n_parts == 1:
-        return _run(configs, step_s)
+        return _run(configs, step_s, seen_error, believed)
     # interleaved parts: a grid's slow corner is shared out instead of landing in one part
     order = np.concatenate([np.arange(n)[k::n_parts] for k in range(n_parts)])
-    parts_in = [(configs[k::n_parts], step_s) for k in range(n_parts)]
+    parts_in = [(configs[k::n_parts], step_s, seen_error[:, k::n_parts],
+                 believed[k::n_parts]) for k in range(n_parts)]
     if workers == 1:
         parts = [_run_part(part) for part in parts_in]
     else:
