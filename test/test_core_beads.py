@@ -135,7 +135,12 @@ def test_jacobi_integral_is_conserved_without_damping_and_reeling():
 
 
 @pytest.mark.parametrize("reel_in", [False, True])
-def test_node_insertion_and_removal_conserve_mass_and_momentum(reel_in):
+def test_node_insertion_and_removal_conserve_mass_and_insertion_momentum(reel_in):
+    """Both conserve mass; an insertion conserves momentum; a removal keeps the second node's
+    velocity (the same material point), and the momentum changes by what the reel takes: the
+    lump of rho ls / 2 that joins the mother's share gives up its velocity relative to the
+    mother, and the reel segment's half that joins the second node moves at its velocity:
+    dp = -(rho ls / 2)(v1 - v_m) - (rho l1 / 2)(v1 - v2), inertial velocities."""
     dyn = _beads(tether_segments=10)
     ls = dyn.segment_length_m
     y = _state(dyn, length=25e3)
@@ -149,8 +154,16 @@ def test_node_insertion_and_removal_conserve_mass_and_momentum(reel_in):
     mass_after = np.sum(dyn.masses(after)) + 0.5 * dyn.rho * dyn.rest_lengths(after)[0]
     assert mass_after == pytest.approx(mass, rel=1e-14)
     p, p_after = dyn.momentum(y), dyn.momentum(after)
+    if reel_in:
+        pos, vel = dyn.nodes(y)
+        r, _r_dot, w = dyn.mother_kinematics(y)
+        rel = vel + w * np.stack([-pos[:, 1], pos[:, 0], 0.0 * pos[:, 0]], axis=1)  # less v_m
+        l1 = 0.5 * ls
+        p = p - 0.5 * dyn.rho * ls * rel[1] - 0.5 * dyn.rho * l1 * (rel[1] - rel[2])
+        pos_a, vel_a = dyn.nodes(after)
+        assert np.array_equal(vel_a[1], vel[2]) and np.array_equal(pos_a[1], pos[2])
     assert np.allclose(p_after, p, rtol=0.0, atol=1e-12 * np.linalg.norm(p))
-    assert np.array_equal(after[:FIXED_HEAD], y[:FIXED_HEAD]) or reel_in
+    assert np.array_equal(after[:FIXED_HEAD], y[:FIXED_HEAD])
 
 
 FIXED_HEAD = 11
@@ -170,6 +183,32 @@ def test_an_inserted_node_moves_with_the_payout_so_the_tension_does_not_jump(ree
     tensions = dyn.segment_tensions(after, reel_rate)[0]
     assert tensions[0] == pytest.approx(before, rel=1e-9, abs=1e-9)
     assert tensions[1] == pytest.approx(before, rel=1e-9, abs=1e-9)
+
+
+@pytest.mark.parametrize("reel_rate", [-3.0, -1.0])
+def test_a_removed_node_leaves_the_reel_segment_with_the_tension_it_had(reel_rate):
+    """Reeling in, the node removed at the reel leaves the merged reel segment (1.5 ls) with
+    the strain and strain rate of the two it replaces, so the load cell's tension does not
+    step (before: the second node took the first's momentum too, 1.4 times its velocity, and
+    the reel's tension fell by about 6 N, to zero, at 3 m/s)."""
+    dyn = _beads(tether_segments=10)
+    ls = dyn.segment_length_m
+    reel = 9.5 * ls  # nine inner nodes, the reel segment at ls / 2: the removal's set length
+    y = np.array(dyn.initial_state(0.0, 0.5, 3e-4, reel))[:FIXED_HEAD]  # its head: k = 8
+    length, stretch = y[3], y[3] / reel
+    e_l = dyn._frame(y[1], y[9])[0]
+    s = length * (0.5 * ls + ls * np.arange(9)) / reel  # the material points of nine nodes
+    pos = -s[:, None] * e_l
+    swing = np.array([-y[2] * pos[:, 1], y[2] * pos[:, 0], 0.0 * s]).T  # the rigid swing
+    vel = swing - reel_rate * stretch * e_l  # every node moves in with the reel
+    y[4] = reel_rate * stretch
+    y = np.concatenate([y, pos.ravel(), vel.ravel()])
+    assert node_count(len(y)) == 9 and dyn.g_remesh(y) == pytest.approx(0.0, abs=1e-12)
+    before = dyn.segment_tensions(y, reel_rate)[0]
+    assert np.ptp(before) < 1e-6 * before[0] and before[0] > 0.5
+    after = dyn.segment_tensions(dyn.remesh(y, reel_rate), reel_rate)[0]
+    assert len(after) == len(before) - 1
+    assert after == pytest.approx(before[1:], rel=1e-9)
 
 
 def test_substeps_keep_rk4_inside_its_stability_region():

@@ -36,8 +36,11 @@ velocity, so m_1 dv_1/dt = F_1 + (rho l0_dot / 2)(v_mother - v_1) (momentum is c
 
 Node insertion (l1 >= 2 ls): a node at unstretched distance ls from the first node, its
 position and velocity interpolated linearly along the reel segment; with the masses above this
-conserves mass and momentum exactly (remesh). Removal (l1 < ls / 2): the first node is merged
-into the second, whose velocity is set so that momentum is conserved. The hysteresis (after an
+conserves mass and momentum exactly (remesh). Removal (l1 < ls / 2): the first node is dropped,
+its mass shared by the second node and the reel's segment; the second node, the same material
+point, keeps its velocity (the reel takes the dropped lump's momentum relative to the mother,
+as it takes the reeled-in material's), so that the reel segment's strain rate, and the load
+cell's tension, do not step. The hysteresis (after an
 insertion l1 = ls, after a removal 1.5 ls) keeps the mesh from chattering.
 
 The reel's tension (segment 1) is the tension the mission sees (tension_n: the reel's sensor);
@@ -415,27 +418,12 @@ class BeadsDynamics(MotherInField, ElasticStateAccessors):
             return np.concatenate([y[:FIXED], inner_p.ravel(), inner_v.ravel()])
         if k == 0:
             return y
-        # merge the first node into the second: the momentum of the mother's share, the first
-        # and the second node kept (inertial velocities; the mother's own is unchanged)
-        m = self.masses(y)
-        m1, m2_before = m[0], m[1]
-        m2_after = m2_before + 0.5 * self.rho * l1
-        w = y[8] / (y[6] * y[6])
-
-        def spin(p):
-            return w * np.array([-p[1], p[0], 0.0])
-
-        mom = m1 * (vel[1] + spin(pos[1])) + m2_before * (vel[2] + spin(pos[2]))
-        # (the mother's share grows by rho ls / 2 at the mother's velocity: it cancels)
-        v2 = mom / m2_after - spin(pos[2])
-        if k == 1:  # the second node is the capsule
-            out = y[:FIXED].copy()
-            e_l, e_a, e_b, cb, _ = self._frame(y[1], y[9])
-            s_dot = -v2
-            out[4] = s_dot @ e_l
-            out[2] = s_dot @ e_a / (y[3] * cb)
-            out[10] = s_dot @ e_b / y[3]
-            return out
-        inner_v = inner_v[1:].copy()
-        inner_v[0] = v2
-        return np.concatenate([y[:FIXED], inner_p[1:].ravel(), inner_v.ravel()])
+        # remove the first node: the second is the same material point and keeps its velocity
+        # (as an inserted node is the material point it interpolates). Conserving the three
+        # lumps' momentum instead gave the second node the first node's relative momentum too,
+        # about (1 + ls / (2 ls + l1)) times its velocity: on a reel-in at 3 m/s a strain-rate
+        # step of about -1 m/s over 1.5 ls, C times that, which zeroed the reel's tension for a
+        # step. The reel takes the removed lump's momentum, as it takes the material's.
+        if k == 1:  # the second node is the capsule: its state is in the head, unchanged
+            return y[:FIXED].copy()
+        return np.concatenate([y[:FIXED], inner_p[1:].ravel(), inner_v[1:].ravel()])
