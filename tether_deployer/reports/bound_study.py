@@ -142,12 +142,12 @@ def run_bound_study(out: str | Path, cfg: MissionConfig | None = None,
     fig_cell = fig_problem.bound(0.0, 30000.0, 3.0)
     plot_profile(out / "bound_profile.png", fig_cell.best, law_rows[74.5][2],
                  f"bound, tension >= 0, length <= 30 km, 3 orbits ({n3} intervals): dh "
-                 f"{fig_cell.best.delta_h_two_body_m * KM:.1f} km; paper's law "
+                 f"{fig_cell.best.delta_h_two_body_m * KM:.0f} km; paper's law "
                  f"{law_rows[74.5][0] * KM:.1f} km")
     fig_cell_03 = fig_problem.bound(0.3, 30000.0, 3.0)
     plot_profile(out / "bound_profile_03.png", fig_cell_03.best, law_rows[74.5][2],
                  f"bound, tension >= 0.3 N, length <= 30 km, 3 orbits ({n3} intervals): dh "
-                 f"{fig_cell_03.best.delta_h_two_body_m * KM:.1f} km")
+                 f"{fig_cell_03.best.delta_h_two_body_m * KM:.0f} km")
 
     table = bound_table(grid, floors, caps, orbits_list)
     mesh_table = markdown_table(
@@ -196,7 +196,9 @@ def bound_table(grid, floors, caps, orbits_list) -> str:
                     cells.append("infeasible")
                 else:
                     b = r["best"]
-                    cells.append(f"{r['delta_h_two_body_m'] * KM:.1f} ({b['librations']} lib)")
+                    # to the km: the grid's mesh (60 intervals per orbit) is within about 1 km
+                    # of its limit (the mesh study), so a tenth would be noise
+                    cells.append(f"{r['delta_h_two_body_m'] * KM:.0f} ({b['librations']} lib)")
             rows.append([f"{orbits:g}", f"{cap * KM:g}", *cells])
     return markdown_table(["orbits", "cap [km]", *[f"T >= {f:g} N" for f in floors]], rows)
 
