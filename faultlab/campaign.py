@@ -298,7 +298,8 @@ def state_tuple(m) -> tuple:
     return (m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id, m.step, m.alpha_rad,
             m.alpha_rate_rad_s, m.length_m, m.length_rate_mps, m.reel_length_m, m.reel_rate_mps,
             m.tension_n, m.true_anomaly_rad, m.true_anomaly_rate_rad_s, m.orbit_radius_m,
-            m.amplitude_estimate_rad, m.capsule_attached)
+            m.amplitude_estimate_rad, m.capsule_attached, m.out_of_plane_rad,
+            m.out_of_plane_rate_rad_s)
 
 
 # -- attacks: forged, replayed and intruding messages from a probe on the mission's domain --------

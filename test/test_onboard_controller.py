@@ -206,3 +206,24 @@ def test_the_controller_flies_the_law_control_law_names_with_the_load_cells_tens
     [taut] = commands(c.on_state(s._replace(tension_n=0.01), sample, None, 0.0))
     [swing] = commands(controller().on_state(s, sample, None, 0.0))
     assert swing.reel_rate_mps > 0.0 > taut.reel_rate_mps
+
+
+def test_the_taut_law_reads_the_states_out_of_plane_angle_and_rate():
+    """TetherState's out_of_plane_rad and out_of_plane_rate_rad_s reach the taut law's damping
+    (mission.taut.out_of_plane_rate_mps): at the out-of-plane vertical (beta = 0, rate large)
+    it pays out faster than at a turning point (beta large, rate 0); without them (before) the
+    two states gave the same command."""
+    cfg = MissionConfig(control_law="taut_swing", tension_min_n=0.1, model="beads",
+                        taut_out_of_plane_gain_mps=1.0)
+    s, sample = state(0)
+    answers = []
+    for beta, beta_rate in ((0.0, 2e-4), (0.08, 0.0)):
+        c = controller(cfg=cfg)
+        s0 = s._replace(tension_n=0.5, out_of_plane_rad=beta, out_of_plane_rate_rad_s=beta_rate)
+        c.on_state(s0, sample, None, 0.0)
+        s1, sample1 = state(1)
+        [out] = commands(c.on_state(s1._replace(tension_n=0.5, out_of_plane_rad=beta,
+                                                out_of_plane_rate_rad_s=beta_rate),
+                                    sample1, None, 0.1))
+        answers.append(out.reel_rate_mps)
+    assert answers[0] > answers[1]

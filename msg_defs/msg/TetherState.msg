@@ -39,5 +39,11 @@ float64 orbit_radius_m
 # Libration amplitude estimated from the energy integral [rad].
 float64 amplitude_estimate_rad
 
+# Out-of-plane angle of the tether (mother to capsule) from the orbit plane [rad]; positive
+# toward the orbit normal (+z). Zero on the planar models (every model but beads).
+float64 out_of_plane_rad
+# Rate of change of out_of_plane_rad [rad/s].
+float64 out_of_plane_rate_rad_s
+
 # True while the capsule is still attached to the tether; false after separation.
 bool capsule_attached

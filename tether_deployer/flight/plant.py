@@ -373,11 +373,15 @@ class PlantSimulator:
             "orbit_radius_m": self.orbit_radius_m,
             "amplitude_estimate_rad": self.amplitude_estimate_rad,
             "capsule_attached": self.attached,
+            **dict(zip(("out_of_plane_rad", "out_of_plane_rate_rad_s"),
+                       self.out_of_plane() or (0.0, 0.0), strict=True)),
         }
 
     def out_of_plane(self) -> tuple[float, float] | None:
         """(angle [rad], rate [rad/s]) of the capsule out of the orbit plane (core.beads), None
-        for the planar models or after the release. No sensor measures it (core.sensors)."""
+        for the planar models or after the release: TetherState's out_of_plane_rad and
+        out_of_plane_rate_rad_s (0 where None), and what the exit-angle sensor's out-of-plane
+        channel gives the law with state_source estimate (core.sensors: passed as it is)."""
         if self.attached and hasattr(self.dyn, "capsule"):
             return self.y[9], self.y[10]
         return None
@@ -560,7 +564,7 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
             plant.t, plant.reel_length_m, plant.reel_rate_mps, seen[0], seen[1], plant.length_m,
             plant.length_rate_mps, plant.true_anomaly_rate_rad_s, plant.orbit_radius_m, seen[2],
             hold, plant.tension_n if observer is None else observer.tension_n,
-            plant.out_of_plane() if observer is None else None))
+            plant.out_of_plane()))  # state_source estimate: the exit sensor's second angle
         if len(pending) > delay_steps:
             apply_command(plant, pending.popleft())
         plant.step()

@@ -40,10 +40,10 @@ its controller TautSwingController), so that a config's control_law: taut_swing 
 wherever mission.swing.controller_for makes the controller. Inputs are what the sensors give
 (mission.rules.SampledInputs): alpha and its rate (the exit angle, through the
 estimator with state_source: estimate), the reel's length and rate (encoder), the measured
-tension (load cell), the orbit's rate and radius; the out-of-plane angle and rate only where a
-plant provides them (no sensor or TetherState field carries them: without them the damping is
-off). No rclpy, no integrator: the controller node (onboard.controller) and flight.plant call
-it through mission.phases.MissionSequencer.
+tension (load cell), the orbit's rate and radius, the out-of-plane angle and rate
+(TetherState.out_of_plane_rad, out_of_plane_rate_rad_s: the exit-angle sensor's second axis,
+passed on without a noise model; docs/derivation.md). No rclpy, no integrator: the controller
+node (onboard.controller) and flight.plant call it through mission.phases.MissionSequencer.
 """
 
 from __future__ import annotations

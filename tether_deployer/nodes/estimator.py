@@ -159,7 +159,8 @@ class EstimatorNode(GuardedLifecycleNode):
         out = self._out
         for name in ("header", "step", "length_rate_mps", "reel_length_m", "reel_rate_mps",
                      "tension_n", "true_anomaly_rad", "true_anomaly_rate_rad_s",
-                     "orbit_radius_m", "capsule_attached"):
+                     "orbit_radius_m", "capsule_attached", "out_of_plane_rad",
+                     "out_of_plane_rate_rad_s"):  # the exit sensor's out-of-plane channel
             setattr(out, name, getattr(msg, name))
         out.length_m = msg.reel_length_m  # the filter's reduced model: l = l0
         out.alpha_rad, out.alpha_rate_rad_s = e.alpha_rad, e.alpha_rate_rad_s

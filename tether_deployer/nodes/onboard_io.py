@@ -42,7 +42,8 @@ def state_in(msg) -> PlantState:
         msg.step, stamp.sec * 1_000_000_000 + stamp.nanosec, msg.alpha_rad, msg.alpha_rate_rad_s,
         msg.length_m, msg.length_rate_mps, msg.reel_length_m, msg.reel_rate_mps, msg.tension_n,
         msg.true_anomaly_rad, msg.true_anomaly_rate_rad_s, msg.orbit_radius_m,
-        msg.amplitude_estimate_rad, msg.capsule_attached))
+        msg.amplitude_estimate_rad, msg.capsule_attached, msg.out_of_plane_rad,
+        msg.out_of_plane_rate_rad_s))
 
 
 _new_tuple = tuple.__new__  # what PlantState(...) calls, without its Python-level __new__

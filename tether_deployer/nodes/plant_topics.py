@@ -145,3 +145,4 @@ def fill_state(m: TetherState, s: PlantSimulator) -> None:
     m.orbit_radius_m = s.orbit_radius_m
     m.amplitude_estimate_rad = s.amplitude_estimate_rad
     m.capsule_attached = s.attached
+    m.out_of_plane_rad, m.out_of_plane_rate_rad_s = s.out_of_plane() or (0.0, 0.0)

@@ -31,6 +31,8 @@ STATE_BOUNDS = (
     ("true_anomaly_rate_rad_s", 0.0, 0.01),
     ("orbit_radius_m", 6.0e6, 1.0e9),
     ("amplitude_estimate_rad", 0.0, math.pi),
+    ("out_of_plane_rad", -0.5 * math.pi, 0.5 * math.pi),
+    ("out_of_plane_rate_rad_s", -0.1, 0.1),   # as alpha_rate
 )
 
 
@@ -44,7 +46,9 @@ def check_state(m) -> str | None:
             and -1.0e9 <= m.true_anomaly_rad <= 1.0e9
             and 0.0 <= m.true_anomaly_rate_rad_s <= 0.01
             and 6.0e6 <= m.orbit_radius_m <= 1.0e9
-            and 0.0 <= m.amplitude_estimate_rad <= 3.141592653589793):
+            and 0.0 <= m.amplitude_estimate_rad <= 3.141592653589793
+            and -1.5707963267948966 <= m.out_of_plane_rad <= 1.5707963267948966
+            and -0.1 <= m.out_of_plane_rate_rad_s <= 0.1):
         return None
     return _state_fault(m)
 

@@ -59,7 +59,7 @@ def command_for_state(sequencer: MissionSequencer, rule: Aim | None,
         time_s, state.reel_length_m, state.reel_rate_mps, state.alpha_rad,
         state.alpha_rate_rad_s, state.length_m, state.length_rate_mps,
         state.true_anomaly_rate_rad_s, state.orbit_radius_m, state.amplitude_estimate_rad, hold,
-        state.tension_n)
+        state.tension_n, (state.out_of_plane_rad, state.out_of_plane_rate_rad_s))
 
 
 class ControllerCore:

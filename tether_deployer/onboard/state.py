@@ -22,6 +22,8 @@ class PlantState(NamedTuple):
     orbit_radius_m: float
     amplitude_estimate_rad: float
     capsule_attached: bool
+    out_of_plane_rad: float = 0.0  # the tether's angle out of the orbit plane (0: planar)
+    out_of_plane_rate_rad_s: float = 0.0
 
     @property
     def time_s(self) -> float:
