@@ -167,3 +167,16 @@ def test_no_profile_keeps_half_a_newton():
     floor, status = problem.max_floor_n(0.25 * CFG.orbit.period_s)
     assert status == "Solve_Succeeded"
     assert 0.3 < floor < 0.33
+
+
+def test_the_study_table_prints_the_bound_to_the_km_its_mesh_supports():
+    """The grid's mesh (60 intervals per orbit) is within about 1 km of its limit (the mesh
+    study): its table prints whole km, not tenths (before: -385.1)."""
+    from tether_deployer.reports.bound_study import bound_table
+
+    grid = [{"orbits": 3.0, "length_cap_m": 30000.0, "tension_min_n": 0.1,
+             "best": {"librations": 2}, "delta_h_two_body_m": -385123.0},
+            {"orbits": 3.0, "length_cap_m": 30000.0, "tension_min_n": 0.5, "best": None,
+             "delta_h_two_body_m": None}]
+    table = bound_table(grid, [0.1, 0.5], [30000.0], [3.0])
+    assert "| 3 | 30 | -385 (2 lib) | infeasible |" in table
