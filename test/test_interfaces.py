@@ -25,6 +25,8 @@ EXPECTED_FIELDS = {
         "true_anomaly_rate_rad_s": "double",
         "orbit_radius_m": "double",
         "amplitude_estimate_rad": "double",
+        "out_of_plane_rad": "double",
+        "out_of_plane_rate_rad_s": "double",
         "capsule_attached": "boolean",
     },
     ReelCommand: {
@@ -71,6 +73,8 @@ def tether_state() -> TetherState:
         orbit_radius_m=6_378_137.0 + 250_000.5,
         amplitude_estimate_rad=0.4375,
         capsule_attached=True,
+        out_of_plane_rad=-0.0625,
+        out_of_plane_rate_rad_s=2.5e-4,
     )
 
 
