@@ -20,6 +20,12 @@ plant has no say on which side it bows: the arc is taken lagging the swing (-sig
 the side a tether dragged through the frame trails on. A deployer's angle sensor reads that
 tangent, not alpha (the estimator gates the angle on the measured tension for this reason).
 
+The exit-angle sensor is taken to have a second, out-of-plane axis: the tether's angle out of
+the orbit plane and its rate (TetherState.out_of_plane_rad, out_of_plane_rate_rad_s), which the
+taut law's out-of-plane damping reads. That axis has no noise model yet: the plant's values are
+passed on as they are (nodes.estimator copies them into its state estimate; flight.plant gives
+them to the law with any state_source).
+
 Everything is SI. ChannelSpec.ideal() (the default of every MissionConfig) has no noise, bias,
 quantization, saturation, latency or dropout and samples every control step.
 """
