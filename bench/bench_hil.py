@@ -51,8 +51,10 @@ from tether_deployer_msgs.msg import TetherState  # noqa: E402
 HERE = Path(__file__).resolve().parent
 REALTIME_S = 300.0  # the issue's 5 minutes at 100 Hz
 STRETCH_S = 60.0  # 10 minutes of mission time at speedup 10
-LATENCY_P99_GOAL_MS = 5.0
-MISSION_WALL_GOAL_S = 120.0
+# issue 25's goals, each against its same-run floor: the latency p99 at most this many times
+# the bare two hops' p99; the lockstep mission's steps/s at least this fraction of the bare ring's
+LATENCY_P99_GOAL_X_BARE = 2.0
+MISSION_FLOOR_GOAL = 0.85
 THETA_GOAL_RAD, AMPLITUDE_GOAL_DEG = 0.01, 0.5
 
 
@@ -143,13 +145,15 @@ def realtime_rows(duration_s: float) -> list[list[str]]:
     trips = h["watchdog_trips"]
     floor_text = (f"{bare['p50_ms']:.2f} / {bare['p99_ms']:.2f} / {bare['max_ms']:.2f} (bare two "
                   f"hops, {len(fl)} samples)") if fl else "no samples"
+    p99_goal_ms = LATENCY_P99_GOAL_X_BARE * (bare["p99_ms"] if fl else math.nan)
     head = f"real time, 100 Hz, separate processes, {duration_s / 60:g} min"
     return [
         [f"{head}: latency state -> answering /joint_states sample at the driver, p50 / p99 / "
          "max [ms]", f"{lat['p50_ms']:.2f} / {lat['p99_ms']:.2f} / {lat['max_ms']:.2f} "
-         f"({lat['n']} commands)", f"p99 <= {LATENCY_P99_GOAL_MS:g}", floor_text,
-         f"p99 {lat['p99_ms'] - (bare['p99_ms'] or math.nan):+.2f} ms",
-         "yes" if lat["p99_ms"] <= LATENCY_P99_GOAL_MS else "NO"],
+         f"({lat['n']} commands)",
+         f"p99 <= {LATENCY_P99_GOAL_X_BARE:g} x bare p99 ({p99_goal_ms:.2f})", floor_text,
+         f"p99 {lat['p99_ms'] / (bare['p99_ms'] or math.nan):.2f} x bare",
+         "yes" if lat["p99_ms"] <= p99_goal_ms else "NO"],
         [f"{head}: watchdog trips (plant, driver); /joint_states gaps > 3 periods (longest "
          "[ms])", f"{trips['plant']}, {trips['reel_driver']}; {gaps['over_3_periods']} "
          f"({gaps['max_ms']:.1f})", "0; 0", "-", f"real-time factor "
@@ -173,12 +177,13 @@ def lockstep_rows() -> list[list[str]]:
     dtheta = abs(rel.get("theta_rad", math.nan) - ref["theta_rad"])
     damp = abs(rel.get("amplitude_deg", math.nan) - ref["amplitude_deg"])
     wall = got["hil"]["mission_wall_s"]
+    ratio = (steps / wall) / floor
     return [
         [f"whole default mission, lockstep, four processes ({steps} steps): wall [s]",
-         f"{wall:.1f} ({steps / wall:.0f} steps/s)", f"<= {MISSION_WALL_GOAL_S:g}",
+         f"{wall:.1f} ({steps / wall:.0f} steps/s)", f">= {MISSION_FLOOR_GOAL:g} x floor",
          f"{steps / floor:.1f} (bare ring floor, {floor:.0f} steps/s); one process "
-         f"`mission` {one_process_s:.1f}", f"{(steps / wall) / floor:.2f} x floor",
-         "yes" if wall <= MISSION_WALL_GOAL_S else "NO"],
+         f"`mission` {one_process_s:.1f}", f"{ratio:.2f} x floor",
+         "yes" if ratio >= MISSION_FLOOR_GOAL else "NO"],
         ["whole default mission, lockstep: agreement with `mission` (release theta [rad], "
          "amplitude [deg])", f"{dtheta:.2e}, {damp:.2e} (step {rel.get('step')} vs "
          f"{ref['step']})", f"< {THETA_GOAL_RAD:g}, < {AMPLITUDE_GOAL_DEG:g}", "-", "-",

@@ -94,7 +94,7 @@ def ping_pong_round_trips_per_s(executor: str = "events", duration_s: float = 3.
         rclpy.try_shutdown(context=context)
 
 
-LOOP_GOAL = 0.65  # the lockstep loop against the floor of the mission's own topology
+LOOP_GOAL = 0.70  # the lockstep loop against the floor of the mission's own topology (issue 25)
 
 
 def ceiling_rows() -> tuple[list[list[str]], float]:
@@ -117,7 +117,7 @@ def closed_loop_rows(repeat: int = 3) -> list[list[str]]:
     the floor of its own topology measured for it (ping_pong_round_trips_per_s with the state
     taken by two subscribers and the command answered by one, no work in any callback): the
     ratio of each pair, so that the load of this shared machine at the time weighs on both
-    alike. Goal: >= 0.65 of that floor. Medians [ranges]."""
+    alike. Goal: >= LOOP_GOAL of that floor. Medians [ranges]."""
     cfg = MissionConfig()
     ceilings, rates, ratios, walls = [], [], [], []
     summary = {}
@@ -134,7 +134,7 @@ def closed_loop_rows(repeat: int = 3) -> list[list[str]]:
          f"[{min(rates):,.0f}..{max(rates):,.0f}])", f"{statistics.median(rates):,.0f}",
          f">= {LOOP_GOAL} x floor", f"{statistics.median(ceilings):,.0f} (topology floor "
          "before each run)",
-         # three decimals, truncated: a median of 0.6496 is not shown as a met 0.65
+         # three decimals, truncated: a median of 0.6996 is not shown as a met 0.70
          "{:.3f} [{:.3f}..{:.3f}]".format(*(math.floor(r * 1000) / 1000
                                            for r in (ratio, min(ratios), max(ratios)))),
          "yes" if ratio >= LOOP_GOAL else "NO"],
