@@ -47,3 +47,26 @@ def vertical_crossing(step0, alpha_rate=ARMED_RATE, n=6):
     and 4). Fed after a jump in the stream, the first is refused, the second starts the stream
     again and the third arms the release (two states at the target)."""
     return swing(step0, n, -3.5 * alpha_rate * DT_S, alpha_rate)
+
+
+# The deployment configs shortened for the tests that check the phases' records, not the
+# deployment's own figures (those fly the configs as they are: test_nodes_deployment's
+# `recorded`): 8 km instead of 25 km and a lower target. Static: 13,808 steps at 0.5 Hz instead
+# of 62,023; dynamic (a 1.5 km first stage, 4 m/s): 4,455 instead of 29,670.
+DEPLOYMENT_CONFIGS = {"static": "config/static_then_swing.yaml",
+                      "dynamic": "config/dynamic_then_swing.yaml"}
+SHORT_DEPLOYMENTS = {
+    "static": {"initial_length_m": 8000.0, "target_amplitude_deg": 45.0, "lambda_m": 1500.0},
+    "dynamic": {"initial_length_m": 8000.0, "target_amplitude_deg": 30.0, "lambda_m": 300.0,
+                "deploy_stage1_length_m": 1500.0, "deploy_speed_max_mps": 4.0},
+}
+
+
+def short_deployment(kind: str, **overrides):
+    """The deployment config `kind` ('static' or 'dynamic'), shortened (SHORT_DEPLOYMENTS)."""
+    from pathlib import Path
+
+    from tether_deployer.core.config import load
+
+    root = Path(__file__).resolve().parents[1]
+    return load(root / DEPLOYMENT_CONFIGS[kind]).replace(**SHORT_DEPLOYMENTS[kind], **overrides)

@@ -121,10 +121,12 @@ def test_hil_refuses_the_dynamic_deployment_by_name():
 def test_hil_reports_the_controllers_phase_records_of_a_static_deployment():
     """stage1 / deployed come from the controller's process (its summary_file, written at
     each phase change): the hand-over of a static deployment as the sampled loop has it."""
-    from tether_deployer.core.config import load
+    from samples import short_deployment
+
     from tether_deployer.flight.plant import run_sampled_mission
 
-    cfg = load(ROOT / "config" / "static_then_swing.yaml", {"control_rate_hz": 0.5})
+    # shortened (8 km, 45 deg: 13,808 steps instead of 62,023): the records, not the deployment
+    cfg = short_deployment("static", control_rate_hz=0.5)
     got = run_hil(cfg)
     ref = run_sampled_mission(cfg).summary()
     assert got["status"] == "released" and got["hil"]["exit_codes"] == CLEAN

@@ -10,6 +10,8 @@ integrator with located events: the same release to 0.02 rad and 0.1 deg).
 import math
 
 import pytest
+from samples import DEPLOYMENT_CONFIGS as CONFIGS
+from samples import short_deployment
 
 from tether_deployer import cli
 from tether_deployer.bag import Bag
@@ -19,8 +21,6 @@ from tether_deployer.flight.plant import run_sampled_mission
 from tether_deployer.flight.simulate import simulate
 from tether_deployer.nodes.recorder import run_recorded_mission
 from tether_deployer_msgs.msg import ReelCommand
-
-CONFIGS = {"static": "config/static_then_swing.yaml", "dynamic": "config/dynamic_then_swing.yaml"}
 
 
 @pytest.fixture(scope="module", params=sorted(CONFIGS))
@@ -102,9 +102,7 @@ def test_a_deployment_in_real_time_runs_its_phases_and_releases():
     deterministic)."""
     from tether_deployer.nodes.runner import run_mission
 
-    cfg = load(CONFIGS["dynamic"]).replace(
-        control_rate_hz=1.0, deploy_stage1_length_m=1500.0, initial_length_m=8000.0,
-        deploy_speed_max_mps=4.0, target_amplitude_deg=30.0, lambda_m=300.0)
+    cfg = short_deployment("dynamic", control_rate_hz=1.0)
     ref = run_sampled_mission(cfg).summary()
     got = run_mission(cfg, time_mode="realtime", speedup=300.0, wall_timeout_s=120.0)
     assert got["status"] == "released"
@@ -124,7 +122,7 @@ def test_the_controllers_summary_file_holds_its_phase_records_and_a_bad_path_los
 
     from tether_deployer.nodes.runner import run_mission
 
-    cfg = load(CONFIGS[kind]).replace(control_rate_hz=0.5)
+    cfg = short_deployment(kind, control_rate_hz=0.5)  # the records, not the deployment
     good, bad = tmp_path / "phases.json", tmp_path / "no_such_folder" / "phases.json"
     written = run_mission(cfg, controller_parameters={"summary_file": str(good)})
     lost = run_mission(cfg, controller_parameters={"summary_file": str(bad)})
