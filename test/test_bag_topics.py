@@ -155,6 +155,8 @@ def test_mission_bag_holds_every_sensor_reading_estimate_and_command(sensors_bag
         CONFIG_TOPIC: 1,
     }
     assert estimator["published"]["state_estimate"] > 1000
+    # the recorder reads the covariance (it goes out only while it has a subscriber)
+    assert estimator["published"]["covariance"] >= estimator["published"]["state_estimate"] - 50
     assert estimator["sensor_messages"] > 5000
     for counts in (_counts(path), _mcap_counts(path)):
         for topic, n in expected.items():

@@ -30,6 +30,9 @@ def test_mission_through_the_estimator_node_releases_as_the_sampled_loop():
     est = nodes["estimator"]
     assert not est["diverged"] and est["accepted"] > 1000
     assert est["readings"] == est["sensor_messages"]  # every reading arrived, none lost
+    # nobody in the mission reads the covariance: it is not built and sent for nobody (the
+    # recorded mission of test_bag_topics has it, one per estimate)
+    assert est["published"]["state_estimate"] > 1000 and est["published"]["covariance"] == 0
     assert nodes["faults"]["rejected_separations"] == 0  # named a state the plant published
     # The hold is the swing law's latch, not the controller's holds before the estimate is
     # ready (those read t = 0 before the plant kept only the hold that lasts).

@@ -26,6 +26,7 @@ controller: active after configure + activate (autostart); configure starts a fr
 from __future__ import annotations
 
 import array
+import time
 
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -38,9 +39,10 @@ from .diagnostics import ERROR, OK, WARN, Diagnostics, Throttle, diagnostic_stat
 from .lifecycle import GuardedLifecycleNode
 from .onboard_io import log, state_in
 from .params import declare_parameters, mission_keys
+from .plant_topics import AUX_MATCH_REFRESH_S
 from .runtime import autostart, run_node
 from .sensors import TOPICS, TYPES, measurement_from
-from .topics import COVARIANCE_TOPIC, ESTIMATE_TOPIC, STATE_QOS, STATE_TOPIC
+from .topics import COVARIANCE_TOPIC, ESTIMATE_TOPIC, STATE_QOS, STATE_TOPIC, subscribe_state
 
 # what the estimator takes of a MissionConfig (parameters.yaml): the sensors, the filter's
 # keys and its evidence gate's (mission.evidence)
@@ -65,13 +67,15 @@ class EstimatorNode(GuardedLifecycleNode):
         self._cov_pub = self.create_publisher(Float64MultiArray, COVARIANCE_TOPIC, qos)
         self._out = TetherState()
         self._cov = Float64MultiArray()
+        self._cov_match_wall = 0.0  # next time the covariance's subscribers are counted
+        self._cov_matched = False
         self._cov.layout.dim = [MultiArrayDimension(label="covariance_then_amplitude_sigma",
                                                     size=10, stride=10)]
         for topic in dict.fromkeys(TOPICS.values()):
             self.create_subscription(TYPES[topic], topic,
                                      lambda msg, topic=topic: self._pending.append((topic, msg)),
                                      qos)
-        self.create_subscription(TetherState, STATE_TOPIC, self._on_state, qos)
+        subscribe_state(self, STATE_TOPIC, self._on_state, qos)
         self.diagnostics_pub = Diagnostics(self, self.params["diagnostics_period_s"])
         autostart(self)
 
@@ -156,20 +160,39 @@ class EstimatorNode(GuardedLifecycleNode):
                 log(self, self._throttle, a)
 
     def _publish(self, msg: TetherState, e: Estimate) -> None:
-        out = self._out
-        for name in ("header", "step", "length_rate_mps", "reel_length_m", "reel_rate_mps",
-                     "tension_n", "true_anomaly_rad", "true_anomaly_rate_rad_s",
-                     "orbit_radius_m", "capsule_attached"):
-            setattr(out, name, getattr(msg, name))
+        out = self._out  # the state's own fields, each written out (every step)
+        stamp, header = out.header.stamp, msg.header  # a message read from its bytes
+        stamp.sec, stamp.nanosec = header.stamp.sec, header.stamp.nanosec
+        out.header.frame_id = header.frame_id
+        out.step = msg.step
+        out.length_rate_mps = msg.length_rate_mps
+        out.reel_length_m = msg.reel_length_m
+        out.reel_rate_mps = msg.reel_rate_mps
+        out.tension_n = msg.tension_n
+        out.true_anomaly_rad = msg.true_anomaly_rad
+        out.true_anomaly_rate_rad_s = msg.true_anomaly_rate_rad_s
+        out.orbit_radius_m = msg.orbit_radius_m
+        out.capsule_attached = msg.capsule_attached
         out.length_m = msg.reel_length_m  # the filter's reduced model: l = l0
         out.alpha_rad, out.alpha_rate_rad_s = e.alpha_rad, e.alpha_rate_rad_s
         out.amplitude_estimate_rad = e.amplitude_estimate_rad
         self._pub.publish(out)
         self.published["state_estimate"] += 1
-        if e.covariance is not None:
+        if e.covariance is not None and self._covariance_matched():
             self._cov.data = array.array("d", e.covariance)  # taken as it is (no checks)
             self._cov_pub.publish(self._cov)
             self.published["covariance"] += 1
+
+    def _covariance_matched(self) -> bool:
+        """The covariance goes out only while it has a subscriber (nothing in the control loop
+        reads it; building and serializing it for nobody cost about as much as a sensor
+        reading, every step), as the plant's viewer topics (nodes.plant_topics): the count is
+        asked again every AUX_MATCH_REFRESH_S of wall time; `published` counts what was sent."""
+        now = time.monotonic()
+        if now >= self._cov_match_wall:
+            self._cov_match_wall = now + AUX_MATCH_REFRESH_S
+            self._cov_matched = self._cov_pub.get_subscription_count() > 0
+        return self._cov_matched
 
 def main(args=None) -> int:
     return run_node(EstimatorNode, args)
