@@ -55,6 +55,7 @@ from .topics import (
     REPLAY_FRAME,
     STATE_QOS,
     input_topic,
+    subscribe_state,
 )
 from .validation import state_evidence
 
@@ -106,8 +107,8 @@ class ControllerNode(GuardedLifecycleNode):
             self._array.data = [0.0]
             self._array_pub = self.create_publisher(Float64MultiArray, f"/{name}/commands",
                                                     COMMAND_QOS)
-        self.create_subscription(TetherState, input_topic(cfg.state_source), self._on_state,
-                                 STATE_QOS[self.time_mode])
+        subscribe_state(self, input_topic(cfg.state_source), self._on_state,
+                        STATE_QOS[self.time_mode])
         self._timer = None
         if not self.lockstep:
             self.create_subscription(Clock, CLOCK_TOPIC, self._on_clock, CLOCK_QOS)

@@ -50,6 +50,7 @@ from .topics import (
     LOCKSTEP_REACH_STEPS,
     SEPARATION_QOS,
     SEPARATION_TOPIC,
+    subscribe_command,
 )
 from .validation import check_finite
 
@@ -99,7 +100,7 @@ class PlantNode(Node):
         self.topics = PlantTopics(self, self.params.mission_config(), self.time_mode,
                                   self.params["aux_every_steps"], self.params["publish_clock"])
         self.published = self.topics.published
-        self.create_subscription(ReelCommand, COMMAND_TOPIC, self._on_command, COMMAND_QOS)
+        subscribe_command(self, COMMAND_TOPIC, self._on_command, COMMAND_QOS)
         self.create_subscription(Separation, SEPARATION_TOPIC, self._on_separation,
                                  SEPARATION_QOS)
         if self.lockstep:

@@ -53,6 +53,8 @@ from .topics import (
     LOCKSTEP,
     STATE_QOS,
     STATE_TOPIC,
+    subscribe_command,
+    subscribe_state,
 )
 
 DRIVER_KEYS = mission_keys("reel_driver")  # what it takes of a MissionConfig (parameters.yaml)
@@ -109,8 +111,7 @@ class ReelDriverNode(Node):
         self._msg.velocity = [0.0]
         self._msg.effort = [0.0]
         self._pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, JOINT_STATE_PUB_QOS)
-        self.create_subscription(TetherState, STATE_TOPIC, self._on_state,
-                                 STATE_QOS[self.time_mode])
+        subscribe_state(self, STATE_TOPIC, self._on_state, STATE_QOS[self.time_mode])
         self._command_topic = COMMAND_TOPIC
         if p["command_source"] == "ros2_control":
             name = p["ros2_control_controller_name"].strip("/")
@@ -118,8 +119,8 @@ class ReelDriverNode(Node):
             self._command_sub = self.create_subscription(
                 Float64MultiArray, self._command_topic, self._on_array, COMMAND_QOS)
         else:
-            self._command_sub = self.create_subscription(ReelCommand, COMMAND_TOPIC,
-                                                         self._on_command, COMMAND_QOS)
+            self._command_sub = subscribe_command(self, COMMAND_TOPIC, self._on_command,
+                                                  COMMAND_QOS)
         if not self.lockstep:
             self.create_subscription(Clock, CLOCK_TOPIC, self._on_clock, CLOCK_QOS)
         self._timer = self.create_timer(1.0 / p["publish_rate_hz"], self._tick)

@@ -49,6 +49,7 @@ from .topics import (
     STATE_QOS,
     STATE_TOPIC,
     input_topic,
+    subscribe_state,
 )
 from .validation import state_evidence
 
@@ -99,12 +100,11 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         self.active = False
         self._throttle = Throttle(self.get_logger())
         self._pub = self.create_publisher(Separation, SEPARATION_TOPIC, SEPARATION_QOS)
-        self.create_subscription(TetherState, input_topic(cfg.state_source), self._on_state,
-                                 STATE_QOS[self.time_mode])
+        subscribe_state(self, input_topic(cfg.state_source), self._on_state,
+                        STATE_QOS[self.time_mode])
         if self.core.estimated:
-            self.create_subscription(TetherState, STATE_TOPIC,
-                                     lambda msg: self.core.on_plant_state(state_in(msg)),
-                                     STATE_QOS[self.time_mode])
+            subscribe_state(self, STATE_TOPIC, lambda msg: self.core.on_plant_state(state_in(msg)),
+                            STATE_QOS[self.time_mode])
         self.create_subscription(Separation, SEPARATION_TOPIC, self._on_separation,
                                  SEPARATION_QOS)
         if not self.lockstep:

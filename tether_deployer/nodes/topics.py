@@ -15,6 +15,7 @@ so a new topic cannot be left out of the bags.
 from __future__ import annotations
 
 import importlib
+import struct
 from dataclasses import dataclass
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -200,3 +201,118 @@ def message_class(type_name: str):
     """The rclpy message class of 'pkg/msg/Type'."""
     pkg, _msg, name = type_name.split("/")
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+# -- the hot subscriptions' messages, read from their bytes --------------------------------------
+# Every lockstep step, each reader of tether/state and the plant's reel/command subscription
+# took a message that rclpy builds as Python objects (the message, its Header, two to three
+# Time objects, each with its generated __init__): about a tenth of the one-process loop. These
+# subscriptions take the serialized bytes instead (rclpy's own `raw=True`) and read the fields
+# with one struct call into a plain object of the same attribute names (`msg.header.stamp.sec`,
+# `msg.alpha_rad`, ...): what the nodes read of a message and nothing more. Bytes in any other
+# encoding than plain little-endian CDR go through rclpy.serialization.deserialize_message.
+# test_topics_cdr.py binds the layout to the message definitions (every field, any frame_id).
+
+_CDR_LE = b"\x00\x01"  # the encapsulation of plain CDR, little endian (XCDR1: 8-byte alignment)
+_HEADER = struct.Struct("<iII")  # stamp.sec, stamp.nanosec, frame_id's length (with its NUL)
+_STATE_BODY = struct.Struct("<Q11d?")  # step, the 11 doubles, capsule_attached
+_COMMAND_MODE = struct.Struct("<B")
+_COMMAND_BODY = struct.Struct("<ddQQ")  # reel_rate_mps, brake_force_n, sequence, state_step
+STATE_FIELDS = ("step", "alpha_rad", "alpha_rate_rad_s", "length_m", "length_rate_mps",
+                "reel_length_m", "reel_rate_mps", "tension_n", "true_anomaly_rad",
+                "true_anomaly_rate_rad_s", "orbit_radius_m", "amplitude_estimate_rad",
+                "capsule_attached")
+COMMAND_FIELDS = ("mode", "reel_rate_mps", "brake_force_n", "sequence", "state_step")
+
+
+class StampView:
+    __slots__ = ("sec", "nanosec")
+
+    def __init__(self, sec: int, nanosec: int):
+        self.sec, self.nanosec = sec, nanosec
+
+    def __eq__(self, other) -> bool:
+        return (self.sec, self.nanosec) == (other.sec, other.nanosec)
+
+
+class HeaderView:
+    __slots__ = ("stamp", "frame_id")
+
+    def __init__(self, stamp: StampView, frame_id: str):
+        self.stamp, self.frame_id = stamp, frame_id
+
+
+class StateView:
+    """A TetherState's fields as read from its bytes (state_from_cdr)."""
+
+    __slots__ = ("header", *STATE_FIELDS)
+
+
+class CommandView:
+    """A ReelCommand's fields as read from its bytes (command_from_cdr)."""
+
+    __slots__ = ("header", *COMMAND_FIELDS)
+
+
+def _header(data: bytes) -> tuple[HeaderView, int]:
+    """The Header at the payload's start and the offset after it (8-aligned in the payload)."""
+    sec, nanosec, n = _HEADER.unpack_from(data, 4)
+    end = 16 + n
+    frame_id = data[16:end - 1].decode() if n else ""
+    return HeaderView(StampView(sec, nanosec), frame_id), end
+
+
+def _aligned8(offset: int) -> int:
+    return 4 + ((offset - 4 + 7) & ~7)  # the payload starts after the 4-byte encapsulation
+
+
+def state_from_cdr(data: bytes):
+    """The TetherState in these serialized bytes (a StateView; a TetherState when the bytes
+    are not plain little-endian CDR)."""
+    if data[:2] != _CDR_LE:
+        return _deserialize(data, "TetherState")
+    view = StateView()
+    view.header, end = _header(data)
+    (view.step, view.alpha_rad, view.alpha_rate_rad_s, view.length_m, view.length_rate_mps,
+     view.reel_length_m, view.reel_rate_mps, view.tension_n, view.true_anomaly_rad,
+     view.true_anomaly_rate_rad_s, view.orbit_radius_m, view.amplitude_estimate_rad,
+     view.capsule_attached) = _STATE_BODY.unpack_from(data, _aligned8(end))
+    return view
+
+
+def command_from_cdr(data: bytes):
+    """The ReelCommand in these serialized bytes (a CommandView; a ReelCommand when the bytes
+    are not plain little-endian CDR)."""
+    if data[:2] != _CDR_LE:
+        return _deserialize(data, "ReelCommand")
+    view = CommandView()
+    view.header, end = _header(data)
+    (view.mode,) = _COMMAND_MODE.unpack_from(data, end)
+    (view.reel_rate_mps, view.brake_force_n, view.sequence,
+     view.state_step) = _COMMAND_BODY.unpack_from(data, _aligned8(end + 1))
+    return view
+
+
+def _deserialize(data: bytes, name: str):
+    from rclpy.serialization import deserialize_message
+
+    return deserialize_message(data, getattr(importlib.import_module(
+        "tether_deployer_msgs.msg"), name))
+
+
+def subscribe_state(node, topic: str, callback, qos):
+    """A TetherState subscription whose callback gets the message read from its bytes
+    (state_from_cdr): the readers of tether/state and tether/state_estimate."""
+    from tether_deployer_msgs.msg import TetherState
+
+    return node.create_subscription(TetherState, topic,
+                                    lambda data: callback(state_from_cdr(data)), qos, raw=True)
+
+
+def subscribe_command(node, topic: str, callback, qos):
+    """A ReelCommand subscription whose callback gets the message read from its bytes
+    (command_from_cdr): the plant and the reel driver."""
+    from tether_deployer_msgs.msg import ReelCommand
+
+    return node.create_subscription(ReelCommand, topic,
+                                    lambda data: callback(command_from_cdr(data)), qos, raw=True)
