@@ -23,15 +23,24 @@ from tether_deployer.nodes.recorder import run_recorded_mission
 from tether_deployer_msgs.msg import ReelCommand
 
 
-@pytest.fixture(scope="module", params=sorted(CONFIGS))
-def recorded(request, tmp_path_factory):
-    cfg = load(CONFIGS[request.param]).replace(control_rate_hz=1.0)
-    path = tmp_path_factory.mktemp("deploy") / request.param
+def fly_recorded(kind, tmp_path_factory):
+    """The deployment `kind` as its config has it (at 1 Hz), recorded: (kind, cfg, bag path,
+    summary, states by step, commands)."""
+    cfg = load(CONFIGS[kind]).replace(control_rate_hz=1.0)
+    path = tmp_path_factory.mktemp("deploy") / kind
     summary = run_recorded_mission(cfg, path, "mcap")
     with Bag(path) as bag:
         states = {msg.step: msg for _t, _s, msg in bag.messages(["/tether/state"])}
         commands = [msg for _t, _s, msg in bag.messages(["/reel/command"])]
-    return request.param, cfg, path, summary, states, commands
+    return kind, cfg, path, summary, states, commands
+
+
+# The dynamic deployment's recorded mission and the same two tests are in
+# test_nodes_deployment_dynamic.py: each mission takes minutes, and pytest-xdist's loadfile
+# puts one file on one worker.
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    return fly_recorded("static", tmp_path_factory)
 
 
 def test_mission_runs_end_to_end_and_agrees_with_the_core(recorded):
