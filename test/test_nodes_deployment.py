@@ -10,6 +10,8 @@ integrator with located events: the same release to 0.02 rad and 0.1 deg).
 import math
 
 import pytest
+from samples import DEPLOYMENT_CONFIGS as CONFIGS
+from samples import short_deployment
 
 from tether_deployer import cli
 from tether_deployer.bag import Bag
@@ -20,18 +22,25 @@ from tether_deployer.flight.simulate import simulate
 from tether_deployer.nodes.recorder import run_recorded_mission
 from tether_deployer_msgs.msg import ReelCommand
 
-CONFIGS = {"static": "config/static_then_swing.yaml", "dynamic": "config/dynamic_then_swing.yaml"}
 
-
-@pytest.fixture(scope="module", params=sorted(CONFIGS))
-def recorded(request, tmp_path_factory):
-    cfg = load(CONFIGS[request.param]).replace(control_rate_hz=1.0)
-    path = tmp_path_factory.mktemp("deploy") / request.param
+def fly_recorded(kind, tmp_path_factory):
+    """The deployment `kind` as its config has it (at 1 Hz), recorded: (kind, cfg, bag path,
+    summary, states by step, commands)."""
+    cfg = load(CONFIGS[kind]).replace(control_rate_hz=1.0)
+    path = tmp_path_factory.mktemp("deploy") / kind
     summary = run_recorded_mission(cfg, path, "mcap")
     with Bag(path) as bag:
         states = {msg.step: msg for _t, _s, msg in bag.messages(["/tether/state"])}
         commands = [msg for _t, _s, msg in bag.messages(["/reel/command"])]
-    return request.param, cfg, path, summary, states, commands
+    return kind, cfg, path, summary, states, commands
+
+
+# The dynamic deployment's recorded mission and the same two tests are in
+# test_nodes_deployment_dynamic.py: each mission takes minutes, and pytest-xdist's loadfile
+# puts one file on one worker.
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    return fly_recorded("static", tmp_path_factory)
 
 
 def test_mission_runs_end_to_end_and_agrees_with_the_core(recorded):
@@ -102,9 +111,7 @@ def test_a_deployment_in_real_time_runs_its_phases_and_releases():
     deterministic)."""
     from tether_deployer.nodes.runner import run_mission
 
-    cfg = load(CONFIGS["dynamic"]).replace(
-        control_rate_hz=1.0, deploy_stage1_length_m=1500.0, initial_length_m=8000.0,
-        deploy_speed_max_mps=4.0, target_amplitude_deg=30.0, lambda_m=300.0)
+    cfg = short_deployment("dynamic", control_rate_hz=1.0)
     ref = run_sampled_mission(cfg).summary()
     got = run_mission(cfg, time_mode="realtime", speedup=300.0, wall_timeout_s=120.0)
     assert got["status"] == "released"
@@ -124,7 +131,7 @@ def test_the_controllers_summary_file_holds_its_phase_records_and_a_bad_path_los
 
     from tether_deployer.nodes.runner import run_mission
 
-    cfg = load(CONFIGS[kind]).replace(control_rate_hz=0.5)
+    cfg = short_deployment(kind, control_rate_hz=0.5)  # the records, not the deployment
     good, bad = tmp_path / "phases.json", tmp_path / "no_such_folder" / "phases.json"
     written = run_mission(cfg, controller_parameters={"summary_file": str(good)})
     lost = run_mission(cfg, controller_parameters={"summary_file": str(bad)})

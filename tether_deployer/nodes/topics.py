@@ -15,6 +15,7 @@ so a new topic cannot be left out of the bags.
 from __future__ import annotations
 
 import importlib
+import struct
 from dataclasses import dataclass
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -200,3 +201,149 @@ def message_class(type_name: str):
     """The rclpy message class of 'pkg/msg/Type'."""
     pkg, _msg, name = type_name.split("/")
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+# -- the hot subscriptions' messages, read from their bytes --------------------------------------
+# Every lockstep step, each reader of tether/state and the plant's reel/command subscription
+# took a message that rclpy builds as Python objects (the message, its Header, two to three
+# Time objects, each with its generated __init__): about a tenth of the one-process loop. These
+# subscriptions take the serialized bytes instead (rclpy's own `raw=True`) and read the fields
+# with one struct call into a plain object of the same attribute names (`msg.header.stamp.sec`,
+# `msg.alpha_rad`, ...): what the nodes read of a message and nothing more. Bytes in any other
+# encoding than plain little-endian CDR go through rclpy.serialization.deserialize_message.
+# test_topics_cdr.py binds the layout to the message definitions (every field, any frame_id).
+
+_CDR_LE = b"\x00\x01"  # the encapsulation of plain CDR, little endian (XCDR1: 8-byte alignment)
+_HEADER = struct.Struct("<iII")  # stamp.sec, stamp.nanosec, frame_id's length (with its NUL)
+# The struct codes of the primitive types the two messages use after their Header. The layout
+# is derived from the generated class's own field list (get_fields_and_field_types), so a field
+# added to msg_defs/ is read without touching this file; a type not listed here is refused at
+# import of the first subscription, by name.
+_CODES = {"boolean": "?", "octet": "B", "uint8": "B", "int8": "b", "uint16": "H", "int16": "h",
+          "uint32": "I", "int32": "i", "uint64": "Q", "int64": "q", "float": "f", "double": "d"}
+
+
+class _Layout:
+    """A message's fields after its Header, in order, and the struct that reads them for each
+    alignment of the Header's end (the frame_id's length moves it; CDR aligns each primitive
+    to its size, counted from the payload's start after the 4-byte encapsulation)."""
+
+    def __init__(self, name: str):
+        fields = getattr(importlib.import_module("tether_deployer_msgs.msg"),
+                         name).get_fields_and_field_types()
+        kinds = list(fields.items())
+        if kinds[0] != ("header", "std_msgs/Header"):
+            raise TypeError(f"{name}: the raw reader needs the Header first")
+        unknown = [f"{n} ({k})" for n, k in kinds[1:] if k not in _CODES]
+        if unknown:
+            raise TypeError(f"{name}: the raw reader has no code for {', '.join(unknown)}")
+        self.names = tuple(n for n, _k in kinds[1:])
+        self._codes = tuple(_CODES[k] for _n, k in kinds[1:])
+        self._structs: dict[int, struct.Struct] = {}
+
+    def read(self, data: bytes, view) -> None:
+        view.header, end = _header(data)
+        phase = (end - 4) % 8
+        body = self._structs.get(phase)
+        if body is None:
+            fmt, offset = "<", phase
+            for code in self._codes:
+                size = struct.calcsize(code)
+                pad = -offset % size
+                fmt, offset = fmt + "x" * pad + code, offset + pad + size
+            body = self._structs[phase] = struct.Struct(fmt)
+        for name, value in zip(self.names, body.unpack_from(data, end)):
+            setattr(view, name, value)
+
+
+_LAYOUTS: dict[str, _Layout] = {}
+
+
+def fields_of(name: str) -> tuple[str, ...]:
+    """The fields after the Header of tether_deployer_msgs/msg/<name>, as the raw reader reads
+    them."""
+    return _layout(name).names
+
+
+def _layout(name: str) -> _Layout:
+    if name not in _LAYOUTS:
+        _LAYOUTS[name] = _Layout(name)
+    return _LAYOUTS[name]
+
+
+class StampView:
+    __slots__ = ("sec", "nanosec")
+
+    def __init__(self, sec: int, nanosec: int):
+        self.sec, self.nanosec = sec, nanosec
+
+    def __eq__(self, other) -> bool:
+        return (self.sec, self.nanosec) == (other.sec, other.nanosec)
+
+
+class HeaderView:
+    __slots__ = ("stamp", "frame_id")
+
+    def __init__(self, stamp: StampView, frame_id: str):
+        self.stamp, self.frame_id = stamp, frame_id
+
+
+class StateView:
+    """A TetherState's fields as read from its bytes (state_from_cdr)."""
+
+
+class CommandView:
+    """A ReelCommand's fields as read from its bytes (command_from_cdr)."""
+
+
+def _header(data: bytes) -> tuple[HeaderView, int]:
+    """The Header at the payload's start and the offset after it."""
+    sec, nanosec, n = _HEADER.unpack_from(data, 4)
+    end = 16 + n
+    frame_id = data[16:end - 1].decode() if n else ""
+    return HeaderView(StampView(sec, nanosec), frame_id), end
+
+
+def state_from_cdr(data: bytes):
+    """The TetherState in these serialized bytes (a StateView; a TetherState when the bytes
+    are not plain little-endian CDR)."""
+    if data[:2] != _CDR_LE:
+        return _deserialize(data, "TetherState")
+    view = StateView()
+    _layout("TetherState").read(data, view)
+    return view
+
+
+def command_from_cdr(data: bytes):
+    """The ReelCommand in these serialized bytes (a CommandView; a ReelCommand when the bytes
+    are not plain little-endian CDR)."""
+    if data[:2] != _CDR_LE:
+        return _deserialize(data, "ReelCommand")
+    view = CommandView()
+    _layout("ReelCommand").read(data, view)
+    return view
+
+
+def _deserialize(data: bytes, name: str):
+    from rclpy.serialization import deserialize_message
+
+    return deserialize_message(data, getattr(importlib.import_module(
+        "tether_deployer_msgs.msg"), name))
+
+
+def subscribe_state(node, topic: str, callback, qos):
+    """A TetherState subscription whose callback gets the message read from its bytes
+    (state_from_cdr): the readers of tether/state and tether/state_estimate."""
+    from tether_deployer_msgs.msg import TetherState
+
+    return node.create_subscription(TetherState, topic,
+                                    lambda data: callback(state_from_cdr(data)), qos, raw=True)
+
+
+def subscribe_command(node, topic: str, callback, qos):
+    """A ReelCommand subscription whose callback gets the message read from its bytes
+    (command_from_cdr): the plant and the reel driver."""
+    from tether_deployer_msgs.msg import ReelCommand
+
+    return node.create_subscription(ReelCommand, topic,
+                                    lambda data: callback(command_from_cdr(data)), qos, raw=True)
