@@ -36,8 +36,9 @@ def _same(a, b) -> bool:
     return a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
 
 
-@pytest.mark.parametrize("cls, read, fields", [(TetherState, state_from_cdr, fields_of("TetherState")),
-                                               (ReelCommand, command_from_cdr, fields_of("ReelCommand"))])
+@pytest.mark.parametrize("cls, read, fields", [
+    (TetherState, state_from_cdr, fields_of("TetherState")),
+    (ReelCommand, command_from_cdr, fields_of("ReelCommand"))])
 def test_every_field_reads_back_as_rclpy_serialized_it(cls, read, fields):
     # every field of the definition but the header is read (the layout comes from the class)
     assert set(cls.get_fields_and_field_types()) - {"header"} == set(fields)

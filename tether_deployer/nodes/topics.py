@@ -252,7 +252,7 @@ class _Layout:
                 pad = -offset % size
                 fmt, offset = fmt + "x" * pad + code, offset + pad + size
             body = self._structs[phase] = struct.Struct(fmt)
-        for name, value in zip(self.names, body.unpack_from(data, end)):
+        for name, value in zip(self.names, body.unpack_from(data, end), strict=True):
             setattr(view, name, value)
 
 
