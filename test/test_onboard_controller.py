@@ -127,13 +127,9 @@ class RecordingRule:
     def __init__(self, hold):
         self.calls, self._hold = [], hold
 
-    def update(self, *args):
-        self.calls.append(("update", args))
-        return self._hold
-
-    def hold(self, amplitude_rad):
-        self.calls.append(("hold", amplitude_rad))
-        return self._hold
+    def sample(self, *args):
+        self.calls.append(("sample", args))
+        return self._hold, self._hold
 
 
 def test_command_for_state_updates_the_rule_on_the_state_and_holds_on_its_verdict():
@@ -141,9 +137,11 @@ def test_command_for_state_updates_the_rule_on_the_state_and_holds_on_its_verdic
     rule = RecordingRule(True)
     command = command_for_state(MissionSequencer(CFG), rule, s)
     assert command.mode == MODE_HOLD
-    assert rule.calls == [("update", (s.stamp_ns * 1e-9, s.true_anomaly_rad, s.alpha_rad,
-                                      s.alpha_rate_rad_s, s.reel_length_m)),
-                          ("hold", s.amplitude_estimate_rad)]
+    # Aim.sample, as the sampled loop and the release logic call it: the tether's and the
+    # reel's lengths and the reel's rate (the landing rule brakes the reel in its prediction)
+    assert rule.calls == [("sample", (s.stamp_ns * 1e-9, s.true_anomaly_rad, s.alpha_rad,
+                                      s.alpha_rate_rad_s, s.amplitude_estimate_rad, s.length_m,
+                                      s.reel_length_m, s.reel_rate_mps))]
     command = command_for_state(MissionSequencer(CFG), RecordingRule(False), s)
     assert command.mode == MODE_RATE and math.isclose(command.reel_rate_mps, -CFG.lambda_m * RATE)
     assert command_for_state(MissionSequencer(CFG), None, s) == command

@@ -15,7 +15,6 @@ from tether_deployer.onboard.actions import REPORT, logs
 from tether_deployer.onboard.estimator import Estimate, EstimatorCore
 from tether_deployer.onboard.release_logic import (
     ReleaseCore,
-    RuleInput,
     SeparationOut,
     separation_for,
 )
@@ -48,10 +47,8 @@ def release(cfg=CFG, **params):
 def feed(core, k, invalid=None):
     """State k to the release logic as its node feeds it (FIRE: the Separation from fire())."""
     s, sample = state(k)
-    seen = RuleInput(s.stamp_ns, s.true_anomaly_rad, s.alpha_rad, s.alpha_rate_rad_s,
-                     s.reel_length_m)
     out = []
-    for a in core.on_state(sample, invalid, seen):
+    for a in core.on_state(sample, invalid, s):
         out += core.fire(s) if a == FIRE else [a]
     return out
 

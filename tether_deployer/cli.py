@@ -126,7 +126,8 @@ def _print_summary(summary: dict) -> None:
         what = "miss" if guide["rule"] == "landing" else "perigee altitude"
         print(f"  guidance ({guide['rule']}): predicted {what} before "
               f"{km(guide['predicted_before_km'])}, at arming "
-              f"{km(guide['predicted_at_arm_km'])}, in reach: {guide['in_reach']}"
+              f"{km(guide['predicted_at_arm_km'])}, at release "
+              f"{km(guide.get('predicted_at_release_km'))}, in reach: {guide['in_reach']}"
               + (f", flown miss {km(guide['flown_miss_km'])}" if "flown_miss_km" in guide else ""))
     print(f"  length {summary['length_min_m']:.1f} .. {summary['length_max_m']:.1f} m, "
           f"tension {summary['tension_min_n']:.3f} .. {summary['tension_max_n']:.3f} N")
@@ -210,10 +211,10 @@ def run_simulate(cfg, name: str, command: str = "simulate"):
     return result
 
 
-def cmd_simulate(args) -> int:
-    cfg, _node_values = _load_config(args)  # the nodes' own keys: not the physics core's
-    summary = run_simulate(cfg, _config_name(args)).summary()
-    if summary.get("release"):  # the entry to the ground (core.descent)
+def add_landing(cfg, summary: dict) -> dict:
+    """A mission summary's release gets its entry to the ground (core.descent.landing_summary)
+    and, with release_rule landing, its guidance the flown miss (simulate, mission, hil)."""
+    if summary.get("release"):
         from .core.descent import landing_summary
 
         summary["release"]["landing"] = landing_summary(cfg, summary["release"])
@@ -222,7 +223,13 @@ def cmd_simulate(args) -> int:
 
             landing = summary["release"]["landing"]
             summary["guidance"]["flown_miss_km"] = flown_miss_km(cfg, landing)
-    return _emit_summary(args, summary)
+    return summary
+
+
+def cmd_simulate(args) -> int:
+    cfg, _node_values = _load_config(args)  # the nodes' own keys: not the physics core's
+    summary = run_simulate(cfg, _config_name(args)).summary()
+    return _emit_summary(args, add_landing(cfg, summary))
 
 
 # Node-level keys `mission` sets itself for the nodes it runs in one process: a file's value (e.g.
@@ -309,7 +316,7 @@ def cmd_mission(args) -> int:
             summary = run_mission(cfg, **kwargs)
     if live is not None:
         summary["live_view"] = live.summary()
-    return _emit_summary(args, summary)
+    return _emit_summary(args, add_landing(cfg, summary))
 
 
 def cmd_report(args) -> int:

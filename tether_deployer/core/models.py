@@ -96,16 +96,51 @@ def paper_eq6_tension_n(capsule_mass_kg: float, omega: float, alpha: float, alph
 
 
 def quasi_static_length_m(tether: Tether, capsule_mass_kg: float, n2: float, theta_dot: float,
-                          alpha: float, reel_length: float) -> float:
-    """Stretched length in equilibrium at rest in the frame (alpha_dot = 0, l_dot = 0).
+                          alpha: float, reel_length: float, alpha_rate: float = 0.0) -> float:
+    """Stretched length in equilibrium in the frame at this alpha and alpha_dot (l_dot = 0, no
+    axial oscillation: the elastic mode's slow manifold; alpha_dot = 0: at rest in the frame).
 
-    Solves m l (theta_dot^2 + n2 (3 cos^2 alpha - 1)) = EA (l - l0) / l0 for l.
+    Solves m l ((alpha_dot + theta_dot)^2 + n2 (3 cos^2 alpha - 1)) = EA (l - l0) / l0 for l.
     """
-    k = capsule_mass_kg * (theta_dot**2 + n2 * (3.0 * math.cos(alpha) ** 2 - 1.0))
+    k = capsule_mass_kg * ((alpha_rate + theta_dot) ** 2
+                           + n2 * (3.0 * math.cos(alpha) ** 2 - 1.0))
     denom = 1.0 - k * reel_length / tether.stiffness_n
     if k <= 0.0 or denom <= 0.0:
         return reel_length
     return reel_length / denom
+
+
+def elastic_libration_acceleration(orbit: KeplerOrbit, tether: Tether, capsule_mass_kg: float,
+                                   theta: float, alpha: float, alpha_rate: float,
+                                   reel_length: float, reel_rate: float
+                                   ) -> tuple[float, float, float]:
+    """libration_acceleration's angular equation with the elastic tether on its slow manifold:
+    l = quasi_static_length_m(alpha, alpha_dot, l0) at every instant (the axial mode, ~17 s
+    against a libration of ~3,000 s, left out) and l_dot its time derivative, which holds
+    alpha_ddot itself: l_dot = E alpha_ddot + D, so alpha_ddot = (A - B D) / (1 + B E) with
+    A = -theta_ddot - 3 n2 sin cos, B = 2 (alpha_dot + theta_dot) / l. The stretch (about
+    0.8 m on 25 km) breathes with the tension twice a libration, and its Coriolis term moves
+    the crossing of a held libration by ~0.6 s over 4,000 s against the rigid tether's
+    (core.prediction with elastic). (alpha_ddot, theta_dot, l [m]); a slack or unphysical
+    tension: the rigid tether's (l = l0)."""
+    r, r_dot, theta_dot, theta_ddot = orbit.kinematics(theta)
+    n2 = orbit.mu_m3_s2 / r**3
+    s, c = math.sin(alpha), math.cos(alpha)
+    w = alpha_rate + theta_dot
+    g = w * w + n2 * (3.0 * c * c - 1.0)
+    q = capsule_mass_kg * reel_length / tether.stiffness_n
+    denom = 1.0 - q * g
+    a = -theta_ddot - 3.0 * n2 * s * c
+    if g <= 0.0 or denom <= 0.0:
+        return a - 2.0 * reel_rate / reel_length * w, theta_dot, reel_length
+    length = reel_length / denom
+    p = reel_length * q / (denom * denom)  # dl/dg
+    n2_dot = -3.0 * n2 * r_dot / r
+    d = (p * (2.0 * w * theta_ddot + n2_dot * (3.0 * c * c - 1.0) - 6.0 * n2 * c * s * alpha_rate)
+         + reel_rate / (denom * denom))
+    e = 2.0 * w * p
+    b = 2.0 * w / length
+    return (a - b * d) / (1.0 + b * e), theta_dot, length
 
 
 # ---------------------------------------------------------------------------------------------

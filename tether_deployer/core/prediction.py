@@ -7,13 +7,17 @@ alpha_dot > 0 (mission.release.is_release_crossing), located on the cubic Hermit
 the step. The capsule's two-body orbit from there (core.perigee.release_outcome) is the
 prediction. On a circular orbit with the reel held the energy integral gives the crossing's rate
 in closed form (alpha_dot^2 = 3 n^2 sin^2 alpha_m): test_prediction checks the two agree.
+
+elastic = (Tether, capsule mass [kg]): the libration of the tether being flown by the full model
+(core.models.elastic_libration_acceleration: the stretch on its slow manifold), the length given
+then the unstretched one (the reel's, l0); None: the rigid tether of that length.
 """
 
 from __future__ import annotations
 
 import math
 
-from .models import libration_acceleration
+from .models import elastic_libration_acceleration, libration_acceleration
 from .orbit import KeplerOrbit
 from .perigee import ReleaseOutcome, release_outcome
 from .rk4 import rk4_step_floats
@@ -21,22 +25,30 @@ from .rk4 import rk4_step_floats
 STEP_S = 20.0  # against a libration of ~3,000 s: RK4's error ~ (omega h)^5 ~ 1e-7 per step
 
 
-def _f(orbit: KeplerOrbit, y: tuple[float, float, float], length: float):
-    acc, theta_dot, _ = libration_acceleration(orbit, y[0], y[1], y[2], length, 0.0)
+def _acceleration(orbit, theta, alpha, alpha_rate, length, length_rate, elastic):
+    """alpha_ddot and theta_dot: the rigid tether's, or the elastic one's (length: l0)."""
+    if elastic is None:
+        return libration_acceleration(orbit, theta, alpha, alpha_rate, length, length_rate)[:2]
+    return elastic_libration_acceleration(orbit, elastic[0], elastic[1], theta, alpha,
+                                          alpha_rate, length, length_rate)[:2]
+
+
+def _f(orbit: KeplerOrbit, y: tuple[float, float, float], length: float, elastic=None):
+    acc, theta_dot = _acceleration(orbit, y[0], y[1], y[2], length, 0.0, elastic)
     return theta_dot, y[2], acc
 
 
-def _rk4(orbit, y, length, h):
+def _rk4(orbit, y, length, h, elastic=None):
     """One RK4 step (core.rk4) and the slope at its start (the Hermite interpolant's)."""
-    k1 = _f(orbit, y, length)
-    return tuple(rk4_step_floats(lambda s: _f(orbit, s, length), y, h, k1=k1)), k1
+    k1 = _f(orbit, y, length, elastic)
+    return tuple(rk4_step_floats(lambda s: _f(orbit, s, length, elastic), y, h, k1=k1)), k1
 
 
 BRAKE_STEP_S = 2.0  # the braking reel's steps (its rate changes over tens of seconds)
 
 
 def braked(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float, length: float,
-           reel_rate_mps: float, accel_mps2: float):
+           reel_rate_mps: float, accel_mps2: float, elastic=None):
     """The libration while a reel at reel_rate_mps brakes to rest at accel_mps2 (RK4, the
     length and its rate in closed form): (time to rest [s], (theta, alpha, alpha_dot) there,
     the length at rest)."""
@@ -45,8 +57,8 @@ def braked(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float, le
 
     def f(t, y):
         lt = length + reel_rate_mps * t - 0.5 * decel * t * t
-        acc, theta_dot, _ = libration_acceleration(orbit, y[0], y[1], y[2], lt,
-                                                   reel_rate_mps - decel * t)
+        acc, theta_dot = _acceleration(orbit, y[0], y[1], y[2], lt, reel_rate_mps - decel * t,
+                                       elastic)
         return theta_dot, y[2], acc
 
     y, t = (theta, alpha, alpha_rate), 0.0
@@ -64,24 +76,25 @@ def braked(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float, le
 
 def crossings_ahead(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float,
                     length: float, horizon_s: float, count: int | None = None,
-                    brake: tuple[float, float] | None = None
+                    brake: tuple[float, float] | None = None, elastic=None
                     ) -> list[tuple[float, float, float]]:
     """Every release crossing within horizon_s (at most count): (time from now [s], theta,
     alpha_dot) each, the reel held; the list ends early over the top. brake: (reel rate [m/s],
     deceleration [m/s^2]) of a reel that brakes to rest first (braked; a crossing within the
     braking is not looked for: it lasts about a minute); the libration after it is the rest
-    length's (mission.outcome.rest_length_m)."""
+    length's (mission.outcome.rest_length_m). elastic: see the module docstring."""
     out: list[tuple[float, float, float]] = []
     y = (theta, alpha, alpha_rate)
     t = 0.0
     if brake is not None and brake[0] != 0.0:
-        t, y, length = braked(orbit, theta, alpha, alpha_rate, length, brake[0], brake[1])
+        t, y, length = braked(orbit, theta, alpha, alpha_rate, length, brake[0], brake[1],
+                              elastic)
     while t < horizon_s and (count is None or len(out) < count):
-        y1, f0 = _rk4(orbit, y, length, STEP_S)
+        y1, f0 = _rk4(orbit, y, length, STEP_S, elastic)
         if abs(y1[1]) >= 0.5 * math.pi:
             return out
         if y[1] < 0.0 <= y1[1] and y1[2] > 0.0:
-            f1 = _f(orbit, y1, length)
+            f1 = _f(orbit, y1, length, elastic)
             s = y[1] / (y[1] - y1[1])  # linear guess, then Newton on the Hermite cubic
             for _ in range(4):
                 h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s

@@ -541,10 +541,8 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
             seen = observer.observe(plant)
         armed = hold = None
         if rule is not None and seen is not None:
-            armed = rule.update(plant.t, plant.true_anomaly_rad, seen[0], seen[1],
-                                rule.length_for(plant.length_m, plant.reel_length_m,
-                                                plant.reel_rate_mps, cfg.reel_accel_max_mps2))
-            hold = rule.hold(seen[2])
+            armed, hold = rule.sample(plant.t, plant.true_anomaly_rad, seen[0], seen[1], seen[2],
+                                      plant.length_m, plant.reel_length_m, plant.reel_rate_mps)
         if seen is None or (observer is not None and observer.diverged):
             plant.command_hold(record=False)  # nothing (trustworthy) to act on: hold, disarm
             release.lost_estimate()
@@ -567,4 +565,7 @@ def run_sampled_mission(cfg: MissionConfig, model: str | None = None, *, measure
     result = plant.result()
     result.stage1 = controller.record(PHASE_BRAKE)
     result.deployed = controller.record(PHASE_HANDOVER)
+    if rule is not None:  # the aiming rule's guidance, as flight.simulate reports it
+        rule.note_release(result.release)
+        result.guidance = rule.report()
     return result

@@ -567,6 +567,7 @@ def simulate(cfg: MissionConfig, model: str | None = None,
     if zoh is not None:
         result.segments = zoh.summary(result.release is not None and y_now)
     if m.by_perigee:
+        m.aim.note_release(result.release)
         result.guidance = m.aim.report()
     return result
 

@@ -254,7 +254,8 @@ class MissionMachine:
         rule's prediction holds the reel at once, as before)."""
         if self.cfg.release_rule == "landing":
             rate = self.reel_rate_of(t, y) if self.pump or self.holding else 0.0
-            self.aim.set_reel(rate, self.cfg.reel_accel_max_mps2)
+            return self.aim.length_for(self.length_of(y), float(y[self.reel]), rate,
+                                       self.cfg.reel_accel_max_mps2)
         return self.length_of(y)
 
     def arm_by_perigee(self, t, y) -> None:

@@ -29,6 +29,7 @@ ARM_PERIGEE), built by outcome_rule(cfg).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 
@@ -77,20 +78,33 @@ def crossing_perigee_m(orbit, crossing, length) -> float:
 
 
 #: The landing rule's descent: descend_batch's steps x4 (0.06 km from x1 on the default mission
-#: at a tenth of the cost); the sensitivity's steps (a relative rate, a time [s]); the rate's
-#: relative change within which the sensitivity is used, and the crossings' time apart within
-#: which two predictions are of the same crossing [s].
+#: at a tenth of the cost); the sensitivity's steps (a relative rate, a time [s], a length [m]:
+#: the reel moves on while pumping, about 1 m/s, and the along-track miss by ~0.3 km per m);
+#: the rate's relative change within which the sensitivity is used, and the crossings' time
+#: apart within which two predictions are of the same crossing [s].
 LANDING_STEP_SCALE = 4.0
 SENS_RATE = 1e-3
 SENS_TIME_S = 10.0
+SENS_LENGTH_M = 10.0
 SENS_VALID = 0.01
 SAME_CROSSING_S = 200.0
 #: Within this along-track miss the landing rule predicts at every call (continuous time: the
 #: hold's event is located on it), beyond it keeps its verdict for period_s [m].
 NEAR_M = 500e3
+#: Within this along-track miss the sensitivity is used only about a crossing within REFINE_S of
+#: the one predicted [m, s]: linearised about a crossing 47 s away, the along-track miss at the
+#: hold was 22 km off the full prediction's (the sampled loop on config/landing.yaml).
+REFINE_M = 50e3
+REFINE_S = 2.0
 
 #: Predictions this close count as equal: the earlier crossing is taken [m].
 AIM_TIE_M = 100.0
+#: The fastest the next crossing's along-track miss moves while pumping [m/s] (config/landing.yaml:
+#: 5.6 km/s as the hold nears, 18 km/s at most on one crossing): the sampled loops evaluate the
+#: landing rule again within |along| / ALONG_RATE_MAX_MPS (at most period_s, at least every
+#: sample), so that the hold is taken on the sample after the along-track miss passes zero as
+#: flight.simulate's event locates it, at a few evaluations per approach.
+ALONG_RATE_MAX_MPS = 20e3
 
 
 def nearest_index(values, target: float) -> int | None:
@@ -142,7 +156,10 @@ class Aim:
     armed: bool = False
     first: Decision | None = None  # the prediction before the mission (its first)
     at_arm: Decision | None = None  # the prediction when it armed
+    at_release: Decision | None = None  # the prediction from the release's own state
     raw: Decision | None = None  # the last decision before the half-swing gate
+    due_s: float = -math.inf  # the sampled loops' next evaluation (revisit_s)
+    reel_accel_max_mps2: float = math.inf  # the reel's braking limit (length_for)
 
     def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
         raise NotImplementedError
@@ -172,16 +189,37 @@ class Aim:
     def note_arm(self, time_s, theta, alpha, alpha_rate, length) -> None:
         """What a rule records of its prediction at the arming (the landing rule: the landing)."""
 
+    def note_release(self, record: dict) -> None:
+        """What a rule records of the release it armed for (a release record: flight.simulate's
+        release_record, the plant's): the landing rule's prediction from that state."""
+
+    def revisit_s(self, d: Decision) -> float:
+        """How long the sampled loops keep a verdict: period_s (the landing rule: less while
+        its hold is near)."""
+        return self.period_s
+
     def update(self, time_s, theta, alpha, alpha_rate, length) -> bool:
-        """True while the release should be armed."""
-        if self.last_time_s is None or time_s - self.last_time_s >= self.period_s - 1e-9:
+        """True while the release should be armed (evaluated every revisit_s, the verdict kept
+        in between)."""
+        if self.last_time_s is None or time_s >= self.due_s - 1e-9:
             self.last_time_s = time_s
             d = self.evaluate(time_s, theta, alpha, alpha_rate, length, not self.held)
             self.held = self.held or d.hold or d.arm
             self.armed = d.arm
+            self.due_s = time_s + self.revisit_s(d)
             if d.arm:
                 self.arms(time_s, theta, alpha, alpha_rate, length)
         return self.armed
+
+    def sample(self, time_s, theta, alpha, alpha_rate, amplitude_rad, length_m, reel_length_m,
+               reel_rate_mps) -> tuple[bool, bool]:
+        """One accepted sample of the sampled loops (flight.plant.run_sampled_mission, the
+        controller and the release logic: each calls this, with what the plant's state says):
+        (armed, hold): update() on the length length_for takes, then hold()."""
+        length = self.length_for(length_m, reel_length_m, reel_rate_mps,
+                                 self.reel_accel_max_mps2)
+        armed = self.update(time_s, theta, alpha, alpha_rate, length)
+        return armed, self.hold(amplitude_rad)
 
     def hold(self, amplitude_rad: float) -> bool:
         """The controller's hold: held by the rule, or at the amplitude cap."""
@@ -195,6 +233,7 @@ class Aim:
             return None if d is None or not math.isfinite(d.predicted) else d.predicted / 1e3
         return {"rule": self.name, "predicted_before_km": miss(self.first),
                 "predicted_at_arm_km": miss(self.at_arm),
+                "predicted_at_release_km": miss(self.at_release),
                 "in_reach": bool(self.at_arm.in_reach if self.at_arm else
                                  self.first.in_reach if self.first else False)}
 
@@ -214,7 +253,8 @@ class PerigeeRule(Aim):
         if cfg.release_rule != cls.name:
             return None
         return cls(cfg.orbit, cfg.target_perigee_altitude_m, cfg.target_amplitude_rad,
-                   cfg.perigee_prediction_period_s)
+                   cfg.perigee_prediction_period_s,
+                   reel_accel_max_mps2=cfg.reel_accel_max_mps2)
 
     @property
     def predicted_m(self) -> float:
@@ -269,13 +309,47 @@ class LandingRule(Aim):
     signs: list = field(default_factory=list, kw_only=True)  # (crossing time, first sign)
     brake: tuple | None = field(default=None, kw_only=True)  # (reel rate, decel): set_reel
     near: bool = field(default=False, kw_only=True)  # the last along-track miss within NEAR_M
+    last_along_m: float = field(default=math.inf, kw_only=True)  # the last pumping decision's
+    at_release_landing: tuple | None = field(default=None, kw_only=True)
 
     @classmethod
     def from_config(cls, cfg) -> LandingRule | None:
         if cfg.release_rule != cls.name:
             return None
         return cls(cfg, cfg.target_latitude_deg, cfg.target_longitude_deg,
-                   cfg.target_amplitude_rad, cfg.perigee_prediction_period_s, cfg.target_reach_m)
+                   cfg.target_amplitude_rad, cfg.perigee_prediction_period_s, cfg.target_reach_m,
+                   reel_accel_max_mps2=cfg.reel_accel_max_mps2)
+
+    @functools.cached_property
+    def elastic(self):
+        """The tether the prediction librates (core.prediction): the full model's elastic one
+        (its stretch on the slow manifold, from the reel's unstretched length), else None (the
+        rigid tether of the length given: the reduced model's own; beads: not modelled)."""
+        if self.cfg.model != "full":
+            return None
+        from ..core.models import Tether
+
+        return (Tether(self.cfg.tether_stiffness_n, self.cfg.tether_damping_n_s),
+                self.cfg.capsule_mass_kg)
+
+    def crossing_length_m(self, theta, alpha_rate, rest_length_m) -> float:
+        """The tether's length at a crossing (alpha 0) of the libration predicted at
+        rest_length_m (elastic: the stretched length there, core.models.quasi_static_length_m;
+        rigid: the length itself)."""
+        elastic = self.elastic
+        if elastic is None:
+            return rest_length_m
+        from ..core.models import quasi_static_length_m
+
+        r, _r_dot, theta_dot, _ = self.cfg.orbit.kinematics(theta)
+        return quasi_static_length_m(elastic[0], elastic[1], self.cfg.orbit.mu_m3_s2 / r**3,
+                                     theta_dot, 0.0, rest_length_m, alpha_rate)
+
+    def crossings(self, theta, alpha, alpha_rate, length, count=None, brake=None):
+        """core.prediction.crossings_ahead within AIM_HORIZON_ORBITS, on this rule's tether."""
+        return crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
+                               AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, count, brake,
+                               self.elastic)
 
     def landings_of(self, releases) -> dict:
         """The predicted landings of these releases (core.descent.Release): arrays lat, lon,
@@ -307,23 +381,26 @@ class LandingRule(Aim):
 
     def refresh(self, time_s, theta, alpha, alpha_rate, length) -> dict:
         """The full prediction: every crossing within AIM_HORIZON_ORBITS (reel held), and the
-        next one's sensitivity of the along-track miss to its rate and its time (two more
-        releases in the same batch)."""
+        next one's sensitivity of the along-track miss to its rate, its time and the tether's
+        length (three more releases in the same batch)."""
         from ..core.descent import Release
 
         cfg = self.cfg
-        ahead = crossings_ahead(cfg.orbit, theta, alpha, alpha_rate, length,
-                                AIM_HORIZON_ORBITS * cfg.orbit.period_s, brake=self.brake)
+        ahead = self.crossings(theta, alpha, alpha_rate, length, brake=self.brake)
         length = self.rest_length(length)
-        releases = [Release.of(cfg, time_s + dt, th, 0.0, rate, length, 0.0)
+        releases = [Release.of(cfg, time_s + dt, th, 0.0, rate,
+                               self.crossing_length_m(th, rate, length), 0.0)
                     for dt, th, rate in ahead]
         if ahead:
             dt, th, rate = ahead[0]
+            length = self.crossing_length_m(th, rate, length)
             releases.append(Release.of(cfg, time_s + dt, th, 0.0, rate * (1.0 + SENS_RATE),
                                        length, 0.0))
             th_later = th + cfg.orbit.kinematics(th)[2] * SENS_TIME_S  # the mother moves on
             releases.append(Release.of(cfg, time_s + dt + SENS_TIME_S, th_later, 0.0, rate,
                                        length, 0.0))
+            releases.append(Release.of(cfg, time_s + dt, th, 0.0, rate, length + SENS_LENGTH_M,
+                                       0.0))
         got = self.landings_of(releases)
         n = len(ahead)
         ref = {k: v[:n] for k, v in got.items()}
@@ -332,6 +409,8 @@ class LandingRule(Aim):
             a0, a_rate, a_time = got["along_m"][0], got["along_m"][n], got["along_m"][n + 1]
             ref["d_along_d_rate"] = (a_rate - a0) / (ahead[0][2] * SENS_RATE)
             ref["d_along_d_time"] = (a_time - a0) / SENS_TIME_S
+            ref["d_along_d_length"] = (got["along_m"][n + 2] - a0) / SENS_LENGTH_M
+            ref["length_m"] = length
             ref["cross_m"] = math.sqrt(max(float(got["miss_m"][0]) ** 2 - float(a0) ** 2, 0.0)) \
                 if math.isfinite(a0) and math.isfinite(got["miss_m"][0]) else math.inf
         return ref
@@ -343,16 +422,19 @@ class LandingRule(Aim):
         ref = self.ref
         if ref is None or not ref["crossings"]:
             return None
-        got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
-                              AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1, self.brake)
+        got = self.crossings(theta, alpha, alpha_rate, length, 1, self.brake)
         if not got:
             return None
-        t_c, _th, rate = time_s + got[0][0], got[0][1], got[0][2]
+        t_c, th, rate = time_s + got[0][0], got[0][1], got[0][2]
         t_ref, _th_ref, rate_ref = ref["crossings"][0]
         if abs(t_c - t_ref) > SAME_CROSSING_S or abs(rate / rate_ref - 1.0) > SENS_VALID:
             return None
+        length_c = self.crossing_length_m(th, rate, self.rest_length(length))
         along = (float(ref["along_m"][0]) + ref["d_along_d_rate"] * (rate - rate_ref)
-                 + ref["d_along_d_time"] * (t_c - t_ref))
+                 + ref["d_along_d_time"] * (t_c - t_ref)
+                 + ref["d_along_d_length"] * (length_c - ref["length_m"]))
+        if abs(along) < REFINE_M and abs(t_c - t_ref) > REFINE_S:
+            return None  # near the hold: a full prediction about this crossing
         return along, math.hypot(along, ref["cross_m"])
 
     def decide(self, time_s, theta, alpha, alpha_rate, length, pumping) -> Decision:
@@ -378,8 +460,7 @@ class LandingRule(Aim):
             if quick is not None:
                 return self.pumping_decision(quick[0], quick[1], self.ref["crossings"][0][0], 1)
         elif self.ref is not None and self.ref["crossings"]:
-            got = crossings_ahead(self.cfg.orbit, theta, alpha, alpha_rate, length,
-                                  AIM_HORIZON_ORBITS * self.cfg.orbit.period_s, 1)
+            got = self.crossings(theta, alpha, alpha_rate, length, 1)
             if got and abs(time_s + got[0][0] - self.ref["crossings"][0][0]) <= SAME_CROSSING_S \
                     and self.raw is not None and self.held_ref:
                 return self.raw  # held: the same crossings ahead, the same verdict
@@ -405,6 +486,7 @@ class LandingRule(Aim):
         prediction of it, kept); -1 where the crossing cannot be reached (the cross-track miss
         beyond reach)."""
         self.near = math.isfinite(along) and abs(along) < NEAR_M
+        self.last_along_m = along if math.isfinite(along) else math.inf
         best = min(miss, self.best_m)
         if not math.isfinite(along):
             return Decision(False, False, best, best <= self.reach_m, n, -1.0)
@@ -421,10 +503,19 @@ class LandingRule(Aim):
         return Decision(hold, hold, miss if hold else best, best <= self.reach_m, n, margin)
 
     def length_for(self, length_m, reel_length_m, reel_rate_mps, accel_max_mps2) -> float:
-        """The landing rule predicts from the tether's length and the reel braking from its
-        present rate to rest (as flight.simulate's machine: MissionMachine.aim_length_of)."""
+        """The landing rule predicts from the tether's length (the elastic tether: the reel's,
+        its unstretched one) and the reel braking from its present rate to rest (every
+        integrator: flight.simulate's machine, MissionMachine.aim_length_of, and the sampled
+        loops through sample())."""
         self.set_reel(reel_rate_mps, accel_max_mps2)
-        return length_m
+        return length_m if self.elastic is None else reel_length_m
+
+    def revisit_s(self, d: Decision) -> float:
+        """While pumping, within |along| / ALONG_RATE_MAX_MPS (at most period_s): the hold is
+        taken within a sample of where the along-track miss passes zero."""
+        if d.margin is None or not math.isfinite(self.last_along_m):
+            return self.period_s
+        return min(self.period_s, abs(self.last_along_m) / ALONG_RATE_MAX_MPS)
 
     def set_reel(self, reel_rate_mps: float, accel_max_mps2: float) -> None:
         """The reel's rate now and its braking limit: a hold from now brakes it to rest
@@ -446,6 +537,18 @@ class LandingRule(Aim):
             self.at_arm = Decision(True, True, miss, miss <= self.reach_m, len(ref["crossings"]))
             self.at_arm_crossing_s = ref["crossings"][0][0]
 
+    def note_release(self, record: dict) -> None:
+        """The landing predicted from the release's own state (the rule's coast and descent:
+        within 1 km of the flown one, test_landing), the summary's predicted_at_release_km."""
+        from ..core.descent import release_of_record
+
+        if not record:
+            return
+        got = self.landings_of([release_of_record(self.cfg, record)])
+        miss = float(got["miss_m"][0])
+        self.at_release = Decision(False, True, miss, miss <= self.reach_m, 1)
+        self.at_release_landing = (float(got["lat"][0]), float(got["lon"][0]))
+
     def report(self) -> dict:
         out = super().report()
         out.update(target_latitude_deg=self.target_latitude_deg,
@@ -454,6 +557,8 @@ class LandingRule(Aim):
         if self.at_arm_landing is not None:
             out["predicted_landing_deg"] = list(self.at_arm_landing)
             out["predicted_release_time_s"] = self.at_arm_crossing_s
+        if self.at_release_landing is not None:
+            out["predicted_landing_at_release_deg"] = list(self.at_release_landing)
         return out
 
 

@@ -32,7 +32,7 @@ from tether_deployer_msgs.msg import Separation, TetherState
 
 from ..mission.release import FIRE
 from ..onboard.actions import REPORT
-from ..onboard.release_logic import ReleaseCore, RuleInput, SeparationOut
+from ..onboard.release_logic import ReleaseCore, SeparationOut
 from .diagnostics import Diagnostics, Throttle
 from .lifecycle import GuardedLifecycleNode
 from .onboard_io import log, state_in, statuses
@@ -193,14 +193,13 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         if not self.active:
             return
         sample, invalid = state_evidence(msg, self.orbit, j2=self.j2)
-        seen = RuleInput(stamp_to_ns(msg.header.stamp), msg.true_anomaly_rad, msg.alpha_rad,
-                         msg.alpha_rate_rad_s, msg.reel_length_m)
-        self._run(self.core.on_state(sample, invalid, seen), msg)
+        state = state_in(msg)
+        self._run(self.core.on_state(sample, invalid, state), state)
 
-    def _run(self, actions: list, msg: TetherState) -> None:
+    def _run(self, actions: list, state) -> None:
         for a in actions:
             if a == FIRE:  # the whole state, for the Separation
-                self._run(self.core.fire(state_in(msg)), msg)
+                self._run(self.core.fire(state), state)
             elif type(a) is SeparationOut:
                 self.separation = separation_message(a)
                 self._pub.publish(self.separation)

@@ -76,7 +76,8 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
     Added to the summary: control_steps (plant steps), messages (published by the three nodes),
     messages_by_topic, wall_time_s, real_time_factor (simulated / wall seconds), steps_per_s,
     rmw, executor, time_mode, domain_id, domain_source and discovery_range (choose_domain),
-    separation (the Separation message's fields, or None),
+    separation (the Separation message's fields, or None), guidance (an aiming release rule's
+    report, the release logic's: mission.outcome.Aim.report),
     faults (what the plant, controller, release logic and relay refused, clamped or injected,
     and the slack episodes).
     """
@@ -224,6 +225,9 @@ def run_mission(cfg: MissionConfig, model: str | None = None, time_mode: str = L
             "relay": dict(relay.counts) if relay is not None else None,
         },
     })
+    guidance = release.core.guidance()  # an aiming release rule's (the one that armed)
+    if guidance is not None:
+        summary["guidance"] = guidance
     if estimator is not None:
         ekf = estimator.observer.ekf
         summary["estimator"] = {

@@ -47,14 +47,15 @@ class CommandOut(NamedTuple):
 
 def command_for_state(sequencer: MissionSequencer, rule: Aim | None,
                       state: PlantState) -> Command:
-    """The command for an accepted state of an attached capsule: the perigee rule (if any)
-    updated on it and its hold, over the phases and the swing law."""
+    """The command for an accepted state of an attached capsule: the aiming rule (if any)
+    on it (Aim.sample, as the sampled loop and the release logic call it) and its hold, over
+    the phases and the swing law."""
     time_s = state.stamp_ns * 1e-9
     hold = None
     if rule is not None:
-        rule.update(time_s, state.true_anomaly_rad, state.alpha_rad, state.alpha_rate_rad_s,
-                    state.reel_length_m)
-        hold = rule.hold(state.amplitude_estimate_rad)
+        _armed, hold = rule.sample(time_s, state.true_anomaly_rad, state.alpha_rad,
+                                   state.alpha_rate_rad_s, state.amplitude_estimate_rad,
+                                   state.length_m, state.reel_length_m, state.reel_rate_mps)
     return sequencer.command(
         time_s, state.reel_length_m, state.reel_rate_mps, state.alpha_rad,
         state.alpha_rate_rad_s, state.length_m, state.length_rate_mps,

@@ -6,8 +6,10 @@ mission.release.ReleaseLogic: the evidence gate, the trigger, the operator's per
 plant's confirmation. What this class adds is the node's input policy around it:
 - with the estimator's states as input (state_source not truth), a state that is no estimate
   (NaN: the filter diverged) disarms the trigger until it rearms;
-- release_rule 'perigee': the rule (mission.outcome.PerigeeRule) is updated on every valid state
-  and arms the trigger;
+- an aiming release_rule ('perigee', 'landing'): the rule (mission.outcome.outcome_rule) takes
+  every valid state as the sampled loop and the controller give it (Aim.sample: the tether's
+  and the reel's lengths, the reel's rate for its braking, the amplitude for the cap) and arms
+  the trigger on its prediction; its report is the summary's guidance (guidance());
 - realtime: a state more than state_timeout_periods control periods behind /clock is stale (it
   counts for arming, never for a crossing);
 and the Separation's contents (separation_for): computed from the state it was decided on with
@@ -21,6 +23,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from ..core.inertial import radial_rate_from_radii
 from ..core.observer import evidence_tolerances
 from ..core.perigee import release_outcome
 from ..mission.outcome import outcome_rule
@@ -29,17 +32,7 @@ from .actions import DIAG_ERROR, DIAG_OK, DIAG_WARN, INFO, REPORT, WARNING, Log,
 from .state import PlantState, periods_old
 
 PLANT_STATES_KEPT = 50  # steps of the plant's states kept for the Separation
-
-
-class RuleInput(NamedTuple):
-    """What the release logic reads of a state besides its Sample (the perigee rule's input,
-    the stamp for the stale-state rule)."""
-
-    stamp_ns: int
-    true_anomaly_rad: float
-    alpha_rad: float
-    alpha_rate_rad_s: float
-    reel_length_m: float
+RADIAL_RATE_STATES = 5  # consecutive states up to the release the mother's R_dot is fitted on
 
 
 class SeparationOut(NamedTuple):
@@ -58,9 +51,11 @@ class SeparationOut(NamedTuple):
     capsule_velocity_mps: tuple[float, float, float]
 
 
-def separation_for(state: PlantState, orbit) -> SeparationOut:
-    """The Separation for a release from this state (orbit: core KeplerOrbit of the mother)."""
-    _r, r_dot, _theta_dot, _ = orbit.kinematics(state.true_anomaly_rad)
+def separation_for(state: PlantState, orbit, r_dot: float | None = None) -> SeparationOut:
+    """The Separation for a release from this state (orbit: core KeplerOrbit of the mother;
+    r_dot: the mother's radial rate [m/s], default the orbit's at the state's true anomaly)."""
+    if r_dot is None:
+        r_dot = orbit.kinematics(state.true_anomaly_rad)[1]
     out = release_outcome(state.orbit_radius_m, r_dot, state.true_anomaly_rate_rad_s,
                           state.alpha_rad, state.alpha_rate_rad_s, state.length_m,
                           state.length_rate_mps, orbit.mu_m3_s2)
@@ -81,7 +76,11 @@ class ReleaseCore:
         self.orbit = cfg.orbit
         jitter = evidence_tolerances(cfg)  # none on the plant's own states
         self.rule = outcome_rule(cfg)
+        self.cfg = cfg
         self.estimated = cfg.state_source != "truth"
+        # exact gravity: the mother flies its own orbit, not the conic (TetherState has its R,
+        # not its R_dot): R_dot from the radii the plant published (radial_rate_mps)
+        self.measured_radial_rate = cfg.gravity != "linear"
         # With the estimate as input the Separation still names a state the plant published
         # (its interlock compares the fields): the plant's states of the last steps, by step.
         self.plant_states: dict[int, PlantState] = {}
@@ -159,27 +158,31 @@ class ReleaseCore:
         self.clock_ns = clock_ns
 
     def on_plant_state(self, state: PlantState) -> None:
-        """The plant's own state (kept for the Separation while the input is the estimate)."""
+        """The plant's own state (kept for the Separation while the input is the estimate, and
+        at exact gravity for the mother's R_dot)."""
         states = self.plant_states
         states[state.step] = state
         for step in [k for k in states if k < state.step - PLANT_STATES_KEPT]:
             del states[step]
 
-    def on_state(self, sample, invalid: str | None, seen: RuleInput) -> list:
-        """A state's verdict (its Sample and why it is invalid, None if it is valid) and what
-        the rules read of it besides: the actions (logs; FIRE: the node asks fire() for the
-        Separation, with the whole state)."""
+    def on_state(self, sample, invalid: str | None, seen: PlantState) -> list:
+        """A state's verdict (its Sample and why it is invalid, None if it is valid) and the
+        state itself (what the aiming rule and the stale-state rule read of it besides): the
+        actions (logs; FIRE: the node asks fire() for the Separation, with the whole state)."""
         logic, trigger, out = self.logic, self.trigger, []
         if logic.released:
             return out
+        if self.measured_radial_rate and not self.estimated and invalid is None:
+            self.on_plant_state(seen)  # the input is the plant's own state
         if invalid is not None and self.estimated and trigger.armed:
             trigger.armed = False  # no estimate (diverged): disarm until it rearms
             trigger.above_target = 0
             out.append(Log(WARNING, f"step {sample.step}: no estimate: disarmed", "disarmed"))
         reached = None
         if self.rule is not None and invalid is None:
-            reached = self.rule.update(sample.time_s, seen.true_anomaly_rad, seen.alpha_rad,
-                                       seen.alpha_rate_rad_s, seen.reel_length_m)
+            reached, _hold = self.rule.sample(
+                sample.time_s, seen.true_anomaly_rad, seen.alpha_rad, seen.alpha_rate_rad_s,
+                sample.amplitude_rad, seen.length_m, seen.reel_length_m, seen.reel_rate_mps)
         stale = ""
         periods = periods_old(self.clock_ns, seen.stamp_ns,
                               self.params["control_rate_hz"], self.params["state_timeout_periods"])
@@ -205,8 +208,47 @@ class ReleaseCore:
         """After FIRE: the Separation for the state it fired on (the plant's own of that step
         when the input is the estimate), to publish, and its log line."""
         source = self.plant_states.get(state.step, state) if self.estimated else state
-        self.separation = separation_for(source, self.orbit)
+        r_dot = self.radial_rate_mps(source)
+        self.separation = separation_for(source, self.orbit, r_dot)
+        if self.rule is not None:  # the aiming rule's prediction from the state it fired on
+            self.rule.note_release(release_record_of(source, r_dot))
         return [self.separation, Log(INFO, (
             f"separation at step {state.step}: alpha {state.alpha_rad:.2e} rad, alpha_rate "
             f"{state.alpha_rate_rad_s:.3e} rad/s, perigee altitude "
             f"{self.separation.perigee_altitude_m / 1e3:.1f} km")), REPORT]
+
+    def radial_rate_mps(self, state: PlantState) -> float | None:
+        """The mother's R_dot at this state: None (the conic's, separation_for) at linear
+        gravity, else fitted on the radii of the RADIAL_RATE_STATES consecutive states the
+        plant published up to it (core.inertial.radial_rate_from_radii, as bag.mission does
+        for the inclined J2 mother); None without three of them."""
+        if not self.measured_radial_rate:
+            return None
+        got = []
+        for step in range(state.step, state.step - RADIAL_RATE_STATES, -1):
+            s = state if step == state.step else self.plant_states.get(step)
+            if s is None:
+                break
+            got.append(s)
+        if len(got) < 3:
+            return None
+        return radial_rate_from_radii([s.time_s for s in got], [s.orbit_radius_m for s in got],
+                                      state.time_s)
+
+    def guidance(self) -> dict | None:
+        """The aiming rule's report (mission.outcome.Aim.report: the predicted miss before the
+        mission, at the arming and at the release, whether the target is in reach), None
+        without one: the mission summary's guidance."""
+        return None if self.rule is None else self.rule.report()
+
+
+def release_record_of(state: PlantState, r_dot: float | None) -> dict:
+    """A release record (flight.simulate.release_record's keys that core.descent's
+    release_of_record reads) of a state: with r_dot, the mother's own kinematics."""
+    record = {"time_s": state.time_s, "theta_rad": state.true_anomaly_rad,
+              "alpha_rad": state.alpha_rad, "alpha_rate_rad_s": state.alpha_rate_rad_s,
+              "length_m": state.length_m, "length_rate_mps": state.length_rate_mps}
+    if r_dot is not None:
+        record.update(orbit_radius_m=state.orbit_radius_m, orbit_radial_rate_mps=r_dot,
+                      true_anomaly_rate_rad_s=state.true_anomaly_rate_rad_s)
+    return record
