@@ -233,3 +233,37 @@ def test_full_derivatives_equal_the_readable_equations_term_for_term(eccentricit
                - tether.tension_n(y[3], y[4], y[5], rate) / mass)
         expected = [theta_dot, y[2], add, y[4], ldd, rate]
         assert dyn.derivatives(y, rate) == pytest.approx(expected, rel=1e-12, abs=1e-18)
+
+
+def test_the_elastic_prediction_finds_the_full_models_crossing_the_rigid_one_misses():
+    """core.prediction with the elastic tether (core.models.elastic_libration_acceleration: the
+    stretch on its slow manifold) against the full model itself (DOP853, the reel held) from a
+    turning point at 65 deg: the second release crossing (5,700 s on) within
+    0.01 s and its stretched length within 0.05 m; the rigid tether of the unstretched length
+    is 0.2 s or more off (measured: 0.003 s against 0.27 s; the stretch breathes with the
+    tension and its Coriolis term moves the libration)."""
+    from tether_deployer.core.models import quasi_static_length_m
+    from tether_deployer.core.prediction import crossings_ahead
+
+    cfg = MissionConfig()
+    orbit, mass, reel = cfg.orbit, cfg.capsule_mass_kg, 25000.0
+    tether = Tether(cfg.tether_stiffness_n, cfg.tether_damping_n_s)
+    dyn = FullDynamics(orbit, tether, mass)
+    y0 = dyn.initial_state(0.0, math.radians(-65.0), 0.0, reel)
+
+    def crossing(t, y):
+        return y[1]
+    crossing.direction = 1.0
+    sol = solve_ivp(lambda t, y: dyn.derivatives(y, 0.0), (0.0, 6000.0), y0, method="DOP853",
+                    rtol=1e-11, atol=1e-12, events=crossing)
+    t_full, y_full = sol.t_events[0][1], sol.y_events[0][1]
+    horizon = 6000.0
+    elastic = crossings_ahead(orbit, 0.0, y0[1], 0.0, reel, horizon,
+                              elastic=(tether, mass))[1]
+    rigid = crossings_ahead(orbit, 0.0, y0[1], 0.0, reel, horizon)[1]
+    assert elastic[0] == pytest.approx(t_full, abs=0.01)
+    assert abs(rigid[0] - t_full) > 0.2
+    n2 = orbit.mu_m3_s2 / orbit.radius_m(elastic[1]) ** 3
+    theta_dot = orbit.kinematics(elastic[1])[2]
+    length = quasi_static_length_m(tether, mass, n2, theta_dot, 0.0, reel, elastic[2])
+    assert length == pytest.approx(y_full[3], abs=0.05)

@@ -26,20 +26,25 @@ def landing_run():
 
 def test_landing_rule_lands_near_the_target_and_predicts_its_landing(landing_run):
     """config/landing.yaml (the default landing moved 100 km back along the track): the rule
-    holds short of the amplitude rule's 74.5 deg, lands within 30 km of the target (the
-    amplitude rule: about 100 km), and its prediction at the arming is within 10 km of the
-    flown landing (the full model against the rule's reduced libration)."""
+    holds short of the amplitude rule's 74.5 deg, lands within 5 km of the target (the
+    amplitude rule: about 100 km; 2.8 km measured), and its prediction at the arming is within
+    1 km of the flown landing (0.14 km measured: the libration of the full model's elastic
+    tether, core.models.elastic_libration_acceleration; the rigid tether's was 5.2 km off, its
+    crossing 0.65 s early) and of the flown release's time within 0.1 s."""
     cfg, summary, landing = landing_run
     assert summary["status"] == "released"
     assert summary["hold"]["amplitude_deg"] < 74.5
     guide = summary["guidance"]
     assert guide["rule"] == "landing" and guide["in_reach"] is True
-    assert flown_miss_km(cfg, landing) < 30.0
+    assert flown_miss_km(cfg, landing) < 5.0
     lat, lon = guide["predicted_landing_deg"]
     assert great_circle_m(lat, lon, landing["landing_latitude_deg"],
-                          landing["landing_longitude_deg"]) < 10e3
+                          landing["landing_longitude_deg"]) < 1e3
     assert guide["predicted_release_time_s"] == pytest.approx(summary["release"]["time_s"],
-                                                              abs=2.0)
+                                                              abs=0.1)
+    # the prediction from the release's own state: the flown miss (the same coast and descent)
+    assert guide["predicted_at_release_km"] == pytest.approx(flown_miss_km(cfg, landing),
+                                                             abs=1.0)
 
 
 def test_landing_rule_prediction_at_release_is_the_flown_landing(landing_run):
@@ -74,6 +79,55 @@ def test_the_sampled_loop_flies_the_landing_rule():
     assert sampled["release"]["time_s"] == pytest.approx(continuous["release"]["time_s"],
                                                          abs=30.0)
     assert flown_miss_km(cfg, landing_summary(cfg, sampled["release"])) < 100.0
+
+
+def short_landing(rate_hz: float = 1.0) -> MissionConfig:
+    """A landing mission of one libration: config/landing.yaml from 60 deg; its target the
+    landing of the amplitude rule at 61 deg (simulate: -40.810 N, -45.540 E, released at
+    3,153 s) moved 20 km back along its track (reports.study_landing.track_point)."""
+    return load_config(CONFIG / "landing.yaml").replace(
+        control_rate_hz=rate_hz, initial_amplitude_deg=60.0, time_limit_orbits=1.0,
+        target_latitude_deg=-40.945, target_longitude_deg=-45.694)
+
+
+def test_the_sampled_loop_holds_where_simulate_does_and_lands_with_it():
+    """At the nodes' 10 Hz the sampled loop (the reel's braking in its prediction, the rule
+    evaluated again as its hold nears: Aim.revisit_s) holds within 0.5 s of simulate's event
+    and lands within 1 km of simulate's landing, both within 3 km of the target (measured: 0.3 s
+    and 0.1 km apart, 2.1 km); its guidance is simulate's (predicted at arming and at release:
+    the flown miss within 1 km)."""
+    cfg = short_landing(10.0)
+    sampled, continuous = run_sampled_mission(cfg).summary(), simulate(cfg).summary()
+    assert sampled["status"] == continuous["status"] == "released"
+    assert sampled["hold"]["time_s"] == pytest.approx(continuous["hold"]["time_s"], abs=0.5)
+    got, ref = (landing_summary(cfg, s["release"]) for s in (sampled, continuous))
+    assert great_circle_m(got["landing_latitude_deg"], got["landing_longitude_deg"],
+                          ref["landing_latitude_deg"], ref["landing_longitude_deg"]) < 1e3
+    for summary, landing in ((sampled, got), (continuous, ref)):
+        miss = flown_miss_km(cfg, landing)
+        guide = summary["guidance"]
+        assert miss < 3.0 and guide["in_reach"] is True
+        assert guide["predicted_at_arm_km"] == pytest.approx(miss, abs=1.0)
+        assert guide["predicted_at_release_km"] == pytest.approx(miss, abs=1.0)
+
+
+def test_the_nodes_fly_the_landing_rule_as_the_sampled_loop_does():
+    """The mission through the nodes (controller and release logic each with the rule, each
+    fed by Aim.sample the tether's and the reel's state) is the sampled loop exactly
+    (lockstep): the same hold, release and guidance, the guidance the release logic's (the
+    rule that armed); released within a few km of the target."""
+    from tether_deployer.nodes.runner import run_mission
+
+    cfg = short_landing()
+    got = run_mission(cfg)
+    sampled = run_sampled_mission(cfg).summary()
+    assert got["status"] == "released"
+    assert {k: got[k] for k in sampled} == sampled
+    guide = got["guidance"]
+    assert guide["rule"] == "landing" and guide["in_reach"] is True
+    assert guide["predicted_at_release_km"] == pytest.approx(
+        flown_miss_km(cfg, landing_summary(cfg, got["release"])), abs=1.0)
+    assert guide["predicted_at_release_km"] < 10.0
 
 
 @pytest.mark.parametrize("rule", ["landing", "perigee"])

@@ -32,7 +32,7 @@ mission:
     default_value: "full"
     read_only: true
     validation: {one_of<>: [[reduced, full, beads]]}
-    nodes: [plant, controller]
+    nodes: [plant, controller, release_logic]
     description: >-
       dynamics model: reduced (inextensible tether), full (viscoelastic) or beads (lumped-mass
       tether in 3-D, core.beads; exact gravity)
@@ -123,7 +123,7 @@ mission:
     default_value: 19635.0
     read_only: true
     validation: {gt<>: [0.0], lt_eq<>: [1.0e+10]}
-    nodes: [plant]
+    nodes: [plant, controller, release_logic]
     description: "tether axial stiffness EA (full model)"
   tether_damping_n_s:
     type: double
@@ -131,7 +131,7 @@ mission:
     default_value: 10000.0
     read_only: true
     validation: {bounds<>: [0.0, 1.0e+10]}
-    nodes: [plant, controller]
+    nodes: [plant, controller, release_logic]
     description: >-
       tether strain-rate damping coefficient C (full model; > 0 with deployment: dynamic)
   reel_rate_max_mps:
@@ -148,7 +148,7 @@ mission:
     default_value: 0.05
     read_only: false
     validation: {gt<>: [0.0], lt_eq<>: [1000.0]}
-    nodes: [plant, controller, reel_driver]
+    nodes: [plant, controller, release_logic, reel_driver]
     description: "reel acceleration and brake deceleration limit"
   reel_length_min_m:
     type: double
