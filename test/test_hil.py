@@ -135,3 +135,22 @@ def test_hil_reports_the_controllers_phase_records_of_a_static_deployment():
     # the reel from the driver's emulated spool, not the plant's model: 1e-9 m apart (docs/hil.md)
     assert deployed["reel_length_m"] == pytest.approx(expected["reel_length_m"], abs=1e-6)
     assert deployed["reel_rate_mps"] == pytest.approx(expected["reel_rate_mps"], abs=1e-9)
+
+
+def test_hil_flies_the_landing_rule_as_the_mission_does():
+    """release_rule landing (test_landing's mission of one libration, at 0.5 Hz): the four
+    processes hold and release at the mission's steps and report its guidance (the release
+    logic's summary_file: the predicted miss before, at the arming and at the release, in
+    reach) to a metre (the reel's length comes through the driver: 0.3 m measured)."""
+    from test_landing import short_landing
+
+    cfg = short_landing(0.5)
+    got, ref = run_hil(cfg), run_mission(cfg)
+    assert got["status"] == ref["status"] == "released"
+    assert got["hil"]["exit_codes"] == CLEAN
+    assert got["release"]["step"] == ref["release"]["step"]
+    assert got["hold"]["time_s"] == pytest.approx(ref["hold"]["time_s"], abs=1e-9)
+    guide, want = got["guidance"], ref["guidance"]
+    assert guide.keys() == want.keys() and guide["in_reach"] is want["in_reach"] is True
+    for key in ("predicted_before_km", "predicted_at_arm_km", "predicted_at_release_km"):
+        assert guide[key] == pytest.approx(want[key], abs=1e-3)

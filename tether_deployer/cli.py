@@ -119,16 +119,10 @@ def _print_summary(summary: dict) -> None:
                 f"{landing['peak_heat_flux_w_m2'] / 1e4:.1f} W/cm^2, heat load "
                 f"{landing['heat_load_j_m2'] / 1e4:.0f} J/cm^2"
                 if landing["delivery"] == "landed" else ""))
-    guide = summary.get("guidance")
-    if guide:  # an aiming release rule (mission.outcome): reach and the predicted miss
-        def km(v):
-            return "-" if v is None else f"{v:.1f} km"
-        what = "miss" if guide["rule"] == "landing" else "perigee altitude"
-        print(f"  guidance ({guide['rule']}): predicted {what} before "
-              f"{km(guide['predicted_before_km'])}, at arming "
-              f"{km(guide['predicted_at_arm_km'])}, at release "
-              f"{km(guide.get('predicted_at_release_km'))}, in reach: {guide['in_reach']}"
-              + (f", flown miss {km(guide['flown_miss_km'])}" if "flown_miss_km" in guide else ""))
+    if summary.get("guidance"):  # an aiming release rule (mission.outcome)
+        from .mission.outcome import guidance_line
+
+        print(guidance_line(summary["guidance"]))
     print(f"  length {summary['length_min_m']:.1f} .. {summary['length_max_m']:.1f} m, "
           f"tension {summary['tension_min_n']:.3f} .. {summary['tension_max_n']:.3f} N")
     for key in ("control_steps", "messages", "wall_time_s", "real_time_factor", "rmw", "bag"):
@@ -211,25 +205,12 @@ def run_simulate(cfg, name: str, command: str = "simulate"):
     return result
 
 
-def add_landing(cfg, summary: dict) -> dict:
-    """A mission summary's release gets its entry to the ground (core.descent.landing_summary)
-    and, with release_rule landing, its guidance the flown miss (simulate, mission, hil)."""
-    if summary.get("release"):
-        from .core.descent import landing_summary
-
-        summary["release"]["landing"] = landing_summary(cfg, summary["release"])
-        if cfg.release_rule == "landing" and summary.get("guidance"):
-            from .mission.outcome import flown_miss_km
-
-            landing = summary["release"]["landing"]
-            summary["guidance"]["flown_miss_km"] = flown_miss_km(cfg, landing)
-    return summary
-
-
 def cmd_simulate(args) -> int:
     cfg, _node_values = _load_config(args)  # the nodes' own keys: not the physics core's
     summary = run_simulate(cfg, _config_name(args)).summary()
-    return _emit_summary(args, add_landing(cfg, summary))
+    from .mission.outcome import with_landing
+
+    return _emit_summary(args, with_landing(cfg, summary))
 
 
 # Node-level keys `mission` sets itself for the nodes it runs in one process: a file's value (e.g.
@@ -316,7 +297,9 @@ def cmd_mission(args) -> int:
             summary = run_mission(cfg, **kwargs)
     if live is not None:
         summary["live_view"] = live.summary()
-    return _emit_summary(args, add_landing(cfg, summary))
+    from .mission.outcome import with_landing
+
+    return _emit_summary(args, with_landing(cfg, summary))
 
 
 def cmd_report(args) -> int:

@@ -316,19 +316,22 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
         workdir.mkdir(parents=True, exist_ok=True)
     summary_file = workdir / "plant_summary.json"
     phases_file = workdir / "controller_summary.json"
-    for stale in (summary_file, phases_file):
+    guidance_file = workdir / "release_logic_summary.json"  # an aiming rule's guidance
+    for stale in (summary_file, phases_file, guidance_file):
         if stale.exists():
             stale.unlink()
     forced = {"plant": {"reel_source": "joint_states", "lockstep_wait_subscribers": 4,
                         "summary_file": str(summary_file), "halt_on_release": True},
-              "controller": {"summary_file": str(phases_file)}}
+              "controller": {"summary_file": str(phases_file)},
+              "release_logic": {"summary_file": str(guidance_file)}}
     given = _file_sections(file_parameters, forced, time_mode, speedup)
     sections = {
         "plant": {"realtime_wait_for_command": True, **given["plant"], **forced["plant"],
                   **(plant_parameters or {})},
         "controller": {**given["controller"], **forced["controller"],
                        **(controller_parameters or {})},
-        "release_logic": {**given["release_logic"], **(release_parameters or {})},
+        "release_logic": {**given["release_logic"], **forced["release_logic"],
+                          **(release_parameters or {})},
         "reel_driver": {**given["reel_driver"], **(driver_parameters or {})}}
     rc_name = str(sections["controller"].get("ros2_control_controller_name", ""))
     if recording:  # the lockstep plant waits for the recorder's subscription too
@@ -434,6 +437,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
                            f"{logs_text}") from None
     if phases_file.exists():  # written at the controller's first phase change
         record.update(json.loads(phases_file.read_text()))
+    if guidance_file.exists():  # the release logic's aiming rule (as the mission summary's)
+        record.update(json.loads(guidance_file.read_text()))
     summary = _summary(record, watcher, codes, time_mode, domain, start, end,
                        get_rmw_implementation_identifier(), duration_s)
     summary["hil"]["logs"] = None if tmp is not None else str(workdir)
@@ -627,11 +632,13 @@ def cmd_hil(args) -> int:
         from .outputs import check_output_dir
 
         check_output_dir(args.bag, "--bag", empty=True)
-    summary = run_hil(cfg, duration_s=args.duration_s,
-                      driver_parameters=driver, plant_parameters=plant, logs=args.logs,
-                      end_to_end=args.end_to_end_latency, bag=args.bag, storage=args.storage,
-                      foxglove_port=args.foxglove,
-                      **kwargs)
+    from .mission.outcome import with_landing
+
+    summary = with_landing(cfg, run_hil(cfg, duration_s=args.duration_s,
+                                        driver_parameters=driver, plant_parameters=plant,
+                                        logs=args.logs, end_to_end=args.end_to_end_latency,
+                                        bag=args.bag, storage=args.storage,
+                                        foxglove_port=args.foxglove, **kwargs))
     if args.json:
         print(json.dumps(to_json(summary), indent=2))
     else:
@@ -654,6 +661,10 @@ def _print(s: dict) -> None:
         print(f"  release at theta {release['theta_rad']:.6f} rad (t = {release['time_s']:.1f} "
               f"s), amplitude {release['amplitude_deg']:.4f} deg, perigee altitude "
               f"{release['perigee_altitude_m'] / 1e3:.1f} km")
+    if s.get("guidance"):  # an aiming release rule (mission.outcome), as `mission` prints it
+        from .mission.outcome import guidance_line
+
+        print(guidance_line(s["guidance"]))
     h = s["hil"]
     lat = h["latency_ms"]["state_to_sample_at_driver"]
     print(f"  /joint_states: {h['joint_states_published']} published, "

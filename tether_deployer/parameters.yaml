@@ -1089,11 +1089,12 @@ node:
     type: string
     default_value: ""
     read_only: true
-    nodes: [plant, controller]
+    nodes: [plant, controller, release_logic]
     description: >-
       write a JSON summary to this file (plant: the mission summary and its counters, at exit;
       controller: the deployment's phase records, stage1 into the brake stage and deployed into the
-      hand-over, at each phase change); empty = none
+      hand-over, at each phase change; release_logic: an aiming release rule's guidance, at its
+      first prediction, the arming and the release); empty = none
   halt_on_release:
     type: bool
     default_value: false

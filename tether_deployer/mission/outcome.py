@@ -584,6 +584,33 @@ def flown_miss_km(cfg, landing: dict) -> float | None:
                                 cfg.target_longitude_deg)) / 1e3
 
 
+def with_landing(cfg, summary: dict) -> dict:
+    """A mission summary's release with its entry to the ground (core.descent.landing_summary)
+    and, with release_rule landing, its guidance with the flown miss (flown_miss_km): what
+    simulate, mission and hil print."""
+    if summary.get("release"):
+        from ..core.descent import landing_summary
+
+        summary["release"]["landing"] = landing_summary(cfg, summary["release"])
+        if cfg.release_rule == "landing" and summary.get("guidance"):
+            summary["guidance"]["flown_miss_km"] = flown_miss_km(
+                cfg, summary["release"]["landing"])
+    return summary
+
+
+def guidance_line(guide: dict) -> str:
+    """The summary's guidance in one line (km at the human edge): reach and the predicted miss
+    (or perigee) before the mission, at the arming and at the release, and the flown miss."""
+    def km(v):
+        return "-" if v is None else f"{v:.1f} km"
+    what = "miss" if guide["rule"] == "landing" else "perigee altitude"
+    return (f"  guidance ({guide['rule']}): predicted {what} before "
+            f"{km(guide['predicted_before_km'])}, at arming {km(guide['predicted_at_arm_km'])}, "
+            f"at release {km(guide.get('predicted_at_release_km'))}, in reach: "
+            f"{guide['in_reach']}"
+            + (f", flown miss {km(guide['flown_miss_km'])}" if "flown_miss_km" in guide else ""))
+
+
 class ArmByPerigee(Rule):
     """release_rule perigee or landing (the aiming rule, m.aim: Aim): the rule's decision at a
     state (a prediction per evaluation: only until armed, not during a deployment): while

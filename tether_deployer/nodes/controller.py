@@ -26,8 +26,6 @@ std_msgs/Float64MultiArray on /<name>/commands, the input of a forward_command_c
 
 from __future__ import annotations
 
-import json
-import os
 import time
 
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
@@ -37,12 +35,11 @@ from std_msgs.msg import Float64MultiArray
 from tether_deployer_msgs.msg import ReelCommand, TetherState
 
 from ..core.reel import MODE_BRAKE
-from ..jsonable import to_json
 from ..mission.phases import PHASE_BRAKE, PHASE_HANDOVER, MissionSequencer
 from ..onboard.controller import PHASE_CHANGED, CommandOut, ControllerCore
 from .diagnostics import Diagnostics, Throttle
 from .lifecycle import GuardedLifecycleNode
-from .onboard_io import log, state_in, statuses
+from .onboard_io import log, state_in, statuses, write_summary_file
 from .params import declare_parameters, mission_keys
 from .runtime import autostart, run_node, stamp_to_ns
 from .topics import (
@@ -192,15 +189,8 @@ class ControllerNode(GuardedLifecycleNode):
         """summary_file: the phase records so far (written whole, then renamed: a reader
         never sees half a file, a killed controller leaves the last one)."""
         path = self.params["summary_file"]
-        if not path:
-            return
-        try:
-            tmp = f"{path}.tmp"
-            with open(tmp, "w") as f:
-                json.dump(to_json(phase_records(self.core.sequencer)), f, indent=1)
-            os.replace(tmp, path)
-        except OSError as exc:
-            self._throttle.warning("summary", f"summary_file {path}: {exc}")
+        if path:
+            write_summary_file(self._throttle, path, phase_records(self.core.sequencer))
 
     def _publish(self, out: CommandOut) -> None:
         """One ReelCommand: stamped with the answered state's stamp (None: keep the last)."""

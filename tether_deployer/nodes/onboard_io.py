@@ -5,6 +5,10 @@ The behaviour classes see no message and call no logger; the nodes convert with 
 
 from __future__ import annotations
 
+import json
+import os
+
+from ..jsonable import to_json
 from ..onboard.actions import INFO, WARNING, Log, Status
 from ..onboard.plant import CommandIn
 from ..onboard.state import PlantState
@@ -22,6 +26,18 @@ def log(node, throttle, entry: Log) -> None:
         node.get_logger().warning(entry.text)
     else:
         node.get_logger().error(entry.text)
+
+
+def write_summary_file(throttle, path: str, data: dict) -> None:
+    """A node's summary_file: written whole, then renamed (a reader never sees half a file, a
+    killed node leaves the last one); a failure is a throttled warning."""
+    try:
+        tmp = f"{path}.tmp"
+        with open(tmp, "w") as f:
+            json.dump(to_json(data), f, indent=1)
+        os.replace(tmp, path)
+    except OSError as exc:
+        throttle.warning("summary", f"summary_file {path}: {exc}")
 
 
 def statuses(values: list[Status]) -> list:

@@ -35,7 +35,7 @@ from ..onboard.actions import REPORT
 from ..onboard.release_logic import ReleaseCore, SeparationOut
 from .diagnostics import Diagnostics, Throttle
 from .lifecycle import GuardedLifecycleNode
-from .onboard_io import log, state_in, statuses
+from .onboard_io import log, state_in, statuses, write_summary_file
 from .params import declare_parameters, mission_keys
 from .runtime import autostart, run_node, stamp_to_ns
 from .topics import (
@@ -115,6 +115,9 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         self.create_service(Trigger, "~/disarm", self._srv_disarm)
         self.create_service(Trigger, "~/abort", self._srv_abort)
         self.diagnostics_pub = Diagnostics(self, self.params["diagnostics_period_s"])
+        # summary_file: the aiming rule's guidance, written when it changes (hil reads it)
+        self.summary_file = self.params["summary_file"] if self.core.rule is not None else ""
+        self._guidance_mark = None
         autostart(self)
 
     @property
@@ -195,6 +198,12 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         sample, invalid = state_evidence(msg, self.orbit, j2=self.j2)
         state = state_in(msg)
         self._run(self.core.on_state(sample, invalid, state), state)
+        if self.summary_file:
+            mark = self.core.guidance_mark()
+            if mark != self._guidance_mark:  # the first prediction, the arming, the release
+                self._guidance_mark = mark
+                write_summary_file(self._throttle, self.summary_file,
+                                   {"guidance": self.core.guidance()})
 
     def _run(self, actions: list, state) -> None:
         for a in actions:

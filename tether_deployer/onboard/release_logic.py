@@ -235,6 +235,12 @@ class ReleaseCore:
         return radial_rate_from_radii([s.time_s for s in got], [s.orbit_radius_m for s in got],
                                       state.time_s)
 
+    def guidance_mark(self) -> tuple:
+        """What changes the guidance's report: the rule's predictions before the mission, at
+        the arming and at the release (a summary_file is written when this changes)."""
+        rule = self.rule
+        return () if rule is None else (rule.first, rule.at_arm, rule.at_release)
+
     def guidance(self) -> dict | None:
         """The aiming rule's report (mission.outcome.Aim.report: the predicted miss before the
         mission, at the arming and at the release, whether the target is in reach), None
