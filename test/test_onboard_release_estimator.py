@@ -75,6 +75,25 @@ def test_it_arms_and_fires_once_at_the_crossing_with_the_states_separation():
     assert sep.capsule_velocity_mps == tuple(map(float, expected.velocity_mps))
 
 
+def test_at_exact_gravity_the_separation_takes_the_mothers_radial_rate_from_its_radii():
+    """gravity exact: the mother flies its own orbit, not the conic (TetherState carries its R,
+    not its R_dot): the Separation's R_dot is the one of the radii the plant published up to
+    the state it fired on (here rising at 3 m/s on a circular conic, whose R_dot is 0)."""
+    cfg = CFG.replace(gravity="exact")
+    core, out = release(cfg=cfg), []
+    for k in range(6):
+        s, sample = state(k)
+        s = s._replace(orbit_radius_m=s.orbit_radius_m + 3.0 * s.time_s)
+        for a in core.on_state(sample, None, s):
+            out += core.fire(s) if a == FIRE else [a]
+    [sep] = [a for a in out if type(a) is SeparationOut]
+    s = state(3)[0]
+    s = s._replace(orbit_radius_m=s.orbit_radius_m + 3.0 * s.time_s)
+    assert sep == separation_for(s, cfg.orbit, core.radial_rate_mps(s))
+    assert core.radial_rate_mps(s) == pytest.approx(3.0, abs=1e-6)
+    assert sep.perigee_altitude_m != separation_for(s, cfg.orbit).perigee_altitude_m
+
+
 def test_with_the_estimate_as_input_the_separation_is_the_plants_own_state_of_that_step():
     core = release(cfg=CFG.replace(state_source="estimate"))
     own = state(3)[0]._replace(length_m=25001.0)  # the plant's own (truth) state of step 3

@@ -8,7 +8,10 @@ consecutive states, or after release_after_librations librations; fires at the n
 the local vertical with alpha_rate > 0 between two consecutive accepted states), the operator's
 permission and the plant's confirmation. On firing it publishes one Separation on `separation`
 (RELIABLE, TRANSIENT_LOCAL), stamped with the stamp of the state it was decided on, its fields
-computed from that state with core.perigee.release_outcome (R, dR/dt from the mother's orbit).
+computed from that state with core.perigee.release_outcome (R the state's; dR/dt the mother's
+orbit's at linear gravity, else fitted on the radii the plant published: the mother's own).
+An aiming release_rule arms the trigger on its prediction (onboard.release_logic); its guidance
+goes to summary_file (hil's summary) and to the mission summary (nodes.runner).
 
 The release is done only when the plant's own states say so (capsule_attached false on two
 consecutive accepted states); a request the plant does not carry out within

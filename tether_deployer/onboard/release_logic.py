@@ -14,7 +14,9 @@ plant's confirmation. What this class adds is the node's input policy around it:
   counts for arming, never for a crossing);
 and the Separation's contents (separation_for): computed from the state it was decided on with
 core.perigee.release_outcome, from the plant's own state of that step when the input is the
-estimate (the plant's interlock compares the fields with the state it published).
+estimate (the plant's interlock compares the fields with the state it published); at exact
+gravity the mother's R_dot fitted on the radii the plant published (radial_rate_mps: TetherState
+has no R_dot), at linear gravity the conic's (the mother flies it).
 The operator's services: arm, disarm, abort (abort latches no-release).
 """
 
