@@ -123,6 +123,9 @@ def test_the_nodes_fly_the_landing_rule_as_the_sampled_loop_does():
     sampled = run_sampled_mission(cfg).summary()
     assert got["status"] == "released"
     assert {k: got[k] for k in sampled} == sampled
+    # armed on the prediction: held and released far below the amplitude cap (80 deg)
+    assert got["release"]["amplitude_deg"] < cfg.target_amplitude_deg - 10.0
+    assert got["messages_by_topic"]["separation"] == 1
     guide = got["guidance"]
     assert guide["rule"] == "landing" and guide["in_reach"] is True
     assert guide["predicted_at_release_km"] == pytest.approx(
