@@ -325,12 +325,12 @@ def test_the_sampled_actors_keep_their_state_in_the_machine(name, method, cfg, r
 
 @pytest.mark.parametrize("integrator, fly", SAMPLED, ids=[n for n, _f in SAMPLED])
 def test_the_aiming_composition_is_written_once(integrator, fly, monkeypatch):
-    """mission.outcome.aim_on_sample is how the sampled loop and the controller compose the
-    aiming rule with the phases (armed, hold): changed there (here: hold from the first state,
-    never armed by it), both follow."""
+    """mission.outcome.Aim.sample is how the sampled loop, the controller and the release logic
+    compose the aiming rule with the phases (armed, hold): changed there (here: hold from the
+    first state, never armed by it), all follow."""
     from tether_deployer.mission import outcome
 
-    monkeypatch.setattr(outcome, "aim_on_sample", lambda rule, *args: (False, True))
-    got = fly(UNARMED)
+    monkeypatch.setattr(outcome.Aim, "sample", lambda self, *args: (False, True))
+    got = fly(UNARMED.replace(release_rule="perigee"))  # an aiming rule: Aim.sample is called
     assert got.hold is not None and got.hold["time_s"] == 0.0, integrator
     assert got.release is None and got.status == rules.STATUS_TIME_LIMIT, integrator

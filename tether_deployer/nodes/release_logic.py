@@ -8,7 +8,10 @@ consecutive states, or after release_after_librations librations; fires at the n
 the local vertical with alpha_rate > 0 between two consecutive accepted states), the operator's
 permission and the plant's confirmation. On firing it publishes one Separation on `separation`
 (RELIABLE, TRANSIENT_LOCAL), stamped with the stamp of the state it was decided on, its fields
-computed from that state with core.perigee.release_outcome (R, dR/dt from the mother's orbit).
+computed from that state with core.perigee.release_outcome (R the state's; dR/dt the mother's
+orbit's at linear gravity, else fitted on the radii the plant published: the mother's own).
+An aiming release_rule arms the trigger on its prediction (onboard.release_logic); its guidance
+goes to summary_file (hil's summary) and to the mission summary (nodes.runner).
 
 The release is done only when the plant's own states say so (capsule_attached false on two
 consecutive accepted states); a request the plant does not carry out within
@@ -32,10 +35,10 @@ from tether_deployer_msgs.msg import Separation, TetherState
 
 from ..mission.release import FIRE
 from ..onboard.actions import REPORT
-from ..onboard.release_logic import ReleaseCore, RuleInput, SeparationOut
+from ..onboard.release_logic import ReleaseCore, SeparationOut
 from .diagnostics import Diagnostics, Throttle
 from .lifecycle import GuardedLifecycleNode
-from .onboard_io import log, state_in, statuses
+from .onboard_io import log, state_in, statuses, write_summary_file
 from .params import declare_parameters, mission_keys
 from .runtime import autostart, run_node, stamp_to_ns
 from .topics import (
@@ -115,6 +118,9 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         self.create_service(Trigger, "~/disarm", self._srv_disarm)
         self.create_service(Trigger, "~/abort", self._srv_abort)
         self.diagnostics_pub = Diagnostics(self, self.params["diagnostics_period_s"])
+        # summary_file: the aiming rule's guidance, written when it changes (hil reads it)
+        self.summary_file = self.params["summary_file"] if self.core.rule is not None else ""
+        self._guidance_mark = None
         autostart(self)
 
     @property
@@ -193,14 +199,19 @@ class ReleaseLogicNode(GuardedLifecycleNode):
         if not self.active:
             return
         sample, invalid = state_evidence(msg, self.orbit, j2=self.j2)
-        seen = RuleInput(stamp_to_ns(msg.header.stamp), msg.true_anomaly_rad, msg.alpha_rad,
-                         msg.alpha_rate_rad_s, msg.reel_length_m)
-        self._run(self.core.on_state(sample, invalid, seen), msg)
+        state = state_in(msg)
+        self._run(self.core.on_state(sample, invalid, state), state)
+        if self.summary_file:
+            mark = self.core.guidance_mark()
+            if mark != self._guidance_mark:  # the first prediction, the arming, the release
+                self._guidance_mark = mark
+                write_summary_file(self._throttle, self.summary_file,
+                                   {"guidance": self.core.guidance()})
 
-    def _run(self, actions: list, msg: TetherState) -> None:
+    def _run(self, actions: list, state) -> None:
         for a in actions:
             if a == FIRE:  # the whole state, for the Separation
-                self._run(self.core.fire(state_in(msg)), msg)
+                self._run(self.core.fire(state), state)
             elif type(a) is SeparationOut:
                 self.separation = separation_message(a)
                 self._pub.publish(self.separation)
