@@ -45,8 +45,8 @@ def flown(landing_cfg):
 
 def test_crossings_batch_is_crossings_ahead_on_arrays(landing_cfg):
     """The batch's prediction of the crossings ahead is the rule's own (crossings_ahead), state
-    by state on seeded states with and without a braking reel (some crossing while it brakes:
-    none listed by either): the same crossings to 1e-9 s, rad, rad/s."""
+    by state on seeded states with and without a braking reel (some crossing while it brakes):
+    the same crossings to 1e-9 s, rad, rad/s."""
     o = landing_cfg.orbit
     rng = np.random.default_rng(7)
     n = 40
@@ -70,7 +70,6 @@ def test_crossings_batch_is_crossings_ahead_on_arrays(landing_cfg):
             assert abs(ad[k, i] - ad_k) < 1e-12
         listed += len(got)
     assert listed > 60
-    assert not np.isfinite(dt[:, 10:15]).any()
 
 
 def test_the_batch_flies_the_landing_rule_as_simulate_does(flown):

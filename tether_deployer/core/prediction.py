@@ -76,17 +76,14 @@ def crossings_ahead(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: 
     """Every release crossing within horizon_s (at most count): (time from now [s], theta,
     alpha_dot) each, the reel held; the list ends early over the top. brake: (reel rate [m/s],
     deceleration [m/s^2]) of a reel that brakes to rest first (braked; a crossing within the
-    braking is not looked for: it lasts about a minute, and none is listed then, the release
-    coming before the reel is at rest); the libration after it is the rest length's
-    (mission.outcome.rest_length_m)."""
+    braking is not looked for: it lasts about a minute); the libration after it is the rest
+    length's (mission.outcome.rest_length_m)."""
     out: list[tuple[float, float, float]] = []
     y = (theta, alpha, alpha_rate)
     t = 0.0
     if brake is not None and brake[0] != 0.0:
-        t, y, length, crossed = braked(orbit, theta, alpha, alpha_rate, length, brake[0],
-                                       brake[1])
-        if crossed:
-            return out
+        t, y, length, _crossed = braked(orbit, theta, alpha, alpha_rate, length, brake[0],
+                                        brake[1])
     while t < horizon_s and (count is None or len(out) < count):
         y1, f0 = _rk4(orbit, y, length, STEP_S)
         if abs(y1[1]) >= 0.5 * math.pi:
@@ -143,8 +140,7 @@ def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, de
     from reel_rate at decel to rest in BRAKE_STEP_S steps, then held, RK4 in STEP_S steps, the
     crossing on the step's cubic Hermite), bound to it by test/test_landing_batch.py. Returns
     (dt, theta, alpha_dot, length at rest): dt, theta, alpha_dot of shape (count, n), NaN
-    where there is no k-th crossing within horizon_s (or over the top before it, or a crossing
-    while the reel brakes)."""
+    where there is no k-th crossing within horizon_s (or over the top before it)."""
     theta, alpha, alpha_rate, length, reel_rate, decel = (
         np.array(v, dtype=float, copy=True) for v in (theta, alpha, alpha_rate, length,
                                                        reel_rate, decel))
@@ -183,7 +179,6 @@ def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, de
     t_stop = np.where(moving, np.abs(reel_rate) / np.where(moving, decel, 1.0), 0.0)
     dec = np.copysign(decel, reel_rate)
     t = np.zeros(n)
-    crossed = np.zeros(n, bool)
     while np.any(t < t_stop - 1e-9):  # braked(): BRAKE_STEP_S steps, the last one short
         hh = np.where(t < t_stop - 1e-9, np.minimum(BRAKE_STEP_S, t_stop - t), 0.0)
 
@@ -192,15 +187,13 @@ def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, de
 
         def lr(tt):
             return reel_rate - dec * tt
-        y0 = y
         y, _ = rk4(y, hh, lt(t), lr(t), lt(t + 0.5 * hh), lr(t + 0.5 * hh), lt(t + hh),
                    lr(t + hh))
-        crossed |= (hh > 0.0) & (y0[1] < 0.0) & (y[1] >= 0.0) & (y[2] > 0.0)
         t = t + hh
     length = length + reel_rate * t_stop - 0.5 * dec * t_stop * t_stop
     out = np.full((3, count, n), np.nan)
     found = np.zeros(n, np.int64)
-    alive = ~crossed  # a crossing while braking: none listed (crossings_ahead)
+    alive = np.ones(n, bool)
     while True:
         alive &= (t < horizon_s) & (found < count)
         if not alive.any():

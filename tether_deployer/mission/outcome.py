@@ -312,7 +312,9 @@ def landing_margin(along_m, miss_m, sign, least_miss_m, reach_m, track_m):
         turned = np.where(finite & (track_m <= reach_m) & (least_miss_m > reach_m)
                           & (least_miss_m <= TURN_WITHIN_M),
                           (miss_m - least_miss_m - TURN_M) / 1e3, -1.0)
-        margin = np.maximum(zero, turned)
+        # the along-track branch wherever the fallback has not fired: its zero is located on
+        # the same function as without the fallback
+        margin = np.where(turned >= 0.0, turned, zero)
     return float(margin) if np.ndim(margin) == 0 else margin
 
 
@@ -522,8 +524,8 @@ class LandingRule(Aim):
         best = min(miss, self.best_m)
         if not math.isfinite(along):
             return Decision(False, False, best, best <= self.reach_m, n, -1.0)
-        entry = next((k for k, (t_c, _sg, _least) in enumerate(self.signs)
-                      if abs(t_c - crossing_s) <= SAME_CROSSING_S), None)
+        entry = next((k for k in range(len(self.signs) - 1, -1, -1)  # the latest that matches
+                      if abs(self.signs[k][0] - crossing_s) <= SAME_CROSSING_S), None)
         if entry is None:
             self.signs.append((crossing_s, 1.0 if along >= 0.0 else -1.0, miss))
             entry = len(self.signs) - 1
