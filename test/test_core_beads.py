@@ -390,3 +390,28 @@ def test_a_long_beads_run_moves_the_progress_bar(monkeypatch):
     assert totals == [cfg.time_limit_orbits * cfg.orbit.period_s]
     assert len(seen) > 1000 and seen == sorted(seen)
     assert seen[-1] == pytest.approx(result.release["time_s"], abs=1.0)
+
+
+def test_the_exit_angle_sensor_reads_the_reel_segments_angle_on_the_beads_tether():
+    """core.sensors.plant_truth's exit angle on beads is the reel segment's own in-plane angle:
+    a taut chain paying out bows a little (its chord is shorter than its rest length), and the
+    chord formula for a shapeless tether (core.sensors.exit_angle_rad) read that as a bow of
+    about 2 deg, flipping side at every turning point (the taut mission's estimator diverged on
+    it: no exit-angle reading passed its gate)."""
+    from tether_deployer.core.sensors import exit_angle_rad, plant_truth
+    from tether_deployer.flight.plant import PlantSimulator
+
+    p = PlantSimulator(MissionConfig(model="beads", tether_segments=10,
+                                     tether_linear_density_kg_m=1.9e-4,
+                                     initial_out_of_plane_deg=5.0))
+    assert plant_truth(p)["exit_angle"] == pytest.approx(p.alpha_rad, abs=1e-12)  # straight
+    for _ in range(300):  # 30 s paying out
+        p.command_rate(1.5)
+        p.step()
+    assert p.length_m < p.reel_length_m  # taut, but the chord is short of the rest length
+    chord = exit_angle_rad(p.alpha_rad, p.alpha_rate_rad_s, p.length_m, p.reel_length_m)
+    assert abs(chord - p.alpha_rad) > math.radians(1.0)
+    reading = plant_truth(p)["exit_angle"]
+    pos, _vel = p.dyn.nodes(p.y)
+    assert reading == pytest.approx(math.atan2(-pos[1, 1], -pos[1, 0]), abs=1e-12)
+    assert abs(reading - p.alpha_rad) < math.radians(0.1)

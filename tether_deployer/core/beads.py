@@ -344,6 +344,16 @@ class BeadsDynamics(MotherInField, ElasticStateAccessors):
             y = self.remesh(y, reel_rate)
         return list(y)
 
+    def exit_angle_rad(self, y) -> float:
+        """The in-plane angle to the local vertical of the reel's segment (mother to the first
+        node) [rad]: what the deployer's exit-angle sensor reads on this tether (core.sensors;
+        the planar models' bow from the chord's shortening is for a tether with no shape). A
+        taut chain bows a little under its own mass and the payout's Coriolis force, so its
+        chord is shorter than its rest length while taut: that formula would step by twice the
+        bow at every turning point."""
+        pos, _vel = self.nodes(y)
+        return math.atan2(-pos[1, 1], -pos[1, 0])
+
     # -- the interface of the other models ----------------------------------------------------
     def mother_kinematics(self, y):
         return y[6], y[7], y[8] / (y[6] * y[6])

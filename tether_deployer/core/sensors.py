@@ -19,6 +19,9 @@ chord by beta with beta / sin(beta) = l0 / l, i.e. beta ~ sqrt(6 (l0 / l - 1)). 
 plant has no say on which side it bows: the arc is taken lagging the swing (-sign(alpha_dot)),
 the side a tether dragged through the frame trails on. A deployer's angle sensor reads that
 tangent, not alpha (the estimator gates the angle on the measured tension for this reason).
+On the beads tether, which has a shape, the sensor reads the reel segment's own in-plane angle
+(core.beads.BeadsDynamics.exit_angle_rad): a taut chain paying out bows a little, so its chord
+is shorter than its rest length while taut, and the arc above would read a bow of degrees there.
 
 The exit-angle sensor is taken to have a second, out-of-plane axis: the tether's angle out of
 the orbit plane and its rate (TetherState.out_of_plane_rad, out_of_plane_rate_rad_s), which the
@@ -172,12 +175,14 @@ class SensorSuite:
 def plant_truth(plant) -> dict:
     """The true values every channel reads, from a flight.plant.PlantSimulator (attached)."""
     length = plant.length_m
+    shaped = getattr(plant.dyn, "exit_angle_rad", None)  # core.beads: the tether's own shape
     return {
         "reel_length": plant.reel_length_m,
         "reel_rate": plant.reel_rate_mps,
         "tension": plant.tension_n,
-        "exit_angle": exit_angle_rad(plant.alpha_rad, plant.alpha_rate_rad_s, length,
-                                     plant.reel_length_m),
+        "exit_angle": (shaped(plant.y) if shaped is not None else
+                       exit_angle_rad(plant.alpha_rad, plant.alpha_rate_rad_s, length,
+                                      plant.reel_length_m)),
         "gnss": (-length * math.cos(plant.alpha_rad), -length * math.sin(plant.alpha_rad)),
     }
 
