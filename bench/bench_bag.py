@@ -4,7 +4,7 @@
 
 Runs the mission of config defaults (the paper's case) at --rate-hz through the three nodes
 (nodes.runner.run_mission) and the same with the recorder beside them
-(nodes.recorder.run_recorded_mission), alternately, --rounds times each, and prints the wall
+(nodes.recorded_mission.run_recorded_mission), alternately, --rounds times each, and prints the wall
 times and the median slowdown. Each recorded run is checked to hold every published state.
 """
 
@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.nodes.recorder import run_recorded_mission
+from tether_deployer.nodes.recorded_mission import run_recorded_mission
 from tether_deployer.nodes.runner import run_mission
 
 

@@ -1,4 +1,4 @@
-"""The recorder's bulk take (nodes.recorder.RawQueue) against rclpy's public raw subscription.
+"""The recorder's bulk take (nodes.raw_take.RawQueue) against rclpy's public raw subscription.
 
     .venv/bin/python bench/bench_raw_take.py [--rate-hz 1] [--rounds 2]
 
@@ -22,6 +22,7 @@ from pathlib import Path
 
 import tether_deployer.nodes.recorder as recorder
 from tether_deployer.core.config import MissionConfig
+from tether_deployer.nodes.recorded_mission import run_recorded_mission
 from tether_deployer.nodes.runner import run_mission
 
 _BULK_INIT = recorder.RecorderNode.__init__
@@ -63,7 +64,7 @@ def _run(variant: str, cfg: MissionConfig, bag: Path) -> float:
     recorder.RecorderNode.__init__ = _callback_init if variant == "callbacks" else _BULK_INIT
     try:
         shutil.rmtree(bag, ignore_errors=True)
-        s = recorder.run_recorded_mission(cfg, bag, "mcap", domain_id=domain)
+        s = run_recorded_mission(cfg, bag, "mcap", domain_id=domain)
     finally:
         recorder.RecorderNode.__init__ = _BULK_INIT
     expected = s["messages_by_topic"]["state"] + s["state_resends"]

@@ -28,7 +28,7 @@ from tether_deployer import cli
 from tether_deployer.bag import RECORDING_FILE, Bag, recover
 from tether_deployer.bag.mission import report
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.nodes.recorder import run_recorded_mission
+from tether_deployer.nodes.recorded_mission import run_recorded_mission
 from tether_deployer.nodes.runtime import make_executor
 from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC, STATE_QOS
 from tether_deployer_msgs.msg import ReelCommand, TetherState

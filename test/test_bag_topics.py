@@ -41,7 +41,8 @@ from tether_deployer.nodes.controller import ControllerNode
 from tether_deployer.nodes.estimator import EstimatorNode
 from tether_deployer.nodes.params import mission_overrides
 from tether_deployer.nodes.plant import PLANT_KEYS, PlantNode
-from tether_deployer.nodes.recorder import RawQueue, run_recorded_mission
+from tether_deployer.nodes.raw_take import RawQueue
+from tether_deployer.nodes.recorded_mission import run_recorded_mission
 from tether_deployer.nodes.reel_driver import ReelDriverNode
 from tether_deployer.nodes.release_logic import ReleaseLogicNode
 from tether_deployer.nodes.topics import (
@@ -61,7 +62,7 @@ RC = "reel_velocity_controller"
 # config/sensors.yaml at 0.5 Hz for half an orbit: ~1,350 states, ~5,600 sensor readings
 SENSORS = config.load(ROOT / "config" / "sensors.yaml").replace(control_rate_hz=0.5,
                                                                  time_limit_orbits=0.5)
-# the versions of rclpy RawQueue (nodes/recorder.py) was checked with: on another rclpy, check
+# the versions of rclpy RawQueue (nodes/raw_take.py) was checked with: on another rclpy, check
 # that Subscription.handle.take_message(msg_type, raw=True) still returns (bytes, info with
 # 'received_timestamp') or None, then add the version here
 RCLPY_CHECKED = {"7.1.5", "7.1.6"}
@@ -296,7 +297,7 @@ def test_hil_bag_holds_joint_states_and_ros2_control_commands(tmp_path):
 def test_raw_queue_takes_bytes_and_receive_times_on_the_rclpy_it_was_checked_with(graph):
     versions = {metadata.version(d) for d in metadata.packages_distributions()["rclpy"]}
     assert versions <= RCLPY_CHECKED, (
-        f"rclpy {versions}: check RawQueue (nodes/recorder.py) against it, then extend "
+        f"rclpy {versions}: check RawQueue (nodes/raw_take.py) against it, then extend "
         f"RCLPY_CHECKED")
     node = graph.probe
     pub = node.create_publisher(TetherState, "raw_queue_test", STATE_QOS[LOCKSTEP])

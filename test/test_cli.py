@@ -139,7 +139,7 @@ def no_runs(monkeypatch):
 
     monkeypatch.setattr(simulate_module, "simulate", ran)
     for module, names in (("tether_deployer.nodes.runner", ("run_mission",)),
-                          ("tether_deployer.nodes.recorder", ("run_recorded_mission",)),
+                          ("tether_deployer.nodes.recorded_mission", ("run_recorded_mission",)),
                           ("tether_deployer.reports.sweep", ("sweep",)),
                           ("tether_deployer.reports.reproduce", ("reproduce",)),
                           ("tether_deployer.reports.studies", ("run_studies",)),

@@ -22,7 +22,7 @@ from websockets.sync.client import connect
 from tether_deployer import cli
 from tether_deployer.bag.types import definition
 from tether_deployer.core.config import MissionConfig
-from tether_deployer.nodes.recorder import suite_topics
+from tether_deployer.nodes.record_topics import suite_topics
 from tether_deployer.nodes.topics import LOCKSTEP
 from tether_deployer_msgs.msg import TetherState
 

@@ -19,7 +19,7 @@ from tether_deployer.bag.mission import report
 from tether_deployer.core.config import load
 from tether_deployer.flight.plant import run_sampled_mission
 from tether_deployer.flight.simulate import simulate
-from tether_deployer.nodes.recorder import run_recorded_mission
+from tether_deployer.nodes.recorded_mission import run_recorded_mission
 from tether_deployer_msgs.msg import ReelCommand
 
 

@@ -270,7 +270,7 @@ def cmd_mission(args) -> int:
     if args.bag is None and (args.topics or args.exclude):
         raise ValueError(f"{'--topics' if args.topics else '--exclude'}: needs --bag")
     if args.bag is not None:
-        from .nodes.recorder import recorded_topics, topic_names
+        from .nodes.record_topics import recorded_topics, topic_names
 
         for key in ("topics", "exclude"):  # the command line's, else the file's recorder keys
             kwargs[key] = getattr(args, key) or topic_names(kwargs.get(key, ""))
@@ -288,7 +288,7 @@ def cmd_mission(args) -> int:
             kwargs["record_callback"] = lambda m: to(m.header.stamp.sec
                                                      + 1e-9 * m.header.stamp.nanosec)
         if args.bag is not None:
-            from .nodes.recorder import run_recorded_mission
+            from .nodes.recorded_mission import run_recorded_mission
 
             summary = run_recorded_mission(cfg, args.bag, args.storage, **kwargs)
         else:

@@ -230,7 +230,7 @@ def _wait_for_publishers(recorder, rc_name: str) -> None:
     driver's publishers (at most WAIT_PUBLISHERS_S; a warning names those still short)."""
     from collections import Counter
 
-    from .nodes.recorder import WAIT_PUBLISHERS_S
+    from .nodes.recorded_mission import WAIT_PUBLISHERS_S
     from .nodes.topics import (
         COMMAND_TOPIC,
         DIAGNOSTICS_TOPIC,

@@ -135,7 +135,7 @@ class LiveView:
 
         from ..bag.types import definition
         from ..bag.writer import MESSAGE_ENCODING, SCHEMA_ENCODING
-        from .recorder import suite_topics
+        from .record_topics import suite_topics
         from .topics import CLOCK_TOPIC, LOCKSTEP
 
         topics = [(name, cls, type_name, offered.get("durability") == "transient_local")

@@ -5,11 +5,11 @@ of nodes.topics.SUITE_TOPICS (docs/bags.md has the table): the plant's state str
 topics, its sensors, the estimate and its covariance, the reel commands (and
 /<ros2_control_controller_name>/commands if the name is set), the separation, /joint_states,
 /clock and /diagnostics; each with the reliability and durability its publisher offers and a
-deep history (RECORD_DEPTH) so that a burst is queued, not dropped. `topics` (comma-separated
-names: only these) and `exclude` choose fewer (nodes.topics.select_topics); a topic nobody
-publishes is in the bag with no messages. Bag timestamps are the receive times (wall clock, ns
-since the epoch), as `ros2 bag record` stamps them; the messages' header stamps keep the
-simulated time.
+deep history (record_topics.RECORD_DEPTH) so that a burst is queued, not dropped. `topics`
+(comma-separated names: only these) and `exclude` choose fewer (nodes.record_topics); a topic
+nobody publishes is in the bag with no messages. Bag timestamps are the receive times (wall
+clock, ns since the epoch), as `ros2 bag record` stamps them; the messages' header stamps keep
+the simulated time.
 
 The mission's record (bag.record): the configuration (the node's mission parameters, from the
 same parameter file as the other nodes), the time mode and the software versions go into the
@@ -25,9 +25,9 @@ core.config.MissionConfig (read-only).
 
 Each drain's messages go to the bag in receive-time order (bag.writer.TimeOrder: a message is
 written once every message stamped before it has been taken), so the MCAP file is in log-time
-order. run_recorded_mission waits (WAIT_PUBLISHERS_S at most) until the recorder's subscriptions
-have matched every publisher of the mission's nodes before the mission starts, so that the first
-samples are not lost to discovery (wait_for_publishers).
+order. The topics and their offered QoS: nodes.record_topics; the bulk take: nodes.raw_take
+(RawQueue); a mission with a recorder beside its nodes: nodes.recorded_mission
+(run_recorded_mission, which waits for the publishers: wait_for_publishers).
 
 A write that fails (a full disk) stops the recording: the bag is left as it was last flushed
 (`tether-deployer bag recover` completes it) and bag.writer.BagWriteError (one line naming the
@@ -43,11 +43,8 @@ from __future__ import annotations
 
 import sys
 import time
-from collections import Counter
-from pathlib import Path
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rclpy.utilities import get_rmw_implementation_identifier
 from std_msgs.msg import String
@@ -55,97 +52,23 @@ from std_msgs.msg import String
 from ..bag import record
 from ..bag.sink import WriterProcess
 from ..bag.writer import BagWriteError, CrashSafeWriter, TimeOrder, qos_profile
-from ..core import schema
 from .params import declare_parameters
+from .raw_take import RawQueue
+from .record_topics import recorded_topics, subscription_qos, suite_topics, topic_names
 from .runtime import run_node
-from .topics import (
-    CONFIG_QOS,
-    CONFIG_TOPIC,
-    LOCKSTEP,
-    STATE_TOPIC,
-    Topic,
-    message_class,
-    select_topics,
-)
-from .topics import suite_topics as table_topics
+from .topics import CONFIG_QOS, CONFIG_TOPIC, STATE_TOPIC
 
-RECORD_DEPTH = 10000  # per topic: 1.25 s of a fast lockstep mission between drains
 DRAIN_PERIOD_S = 0.02  # wall
 ORDER_MARGIN_NS = 10_000_000  # a message stamped this long before a drain is in its queue
-WAIT_PUBLISHERS_S = 10.0  # run_recorded_mission: the longest wait for the mission's publishers
 
 
 def _unused(_msg) -> None:
     """The subscriptions' callback, never called: no executor spins their node."""
 
 
-def topic_names(text) -> list[str]:
-    """The names of a `topics` / `exclude` parameter (comma- or space-separated text)."""
-    if not isinstance(text, str):
-        return [str(n) for n in text]
-    return [n for n in text.replace(",", " ").split() if n]
-
-
 def _topics_check(values: dict) -> None:
     recorded_topics(values["ros2_control_controller_name"], topic_names(values["topics"]),
                     topic_names(values["exclude"]))
-
-
-def recorded_topics(ros2_control_controller_name: str = "", only=(), exclude=()) -> list[Topic]:
-    """The suite's topics the recorder records (nodes.topics.select_topics: a ValueError
-    naming a name that is not one)."""
-    return select_topics(table_topics(ros2_control_controller_name), only, exclude)
-
-
-def _offered(profile: QoSProfile) -> dict:
-    """A publisher's profile as qos_profile() kwargs (what the bag stores)."""
-    return {"reliability": ("best_effort" if profile.reliability == ReliabilityPolicy.BEST_EFFORT
-                            else "reliable"),
-            "durability": ("transient_local"
-                           if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                           else "volatile"),
-            "depth": int(profile.depth)}
-
-
-def suite_topics(time_mode: str, ros2_control_controller_name: str = "", only=(),
-                 exclude=()) -> list[tuple]:
-    """(topic, message class, type name, publisher's offered QoS as qos_profile kwargs) of
-    what the recorder records."""
-    return [(t.name, message_class(t.type), t.type, _offered(t.profile(time_mode)))
-            for t in recorded_topics(ros2_control_controller_name, only, exclude)]
-
-
-class RawQueue:
-    """Takes the messages waiting in a raw subscription's reader queue in bulk, without an
-    executor. The one place that calls rclpy's subscription handle (Subscription.handle's
-    take_message, what rclpy's own executors and wait_for_message call: not a documented API);
-    a callback per message through the executor (rclpy's public raw subscription) cost the
-    lockstep mission more (docs/bags.md). test/test_bag_topics.py pins it to the rclpy
-    versions it was checked with."""
-
-    __slots__ = ("sub",)
-
-    def __init__(self, sub):
-        self.sub = sub
-
-    def take_all(self, append, conn, now) -> None:
-        """append((conn, receive time [ns], CDR bytes)) for each waiting message, oldest
-        first; now() stamps them if the middleware gives no receive time."""
-        handle = self.sub.handle
-        take = handle.take_message
-        msg_type = self.sub.msg_type
-        with handle:
-            while (got := take(msg_type, True)) is not None:
-                append((conn, got[1]["received_timestamp"] or now(), got[0]))
-
-
-def _subscription_qos(offered: dict) -> QoSProfile:
-    best_effort = offered.get("reliability") == "best_effort"
-    transient = offered.get("durability") == "transient_local"
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
-        reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
 
 
 class RecorderNode(Node):
@@ -208,7 +131,7 @@ class RecorderNode(Node):
                              if t[0] not in own), key=lambda tc: tc[0][0] == state_topic)
         self._queues = [
             (RawQueue(self._inner.create_subscription(cls, name, _unused,
-                                                      _subscription_qos(offered), raw=True)),
+                                                      subscription_qos(offered), raw=True)),
              conn)
             for (name, cls, _type, offered), conn in subscribed]
         self.writer.flush()
@@ -217,6 +140,10 @@ class RecorderNode(Node):
         self.get_logger().info(f"recording {len(topics)} topics to {self.path} "
                                f"({self.writer.storage}, {time_mode}, flush every "
                                f"{self.writer.flush_interval_s:g} s)")
+
+    def subscribed_topics(self) -> list[str]:
+        """The topics the recorder subscribes to (resolved names; not its own config topic)."""
+        return [queue.sub.topic_name for queue, _conn in self._queues]
 
     def wait_for_publishers(self, expected: dict[str, int], timeout_s: float) -> dict[str, int]:
         """Wait until each recorded topic in expected {topic: publishers} has matched at least
@@ -301,71 +228,6 @@ class RecorderNode(Node):
     def destroy_node(self):
         self.close()
         return super().destroy_node()
-
-
-def run_recorded_mission(cfg, bag, storage: str = "mcap", *, time_mode: str = LOCKSTEP,
-                         ros2_control_controller_name: str = "", flush_interval_s: float = 0.5,
-                         writer_process: bool = True, topics=(), exclude=(), **kwargs) -> dict:
-    """nodes.runner.run_mission with a RecorderNode beside the three nodes (its on_nodes hook).
-
-    topics: record only these topics of the suite (names; empty: all); exclude: not these (a
-    name that is not one of the suite's is a ValueError, before any node starts).
-    Returns the mission's summary plus 'bag' (the folder) and 'recorded' (messages per topic).
-    kwargs go to run_mission (record_callback, model, speedup, ...).
-    """
-    from rclpy.parameter import Parameter
-
-    from .params import mission_keys, mission_overrides
-    from .runner import run_mission
-
-    path = Path(bag)
-    if path.exists() and (not path.is_dir() or any(path.iterdir())):
-        raise ValueError(f"bag {path}: exists already (not overwriting)")  # before any node
-    schema.NODE_BY_NAME["storage"].check(storage)  # the parameter table's row
-    topics, exclude = topic_names(topics), topic_names(exclude)
-    recorded_topics(ros2_control_controller_name, topics, exclude)  # a bad name: before nodes
-    holder = {}
-    model = kwargs.get("model")
-    mission_cfg = cfg.replace(model=model) if model else cfg
-
-    def on_nodes(plant, controller, release, context):
-        recorder = RecorderNode(context=context, parameter_overrides=(
-            mission_overrides(mission_cfg, mission_keys(RecorderNode.NODE_NAME)) + [
-                Parameter("bag", value=str(bag)), Parameter("storage", value=storage),
-                Parameter("time_mode", value=time_mode),
-                Parameter("flush_interval_s", value=float(flush_interval_s)),
-                Parameter("writer_process", value=writer_process),
-                Parameter("ros2_control_controller_name", value=ros2_control_controller_name),
-                Parameter("topics", value=",".join(topics)),
-                Parameter("exclude", value=",".join(exclude))]))
-        recorder.print_errors = False  # raised below instead
-        holder["recorder"] = recorder
-        # The nodes do not spin yet: the first samples wait until the recorder has matched
-        # every publisher of the mission (discovery, even in one process, takes a moment):
-        # those of the three nodes, and those the graph knows of in this process already (the
-        # estimator's).
-        expected = Counter(pub.topic_name for node in (plant, controller, release)
-                           for pub in node.publishers)
-        for queue, _conn in recorder._queues:
-            name = queue.sub.topic_name
-            expected[name] = max(expected[name], recorder.count_publishers(name))
-        short = recorder.wait_for_publishers(expected, WAIT_PUBLISHERS_S)
-        if short:
-            recorder.get_logger().warning(
-                "not all publishers matched: " + ", ".join(
-                    f"{t} {n} of {expected[t]}" for t, n in sorted(short.items())))
-        return [recorder]
-
-    summary = run_mission(cfg, time_mode=time_mode, on_nodes=on_nodes,
-                          ros2_control_controller_name=ros2_control_controller_name, **kwargs)
-    recorder = holder.get("recorder")
-    if recorder is not None:
-        recorder.close()  # destroy_node did already; a no-op then
-        if recorder.error:
-            raise BagWriteError(recorder.error)
-        summary["bag"] = str(recorder.path)
-        summary["recorded"] = {k: v for k, v in recorder.counts.items() if v}
-    return summary
 
 
 def main(args=None) -> int:
