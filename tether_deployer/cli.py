@@ -280,7 +280,7 @@ def cmd_mission(args) -> int:
         except ValueError as exc:
             raise ValueError(f"--{exc}") from None
         check_output_dir(args.bag, "--bag", empty=True)
-    from .nodes.live_view import mission_view  # --foxglove: the live view, on the mission's domain
+    from .nodes.mission_view import mission_view  # --foxglove: a live view, on the mission's domain
 
     with mission_view(args.foxglove, kwargs) as live, \
             progress_bar(cfg.time_limit_orbits * cfg.orbit.period_s, "mission") as to:
@@ -467,7 +467,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 "all; /tether_deployer/config always)")
             p.add_argument("--exclude", nargs="+", action="extend", default=[], metavar="TOPIC",
                            help="with --bag: do not record these topics of the suite")
-            from .nodes.live_view import add_argument as add_foxglove  # --foxglove [PORT]
+            from .nodes.foxglove_args import add_argument as add_foxglove  # --foxglove [PORT]
             add_foxglove(p)
         p.set_defaults(func=func)
 

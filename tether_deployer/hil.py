@@ -374,7 +374,8 @@ def run_hil(cfg, *, time_mode: str = "lockstep", speedup: float = 1.0,
     live = None
     try:
         if foxglove_port is not None:  # the live view (--foxglove), before any node starts
-            from .nodes.live_view import LiveView, joint_state_topics
+            from .nodes.live_view import LiveView
+            from .nodes.view_topics import joint_state_topics
 
             live = LiveView(foxglove_port, domain_id=domain, announce=True,
                             extra_topics=joint_state_topics())
@@ -589,7 +590,7 @@ def add_parser(sub) -> None:
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
                    help="bag storage (default mcap)")
     p.add_argument("--json", action="store_true")
-    from .nodes.live_view import add_argument as add_foxglove  # --foxglove [PORT]
+    from .nodes.foxglove_args import add_argument as add_foxglove  # --foxglove [PORT]
     add_foxglove(p)
     p.set_defaults(func=cmd_hil)
 

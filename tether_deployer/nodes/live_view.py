@@ -5,8 +5,8 @@ LiveView serves the topics over the Foxglove WebSocket protocol with the Foxglov
 per topic, with message encoding "cdr" and the ROS 2 message definition as schema (encoding
 "ros2msg", the concatenated definition rosbag2 embeds, from bag.types.definition: the bag
 writer's schemas, so a live view and a bag look the same to Foxglove). The topics are the
-recorder's (nodes.recorder.suite_topics: the one table of the suite's topics and their types),
-plus any `extra_topics` (hil adds the reel driver's /joint_states).
+recorder's (nodes.record_topics.suite_topics: the one table of the suite's topics and their
+types), plus any `extra_topics` (hil adds the reel driver's /joint_states): nodes.view_topics.
 
 Each message is forwarded as it arrived (raw CDR bytes, never decoded): subscriptions in a node
 that no executor spins, taken in bulk every DRAIN_PERIOD_S by a thread of their own, as the
@@ -33,60 +33,22 @@ connection" > "Foxglove WebSocket" > ws://127.0.0.1:PORT (docs/hil.md, "Foxglove
 
 Standalone, for any running graph (e.g. `ros2 launch`), on ROS_DOMAIN_ID:
     python -m tether_deployer.nodes.live_view [PORT] [--host HOST]
-Importing this module does not import rclpy or foxglove (cli.py builds its parser from it);
-creating a LiveView does.
+Importing this module does not import rclpy or foxglove (nodes.mission_view, which cli.py imports
+on every mission, imports it); creating a LiveView does. --foxglove's parsing:
+nodes.foxglove_args; the stamps read from the bytes: nodes.cdr_stamp.
 """
 
 from __future__ import annotations
 
-import argparse
-import contextlib
-import os
-import struct
 import sys
 import threading
 
-DEFAULT_HOST = "127.0.0.1"  # loopback only
-DEFAULT_PORT = 8765  # Foxglove's (and foxglove_bridge's) default
+from .cdr_stamp import stamp_ns
+from .foxglove_args import DEFAULT_HOST, DEFAULT_PORT, parse_port
+from .view_topics import joint_state_topics, view_topics
+
 DRAIN_PERIOD_S = 0.02  # wall
-VIEW_DEPTH = 1000  # per topic: what may wait between two drains (a fast lockstep mission)
 SERVER_NAME = "tether_deployer"
-# Topics stamped by the publishing node's clock (nodes.diagnostics: wall time), not with the
-# simulated time of a sample: logged at the newest simulated time instead.
-NODE_CLOCK_TOPICS = ("/diagnostics",)
-_STAMP = {True: struct.Struct("<iI"), False: struct.Struct(">iI")}  # sec, nanosec
-_STAMPED_FIRST_FIELDS = ("std_msgs/Header", "builtin_interfaces/Time")
-
-
-def parse_port(text: str) -> int:
-    """--foxglove's PORT: an integer 0..65535 (0: any free port). argparse type."""
-    try:
-        port = int(text)
-    except (TypeError, ValueError):
-        raise argparse.ArgumentTypeError(f"expected a TCP port 0..65535 (0: any free one), "
-                                         f"got {text!r}") from None
-    if not 0 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"expected a TCP port 0..65535 (0: any free one), "
-                                         f"got {port}")
-    return port
-
-
-def add_argument(parser) -> None:
-    """--foxglove [PORT] on a command's parser (mission, hil)."""
-    parser.add_argument("--foxglove", nargs="?", const=DEFAULT_PORT, type=parse_port,
-                        metavar="PORT", help=f"serve the topics live to Foxglove on "
-                        f"ws://{DEFAULT_HOST}:PORT (default {DEFAULT_PORT}; 0: a free port, "
-                        f"in the summary); docs/hil.md, 'Foxglove'")
-
-
-def stamp_ns(data: bytes) -> int | None:
-    """The stamp (ns) of a CDR message whose first field is a std_msgs/Header or a
-    builtin_interfaces/Time (both begin with int32 sec, uint32 nanosec right after the
-    4-byte encapsulation header); None if the bytes are too short to hold one."""
-    if len(data) < 12:
-        return None
-    sec, nanosec = _STAMP[bool(data[1] & 1)].unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec
 
 
 class LiveView:
@@ -127,48 +89,17 @@ class LiveView:
                   f"Foxglove WebSocket)", file=sys.stderr, flush=True)
 
     def _start_ros(self, domain_id, controller_name: str, extra_topics) -> None:
-        import foxglove
         import rclpy
         from rclpy.context import Context
         from rclpy.node import Node
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-        from ..bag.types import definition
-        from ..bag.writer import MESSAGE_ENCODING, SCHEMA_ENCODING
-        from .record_topics import suite_topics
-        from .topics import CLOCK_TOPIC, LOCKSTEP
-
-        topics = [(name, cls, type_name, offered.get("durability") == "transient_local")
-                  for name, cls, type_name, offered in suite_topics(LOCKSTEP, controller_name)]
-        topics += [(name, cls, type_name, False) for name, cls, type_name in extra_topics]
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node("live_view", context=self.context)
-        self.received: dict[str, int] = {}
         self.logged = 0
         self.sim_ns = 0  # the newest simulated time seen
-        self._topics: list[_Topic] = []
-        schemas = {}
-        for name, cls, type_name, transient in topics:
-            name = self.node.resolve_topic_name(name)
-            if type_name not in schemas:
-                schemas[type_name] = foxglove.Schema(
-                    name=type_name, encoding=SCHEMA_ENCODING,
-                    data=definition(type_name)[0].encode())
-            channel = foxglove.Channel(name, schema=schemas[type_name],
-                                       message_encoding=MESSAGE_ENCODING, context=self.fox)
-            qos = QoSProfile(
-                history=HistoryPolicy.KEEP_LAST, depth=1 if transient else VIEW_DEPTH,
-                reliability=(ReliabilityPolicy.RELIABLE if transient
-                             else ReliabilityPolicy.BEST_EFFORT),
-                durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
-                            else DurabilityPolicy.VOLATILE))
-            first = next(iter(cls.get_fields_and_field_types().values()), "")
-            self._topics.append(_Topic(
-                name, cls, qos, channel,
-                stamped=first in _STAMPED_FIRST_FIELDS and name not in NODE_CLOCK_TOPICS,
-                always=name == CLOCK_TOPIC))
-            self.received[name] = 0
+        self._topics = view_topics(self.node, self.fox, controller_name, extra_topics)
+        self.received: dict[str, int] = {topic.name: 0 for topic in self._topics}
         self._stop = threading.Event()
         self.error: str | None = None
         self._thread = threading.Thread(target=self._run, name="live_view", daemon=True)
@@ -265,53 +196,8 @@ class LiveView:
         return False
 
 
-class _Topic:
-    """One served topic: its channel, and its subscription while a client watches it (always
-    for /clock, the time)."""
-
-    __slots__ = ("name", "cls", "qos", "channel", "stamped", "always", "sub")
-
-    def __init__(self, name, cls, qos, channel, *, stamped: bool, always: bool):
-        self.name, self.cls, self.qos, self.channel = name, cls, qos, channel
-        self.stamped, self.always = stamped, always
-        self.sub = None
-
-
-def joint_state_topics() -> list[tuple]:
-    """The reel joint (/joint_states, sensor_msgs/JointState: the reel driver's, or a real
-    reel's joint_state_broadcaster), as extra_topics: hil serves it beside the suite's."""
-    from sensor_msgs.msg import JointState
-
-    from .joint_states import JOINT_STATES_TOPIC
-
-    return [(JOINT_STATES_TOPIC, JointState, "sensor_msgs/msg/JointState")]
-
-
 def _unused(_msg) -> None:
     """The subscriptions' callback, never called: no executor spins their node."""
-
-
-@contextlib.contextmanager
-def mission_view(port: int | None, kwargs: dict):
-    """`mission --foxglove PORT`: a LiveView on the mission's DDS domain (chosen here as
-    run_mission would: ROS_DOMAIN_ID if the user set it, else a free one put in
-    kwargs['domain_id']) for the duration of the block; None
-    (and nothing started) when port is None. ValueError (one line) if it cannot serve."""
-    if port is None:
-        yield None
-        return
-    from .runner import choose_domain, discovery_environment
-
-    domain, source = choose_domain(kwargs.get("domain_id"))  # as run_mission chooses it
-    os.environ.update(discovery_environment(source))
-    if source == "picked":  # the mission on the view's domain; the user's stays theirs
-        kwargs.update(domain_id=domain, domain_source=source)
-    view = LiveView(port, domain_id=domain, announce=True,
-                    ros2_control_controller_name=kwargs.get("ros2_control_controller_name", ""))
-    try:
-        yield view
-    finally:
-        view.close()
 
 
 def main(argv: list[str] | None = None) -> int:
