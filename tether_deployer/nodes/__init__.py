@@ -6,7 +6,11 @@
     estimator      -- the libration estimate from the sensors (onboard.estimator)
     reel_driver    -- an emulated reel motor on /joint_states (onboard.reel_driver)
     runner         -- all three in one process on one executor: run_mission(cfg) -> summary
-    recorder       -- every topic into a crash-safe rosbag2 bag (docs/bags.md)
+    recorder       -- every topic into a crash-safe rosbag2 bag (docs/bags.md); its topics and
+                      their QoS: record_topics; its bulk take: raw_take
+    recorded_mission -- run_recorded_mission: a mission with a recorder beside its nodes
+    live_view      -- the topics served to Foxglove; its served topics: view_topics, stamps:
+                      cdr_stamp, --foxglove PORT: foxglove_args, mission --foxglove: mission_view
     replay         -- a recorded plant stream published again, its states marked as replayed
     lifecycle      -- the lifecycle base of controller and release logic: every request answered
 
