@@ -86,7 +86,7 @@ def test_a_section_for_the_node_must_name_its_own_keys_one_for_every_node_any_no
 @pytest.mark.parametrize("node", schema.NODES)
 def test_every_mission_file_passes_every_node(node):
     for path in sorted((ROOT / "config").glob("*.yaml")):
-        if path.name == "dispersions.yaml":  # montecarlo's dispersions, no ROS parameter file
+        if path.name.startswith("dispersions"):  # montecarlo's dispersions, no ROS parameter file
             continue
         assert bad(["--ros-args", "--params-file", str(path)], node) is None, path.name
 

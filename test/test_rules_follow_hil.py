@@ -2,7 +2,8 @@
 processes (plant, controller, release logic, reel driver), which a monkeypatch in this process
 does not reach. So the rule is changed in its one place in every process instead: a
 sitecustomize.py on the children's PYTHONPATH applies test_rules_follow's own change (by its
-name in RULES, with pytest.MonkeyPatch) as each interpreter starts. Two rules, one read by the
+name in RULES, with pytest.MonkeyPatch) as each interpreter starts (the test folder and the checkout on its path: test_rules_follow
+imports faultlab, which is not installed). Two rules, one read by the
 controller (the swing law) and one by the release logic and the plant's separation interlock
 (the crossing): each hil mission takes about 30 s."""
 
@@ -22,7 +23,7 @@ SITECUSTOMIZE = f'''
 import os, sys
 _name = os.environ.get("{CHANGE_VARIABLE}")
 if _name:
-    sys.path.insert(0, {str(Path(__file__).parent)!r})
+    sys.path[:0] = [{str(Path(__file__).parent)!r}, {str(Path(__file__).parents[1])!r}]
     import pytest
     from test_rules_follow import RULES
     {{r[0]: r[1] for r in RULES}}[_name](pytest.MonkeyPatch())

@@ -14,8 +14,10 @@ from tether_deployer.core import config, schema
 from tether_deployer.core.config import MissionConfig
 
 ROOT = Path(__file__).resolve().parents[1]
-# config/dispersions.yaml is montecarlo's dispersions file, not a parameter file (test_montecarlo)
-CONFIGS = sorted(p for p in (ROOT / "config").glob("*.yaml") if p.name != "dispersions.yaml")
+# config/dispersions*.yaml are montecarlo's dispersions files, not parameter files
+# (test_montecarlo, test_landing_batch)
+CONFIGS = sorted(p for p in (ROOT / "config").glob("*.yaml")
+                 if not p.name.startswith("dispersions"))
 
 
 def test_the_schema_describes_every_mission_key_with_missionconfigs_defaults():

@@ -226,8 +226,10 @@ def report(path) -> dict:
     """The summary of `simulate --json` / `mission --json` (MissionResult.summary()) from the
     bag alone, plus control_steps, separation, 'bag' (the path) and 'recording' (time mode, distinct
     states recorded, missing steps)."""
+    from ..mission.outcome import with_landing
+
     result, extras = mission_result(path)
-    summary = result.summary()
+    summary = with_landing(extras["config"], result.summary())  # the landing, as mission's
     summary.update({
         "control_steps": extras["control_steps"],
         "separation": extras["separation"],
