@@ -2,10 +2,10 @@
 processes (plant, controller, release logic, reel driver), which a monkeypatch in this process
 does not reach. So the rule is changed in its one place in every process instead: a
 sitecustomize.py on the children's PYTHONPATH applies test_rules_follow's own change (by its
-name in RULES, with pytest.MonkeyPatch) as each interpreter starts (the test folder and the checkout on its path: test_rules_follow
-imports faultlab, which is not installed). Two rules, one read by the
-controller (the swing law) and one by the release logic and the plant's separation interlock
-(the crossing): each hil mission takes about 30 s."""
+name in RULES, with pytest.MonkeyPatch) as each interpreter starts (with the test folder and
+the checkout on its path: test_rules_follow imports faultlab, which is not installed). Two
+rules, one read by the controller (the swing law) and one by the release logic and the plant's
+separation interlock (the crossing): each hil mission takes about 30 s."""
 
 from __future__ import annotations
 
