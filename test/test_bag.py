@@ -563,10 +563,12 @@ def test_bag_of_an_exact_gravity_or_beads_mission_reports_its_release(tmp_path, 
     # two-body dh, 0.2 m in the integrated coast's perigee (its rtol 1e-11 on a nearby state)
     rel, tol = (1e-7, 0.5) if "gravity=exact_j2" in fidelity else (1e-9, 1e-9)
     for key, value in expected.items():
-        if key == "landing":  # from the capsule's state: the radial rate's 1e-11 m/s, through
-            # the descent's adaptive steps (1e-6: 11 m of 11,000 km downrange)
+        if key == "landing":  # from the capsule's state: the radial rate's 1e-11 m/s through
+            # the descent's adaptive steps (1e-6: 11 m of 11,000 km downrange); J2's R_dot from
+            # the radii moves the coast by 0.03 s (1e-4: 1 km)
+            land_rel = 1e-4 if "gravity=exact_j2" in fidelity else 1e-6
             for name, x in value.items():
-                assert release[key][name] == (pytest.approx(x, rel=1e-6, abs=1e-6)
+                assert release[key][name] == (pytest.approx(x, rel=land_rel, abs=1e-6)
                                               if isinstance(x, float) else x), name
         elif key in RADIAL_RATE_KEYS:
             assert _flat(release[key]) == pytest.approx(_flat(value), rel=rel, abs=tol), key
