@@ -305,7 +305,7 @@ def cmd_mission(args) -> int:
 def cmd_report(args) -> int:
     from .bag.mission import report
 
-    return _emit_summary(args, report(args.bag))
+    return _emit_summary(args, report(args.bag, landing=True))
 
 
 def cmd_plot(args) -> int:

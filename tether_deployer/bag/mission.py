@@ -222,14 +222,17 @@ def _separation_dict(msg) -> dict | None:
             "capsule_position_m": [p.x, p.y, p.z], "capsule_velocity_mps": [v.x, v.y, v.z]}
 
 
-def report(path) -> dict:
+def report(path, landing: bool = False) -> dict:
     """The summary of `simulate --json` / `mission --json` (MissionResult.summary()) from the
     bag alone, plus control_steps, separation, 'bag' (the path) and 'recording' (time mode, distinct
-    states recorded, missing steps)."""
-    from ..mission.outcome import with_landing
-
+    states recorded, missing steps). landing: the release's landing in it too
+    (mission.outcome.with_landing), as the CLI prints every summary (`report`)."""
     result, extras = mission_result(path)
-    summary = with_landing(extras["config"], result.summary())  # the landing, as mission's
+    summary = result.summary()
+    if landing:  # the CLI's summaries (simulate, mission, hil) carry the release's landing
+        from ..mission.outcome import with_landing
+
+        summary = with_landing(extras["config"], summary)
     summary.update({
         "control_steps": extras["control_steps"],
         "separation": extras["separation"],
