@@ -369,6 +369,8 @@ def test_report_equals_the_missions_summary(mission_bag, capsys):
         assert cli.to_json(rep[key]) == cli.to_json(summary[key]), key
     assert cli.main(["report", str(path), "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
+    landing = printed["release"].pop("landing")  # the CLI's summaries add the landing
+    assert landing["delivery"] == "landed"
     assert cli.to_json(printed["release"]) == cli.to_json(summary["release"])
 
 
