@@ -9,7 +9,8 @@
                                                           > OLD_BATCH.py), alternated N times in
                                                           one process, CPU time: the ratio
 
-MISSIONS: every config in config/ with deployment none (they all have a reduced model), a few
+MISSIONS: every config in config/ with deployment none, the amplitude rule and the swing law (what
+the batch flew before the landing rule came to it; all have a reduced model), a few
 edge cases (free libration, over the top, the reel limits, the time limit) and 2,400 seeded
 random missions (gain, amplitudes, target, eccentricity, true anomaly, librations to arm, reel
 rate and brake limits, reel length limit, time limit): released, time limit, over the top and
@@ -37,7 +38,8 @@ def missions() -> list[MissionConfig]:
     out = []
     for path in sorted((ROOT / "config").glob("*.yaml")):
         try:
-            out.append(load(path).replace(deployment="none"))
+            out.append(load(path).replace(deployment="none", release_rule="amplitude",
+                                          control_law="swing"))
         except ValueError:  # not a mission config (dispersions.yaml)
             continue
     out += [MissionConfig(lambda_m=0.0, target_amplitude_deg=40.0, initial_length_m=30e3),
