@@ -795,10 +795,13 @@ class ProcessMission:
 
 
 def free_watcher(tries: int = 10) -> Watcher:
-    """A Watcher on a random domain in 100..200 where no other node is seen (other test runs on
-    this host may use the same range)."""
+    """A Watcher on a free domain (nodes.runner.free_domain: leased on this host, no other node
+    seen) where still no other node is seen once it listens (other test runs on this host pick
+    from the same range)."""
+    from tether_deployer.nodes.runner import free_domain
+
     for _ in range(tries):
-        w = Watcher(random.randint(100, 200))
+        w = Watcher(free_domain())
         w.spin_until(lambda: False, 0.5)
         if set(w.node.get_node_names()) <= {w.node.get_name()}:
             return w

@@ -8,7 +8,6 @@ decoded with rclpy.
 
 import json
 import os
-import random
 import shutil
 import signal
 import struct
@@ -29,6 +28,7 @@ from tether_deployer.bag import RECORDING_FILE, Bag, recover
 from tether_deployer.bag.mission import report
 from tether_deployer.core.config import MissionConfig
 from tether_deployer.nodes.recorded_mission import run_recorded_mission
+from tether_deployer.nodes.runner import free_domain
 from tether_deployer.nodes.runtime import make_executor
 from tether_deployer.nodes.topics import COMMAND_QOS, COMMAND_TOPIC, STATE_QOS
 from tether_deployer_msgs.msg import ReelCommand, TetherState
@@ -309,7 +309,7 @@ def test_recorder_waits_for_the_publishers_it_expects(tmp_path):
 
     from tether_deployer.nodes.recorder import RecorderNode
 
-    domain = random.randint(100, 200)
+    domain = free_domain()
     contexts = [Context(), Context()]
     for context in contexts:
         rclpy.init(context=context, domain_id=domain)
@@ -452,7 +452,7 @@ def _domain_env(domain: int) -> dict:
 def test_sigkilled_recorder_loses_at_most_a_second(tmp_path, storage):
     """A real recorder process, SIGKILLed while 400 states/s arrive; `bag recover` completes the
     bag, which holds every state up to at most about 1 s before the kill (flush every 0.5 s)."""
-    domain = random.randint(100, 200)
+    domain = free_domain()
     path = tmp_path / "crash"
     recorder = subprocess.Popen(
         [sys.executable, "-m", "tether_deployer.nodes.recorder", "--ros-args",
@@ -624,7 +624,7 @@ def test_replay_into_a_controller(mission_bag):
 
     path, _summary, published = mission_bag
     states = {s["step"]: s for s in published}
-    domain = random.randint(100, 200)
+    domain = free_domain()
     context = Context()
     rclpy.init(context=context, domain_id=domain)
     executor = make_executor("events", context=context)

@@ -8,7 +8,6 @@ writer's own test fills a disk through its open_file seam (an ENOSPC from write(
 
 import errno
 import os
-import random
 import shutil
 import subprocess
 import sys
@@ -25,6 +24,7 @@ from rosgraph_msgs.msg import Clock
 
 from tether_deployer.bag import RECORDING_FILE, Bag, recover
 from tether_deployer.bag.writer import BagWriteError, CrashSafeWriter, DurableFile
+from tether_deployer.nodes.runner import free_domain
 from tether_deployer.nodes.topics import DIAGNOSTICS_QOS, STATE_QOS
 from tether_deployer_msgs.msg import TetherState
 
@@ -128,7 +128,7 @@ def _recover_copy(bag: Path, to: Path) -> list[int]:
 
 
 def test_standalone_recorder_on_a_full_disk(small_disk, tmp_path):
-    domain = random.randint(100, 200)
+    domain = free_domain()
     bag = small_disk / "rec"
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain),
            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}

@@ -8,7 +8,6 @@ The processes are stopped with SIGINT (and must exit 0) or killed on teardown.
 
 import math
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -22,6 +21,7 @@ from rclpy.node import Node
 
 from tether_deployer.core.config import load
 from tether_deployer.flight.plant import run_sampled_mission
+from tether_deployer.nodes.runner import free_domain
 from tether_deployer.nodes.topics import SEPARATION_QOS, SEPARATION_TOPIC, STATE_QOS, STATE_TOPIC
 from tether_deployer_msgs.msg import Separation, TetherState
 
@@ -37,7 +37,7 @@ def _value(v) -> str:
 
 class Mission:
     def __init__(self, tmp_path, extra: dict[str, dict]):
-        self.domain = random.randint(100, 200)
+        self.domain = free_domain()
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain),
                         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_LOCALHOST_ONLY="1")
         self.tmp_path = tmp_path
