@@ -22,7 +22,7 @@ import numpy as np
 from .models import elastic_libration_acceleration, libration_acceleration
 from .orbit import KeplerOrbit
 from .perigee import ReleaseOutcome, release_outcome
-from .rk4 import rk4_step_floats
+from .rk4 import rk4_step, rk4_step_floats
 
 STEP_S = 20.0  # against a libration of ~3,000 s: RK4's error ~ (omega h)^5 ~ 1e-7 per step
 
@@ -59,24 +59,21 @@ def braked(orbit: KeplerOrbit, theta: float, alpha: float, alpha_rate: float, le
     crossed = False
     decel = math.copysign(accel_mps2, reel_rate_mps)
 
-    def f(t, y):
+    def f(z):  # z: (t, theta, alpha, alpha_dot), the time a state (the length moves with it)
+        t = z[0]
         lt = length + reel_rate_mps * t - 0.5 * decel * t * t
-        acc, theta_dot = _acceleration(orbit, y[0], y[1], y[2], lt, reel_rate_mps - decel * t,
+        acc, theta_dot = _acceleration(orbit, z[1], z[2], z[3], lt, reel_rate_mps - decel * t,
                                        elastic)
-        return theta_dot, y[2], acc
+        return 1.0, theta_dot, z[3], acc
 
-    y, t = (theta, alpha, alpha_rate), 0.0
-    while t < t_stop - 1e-9:
-        h = min(BRAKE_STEP_S, t_stop - t)
-        k1 = f(t, y)
-        k2 = f(t + 0.5 * h, tuple(a + 0.5 * h * b for a, b in zip(y, k1, strict=True)))
-        k3 = f(t + 0.5 * h, tuple(a + 0.5 * h * b for a, b in zip(y, k2, strict=True)))
-        k4 = f(t + h, tuple(a + h * b for a, b in zip(y, k3, strict=True)))
-        y0 = y
-        y = tuple(a + h / 6.0 * (b + 2.0 * (c + d) + e)
-                  for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True))
-        crossed = crossed or (y0[1] < 0.0 <= y[1] and y[2] > 0.0)
-        t += h
+    z = [0.0, theta, alpha, alpha_rate]
+    while z[0] < t_stop - 1e-9:
+        h = min(BRAKE_STEP_S, t_stop - z[0])
+        z1 = rk4_step_floats(f, z, h)
+        z1[0] = z[0] + h  # the time exactly (h/6 * 6 need not be h)
+        crossed = crossed or (z[2] < 0.0 <= z1[2] and z1[3] > 0.0)
+        z = z1
+    y = tuple(z[1:])
     return (t_stop, y, length + reel_rate_mps * t_stop - 0.5 * decel * t_stop * t_stop,
             crossed)
 
@@ -179,29 +176,25 @@ def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, de
         out[0], out[1], out[2] = theta_dot, y[2], acc
         return out
 
-    def rk4(y, hh, lt0, lr0, lt_mid, lr_mid, lt1, lr1):
-        k1 = f(y, lt0, lr0)
-        k2 = f(y + 0.5 * hh * k1, lt_mid, lr_mid)
-        k3 = f(y + 0.5 * hh * k2, lt_mid, lr_mid)
-        k4 = f(y + hh * k3, lt1, lr1)
-        return y + hh / 6.0 * (k1 + 2.0 * (k2 + k3) + k4), k1
-
     y = np.array([theta, alpha, alpha_rate])
     moving = reel_rate != 0.0
     t_stop = np.where(moving, np.abs(reel_rate) / np.where(moving, decel, 1.0), 0.0)
     dec = np.copysign(decel, reel_rate)
-    t = np.zeros(n)
-    while np.any(t < t_stop - 1e-9):  # braked(): BRAKE_STEP_S steps, the last one short
+
+    def braking(z):  # z: (t, theta, alpha, alpha_dot) rows, the time a state as in braked()
+        t = z[0]
+        k = np.empty_like(z)
+        k[0] = 1.0
+        k[1:] = f(z[1:], length + reel_rate * t - 0.5 * dec * t * t, reel_rate - dec * t)
+        return k
+
+    z = np.vstack([np.zeros(n), y])
+    while np.any(z[0] < t_stop - 1e-9):  # braked(): BRAKE_STEP_S steps, the last one short
+        t = z[0]
         hh = np.where(t < t_stop - 1e-9, np.minimum(BRAKE_STEP_S, t_stop - t), 0.0)
-
-        def lt(tt):
-            return length + reel_rate * tt - 0.5 * dec * tt * tt
-
-        def lr(tt):
-            return reel_rate - dec * tt
-        y, _ = rk4(y, hh, lt(t), lr(t), lt(t + 0.5 * hh), lr(t + 0.5 * hh), lt(t + hh),
-                   lr(t + hh))
-        t = t + hh
+        z = rk4_step(braking, z, hh)
+        z[0] = t + hh  # the time exactly, as braked() keeps it
+    t, y = z[0], z[1:]
     length = length + reel_rate * t_stop - 0.5 * dec * t_stop * t_stop
     out = np.full((3, count, n), np.nan)
     found = np.zeros(n, np.int64)
@@ -210,7 +203,8 @@ def crossings_batch(e, p, h, mu, theta, alpha, alpha_rate, length, reel_rate, de
         alive &= (t < horizon_s) & (found < count)
         if not alive.any():
             break
-        y1, f0 = rk4(y, STEP_S, length, None, length, None, length, None)
+        f0 = f(y, length, None)
+        y1 = rk4_step(f, y, STEP_S, length, None, k1=f0)
         alive &= np.abs(y1[1]) < 0.5 * math.pi  # the list ends over the top
         hit = alive & (y[1] < 0.0) & (y1[1] >= 0.0) & (y1[2] > 0.0)
         if hit.any():
