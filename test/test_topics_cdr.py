@@ -5,6 +5,7 @@ the message definitions, for any frame_id (its length moves every field after it
 import math
 import random
 import struct
+from pathlib import Path
 
 import pytest
 from rclpy.serialization import serialize_message
@@ -32,6 +33,15 @@ def _fill(msg, rng: random.Random, frame_id: str):
     return msg
 
 
+def _defined_fields(name: str) -> list[str]:
+    """The field names of msg_defs/msg/<name>.msg in order, the Header and the constants
+    (`uint8 MODE_RATE=0`) left out."""
+    text = (Path(__file__).parents[1] / "msg_defs" / "msg" / f"{name}.msg").read_text()
+    lines = (line.split("#")[0].split() for line in text.splitlines())
+    return [words[1] for words in lines if len(words) >= 2 and words[1] != "header"
+            and "=" not in words[1]]
+
+
 def _same(a, b) -> bool:
     return a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
 
@@ -40,8 +50,8 @@ def _same(a, b) -> bool:
     (TetherState, state_from_cdr, fields_of("TetherState")),
     (ReelCommand, command_from_cdr, fields_of("ReelCommand"))])
 def test_every_field_reads_back_as_rclpy_serialized_it(cls, read, fields):
-    # every field of the definition but the header is read (the layout comes from the class)
-    assert set(cls.get_fields_and_field_types()) - {"header"} == set(fields)
+    # every field of msg_defs/'s definition but the header is read, in its order
+    assert list(fields) == _defined_fields(cls.__name__)
     rng = random.Random(25)
     for length in range(0, 19):  # every alignment of the fields after the frame_id
         for _ in range(20):
